@@ -1,6 +1,6 @@
 """Regenerate the ablation study: ``docs/ablation.md`` and ``docs/img/ablation_*.png``.
 
-Runs every controller of :data:`omnictrl.compare.CONTROLLERS` (the paper's
+Runs every controller of :data:`omnictrl.experiments.compare.CONTROLLERS` (the paper's
 controller, its ablations, the magnitude-limited compensator and three
 baselines) on the built-in scenarios ``paper``, ``paper-tight``,
 ``mismatch`` and ``noisy``, on ``paper`` with wheel torques limited to
@@ -40,7 +40,7 @@ from typing import Any
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import omnictrl
-from omnictrl.compare import (
+from omnictrl.experiments.compare import (
     CONTROLLERS,
     PAPER_CROSS_EPS,
     ComparisonResult,

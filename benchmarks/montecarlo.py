@@ -18,7 +18,7 @@ import argparse
 import os
 import time
 
-from omnictrl.study import monte_carlo, parse_variation
+from omnictrl.experiments.montecarlo import monte_carlo, parse_variation
 
 VARIATIONS = ["plant.m=30%", "plant.Iv=30%", "initial.q=0.05"]
 

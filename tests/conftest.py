@@ -17,8 +17,8 @@ try:  # an installed (or editable) omnictrl wins; else use the source tree
 except ImportError:  # pragma: no cover - depends on how the tests are run
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python"))
 
+from omnictrl.run.simulate import SimResult
 from omnictrl.scenario import Scenario
-from omnictrl.simulate import SimResult
 
 #: The trajectory columns of the native core, in order (3-vectors use the
 #: suffixes _x, _y, _theta; per-wheel quantities _1, _2, _3).

@@ -165,7 +165,7 @@ RUN_FILES = {
 
 
 def _need_analysis() -> None:
-    for module in ("omnictrl.metrics", "omnictrl.plots", "omnictrl.report"):
+    for module in ("omnictrl.analysis.metrics", "omnictrl.output.figures", "omnictrl.output.report"):
         pytest.importorskip(module)
 
 
@@ -204,14 +204,14 @@ def _fake_run(monkeypatch: pytest.MonkeyPatch) -> None:
     def fake_simulate(scenario: Any, *, overrides: Any = ()) -> Any:
         return result
 
-    monkeypatch.setattr(sys.modules["omnictrl.simulate"], "simulate", fake_simulate)
+    monkeypatch.setattr(sys.modules["omnictrl.run.simulate"], "simulate", fake_simulate)
 
 
 def test_run_writes_everything_or_nothing(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     _need_analysis()
-    from omnictrl import plots
+    from omnictrl.output import figures as plots
 
     _fake_run(monkeypatch)
 
@@ -265,7 +265,7 @@ def test_run_check_fails_on_a_failed_claim(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     _need_analysis()
-    from omnictrl import report
+    from omnictrl.output import report
 
     _fake_run(monkeypatch)
     real = report.check_claims

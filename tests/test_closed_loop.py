@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import omnictrl
 import pytest
-from omnictrl.simulate import SimResult
+from omnictrl.run.simulate import SimResult
 
 pytest.importorskip("omnictrl._core")
 

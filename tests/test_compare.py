@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from omnictrl import _core
 from omnictrl.cli import main
-from omnictrl.compare import (
+from omnictrl.errors import ConfigError
+from omnictrl.experiments.compare import (
     CONTROLLERS,
     OUTPUT_FILES,
     PAPER_OPTIONS,
@@ -20,7 +21,6 @@ from omnictrl.compare import (
     resolve_controllers,
     run_controller,
 )
-from omnictrl.errors import ConfigError
 from omnictrl.scenario import load_scenario
 
 #: Torque limit (N·m per wheel) of the harsher case: below what eq. (7) survives.
@@ -187,7 +187,7 @@ def test_registry_is_independent_of_the_scenario_s_own_law() -> None:
     assert a.result is not None and b.result is not None
     assert np.array_equal(a.result.data, b.result.data)
     # and a scenario choosing a baseline runs what the registry's baseline runs
-    from omnictrl.simulate import simulate
+    from omnictrl.run.simulate import simulate
 
     chosen = simulate(base.with_overrides(["controller.law=sliding-mode"]))
     c = run_controller(base.to_config(), CONTROLLERS["sliding-mode"])
@@ -297,9 +297,9 @@ def test_cli_compare_refuses_a_non_empty_directory(tmp_path: Path) -> None:
 
 
 def test_non_finite_and_own_violation_notes_give_time_and_cause() -> None:
-    from omnictrl import comparison_metrics
-    from omnictrl.compare import _classify
-    from omnictrl.simulate import SimResult
+    from omnictrl.analysis import comparison_metrics
+    from omnictrl.experiments.compare import _classify
+    from omnictrl.run.simulate import SimResult
 
     run = run_controller(
         load_scenario("paper", overrides=["sim.duration=0.1"]).to_config(), CONTROLLERS["blf-dsc"]

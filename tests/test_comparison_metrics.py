@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 from conftest import AXES, CORE_COLUMNS
-from omnictrl import comparison_metrics as cm
+from omnictrl.analysis import comparison_metrics as cm
+from omnictrl.run.simulate import SimResult
 from omnictrl.scenario import Scenario
-from omnictrl.simulate import SimResult
 
 # Four samples at t = 0, 1, 2, 3 s; one error column |e| = 1, 1, 2, 0.
 T4 = np.array([0.0, 1.0, 2.0, 3.0])

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pytest
 from numpy.typing import NDArray
-from omnictrl import metrics
+from omnictrl.analysis import metrics
 
 AXES = ("x", "y", "theta")
 
@@ -254,7 +254,7 @@ def test_controller_limits_broadcast() -> None:
 
 def test_sim_result_satisfies_protocol(tiny: TinyResult) -> None:
     """The package's own result class gives the same metrics."""
-    simulate = pytest.importorskip("omnictrl.simulate")
+    simulate = pytest.importorskip("omnictrl.run.simulate")
     names = list(tiny.columns)
     data = np.column_stack([tiny.columns[n] for n in names])
     result = simulate.SimResult(
@@ -274,6 +274,6 @@ def test_gathered_columns_give_the_same_metrics_as_column_by_column_reads() -> N
     columns = {name: np.array(result[name]) for name in result.columns}
     duck = TinyResult(columns=columns, params=result.params)
     assert metrics.compute(result) == metrics.compute(duck)
-    from omnictrl import comparison_metrics
+    from omnictrl.analysis import comparison_metrics
 
     assert comparison_metrics.compute(result) == comparison_metrics.compute(duck)

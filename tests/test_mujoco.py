@@ -306,7 +306,7 @@ def test_run_without_opengl_skips_rendering_with_a_message(tmp_path: Path) -> No
 def test_compare_runs_every_controller_on_the_mujoco_robot(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from omnictrl.compare import compare
+    from omnictrl.experiments.compare import compare
 
     controllers = ["blf-dsc", "computed-torque", "cascade-pi"]
     result = compare("paper", controllers=controllers, overrides=["sim.duration=3"], plant="mujoco")

@@ -20,8 +20,8 @@ from omnictrl.mujoco import (
     rolling_radius,
 )
 from omnictrl.mujoco.identify import excitation
+from omnictrl.run.simulate import simulate
 from omnictrl.scenario import PlantParams, builtin_scenarios, load_scenario
-from omnictrl.simulate import simulate
 
 PAPER = {"m": 9.0, "L": 0.4, "r": 0.05, "Iv": 11.0, "Iw": 0.05, "c": 0.02, "n": 1.0}
 

@@ -13,7 +13,9 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
-from omnictrl import metrics, plots, report
+from omnictrl.analysis import metrics
+from omnictrl.output import figures as plots
+from omnictrl.output import report
 
 AXES = ("x", "y", "theta")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

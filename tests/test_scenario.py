@@ -699,7 +699,7 @@ def test_sim_result_rejects_mismatched_shapes() -> None:
 
 
 def test_sim_result_metrics_delegates(synthetic_result: SimResult) -> None:
-    pytest.importorskip("omnictrl.metrics")
+    pytest.importorskip("omnictrl.analysis.metrics")
     m = synthetic_result.metrics()
     assert m["constraint_held"] is True
 

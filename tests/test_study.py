@@ -12,7 +12,7 @@ import pytest
 from omnictrl import load_scenario
 from omnictrl.cli import main
 from omnictrl.errors import ConfigError
-from omnictrl.study import (
+from omnictrl.experiments.montecarlo import (
     ENVELOPE_POINTS,
     Variation,
     monte_carlo,

@@ -12,7 +12,7 @@ import pytest
 from omnictrl import load_scenario, simulate
 from omnictrl.cli import main
 from omnictrl.errors import ConfigError
-from omnictrl.sweep import GridAxis, parse_grid_axis, sweep
+from omnictrl.experiments.sweep import GridAxis, parse_grid_axis, sweep
 
 SHORT = ["sim.duration=1"]
 

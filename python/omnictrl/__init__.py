@@ -16,10 +16,10 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .controller import Controller
 from .errors import ConfigError
+from .run.controller import Controller
+from .run.simulate import SimResult, simulate
 from .scenario import Scenario, list_scenarios, load_scenario
-from .simulate import SimResult, simulate
 
 try:
     __version__: str = version("omnictrl")

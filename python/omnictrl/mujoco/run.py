@@ -28,9 +28,9 @@ from numpy.typing import NDArray
 
 from .. import signals
 from ..errors import ConfigError
-from ..outputs import write_json
+from ..output.files import write_json
+from ..run.simulate import SimResult, simulate
 from ..scenario import Scenario, load_scenario
-from ..simulate import SimResult, simulate
 from .loop import closed_loop
 from .model import ModelOptions, plant_coefficients
 
@@ -158,7 +158,7 @@ class MujocoResult(SimResult):
             Report sections ``(heading, html)``: the comparison with the
             ideal plant and the MuJoCo diagnostics.
         """
-        from .. import report
+        from ..output import report
 
         out = Path(out)
         written: dict[str, Path] = {}
@@ -704,7 +704,7 @@ def run_mujoco(
 
 def _write_outputs(out: Path, *, resolved: Scenario, result: MujocoResult) -> None:
     """Everything ``omnictrl run`` writes, plus :meth:`MujocoResult.write_extras`."""
-    from .. import report
+    from ..output import report
 
     out.mkdir(parents=True, exist_ok=True)
     metrics = result.metrics()

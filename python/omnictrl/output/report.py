@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import (
+from ..analysis.metrics import (
     METRIC_DOCS,
     Metrics,
     MetricValue,
@@ -555,8 +555,8 @@ def write_run(
     dict of str to Path
         File name -> path of every file written here (not the extras').
     """
-    from . import plots
-    from .outputs import write_json
+    from . import figures as plots
+    from .files import write_json
 
     files: dict[str, Path] = {}
 

@@ -31,9 +31,9 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .errors import ConfigError
-from .outputs import add_output_arguments, check_out_dir, write_atomically
-from .scenario import (
+from ..errors import ConfigError
+from ..output.files import add_output_arguments, check_out_dir, write_atomically
+from ..scenario import (
     Scenario,
     builtin_scenarios,
     feasibility,
@@ -42,7 +42,7 @@ from .scenario import (
 )
 
 if TYPE_CHECKING:
-    from .simulate import SimResult
+    from ..run.simulate import SimResult
 
 __all__ = ["main"]
 
@@ -65,7 +65,7 @@ _SCENARIO_HELP = "built-in scenario name or TOML file"
 
 
 def _version() -> str:
-    from . import __version__
+    from .. import __version__
 
     return __version__
 
@@ -150,7 +150,7 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_scenario_arguments(run)
     add_output_arguments(run)
     run.add_argument("--check", action="store_true", help="exit with status 1 if any claim fails")
-    from .mujoco.commands import add_plant_arguments
+    from .mujoco import add_plant_arguments
 
     add_plant_arguments(run)
     run.set_defaults(func=_cmd_run)
@@ -188,7 +188,7 @@ def _add_validate(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> N
 
 
 def _add_compare(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from .compare import add_compare_arguments
+    from ..experiments.compare import add_compare_arguments
 
     compare = sub.add_parser(
         "compare",
@@ -206,7 +206,7 @@ def _add_compare(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
 
 
 def _add_montecarlo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from .study import add_montecarlo_arguments, main_montecarlo
+    from ..experiments.montecarlo import add_montecarlo_arguments, main_montecarlo
 
     study = sub.add_parser(
         "montecarlo",
@@ -226,13 +226,13 @@ def _add_montecarlo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _add_identify(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from .mujoco.commands import add_identify
+    from .mujoco import add_identify
 
     add_identify(sub)
 
 
 def _add_sweep(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from .sweep import add_sweep_arguments, main_sweep
+    from ..experiments.sweep import add_sweep_arguments, main_sweep
 
     sweep = sub.add_parser(
         "sweep",
@@ -369,7 +369,7 @@ def run_header(*, command: str = "omnictrl run") -> list[str]:
         The package version (and the native core's), and how to reproduce
         the run.
     """
-    from .scenario import _load_core
+    from ..scenario import _load_core
 
     core = _load_core()
     core_version = getattr(core, "__version__", "unknown") if core is not None else "not built"
@@ -383,7 +383,7 @@ def run_header(*, command: str = "omnictrl run") -> list[str]:
 
 def _run_simulation(scenario: Scenario, args: argparse.Namespace) -> SimResult:
     """Simulate the scenario for ``run`` on the plant ``--plant`` (ideal or MuJoCo)."""
-    from .mujoco.commands import run_simulation
+    from .mujoco import run_simulation
 
     return run_simulation(scenario, args)
 
@@ -398,7 +398,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     _warn(feasibility(scenario))
     os.environ.setdefault("MPLBACKEND", "Agg")
-    from . import report
+    from ..output import report
 
     result = _run_simulation(scenario, args)
     metrics = result.metrics()

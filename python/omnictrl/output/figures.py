@@ -32,7 +32,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator
 from numpy.typing import NDArray
 
-from .metrics import (
+from ..analysis.metrics import (
     AXES,
     POSE_COLUMNS,
     REF_COLUMNS,

@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import signals
-from .scenario import Scenario, load_scenario
+from .. import signals
+from ..scenario import Scenario, load_scenario
 
 __all__ = ["Controller"]
 
@@ -68,7 +68,7 @@ class Controller:
     def __init__(
         self, scenario: Scenario | str | Path = "paper", *, overrides: Sequence[str] = ()
     ) -> None:
-        from . import _core
+        from .. import _core
 
         resolved = (
             scenario.with_overrides(list(overrides))
@@ -80,7 +80,7 @@ class Controller:
         try:
             self._core = _core.Controller(self._config)
         except _core.ConfigError as exc:
-            from .scenario import convert_core_error
+            from ..scenario import convert_core_error
 
             raise convert_core_error(exc) from None
 

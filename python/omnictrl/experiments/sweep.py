@@ -34,11 +34,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import tomllib
 
-from .errors import ConfigError
-from .outputs import add_output_arguments, check_out_dir, write_atomically, write_json
-from .report import markdown_page
-from .scenario import Scenario, load_scenario
-from .study import STATUSES, _fmt, _nominal_table, evaluate
+from ..errors import ConfigError
+from ..output.files import add_output_arguments, check_out_dir, write_atomically, write_json
+from ..output.report import markdown_page
+from ..scenario import Scenario, load_scenario
+from .montecarlo import STATUSES, _fmt, _nominal_table, evaluate
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -391,7 +391,7 @@ class SweepResult:
         out : Path
             Destination directory (replaced if it exists).
         """
-        from . import __version__
+        from .. import __version__
 
         def write(tmp: Path) -> None:
             self.table().to_csv(tmp / "sweep.csv", index=False)

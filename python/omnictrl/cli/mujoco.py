@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING
 from ..errors import ConfigError
 
 if TYPE_CHECKING:
+    from ..run.simulate import SimResult
     from ..scenario import Scenario
-    from ..simulate import SimResult
 
 __all__ = ["PLANTS", "add_identify", "add_plant_arguments", "cmd_identify", "run_simulation"]
 
@@ -80,10 +80,10 @@ def run_simulation(scenario: Scenario, args: argparse.Namespace) -> SimResult:
     if plant != "mujoco":
         if video:
             raise ConfigError("--video: needs --plant mujoco", "plant")
-        from ..simulate import simulate
+        from ..run.simulate import simulate
 
         return simulate(scenario)
-    from .run import run_mujoco
+    from ..mujoco.run import run_mujoco
 
     return run_mujoco(scenario, video=video, frames=True)
 
@@ -96,7 +96,7 @@ def add_identify(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     sub : argparse subparsers
         The subcommands of ``omnictrl``.
     """
-    from ..cli import add_overrides_argument
+    from . import add_overrides_argument
 
     p = sub.add_parser(
         "identify",
@@ -151,8 +151,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
     int
         0, or 1 if ``--tolerance`` is given and exceeded.
     """
+    from ..mujoco.identify import identify
     from ..scenario import load_scenario
-    from .identify import identify
 
     scenario = load_scenario(args.scenario, overrides=args.overrides)
     if not args.duration > 1.0:

@@ -47,11 +47,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import comparison_metrics
-from .errors import ConfigError
-from .outputs import add_output_arguments, check_out_dir, write_atomically
-from .scenario import ControllerParams, Scenario, load_scenario
-from .simulate import SimResult
+from ..analysis import comparison_metrics
+from ..errors import ConfigError
+from ..output.files import add_output_arguments, check_out_dir, write_atomically
+from ..run.simulate import SimResult
+from ..scenario import ControllerParams, Scenario, load_scenario
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -458,7 +458,7 @@ class ControllerRun:
 
 
 def _load_core() -> Any:
-    from . import _core
+    from .. import _core
 
     return _core
 
@@ -580,7 +580,7 @@ def run_controller(
     core = _load_core()
     simulator = core.simulate
     if plant == "mujoco":
-        from .mujoco.run import simulate_mujoco
+        from ..mujoco.run import simulate_mujoco
 
         simulator, timing_runs = simulate_mujoco, 1
     elif plant != "ideal":
@@ -701,8 +701,8 @@ def compare(
     if plant not in ("ideal", "mujoco"):
         raise ConfigError(f'--plant {plant!r}: allowed values: "ideal", "mujoco"', "--plant")
     if plant == "mujoco":
-        from .mujoco.model import ModelOptions
-        from .mujoco.run import check_runnable
+        from ..mujoco.model import ModelOptions
+        from ..mujoco.run import check_runnable
 
         check_runnable(config, ModelOptions())  # refuse before any controller runs
     runs = tuple(
@@ -1418,7 +1418,7 @@ def add_compare_arguments(parser: argparse.ArgumentParser) -> None:
         ``--out``, ``--force`` and ``--timing-runs``; its default ``func``
         becomes :func:`main_compare`.
     """
-    from .cli import add_overrides_argument
+    from ..cli import add_overrides_argument
 
     parser.add_argument(
         "scenario", metavar="NAME_OR_FILE", help="built-in scenario name or TOML file"
@@ -1471,7 +1471,7 @@ def main_compare(args: argparse.Namespace) -> int:
         written); 1 when the output directory is not usable or cannot be
         written. Feasibility warnings go to stderr.
     """
-    from .scenario import feasibility
+    from ..scenario import feasibility
 
     os.environ.setdefault("MPLBACKEND", "Agg")
     out = Path(args.out)

@@ -44,9 +44,9 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import ConfigError
-from .outputs import add_output_arguments, check_out_dir, write_atomically, write_json
-from .scenario import Scenario, load_scenario
+from ..errors import ConfigError
+from ..output.files import add_output_arguments, check_out_dir, write_atomically, write_json
+from ..scenario import Scenario, load_scenario
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -370,8 +370,8 @@ def evaluate(
     message : str
         When the run left its constraint set, or why it failed.
     """
-    from .metrics import tracking_error
-    from .simulate import simulate
+    from ..analysis.metrics import tracking_error
+    from ..run.simulate import simulate
 
     try:
         result = simulate(scenario)
@@ -659,7 +659,7 @@ class StudyResult:
 
     def definition(self) -> dict[str, Any]:
         """What defines the study: enough to run it again."""
-        from . import __version__
+        from .. import __version__
 
         vary = " ".join(f"--vary {v.describe()}" for v in self.variations)
         noise = "" if self.vary_noise_seed else " --fixed-noise-seed"
@@ -812,7 +812,7 @@ class StudyResult:
         return names
 
     def _html(self, figures: Mapping[str, Path]) -> str:
-        from .report import markdown_page
+        from ..output.report import markdown_page
 
         return markdown_page(
             f"omnictrl Monte Carlo — {self.base.name}",

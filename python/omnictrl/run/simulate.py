@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .scenario import (
+from ..scenario import (
     Scenario,
     _load_core,
     convert_core_error,
@@ -218,13 +218,13 @@ class SimResult:
         dict
             See ``omnictrl.metrics.compute``.
         """
-        from . import metrics
+        from ..analysis import metrics
 
         values: dict[str, Any] = metrics.compute(self)
         return values
 
     def _plot(self, function: str, **kwargs: Any) -> Figure:
-        from . import plots
+        from ..output import figures as plots
 
         figure: Figure = getattr(plots, function)(self, **kwargs)
         return figure
@@ -266,7 +266,7 @@ class SimResult:
         dict of str to Path
             Figure key -> file written.
         """
-        from . import plots
+        from ..output import figures as plots
 
         written: dict[str, Path] = plots.save_all(self, Path(out_dir))
         return written
