@@ -27,6 +27,7 @@ About 70 s on two cores (30 s without MuJoCo).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import io
 import os
 import platform
@@ -40,16 +41,9 @@ from typing import Any
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import omnictrl
-from omnictrl.experiments.compare import (
-    CONTROLLERS,
-    PAPER_CROSS_EPS,
-    ComparisonResult,
-    ControllerRun,
-    ControllerSpec,
-    compare,
-    plot_errors,
-    plot_torques,
-)
+from omnictrl.experiments.compare import ComparisonResult, ControllerRun, compare
+from omnictrl.experiments.controllers import CONTROLLERS, PAPER_CROSS_EPS, ControllerSpec
+from omnictrl.output.compare_figures import plot_errors, plot_torques
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -200,9 +194,9 @@ def finding_cross_term(s: Study) -> str:
     pc = paper["paper-cross"]
     require(pc.status == "violated", name, "paper-cross fails on paper")
     others = [r for r in paper.runs if r.name != "paper-cross"]
-    require(all(r.status == "ok" for r in others), name, "the others are ok on paper")
+    require(all(r.status == "held" for r in others), name, "the others are ok on paper")
     require(
-        all(s.cases[n]["blf-dsc"].status == "ok" for n in SCENARIOS),
+        all(s.cases[n]["blf-dsc"].status == "held" for n in SCENARIOS),
         name,
         "the non-singular form is ok on every scenario",
     )
@@ -216,7 +210,7 @@ def finding_cross_term(s: Study) -> str:
     )
     pt = tight["paper-cross"]
     tight_text = (
-        f"and at t = {g(metric(pt, 'first_own_violation_t'), 4)} s on `paper-tight`"
+        f"and at t = {g(metric(pt, 'first_violation_t'), 4)} s on `paper-tight`"
         if pt.status == "violated"
         else f"and ends `{pt.status}` on `paper-tight`"
     )
@@ -225,9 +219,9 @@ def finding_cross_term(s: Study) -> str:
         f"form does not.** "
         f"With the literal `(lambda1 / lambda2) S e2` regularised by only "
         f"`cross_eps = {PAPER_CROSS_EPS:g}` (`paper-cross`), the controller leaves "
-        f"its constraint set at t = {g(metric(pc, 'first_own_violation_t'), 4)} s on "
+        f"its constraint set at t = {g(metric(pc, 'first_violation_t'), 4)} s on "
         f"`paper` {tight_text}; on `paper` its position error then reaches "
-        f"{triple(metric(pc, 'max_abs_error'))} (m, m, rad) and its control energy is "
+        f"{triple(metric(pc, 'tracking_error_max_abs'))} (m, m, rad) and its control energy is "
         f"{g(metric(pc, 'control_energy'))} N²m²s against "
         f"{g(metric(paper['blf-dsc'], 'control_energy'))} for the paper's controller. "
         f"Every other controller stays inside the bounds on `paper`, and the non-singular "
@@ -271,7 +265,7 @@ def finding_auxiliary(s: Study) -> str:
         f"wheels saturate {g(100 * metric(eq21, 'sat_fraction'))} % of the time and the "
         f"true errors cross their bounds at t = "
         f"{g(metric(eq21, 'first_true_violation_t'), 4)} s "
-        f"({g(metric(eq21, 'violation_time_s'), 4)} s outside in all) while the "
+        f"({g(metric(eq21, 'true_violation_time_s'), 4)} s outside in all) while the "
         f"controller's own errors e1 = q − q_r − β1 and e2 stay inside."
     )
 
@@ -280,7 +274,7 @@ def finding_compensator(s: Study) -> str:
     name = "limited compensator"
     harsh = s.cases[harsh_name()]
     eq7, lim, off = harsh["blf-dsc"], harsh["limited-aux"], harsh["no-aux"]
-    require(eq7.status == "violated" and lim.status == "ok", name, "limited beats eq7")
+    require(eq7.status == "violated" and lim.status == "held", name, "limited beats eq7")
     fails = {
         n: [v for v in SWEEP_LIMITS if s.sweep[v][n].failed] for n in ("blf-dsc", "limited-aux")
     }
@@ -296,25 +290,25 @@ def finding_compensator(s: Study) -> str:
     for run in (eq7, lim):
         assert run.result is not None
         beta2[run.name] = float(abs(run.result.vec("beta2")).max())
-    box = lim.spec.effective_parameters(harsh.config)["beta2_max"]
+    box = lim.spec.effective_parameters(harsh.base)["beta2_max"]
     require(beta2["limited-aux"] < min(box), name, "the beta2 box does not bind")
     require(beta2["blf-dsc"] > 100 * max(box), name, "beta2 grows under eq. (7)")
     rel = abs(metric(lim, "iae_total") / metric(off, "iae_total") - 1.0)
     others = [
         r.name
         for r in harsh.runs
-        if r.name not in ("blf-dsc", "limited-aux", "no-aux") and r.status == "ok"
+        if r.name not in ("blf-dsc", "limited-aux", "no-aux") and r.status == "held"
     ]
     return (
         f"**The magnitude-limited compensator survives torque limits where eq. (7) does "
         f"not.** On `paper` with ±{HARSH_LIMIT:g} N·m the paper's controller (eq. 7) "
-        f"leaves its constraint set at t = {g(metric(eq7, 'first_own_violation_t'), 3)} s "
+        f"leaves its constraint set at t = {g(metric(eq7, 'first_violation_t'), 3)} s "
         f"(IAE {g(metric(eq7, 'iae_total'), 4)}, max error "
-        f"{triple(metric(eq7, 'max_abs_error'))}), while `limited-aux` "
-        f"(|dtau| ≤ {g(lim.spec.effective_parameters(harsh.config)['dtau_max'][0])} N·m, "
-        f"|β2| ≤ {g(lim.spec.effective_parameters(harsh.config)['beta2_max'][0])}) "
+        f"{triple(metric(eq7, 'tracking_error_max_abs'))}), while `limited-aux` "
+        f"(|dtau| ≤ {g(lim.spec.effective_parameters(harsh.base)['dtau_max'][0])} N·m, "
+        f"|β2| ≤ {g(lim.spec.effective_parameters(harsh.base)['beta2_max'][0])}) "
         f"stays inside its bounds with IAE {g(metric(lim, 'iae_total'), 4)} and max "
-        f"error {triple(metric(lim, 'max_abs_error'))}. In the sweep below eq. (7) fails "
+        f"error {triple(metric(lim, 'tracking_error_max_abs'))}. In the sweep below eq. (7) fails "
         f"from ±{g(eq7_edge)} N·m down, the limited compensator holds down to "
         f"±{g(ok_lim)} N·m. The largest |β2| is {g(beta2['blf-dsc'])} with eq. (7) and "
         f"{g(beta2['limited-aux'])} with the limited compensator, whose box "
@@ -340,7 +334,7 @@ def finding_surface(s: Study) -> str:
         tv["blf-dsc"] > 10 * max(tv["first-order-dsc"], tv["exact-derivative"]), name, "chatter"
     )
     require(max(iae.values()) / min(iae.values()) < 1.01, name, "same tracking")
-    tau_f = paper["first-order-dsc"].spec.effective_parameters(paper.config)["tau_f"]
+    tau_f = paper["first-order-dsc"].spec.effective_parameters(paper.base)["tau_f"]
     return (
         f"**The Levant differentiator gives about twenty times the torque variation of "
         f"the other two surfaces at the same tracking error.** On `paper` the total "
@@ -361,7 +355,10 @@ def finding_rbf(s: Study) -> str:
     parts = []
     for scen in SCENARIOS:
         case = s.cases[scen]
-        a, b = metric(case["blf-dsc"], "rms_last_total"), metric(case["no-rbf"], "rms_last_total")
+        a, b = (
+            metric(case["blf-dsc"], "rms_error_last_total"),
+            metric(case["no-rbf"], "rms_error_last_total"),
+        )
         require(b > a, name, f"no-rbf has the larger settled error on {scen}")
         parts.append(f"`{scen}` {g(a)} against {g(b)}")
     paper = s.cases["paper"]
@@ -382,10 +379,10 @@ def finding_quadratic(s: Study) -> str:
     for scen in SCENARIOS:
         case = s.cases[scen]
         q = case["quadratic"]
-        require(q.status == "ok", name, f"quadratic stays inside on {scen}")
+        require(q.status == "held", name, f"quadratic stays inside on {scen}")
         rows.append(
-            f"`{scen}` {g(max(metric(q, 'max_abs_error')))} m "
-            f"(barrier {g(max(metric(case['blf-dsc'], 'max_abs_error')))})"
+            f"`{scen}` {g(max(metric(q, 'tracking_error_max_abs')))} m "
+            f"(barrier {g(max(metric(case['blf-dsc'], 'tracking_error_max_abs')))})"
         )
     paper = s.cases["paper"]
     return (
@@ -405,9 +402,9 @@ def finding_baselines(s: Study) -> str:
     parts = []
     for scen in SCENARIOS:
         case = s.cases[scen]
-        ours = metric(case["blf-dsc"], "rms_last_total")
+        ours = metric(case["blf-dsc"], "rms_error_last_total")
         best = min(
-            metric(case[n], "rms_last_total")
+            metric(case[n], "rms_error_last_total")
             for n in ("computed-torque", "sliding-mode", "cascade-pi")
         )
         require(best < ours, name, f"a baseline settles closer on {scen}")
@@ -438,18 +435,19 @@ def finding_mujoco(s: Study) -> str:
     mj, ideal = s.cases[MUJOCO_CASE], s.cases["paper"]
     steady = [r for r in mj.runs if r.name != "paper-cross"]
     require(
-        all(r.status == ideal[r.name].status == "ok" for r in steady),
+        all(r.status == ideal[r.name].status == "held" for r in steady),
         name,
         "every controller but paper-cross is ok on MuJoCo and on the ideal model",
     )
     change = {
-        r.name: metric(r, "rms_last_total") / metric(ideal[r.name], "rms_last_total") - 1.0
+        r.name: metric(r, "rms_error_last_total") / metric(ideal[r.name], "rms_error_last_total")
+        - 1.0
         for r in steady
     }
     worst = max(change, key=lambda n: abs(change[n]))
     pc = mj["paper-cross"]
     pc_text = (
-        f"leaves its constraint set at t = {g(metric(pc, 'first_own_violation_t'), 4)} s"
+        f"leaves its constraint set at t = {g(metric(pc, 'first_violation_t'), 4)} s"
         if pc.status == "violated"
         else f"ends `{pc.status}`"
     )
@@ -458,9 +456,9 @@ def finding_mujoco(s: Study) -> str:
         "on the ideal model.** On `paper` all controllers but `paper-cross` stay inside their "
         "bounds on MuJoCo too; the RMS error of the last 10 s (root of the sum over the axes) "
         f"changes by at most {g(100 * abs(change[worst]), 2)} % (`{worst}`), and for the "
-        f"paper's controller it is {g(metric(mj['blf-dsc'], 'rms_last_total'))} against "
-        f"{g(metric(ideal['blf-dsc'], 'rms_last_total'))}. `paper-cross` {pc_text} "
-        f"(on the ideal model at t = {g(metric(ideal['paper-cross'], 'first_own_violation_t'), 4)}"
+        f"paper's controller it is {g(metric(mj['blf-dsc'], 'rms_error_last_total'))} against "
+        f"{g(metric(ideal['blf-dsc'], 'rms_error_last_total'))}. `paper-cross` {pc_text} "
+        f"(on the ideal model at t = {g(metric(ideal['paper-cross'], 'first_violation_t'), 4)}"
         " s): its failure is a property of the control law, not of the model it runs on."
     )
 
@@ -484,9 +482,7 @@ FINDINGS: tuple[Callable[[Study], str], ...] = (
 
 def subset(result: ComparisonResult, names: Sequence[str]) -> ComparisonResult:
     """The comparison restricted to ``names``, in that order."""
-    return ComparisonResult(
-        scenario=result.scenario, config=result.config, runs=tuple(result[n] for n in names)
-    )
+    return dataclasses.replace(result, runs=tuple(result[n] for n in names))
 
 
 def save_png(fig: Any, path: Path, *, dpi: int = 80) -> int:
@@ -567,8 +563,8 @@ def write_figures(study: Study, img_dir: Path) -> list[tuple[str, str]]:
 # --------------------------------------------------------------------------
 
 
-def controllers_table(config: dict[str, Any]) -> list[str]:
-    """The registry as Markdown rows (with the gains of ``config``)."""
+def controllers_table(scenario: omnictrl.Scenario) -> list[str]:
+    """The registry as Markdown rows (with the gains of ``scenario``)."""
     lines = [
         "| controller | kind | what it is | options set | gains (scenario defaults) |",
         "|---|---|---|---|---|",
@@ -576,7 +572,7 @@ def controllers_table(config: dict[str, Any]) -> list[str]:
     for spec in CONTROLLERS.values():
         options = ", ".join(f"`{k} = {_plain(v)}`" for k, v in spec.settings.items())
         gains = ", ".join(
-            f"`{k} = {_plain(v)}`" for k, v in spec.effective_parameters(config).items()
+            f"`{k} = {_plain(v)}`" for k, v in spec.effective_parameters(scenario).items()
         )
         description = spec.description.replace("|", "\\|")
         lines.append(
@@ -621,7 +617,7 @@ def cross_table(study: Study) -> list[str]:
         cells = []
         for name in names:
             run = result[name]
-            first = metric(run, "first_own_violation_t")
+            first = metric(run, "first_violation_t")
             cells.append(run.status + (f" at {g(first, 4)} s" if first is not None else ""))
         lines.append(f"| `{scen}` | " + " | ".join(cells) + " |")
     return lines
@@ -665,7 +661,7 @@ def document(study: Study, figures: Sequence[tuple[str, str]], *, timing_runs: i
         "",
         "## Controllers",
         "",
-        *controllers_table(paper.config),
+        *controllers_table(paper.base),
         "",
         "## Findings",
         "",

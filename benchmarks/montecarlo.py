@@ -18,6 +18,7 @@ import argparse
 import os
 import time
 
+from omnictrl.experiments.engine import ThreadExecutor
 from omnictrl.experiments.montecarlo import monte_carlo, parse_variation
 
 VARIATIONS = ["plant.m=30%", "plant.Iv=30%", "initial.q=0.05"]
@@ -34,7 +35,9 @@ def main() -> None:
     times = {}
     for workers in sorted({1, cpus}):
         start = time.perf_counter()
-        study = monte_carlo("paper", samples=args.samples, variations=variations, workers=workers)
+        study = monte_carlo(
+            "paper", samples=args.samples, variations=variations, executor=ThreadExecutor(workers)
+        )
         times[workers] = time.perf_counter() - start
         held = study.counts()["held"]
         per_run = 1e3 * times[workers] / args.samples

@@ -181,7 +181,7 @@ def print_table(result: dict[str, Any]) -> None:
         f"{result['rows']} rows x {result['columns']} columns"
     )
     labels = {
-        "simulate": "omnictrl.run.simulate (full)",
+        "simulate": "omnictrl.simulate (full)",
         "core_simulate": "_core.simulate only",
         "numpy_oracle": "numpy loop (tests/oracle.py)",
     }

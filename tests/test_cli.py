@@ -13,6 +13,7 @@ import pytest
 from conftest import CORE_COLUMNS, make_synthetic_result
 from omnictrl import Scenario, list_scenarios, load_scenario
 from omnictrl.cli import main
+from omnictrl.output.files import MARKER
 
 
 def run_cli(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -92,7 +93,7 @@ def test_unknown_scenario_and_usage_errors(capsys: pytest.CaptureFixture[str]) -
     assert code == 2 and "did you mean paper" in stderr
     code, _, _ = run_cli(capsys)  # no subcommand
     assert code == 2
-    code, _, _ = run_cli(capsys, "run", "paper")  # no --out
+    code, _, _ = run_cli(capsys, "run", "paper", "--no-such-option")
     assert code == 2
     code, out, _ = run_cli(capsys, "--version")
     assert code == 0 and out.startswith("omnictrl ")
@@ -161,11 +162,16 @@ RUN_FILES = {
     "fig5_errors.png",
     "fig6_surface.png",
     "fig7_torque.png",
+    MARKER,
 }
 
 
 def _need_analysis() -> None:
-    for module in ("omnictrl.analysis.metrics", "omnictrl.output.figures", "omnictrl.output.report"):
+    for module in (
+        "omnictrl.analysis.metrics",
+        "omnictrl.output.figures",
+        "omnictrl.output.report",
+    ):
         pytest.importorskip(module)
 
 
@@ -251,9 +257,14 @@ def test_run_does_not_clobber_without_force(
     code, _, stderr = run_cli(capsys, "run", "paper", "--out", str(out))
     assert code == 1 and "--force" in stderr
     assert entries(out) == ["keep.txt"]
+    code, _, stderr = run_cli(capsys, "run", "paper", "--out", str(out), "--force")
+    assert code == 1 and "never replaced" in stderr  # --force never replaces the user's files
+    assert entries(out) == ["keep.txt"]
+    (out / "keep.txt").unlink()
+    code, _, _ = run_cli(capsys, "run", "paper", "--out", str(out))
+    assert code == 0 and set(entries(out)) == RUN_FILES
     code, _, _ = run_cli(capsys, "run", "paper", "--out", str(out), "--force")
-    assert code == 0
-    assert set(entries(out)) == RUN_FILES
+    assert code == 0 and set(entries(out)) == RUN_FILES  # a folder omnictrl wrote
     assert entries(tmp_path) == ["out"]
     empty = tmp_path / "empty"
     empty.mkdir()

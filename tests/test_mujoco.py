@@ -314,7 +314,7 @@ def test_compare_runs_every_controller_on_the_mujoco_robot(
     ideal = compare("paper", controllers=controllers, overrides=["sim.duration=3"])
     for name in controllers:
         mj, id_ = result[name], ideal[name]
-        assert mj.status == "ok", mj.note
+        assert mj.status == "held", mj.note
         # the same controller on real physics: close to, but not the ideal run
         diff = np.abs(mj.result.vec("q") - id_.result.vec("q")).max()
         assert 0.0 < diff < 5e-3, (name, diff)

@@ -63,7 +63,7 @@ def make_result(
     qr = amp * np.sin(om * t[:, None])
     qr_dot = amp * om * np.cos(om * t[:, None])
     q = qr + e0 * decay
-    q_dot = qr_dot - e0 * decay
+    q_dot = qr_dot - 0.8 * e0 * decay  # not q's derivative: keeps |V - V_r| inside b2
     beta1 = 0.05 * (np.exp(-0.5 * t) - np.exp(-5.0 * t))[:, None] * np.ones(3)
     e1 = q - qr - beta1
     e1[:, 0] += e1_spike * np.exp(-(((t - 20.0) / 0.5) ** 2))
@@ -260,7 +260,14 @@ def claims_by_name(res: FakeResult, **kwargs: Any) -> dict[str, report.Claim]:
 
 def test_claims_pass_on_good_run(good: FakeResult) -> None:
     claims = claims_by_name(good)
-    assert set(claims) == {"e1_bound", "e2_bound", "torque_limits", "settling"}
+    assert set(claims) == {
+        "e1_bound",
+        "e2_bound",
+        "q_bound",
+        "v_bound",
+        "torque_limits",
+        "settling",
+    }
     assert all(c.passed for c in claims.values()), claims
     assert "0.4" in claims["e1_bound"].detail  # the measured peak |e1_x|
 
@@ -270,7 +277,7 @@ def test_claims_fail_on_bound_violation(violating: FakeResult) -> None:
     assert not claims["e1_bound"].passed
     assert "x" in claims["e1_bound"].detail
     # the bump exp(-((t - 20) / 0.5)^2) * 0.8 first exceeds 0.5 at t = 19.66 s
-    match = re.search(r"first constraint violation at t = ([0-9.]+) s", claims["e1_bound"].detail)
+    match = re.search(r"first crossing at t = ([0-9.]+) s", claims["e1_bound"].detail)
     assert match is not None
     assert float(match.group(1)) == pytest.approx(19.66, abs=0.02)
     assert claims["e2_bound"].passed

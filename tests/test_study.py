@@ -10,16 +10,18 @@ import numpy as np
 import pandas as pd
 import pytest
 from omnictrl import load_scenario
+from omnictrl.analysis.stats import wilson_interval
 from omnictrl.cli import main
 from omnictrl.errors import ConfigError
+from omnictrl.experiments.engine import ThreadExecutor
 from omnictrl.experiments.montecarlo import (
     ENVELOPE_POINTS,
     Variation,
     monte_carlo,
     parse_variation,
     sample_scenario,
-    wilson_interval,
 )
+from omnictrl.output.files import MARKER
 
 SHORT = ["sim.duration=1"]
 
@@ -61,7 +63,7 @@ def test_parse_variation(text: str, expected: Variation) -> None:
 def test_malformed_variations_name_the_option(text: str) -> None:
     with pytest.raises(ConfigError) as err:
         parse_variation(text)
-    assert err.value.field == "--vary"
+    assert err.value.field == "variation"
     assert text in str(err.value)
 
 
@@ -120,11 +122,17 @@ def test_a_sample_depends_only_on_the_seed_and_its_index() -> None:
 
 def test_study_is_reproducible_and_independent_of_the_worker_count() -> None:
     vs = [parse_variation("plant.m=30%"), parse_variation("initial.q=0.05")]
-    one = monte_carlo("paper", samples=4, variations=vs, seed=11, workers=1, overrides=SHORT)
-    two = monte_carlo("paper", samples=4, variations=vs, seed=11, workers=2, overrides=SHORT)
+    one = monte_carlo(
+        "paper", samples=4, variations=vs, seed=11, executor=ThreadExecutor(1), overrides=SHORT
+    )
+    two = monte_carlo(
+        "paper", samples=4, variations=vs, seed=11, executor=ThreadExecutor(2), overrides=SHORT
+    )
     pd.testing.assert_frame_equal(one.samples(), two.samples())
     np.testing.assert_array_equal(one.envelope(), two.envelope())
-    first3 = monte_carlo("paper", samples=3, variations=vs, seed=11, workers=2, overrides=SHORT)
+    first3 = monte_carlo(
+        "paper", samples=3, variations=vs, seed=11, executor=ThreadExecutor(2), overrides=SHORT
+    )
     pd.testing.assert_frame_equal(first3.samples(), one.samples().iloc[:3])
 
 
@@ -163,7 +171,7 @@ def test_invalid_and_violating_samples_are_outcomes_not_errors() -> None:
     assert counts["invalid"] > 0 and counts["held"] > 0
     frame = study.samples()
     bad = frame[frame["status"] == "invalid"]
-    assert bad["message"].str.startswith("initial.q").all()
+    assert bad["note"].str.startswith("initial.q").all()
     assert bad["rms_error_last_x"].isna().all()
     frac, low, high = study.held_fraction()
     assert low <= frac <= high and frac == counts["held"] / 12
@@ -193,7 +201,8 @@ def test_cli_writes_every_output(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert names == sorted(
         [
             "envelope.png", "histograms.png", "report.html", "samples.csv", "scatter.png",
-            "scenario.toml", "study.json", "summary.csv", "summary.md",
+            "scenario.toml", "study.json", "summary.csv", "summary.md", "samples.parquet",
+            MARKER,
         ]
     )  # fmt: skip
     frame = pd.read_csv(out / "samples.csv")

@@ -13,6 +13,7 @@ from omnictrl import load_scenario, simulate
 from omnictrl.cli import main
 from omnictrl.errors import ConfigError
 from omnictrl.experiments.sweep import GridAxis, parse_grid_axis, sweep
+from omnictrl.output.files import MARKER
 
 SHORT = ["sim.duration=1"]
 
@@ -41,14 +42,14 @@ def test_parse_grid_axis(text: str, expected: GridAxis) -> None:
 def test_malformed_grid_axes_name_the_option(text: str) -> None:
     with pytest.raises(ConfigError) as err:
         parse_grid_axis(text)
-    assert err.value.field == "--grid" and text in str(err.value)
+    assert err.value.field == "grid" and text in str(err.value)
 
 
 def test_a_number_for_a_vector_field_sets_every_component() -> None:
     base = load_scenario("paper")
     axis = parse_grid_axis("controller.k1=[0.25]")
-    assert axis.overrides(0.25, base) == "controller.k1=[0.25, 0.25, 0.25]"
-    assert parse_grid_axis("plant.m=[9]").overrides(9, base) == "plant.m=9"
+    assert axis.value_for(0.25, base) == (0.25, 0.25, 0.25)
+    assert parse_grid_axis("plant.m=[9]").value_for(9, base) == 9
 
 
 def test_every_combination_runs_in_order_and_matches_a_direct_run() -> None:
@@ -72,7 +73,7 @@ def test_invalid_points_are_outcomes() -> None:
     result = sweep("paper", grid=[parse_grid_axis("controller.k1=[0.5, 0, -1]")], overrides=SHORT)
     table = result.table()
     assert list(table["status"]) == ["held", "invalid", "invalid"]
-    assert table["message"][1].startswith("controller.k1")
+    assert table["note"][1].startswith("controller.k1")
     assert math.isnan(table["rms_error_last_x"][2])
 
 
@@ -90,13 +91,14 @@ def test_cli_writes_every_output_and_its_command_reruns_it(
     args = ["sweep", "paper", "--grid", 'controller.compensation=["eq7", "off"]']
     assert main([*args, "--set", "sim.duration=1", "--out", str(out)]) == 0
     assert "2 points of paper: held 2" in capsys.readouterr().out
-    names = sorted(p.name for p in out.iterdir())
+    names = sorted(p.name for p in out.iterdir() if p.name != MARKER)
     assert names == [
         "report.html",
         "scenario.toml",
         "sweep.csv",
         "sweep.json",
         "sweep.md",
+        "sweep.parquet",
         "sweep.png",
     ]
     command = json.loads((out / "sweep.json").read_text())["command"]

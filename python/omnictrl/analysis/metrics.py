@@ -39,13 +39,23 @@ __all__ = [
     "POSE_COLUMNS",
     "REF_COLUMNS",
     "VELOCITY_COLUMNS",
+    "VREF_COLUMNS",
     "WHEELS",
     "MetricValue",
     "Metrics",
     "ResultLike",
+    "chattering_index",
     "compute",
+    "control_energy",
     "controller_limits",
+    "iae",
+    "ise",
+    "itae",
+    "rms_tail",
+    "saturated_fraction",
     "tracking_error",
+    "violation_mask",
+    "violation_time",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -60,6 +70,8 @@ POSE_COLUMNS: tuple[str, str, str] = ("x", "y", "theta")
 REF_COLUMNS: tuple[str, str, str] = ("x_ref", "y_ref", "theta_ref")
 #: Columns of the body-frame velocity ``V`` (m/s, m/s, rad/s).
 VELOCITY_COLUMNS: tuple[str, str, str] = ("vx", "vy", "omega")
+#: Columns of the reference body velocity ``V_r = S(theta)^T q_r'`` (m/s, m/s, rad/s).
+VREF_COLUMNS: tuple[str, str, str] = ("vr_x", "vr_y", "vr_theta")
 
 #: Default length of the trailing window of the RMS error, in s.
 DEFAULT_RMS_WINDOW = 10.0
@@ -222,6 +234,50 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
             "over the intervals: the last row's torque is never applied)."
         ),
         "N²·m²·s",
+    ),
+    "own_constraint_held": (
+        "True when the controller's own constraint_ok flag is set on every row.",
+        "-",
+    ),
+    "own_violation_rows": ("Rows with constraint_ok = 0.", "rows"),
+    "true_bounds_held": (
+        (
+            "True when the true errors stay inside the bounds on every row: "
+            "|q_i - q_r,i| < b1_i and |V_i - V_r,i| < b2_i on every axis. Unlike "
+            "constraint_held it does not subtract the auxiliary states beta1, beta2."
+        ),
+        "-",
+    ),
+    "true_violation_rows": (
+        "Rows with |q - q_r| >= b1 or |V - V_r| >= b2 on some axis (or a non-finite value).",
+        "rows",
+    ),
+    "true_violation_time_s": (
+        "Time of those rows, each weighted by its interval [t_k, t_k+1).",
+        "s",
+    ),
+    "first_true_violation_t": ("Time of the first such row; None if there is none.", "s"),
+    "finite": ("True when every logged value is finite.", "-"),
+    "velocity_error_max_abs": (
+        "Peak true velocity error |V_i - V_r,i| over all rows, per axis (V_r = S(theta)^T q_r').",
+        "m/s, m/s, rad/s",
+    ),
+    "rms_error_last_total": (
+        "Square root of the sum of the squared per-axis rms_error_last values.",
+        "mixed (m and rad)",
+    ),
+    "iae_total": ("Sum of iae over the axes.", "mixed (m·s and rad·s)"),
+    "ise": ("Integral of (q_i - q_r,i)^2 dt per axis (trapezoid rule).", "m²·s, m²·s, rad²·s"),
+    "ise_total": ("Sum of ise over the axes.", "mixed"),
+    "itae": ("Integral of t |q_i - q_r,i| dt per axis (trapezoid rule).", "m·s², m·s², rad·s²"),
+    "itae_total": ("Sum of itae over the axes.", "mixed"),
+    "tau_peak": ("Peak applied torque |sat(tau_i)| over all rows and wheels.", "N·m"),
+    "chattering": (
+        (
+            "Total variation of the applied torque sequence per second, summed "
+            "over the wheels: a measure of chattering."
+        ),
+        "N·m/s",
     ),
 }
 
@@ -425,41 +481,6 @@ def tracking_error(result: ResultLike) -> FloatArray:
     return _stack(result, POSE_COLUMNS) - _stack(result, REF_COLUMNS)
 
 
-def _window_start(t: FloatArray, window: float) -> int:
-    """Index of the first row of the trailing window of length ``window``."""
-    t_start = t[-1] - window
-    tol = 1e-9 * max(1.0, abs(float(t[-1])))
-    return int(np.searchsorted(t, t_start - tol, side="left"))
-
-
-def _rms_tail(err: FloatArray, t: FloatArray, *, window: float) -> tuple[FloatArray, float]:
-    """Trapezoid RMS of ``err`` over the trailing window.
-
-    Parameters
-    ----------
-    err : ndarray, shape (n, m)
-        Error samples.
-    t : ndarray, shape (n,)
-        Sample times in s.
-    window : float
-        Requested window length in s (the whole run if it is longer).
-
-    Returns
-    -------
-    rms : ndarray, shape (m,)
-        ``sqrt(int e^2 dt / T)`` over the window; ``|e|`` at the last row if
-        the window holds a single row.
-    span : float
-        The window length ``T`` actually used, in s.
-    """
-    k0 = _window_start(t, window)
-    tw, ew = t[k0:], err[k0:]
-    span = float(tw[-1] - tw[0])
-    if tw.size < 2 or span <= 0.0:
-        return np.abs(ew[-1]), 0.0
-    return np.sqrt(_trapezoid(ew**2, tw) / span), span
-
-
 # ----------------------------------------------------------------------------
 # public API
 # ----------------------------------------------------------------------------
@@ -469,13 +490,237 @@ def _rms_tail(err: FloatArray, t: FloatArray, *, window: float) -> tuple[FloatAr
 _VECTOR_PREFIXES: tuple[str, ...] = ("e1", "e2", "margin1", "margin2")
 
 
+# ----------------------------------------------------------------------------
+# array-level metrics (plain arrays: checkable by hand on small trajectories)
+# ----------------------------------------------------------------------------
+
+
+def _check_time(t: FloatArray) -> FloatArray:
+    t = np.asarray(t, dtype=np.float64)
+    if t.ndim != 1 or t.size == 0:
+        msg = f"t must be a non-empty 1-D array, got shape {t.shape}"
+        raise ValueError(msg)
+    return t
+
+
+def iae(err: FloatArray, t: FloatArray) -> FloatArray:
+    """Integral of the absolute error.
+
+    Parameters
+    ----------
+    err : ndarray, shape (n, m)
+        Error samples (e.g. m, m, rad).
+    t : ndarray, shape (n,)
+        Sample times, s, increasing.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        ``∫|e| dt`` by the trapezoid rule (unit of e times s).
+    """
+    t = _check_time(t)
+    return _trapezoid(np.abs(np.asarray(err, dtype=np.float64)), t)
+
+
+def ise(err: FloatArray, t: FloatArray) -> FloatArray:
+    """Integral of the squared error.
+
+    Parameters
+    ----------
+    err : ndarray, shape (n, m)
+        Error samples.
+    t : ndarray, shape (n,)
+        Sample times, s.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        ``∫e² dt`` by the trapezoid rule (unit of e squared times s).
+    """
+    t = _check_time(t)
+    return _trapezoid(np.asarray(err, dtype=np.float64) ** 2, t)
+
+
+def itae(err: FloatArray, t: FloatArray) -> FloatArray:
+    """Integral of the time-weighted absolute error.
+
+    Parameters
+    ----------
+    err : ndarray, shape (n, m)
+        Error samples.
+    t : ndarray, shape (n,)
+        Sample times, s (the weight is the time itself, not ``t - t_0``).
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        ``∫ t |e| dt`` by the trapezoid rule (unit of e times s²).
+    """
+    t = _check_time(t)
+    return _trapezoid(t[:, None] * np.abs(np.asarray(err, dtype=np.float64)), t)
+
+
+def rms_tail(
+    err: FloatArray, t: FloatArray, *, window: float = DEFAULT_RMS_WINDOW
+) -> tuple[FloatArray, float]:
+    """RMS of the error over the trailing window.
+
+    Parameters
+    ----------
+    err : ndarray, shape (n, m)
+        Error samples.
+    t : ndarray, shape (n,)
+        Sample times, s.
+    window : float, optional
+        Window length, s (> 0); the whole run if it is shorter.
+
+    Returns
+    -------
+    rms : ndarray, shape (m,)
+        ``sqrt(∫ e² dt / T)`` over ``[t_end - T, t_end]`` (trapezoid rule);
+        ``|e|`` of the last row if the window holds a single sample.
+    span : float
+        The window length ``T`` used, s.
+    """
+    if not window > 0.0:
+        msg = f"window must be > 0 s, got {window!r}"
+        raise ValueError(msg)
+    t = _check_time(t)
+    err = np.asarray(err, dtype=np.float64)
+    tol = 1e-9 * max(1.0, abs(float(t[-1])))
+    k0 = int(np.searchsorted(t, t[-1] - window - tol, side="left"))
+    tw, ew = t[k0:], err[k0:]
+    span = float(tw[-1] - tw[0])
+    if tw.size < 2 or span <= 0.0:
+        return np.abs(ew[-1]), 0.0
+    return np.sqrt(_trapezoid(ew**2, tw) / span), span
+
+
+def violation_mask(
+    err: FloatArray,
+    verr: FloatArray,
+    *,
+    b1: FloatArray,
+    b2: FloatArray,
+) -> NDArray[np.bool_]:
+    """Rows where a true error reaches its bound.
+
+    Parameters
+    ----------
+    err : ndarray, shape (n, 3)
+        ``q - q_r`` (m, m, rad).
+    verr : ndarray, shape (n, 3)
+        ``V - V_r`` (m/s, m/s, rad/s).
+    b1, b2 : array_like, shape (3,)
+        Bounds (m, m, rad) and (m/s, m/s, rad/s).
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+        ``True`` where ``|err_i| >= b1_i`` or ``|verr_i| >= b2_i`` on some
+        axis, or where a value is not finite.
+    """
+    err = np.asarray(err, dtype=np.float64)
+    verr = np.asarray(verr, dtype=np.float64)
+    inside1 = np.abs(err) < np.asarray(b1, dtype=np.float64)
+    inside2 = np.abs(verr) < np.asarray(b2, dtype=np.float64)
+    return ~(inside1.all(axis=1) & inside2.all(axis=1))
+
+
+def violation_time(mask: NDArray[np.bool_], t: FloatArray) -> float:
+    """Total time of the flagged rows.
+
+    Parameters
+    ----------
+    mask : ndarray of bool, shape (n,)
+        Per-row flag, each row held over ``[t_k, t_k+1)``.
+    t : ndarray, shape (n,)
+        Sample times, s.
+
+    Returns
+    -------
+    float
+        ``sum_{k <= n-2} mask_k (t_k+1 - t_k)``, s (the last row has no
+        interval).
+    """
+    t = _check_time(t)
+    return float(_rectangle(np.asarray(mask, dtype=np.float64), t))
+
+
+def saturated_fraction(sat: NDArray[np.bool_], t: FloatArray) -> float:
+    """Fraction of the time at least one wheel saturated.
+
+    Parameters
+    ----------
+    sat : ndarray of bool, shape (n, 3)
+        Per-row, per-wheel saturation flags.
+    t : ndarray, shape (n,)
+        Sample times, s.
+
+    Returns
+    -------
+    float
+        In [0, 1]; the flag of the single row when ``n == 1``.
+    """
+    t = _check_time(t)
+    any_sat = np.asarray(sat, dtype=bool).any(axis=1).astype(np.float64)
+    if t.size < 2 or t[-1] <= t[0]:
+        return float(any_sat[-1])
+    return float(_rectangle(any_sat, t) / (t[-1] - t[0]))
+
+
+def control_energy(tau: FloatArray, t: FloatArray) -> float:
+    """Integral of the squared applied torque.
+
+    Parameters
+    ----------
+    tau : ndarray, shape (n, 3)
+        Applied torque ``sat(tau)`` per wheel, N·m, held over each interval.
+    t : ndarray, shape (n,)
+        Sample times, s.
+
+    Returns
+    -------
+    float
+        ``∫ |sat(tau)|² dt``, N²·m²·s (rectangle rule over rows 0..n-2).
+    """
+    t = _check_time(t)
+    tau = np.asarray(tau, dtype=np.float64)
+    return float(_rectangle(np.sum(tau**2, axis=1), t))
+
+
+def chattering_index(tau: FloatArray, t: FloatArray) -> float:
+    """Total variation of the applied torque per second, summed over wheels.
+
+    Parameters
+    ----------
+    tau : ndarray, shape (n, 3)
+        Applied torque per wheel, N·m; rows 0..n-2 are applied.
+    t : ndarray, shape (n,)
+        Sample times, s.
+
+    Returns
+    -------
+    float
+        ``sum_i sum_{k=0}^{n-3} |tau_i,k+1 - tau_i,k| / (t_{n-1} - t_0)``,
+        N·m/s; 0 for fewer than three rows.
+    """
+    t = _check_time(t)
+    tau = np.asarray(tau, dtype=np.float64)
+    if t.size < 3 or t[-1] <= t[0]:
+        return 0.0
+    applied = tau[:-1]
+    return float(np.sum(np.abs(np.diff(applied, axis=0))) / (t[-1] - t[0]))
+
+
 def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Metrics:
-    """Compute the performance metrics of a simulation run.
+    """Compute every metric of a simulation run (documented in :data:`METRIC_DOCS`).
 
     Parameters
     ----------
     result : ResultLike
-        Simulation result with the standard columns (n rows, n >= 1).
+        Simulation result with the standard columns (n rows, n >= 1); the
+        bounds ``b1``, ``b2`` are read from ``result.params["controller"]``.
     rms_window : float, optional
         Length in s of the trailing window of ``rms_error_last`` (default
         10 s; the whole run is used if it is shorter).
@@ -484,9 +729,9 @@ def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Me
     -------
     dict
         JSON-serialisable mapping documented in :data:`METRIC_DOCS`: Python
-        floats, bools, ``None`` and lists of 3 floats (axis order x, y, theta
-        or wheel order 1, 2, 3). Torque integrals and time fractions use the
-        rectangle rule over the intervals (rows 0..n-2); state-error
+        floats, ints, bools, ``None`` and lists of 3 floats (axis order x, y,
+        theta or wheel order 1, 2, 3). Torque integrals and time fractions
+        use the rectangle rule over the intervals (rows 0..n-2); state-error
         integrals use the trapezoid rule.
 
     Raises
@@ -511,6 +756,8 @@ def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Me
             *vectors.values(),
             POSE_COLUMNS,
             REF_COLUMNS,
+            VELOCITY_COLUMNS,
+            VREF_COLUMNS,
             tau_names,
             sat_names,
             ("constraint_ok",),
@@ -522,18 +769,28 @@ def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Me
     margin1 = cols.stack(vectors["margin1"])
     margin2 = cols.stack(vectors["margin2"])
     err = cols.stack(POSE_COLUMNS) - cols.stack(REF_COLUMNS)
+    verr = cols.stack(VELOCITY_COLUMNS) - cols.stack(VREF_COLUMNS)
     tau = cols.stack(tau_names)
     sat = cols.stack(sat_names) >= 0.5
+    lim = controller_limits(result)
 
     bad_constraint = _not_one(cols["constraint_ok"])
     bad_input = _not_one(cols["input_ok"])
+    true_bad = violation_mask(err, verr, b1=lim["b1"], b2=lim["b2"])
 
     margin1_min = _nan_reduce(margin1, op="min")
     margin2_min = _nan_reduce(margin2, op="min")
     all_margins = np.concatenate([margin1_min, margin2_min])
     margin_min = float(np.nanmin(all_margins)) if np.isfinite(all_margins).any() else math.nan
 
-    rms, span = _rms_tail(err, t, window=rms_window)
+    rms, span = rms_tail(err, t, window=rms_window)
+    a, s, w = iae(err, t), ise(err, t), itae(err, t)
+    data = getattr(result, "data", None)
+    finite = (
+        bool(np.all(np.isfinite(data)))
+        if data is not None
+        else bool(np.all(np.isfinite(err)) and np.all(np.isfinite(tau)))
+    )
 
     return {
         "duration_s": _clean(t[-1] - t[0]),
@@ -545,14 +802,30 @@ def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Me
         "constraint_held": bool(not bad_constraint.any() and not bad_input.any()),
         "first_violation_t": _first_time(bad_constraint, t),
         "first_invalid_t": _first_time(bad_input, t),
+        "own_constraint_held": bool(not bad_constraint.any()),
+        "own_violation_rows": int(np.count_nonzero(bad_constraint)),
+        "true_bounds_held": bool(not true_bad.any()),
+        "true_violation_rows": int(np.count_nonzero(true_bad)),
+        "true_violation_time_s": _clean(violation_time(true_bad, t)),
+        "first_true_violation_t": _first_time(true_bad, t),
+        "finite": finite,
         "tracking_error_max_abs": _clean_list(_nan_reduce(np.abs(err), op="max")),
+        "velocity_error_max_abs": _clean_list(_nan_reduce(np.abs(verr), op="max")),
+        "rms_error_last": _clean_list(rms),
+        "rms_error_last_total": _clean(np.sqrt(np.sum(rms**2))),
+        "rms_window_s": _clean(span),
+        "iae": _clean_list(a),
+        "iae_total": _clean(np.sum(a)),
+        "ise": _clean_list(s),
+        "ise_total": _clean(np.sum(s)),
+        "itae": _clean_list(w),
+        "itae_total": _clean(np.sum(w)),
         "tau_max_abs": _clean_list(_nan_reduce(np.abs(tau), op="max")),
+        "tau_peak": _clean(np.max(np.abs(tau))) if tau.size else None,
         "tau_min_observed": _clean_list(_nan_reduce(tau, op="min")),
         "tau_max_observed": _clean_list(_nan_reduce(tau, op="max")),
         "sat_fraction": _clean(_time_fraction(sat.any(axis=1), t)),
         "sat_fraction_wheel": _clean_list(_time_fraction(sat, t)),
-        "rms_error_last": _clean_list(rms),
-        "rms_window_s": _clean(span),
-        "iae": _clean_list(_trapezoid(np.abs(err), t)),
-        "control_energy": _clean(_rectangle(np.sum(tau**2, axis=1), t)),
+        "control_energy": _clean(control_energy(tau, t)),
+        "chattering": _clean(chattering_index(tau, t)),
     }

@@ -1,9 +1,8 @@
 """Monte Carlo robustness studies: one scenario, many randomly perturbed copies.
 
 A study draws ``samples`` variants of a scenario, each with some parameters
-perturbed at random (:class:`Variation`), runs them all in the native core
-(in parallel threads: the core releases the GIL while it simulates) and
-tabulates each run's metrics, its constraint outcome and the spread of the
+perturbed at random (:class:`Variation`), runs them on the experiment
+engine and tabulates each run's metrics, its outcome and the spread of the
 true tracking error over time.
 
 Perturbing the true robot (``plant.*``) leaves the controller's nominal
@@ -12,13 +11,13 @@ to its ``[plant]`` before the plant is perturbed, so a study of ``plant.m``
 is a study of model mismatch, not of a different, exactly known robot.
 
 Sample ``i`` is drawn from the random generator seeded with ``(seed, i)``,
-so a sample does not depend on how many samples are drawn nor on the number
-of worker threads; when ``vary_noise_seed`` is set (the default) each
-sample's ``sim.seed`` is drawn too, so seeded noise differs between samples.
+so a sample does not depend on how many samples are drawn nor on the
+executor; when ``vary_noise_seed`` is set (the default) each sample's
+``sim.seed`` is drawn too, so seeded noise differs between samples.
 
 Example
 -------
->>> from omnictrl.study import monte_carlo, parse_variation
+>>> from omnictrl.experiments.montecarlo import monte_carlo, parse_variation
 >>> study = monte_carlo(  # doctest: +SKIP
 ...     "paper",
 ...     samples=50,
@@ -30,14 +29,10 @@ Example
 
 from __future__ import annotations
 
-import argparse
 import math
-import os
 import re
-import sys
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -45,40 +40,32 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
-from ..output.files import add_output_arguments, check_out_dir, write_atomically, write_json
+from ..output.format import format_number
+from ..output.page import Card, Figures, Page, Table, Text
 from ..scenario import Scenario, load_scenario
+from .engine import Executor, Outcome, Results, Variant, apply_changes, run_variants
 
 if TYPE_CHECKING:
     import pandas as pd
-    from matplotlib.figure import Figure
 
 __all__ = [
     "ENVELOPE_POINTS",
-    "STATUSES",
+    "KEPT_METRICS",
     "StudyResult",
     "Variation",
-    "add_montecarlo_arguments",
-    "evaluate",
-    "main_montecarlo",
     "monte_carlo",
     "parse_variation",
     "sample_scenario",
-    "wilson_interval",
+    "sample_variant",
 ]
 
 FloatArray = NDArray[np.float64]
 
-#: Outcome of one sample: ran and held its bounds; ran and left them; its
-#: perturbed scenario was invalid (e.g. an initial error outside the
-#: bounds), or the run raised.
-STATUSES: tuple[str, ...] = ("held", "violated", "invalid", "failed")
-
 #: Number of time points of the stored tracking-error envelope of each sample.
 ENVELOPE_POINTS = 600
 
-#: The per-run metrics a study (and a sweep) keeps (see ``omnictrl.metrics.METRIC_DOCS``),
-#: with the labels of their components.
-_KEPT_METRICS: dict[str, tuple[str, ...]] = {
+#: The per-run metrics the summary tabulates, with the labels of their components.
+KEPT_METRICS: dict[str, tuple[str, ...]] = {
     "margin_min": ("",),
     "first_violation_t": ("",),
     "tracking_error_max_abs": ("x", "y", "theta"),
@@ -89,7 +76,6 @@ _KEPT_METRICS: dict[str, tuple[str, ...]] = {
     "control_energy": ("",),
 }
 
-_AXES = ("x", "y", "theta")
 _SPREAD = re.compile(r"^(?:(uniform|normal):)?\s*(.+?)\s*$")
 
 
@@ -181,7 +167,7 @@ def parse_variation(text: str) -> Variation:
     Raises
     ------
     ConfigError
-        With ``field`` ``"--vary"`` when the text is malformed. Whether the
+        With ``field`` ``"variation"`` when the text is malformed. Whether the
         field exists is checked against a scenario by :func:`monte_carlo`.
 
     Examples
@@ -195,9 +181,9 @@ def parse_variation(text: str) -> Variation:
     name = name.strip()
     if not sep or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*", name):
         raise ConfigError(
-            f"--vary {text!r}: expected FIELD=[uniform:|normal:]SPREAD, "
+            f"variation {text!r}: expected FIELD=[uniform:|normal:]SPREAD, "
             "e.g. plant.m=30% or initial.q=normal:[0.01,0.01,0.02]",
-            "--vary",
+            "variation",
         )
     match = _SPREAD.match(rest)
     dist = (match.group(1) if match else None) or "uniform"
@@ -207,59 +193,111 @@ def parse_variation(text: str) -> Variation:
     percent = [item.endswith("%") for item in items]
     if len(set(percent)) != 1 or len(items) not in (1, 3):
         raise ConfigError(
-            f"--vary {text!r}: the spread is one number or a list of 3, "
+            f"variation {text!r}: the spread is one number or a list of 3, "
             "all in the field's unit or all in % of the nominal value",
-            "--vary",
+            "variation",
         )
     try:
         numbers = [float(item.rstrip("%")) for item in items]
     except ValueError:
         raise ConfigError(
-            f"--vary {text!r}: spread {body!r} is not a number (allowed: >= 0 and finite, "
+            f"variation {text!r}: spread {body!r} is not a number (allowed: >= 0 and finite, "
             "optionally with %)",
-            "--vary",
+            "variation",
         ) from None
     if not all(math.isfinite(v) and v >= 0.0 for v in numbers):
         raise ConfigError(
-            f"--vary {text!r}: spread {body!r}: allowed range: >= 0 and finite", "--vary"
+            f"variation {text!r}: spread {body!r}: allowed range: >= 0 and finite", "variation"
         )
     relative = percent[0]
     spread = tuple(v / 100.0 for v in numbers) if relative else tuple(numbers)
     return Variation(field=name, dist=dist, spread=spread, relative=relative)  # type: ignore[arg-type]
 
 
-def _nominal_table(raw: Mapping[str, Any], section: str) -> Mapping[str, Any]:
-    if section == "model" and "model" not in raw:
-        return raw["plant"]
-    table = raw.get(section)
-    return table if isinstance(table, Mapping) else {}
+def _pin_model(base: Scenario) -> Scenario:
+    """The scenario with its nominal model written out (the controller keeps it)."""
+    raw = base.to_dict()
+    if "model" in raw:
+        return base
+    raw["model"] = dict(raw["plant"])
+    return Scenario.from_dict(raw, name=base.name)
 
 
 def _check_variation(base: Scenario, variation: Variation) -> None:
     """Raise ConfigError unless ``variation`` names a numeric field of ``base``."""
     raw = base.to_dict()
     section, _, key = variation.field.partition(".")
-    field_name = f"--vary {variation.field}"
-    if section not in raw and section != "model":
-        raise ConfigError(f"{field_name}: no section [{section}] in the scenario", "--vary")
-    table = _nominal_table(raw, section)
+    name = f"variation {variation.field}"
+    if section not in raw:
+        raise ConfigError(f"{name}: no section [{section}] in the scenario", "variation")
+    table = raw[section] if isinstance(raw[section], Mapping) else {}
     if key not in table:
         names = ", ".join(sorted(table)) or "none"
-        raise ConfigError(f"{field_name}: no key {key!r} in [{section}] (keys: {names})", "--vary")
+        raise ConfigError(f"{name}: no key {key!r} in [{section}] (keys: {names})", "variation")
     value = table[key]
-    numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
+    numeric = isinstance(value, int | float) and not isinstance(value, bool)
     vector = (
         isinstance(value, list)
         and len(value) == 3
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
     )
     if not (numeric or vector):
         raise ConfigError(
-            f"{field_name}: {value!r} is not a number or a 3-vector; only those can vary",
-            "--vary",
+            f"{name}: {value!r} is not a number or a 3-vector; only those can vary", "variation"
         )
     if numeric and len(variation.spread) != 1:
-        raise ConfigError(f"{field_name}: a scalar field takes one spread", "--vary")
+        raise ConfigError(f"{name}: a scalar field takes one spread", "variation")
+
+
+def sample_variant(
+    base: Scenario,
+    variations: Sequence[Variation],
+    *,
+    seed: int,
+    index: int,
+    vary_noise_seed: bool = True,
+) -> Variant:
+    """Sample ``index`` of a study as a variant: its drawn values as typed changes.
+
+    Parameters
+    ----------
+    base : Scenario
+        The nominal scenario, with its ``[model]`` written out.
+    variations : sequence of Variation
+        What to perturb, drawn in this order.
+    seed : int
+        The study's seed, >= 0.
+    index : int
+        The sample's number, >= 0.
+    vary_noise_seed : bool
+        Draw the sample's ``sim.seed`` too.
+
+    Returns
+    -------
+    Variant
+        Labelled ``#index``; its columns are ``sample`` and the drawn values,
+        one per component (``"plant.m"``, ``"initial.q[0]"``, ...), plus the
+        integer ``"sim.seed"`` when drawn.
+    """
+    rng = np.random.default_rng([seed, index])
+    raw = base.to_dict()
+    changes: dict[str, Any] = {}
+    columns: dict[str, Any] = {"sample": index}
+    for variation in variations:
+        section, _, key = variation.field.partition(".")
+        value = variation.perturb(raw[section][key], rng)
+        if isinstance(value, list):
+            changes[variation.field] = tuple(value)
+            for i, v in enumerate(value):
+                columns[f"{variation.field}[{i}]"] = v
+        else:
+            changes[variation.field] = value
+            columns[variation.field] = value
+    if vary_noise_seed:
+        sim_seed = int(rng.integers(0, 2**63))
+        changes["sim.seed"] = sim_seed
+        columns["sim.seed"] = sim_seed
+    return Variant(label=f"#{index}", changes=changes, columns=columns)
 
 
 def sample_scenario(
@@ -290,8 +328,7 @@ def sample_scenario(
     scenario : Scenario
         The validated, perturbed scenario.
     drawn : dict of str to float or int
-        The drawn values, one entry per component (``"plant.m"``,
-        ``"initial.q[0]"``, ...), plus the integer ``"sim.seed"`` when drawn.
+        The drawn values (see :func:`sample_variant`).
 
     Raises
     ------
@@ -299,25 +336,12 @@ def sample_scenario(
         If the perturbed scenario is invalid (e.g. a negative mass or an
         initial error outside the barrier bounds).
     """
-    rng = np.random.default_rng([seed, index])
-    raw = base.to_dict()
-    if "model" not in raw:
-        raw["model"] = dict(raw["plant"])  # the controller keeps the nominal robot
-    drawn: dict[str, float | int] = {}
-    for variation in variations:
-        section, _, key = variation.field.partition(".")
-        value = variation.perturb(raw[section][key], rng)
-        raw[section] = {**raw[section], key: value}
-        if isinstance(value, list):
-            for i, v in enumerate(value):
-                drawn[f"{variation.field}[{i}]"] = v
-        else:
-            drawn[variation.field] = value
-    if vary_noise_seed:
-        sim_seed = int(rng.integers(0, 2**63))
-        raw["sim"] = {**raw["sim"], "seed": sim_seed}
-        drawn["sim.seed"] = sim_seed
-    scenario = Scenario.from_dict(raw, name=f"{base.name}#{index}")
+    pinned = _pin_model(base)
+    variant = sample_variant(
+        pinned, variations, seed=seed, index=index, vary_noise_seed=vary_noise_seed
+    )
+    scenario = apply_changes(pinned, variant.changes, name=f"{base.name}#{index}")
+    drawn = {k: v for k, v in variant.columns.items() if k != "sample"}
     return scenario, drawn
 
 
@@ -326,95 +350,13 @@ def sample_scenario(
 # ----------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class _Sample:
-    index: int
-    status: str
-    drawn: dict[str, float | int]
-    metrics: dict[str, float]
-    envelope: FloatArray | None  # (ENVELOPE_POINTS, 3) of |q - q_r|
-    message: str = ""
-
-
-def _metric_row(metrics: Mapping[str, Any]) -> dict[str, float]:
-    row: dict[str, float] = {}
-    for name, labels in _KEPT_METRICS.items():
-        value = metrics.get(name)
-        values = value if isinstance(value, list) else [value]
-        for label, v in zip(labels, values, strict=True):
-            key = f"{name}_{label}" if label else name
-            row[key] = math.nan if v is None else float(v)
-    return row
-
-
-def evaluate(
-    scenario: Scenario, *, t_grid: FloatArray | None = None
-) -> tuple[str, dict[str, float], FloatArray | None, str]:
-    """Run one scenario and classify its outcome (never raises for a failed run).
-
-    Parameters
-    ----------
-    scenario : Scenario
-        A validated scenario.
-    t_grid : ndarray, shape (m,), optional
-        Times (s) at which to sample ``|q - q_r|`` for the error envelope.
-
-    Returns
-    -------
-    status : str
-        ``"held"``, ``"violated"`` or ``"failed"`` (see :data:`STATUSES`).
-    metrics : dict of str to float
-        The kept metrics, one entry per component (empty if it failed).
-    envelope : ndarray, shape (m, 3), or None
-        ``|q - q_r|`` per axis at ``t_grid`` (None without a grid or on failure).
-    message : str
-        When the run left its constraint set, or why it failed.
-    """
-    from ..analysis.metrics import tracking_error
-    from ..run.simulate import simulate
-
-    try:
-        result = simulate(scenario)
-        metrics = result.metrics()
-        envelope = None
-        if t_grid is not None:
-            err = np.abs(tracking_error(result))
-            envelope = np.stack([np.interp(t_grid, result.t, err[:, i]) for i in range(3)], axis=1)
-    except Exception as exc:  # a run that fails is an outcome of the study, not a crash
-        return "failed", {}, None, f"{type(exc).__name__}: {exc}"
-    status = "held" if metrics["constraint_held"] else "violated"
-    message = ""
-    if status == "violated":
-        message = f"left the constraint set at t = {metrics['first_violation_t']} s"
-    return status, _metric_row(metrics), envelope, message
-
-
-def _run_sample(
-    base: Scenario,
-    variations: Sequence[Variation],
-    *,
-    seed: int,
-    index: int,
-    vary_noise_seed: bool,
-    t_grid: FloatArray,
-) -> _Sample:
-    try:
-        scenario, drawn = sample_scenario(
-            base, variations, seed=seed, index=index, vary_noise_seed=vary_noise_seed
-        )
-    except ConfigError as exc:
-        return _Sample(index, "invalid", {}, {}, None, f"{exc.field}: {exc.message}")
-    status, metrics, envelope, message = evaluate(scenario, t_grid=t_grid)
-    return _Sample(index, status, drawn, metrics, envelope, message)
-
-
 def monte_carlo(
     scenario: Scenario | str | Path,
     *,
     samples: int,
     variations: Sequence[Variation],
     seed: int = 0,
-    workers: int | None = None,
+    executor: Executor | None = None,
     vary_noise_seed: bool = True,
     overrides: Sequence[str] = (),
     progress: Callable[[int, int], None] | None = None,
@@ -431,8 +373,8 @@ def monte_carlo(
         The perturbed fields (may be empty when only the noise seed varies).
     seed : int
         Seed of the study, 0..2**63 - 1.
-    workers : int or None
-        Threads running samples at once; ``None``: the number of CPUs.
+    executor : Executor, optional
+        Where the samples run (default: threads on every CPU).
     vary_noise_seed : bool
         Give each sample its own ``sim.seed``.
     overrides : sequence of str
@@ -450,49 +392,35 @@ def monte_carlo(
         If the nominal scenario, a variation or an argument is invalid
         (invalid perturbed samples are recorded, not raised).
     """
-    if not isinstance(samples, int) or not 1 <= samples <= 100_000:
-        raise ConfigError(f"--samples {samples!r}: allowed range: 1..100000", "--samples")
-    if not isinstance(seed, int) or not 0 <= seed < 2**63:
-        raise ConfigError(f"--seed {seed!r}: allowed range: 0..{2**63 - 1}", "--seed")
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise ConfigError(f"--workers {workers!r}: allowed range: >= 1", "--workers")
+    if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= 100_000:
+        raise ConfigError(f"samples {samples!r}: allowed range: 1..100000", "samples")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+        raise ConfigError(f"seed {seed!r}: allowed range: 0..{2**63 - 1}", "seed")
     base = (
         scenario.with_overrides(overrides)
         if isinstance(scenario, Scenario)
         else load_scenario(scenario, overrides=overrides)
     )
+    pinned = _pin_model(base)
     fields_seen: set[str] = set()
     for variation in variations:
         if variation.field in fields_seen:
-            raise ConfigError(f"--vary {variation.field}: given twice", "--vary")
+            raise ConfigError(f"variation {variation.field}: given twice", "variation")
         fields_seen.add(variation.field)
-        _check_variation(base, variation)
+        _check_variation(pinned, variation)
     t_grid = np.linspace(0.0, base.sim.duration, ENVELOPE_POINTS)
-    n_workers = workers or os.cpu_count() or 1
-
-    def one(index: int) -> _Sample:
-        return _run_sample(
-            base,
-            variations,
-            seed=seed,
-            index=index,
-            vary_noise_seed=vary_noise_seed,
-            t_grid=t_grid,
-        )
-
-    results: list[_Sample] = []
-    with ThreadPoolExecutor(max_workers=n_workers) as pool:
-        for sample in pool.map(one, range(samples)):
-            results.append(sample)
-            if progress is not None:
-                progress(len(results), samples)
+    variants = [
+        sample_variant(pinned, variations, seed=seed, index=i, vary_noise_seed=vary_noise_seed)
+        for i in range(samples)
+    ]
+    results = run_variants(pinned, variants, executor=executor, progress=progress, t_grid=t_grid)
     return StudyResult(
         base=base,
         variations=tuple(variations),
         seed=seed,
         vary_noise_seed=vary_noise_seed,
         t=t_grid,
-        samples_=tuple(results),
+        results=results,
     )
 
 
@@ -501,27 +429,15 @@ def monte_carlo(
 # ----------------------------------------------------------------------------
 
 
-def wilson_interval(successes: int, n: int, *, level: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion.
-
-    Parameters
-    ----------
-    successes : int
-        Number of successes, 0..n.
-    n : int
-        Number of trials, > 0.
-    level : float
-        Confidence level, 0 < level < 1.
-
-    Returns
-    -------
-    (float, float)
-        Lower and upper bound of the proportion.
-    """
-    from scipy.stats import binomtest
-
-    ci = binomtest(successes, n).proportion_ci(confidence_level=level, method="wilson")
-    return float(ci.low), float(ci.high)
+def _kept(outcome: Outcome) -> dict[str, float]:
+    """The kept metrics of one outcome, one entry per component (NaN if it did not run)."""
+    row: dict[str, float] = {}
+    for name, labels in KEPT_METRICS.items():
+        value = (outcome.metrics or {}).get(name)
+        values = value if isinstance(value, list) else [value] * len(labels)
+        for label, v in zip(labels, values, strict=True):
+            row[f"{name}_{label}" if label else name] = math.nan if v is None else float(v)
+    return row
 
 
 @dataclass(frozen=True)
@@ -540,6 +456,8 @@ class StudyResult:
         Whether each sample drew its own ``sim.seed``.
     t : ndarray, shape (ENVELOPE_POINTS,)
         Time grid of the error envelopes, s.
+    results : Results
+        One outcome per sample.
     """
 
     base: Scenario
@@ -547,19 +465,16 @@ class StudyResult:
     seed: int
     vary_noise_seed: bool
     t: FloatArray
-    samples_: tuple[_Sample, ...] = field(repr=False)
+    results: Results
 
     @property
     def n(self) -> int:
         """Number of samples."""
-        return len(self.samples_)
+        return len(self.results)
 
     def counts(self) -> dict[str, int]:
-        """Number of samples per outcome (every key of :data:`STATUSES`)."""
-        counts = dict.fromkeys(STATUSES, 0)
-        for sample in self.samples_:
-            counts[sample.status] += 1
-        return counts
+        """Number of samples per status (every status listed)."""
+        return self.results.counts()
 
     def held_fraction(self) -> tuple[float, float, float]:
         """Fraction of all samples that held their bounds, with its 95 % Wilson interval.
@@ -569,44 +484,41 @@ class StudyResult:
         (float, float, float)
             The fraction, the interval's lower and upper bound.
         """
-        held = self.counts()["held"]
-        low, high = wilson_interval(held, self.n)
-        return held / self.n, low, high
+        return self.results.held_rate()
+
+    def drawn_columns(self) -> list[str]:
+        """Names of the drawn values, in draw order."""
+        names = (k for o in self.results.outcomes for k in o.variant.columns if k != "sample")
+        return list(dict.fromkeys(names))
 
     def samples(self) -> pd.DataFrame:
-        """One row per sample: its number, outcome, drawn values and metrics.
+        """One row per sample: its number, status, note, drawn values and kept metrics.
 
         Returns
         -------
         pandas.DataFrame, shape (samples, n_columns)
-            ``sample``, ``status``, ``message``, the drawn values (one column
-            per component) and the kept metrics (one column per component:
+            ``sample``, ``status``, ``note``, the drawn values (one column per
+            component) and the kept metrics (one column per component:
             ``rms_error_last_x`` ..., SI units); NaN where a sample did not run.
         """
         import pandas as pd
 
-        drawn_cols = list(dict.fromkeys(k for s in self.samples_ for k in s.drawn))
-        metric_cols = [
-            f"{name}_{label}" if label else name
-            for name, labels in _KEPT_METRICS.items()
-            for label in labels
-        ]
+        drawn = self.drawn_columns()
         rows = []
-        for s in self.samples_:
-            row: dict[str, Any] = {"sample": s.index, "status": s.status, "message": s.message}
-            row.update({k: s.drawn.get(k, math.nan) for k in drawn_cols})
-            row.update({k: s.metrics.get(k, math.nan) for k in metric_cols})
+        for o in self.results.outcomes:
+            row: dict[str, Any] = {"sample": o.variant.columns["sample"], "status": o.status}
+            row["note"] = o.note
+            row.update({k: o.variant.columns.get(k, math.nan) for k in drawn})
+            row.update(_kept(o))
             rows.append(row)
-        frame = pd.DataFrame(
-            rows, columns=["sample", "status", "message", *drawn_cols, *metric_cols]
-        )
+        frame = pd.DataFrame(rows)
         if "sim.seed" in frame:
-            seeds = [s.drawn.get("sim.seed") for s in self.samples_]
+            seeds = [o.variant.columns.get("sim.seed") for o in self.results.outcomes]
             frame["sim.seed"] = pd.array(seeds, dtype="UInt64")
         return frame
 
     def summary(self) -> pd.DataFrame:
-        """Distribution of each metric over the samples that ran.
+        """Distribution of each kept metric over the samples that ran.
 
         Returns
         -------
@@ -617,30 +529,27 @@ class StudyResult:
         """
         import pandas as pd
 
-        frame = self.samples()
-        ran = frame[frame["status"].isin(["held", "violated"])]
+        ran = [o for o in self.results.outcomes if o.metrics is not None]
+        table = [_kept(o) for o in ran]
         rows = {}
-        for name, labels in _KEPT_METRICS.items():
-            for label in labels:
-                key = f"{name}_{label}" if label else name
-                values = ran[key].to_numpy(dtype=np.float64)
-                values = values[np.isfinite(values)]
-                if values.size == 0:
-                    rows[key] = dict.fromkeys(
-                        ("mean", "std", "min", "p05", "p50", "p95", "max"), math.nan
-                    ) | {"n": 0}
-                    continue
-                p05, p50, p95 = np.percentile(values, [5.0, 50.0, 95.0])
-                rows[key] = {
-                    "mean": float(values.mean()),
-                    "std": float(values.std(ddof=1)) if values.size > 1 else 0.0,
-                    "min": float(values.min()),
-                    "p05": float(p05),
-                    "p50": float(p50),
-                    "p95": float(p95),
-                    "max": float(values.max()),
-                    "n": int(values.size),
-                }
+        for key in _kept(Outcome(Variant(""), "error")):
+            values = np.array([r[key] for r in table], dtype=np.float64)
+            values = values[np.isfinite(values)]
+            if values.size == 0:
+                empty = dict.fromkeys(("mean", "std", "min", "p05", "p50", "p95", "max"), math.nan)
+                rows[key] = empty | {"n": 0}
+                continue
+            p05, p50, p95 = np.percentile(values, [5.0, 50.0, 95.0])
+            rows[key] = {
+                "mean": float(values.mean()),
+                "std": float(values.std(ddof=1)) if values.size > 1 else 0.0,
+                "min": float(values.min()),
+                "p05": float(p05),
+                "p50": float(p50),
+                "p95": float(p95),
+                "max": float(values.max()),
+                "n": int(values.size),
+            }
         return pd.DataFrame.from_dict(rows, orient="index")
 
     def envelope(self) -> FloatArray:
@@ -652,17 +561,24 @@ class StudyResult:
             Percentile (5, 50, 95) x time (:attr:`t`) x axis (m, m, rad);
             NaN when no sample ran.
         """
-        stack = [s.envelope for s in self.samples_ if s.envelope is not None]
+        stack = [o.envelope for o in self.results.outcomes if o.envelope is not None]
         if not stack:
             return np.full((3, self.t.size, 3), math.nan)
         return np.percentile(np.stack(stack), [5.0, 50.0, 95.0], axis=0)
+
+    def command(self) -> str:
+        """The command that runs this study again on its resolved scenario."""
+        vary = "".join(f" --vary {v.describe()}" for v in self.variations)
+        noise = "" if self.vary_noise_seed else " --fixed-noise-seed"
+        return (
+            f"omnictrl montecarlo scenario.toml --samples {self.n} --seed {self.seed}"
+            f"{vary}{noise} --out DIR"
+        )
 
     def definition(self) -> dict[str, Any]:
         """What defines the study: enough to run it again."""
         from .. import __version__
 
-        vary = " ".join(f"--vary {v.describe()}" for v in self.variations)
-        noise = "" if self.vary_noise_seed else " --fixed-noise-seed"
         return {
             "omnictrl_version": __version__,
             "scenario": self.base.name,
@@ -670,239 +586,88 @@ class StudyResult:
             "seed": self.seed,
             "vary_noise_seed": self.vary_noise_seed,
             "variations": [v.describe() for v in self.variations],
-            "command": (
-                f"omnictrl montecarlo scenario.toml --samples {self.n} --seed {self.seed}"
-                f"{(' ' + vary) if vary else ''}{noise} --out DIR"
-            ),
+            "command": self.command(),
         }
 
-    # -- figures ---------------------------------------------------------------
-
-    def plot_envelope(self) -> Figure:
-        """``|q - q_r|`` per axis over time: median and 5–95 % band, with the bound b1."""
-        from matplotlib.figure import Figure
-
-        env = self.envelope()
-        fig = Figure(figsize=(9.0, 6.5), layout="constrained")
-        axes = fig.subplots(3, 1, sharex=True)
-        units = ("m", "m", "rad")
-        for i, ax in enumerate(axes):
-            ax.fill_between(self.t, env[0, :, i], env[2, :, i], alpha=0.3, label="5–95 %")
-            ax.plot(self.t, env[1, :, i], lw=1.2, label="median")
-            ax.axhline(self.base.controller.b1[i], color="r", ls="--", lw=1, label="b1")
-            ax.set_ylabel(f"|{_AXES[i]} − {_AXES[i]}_r| ({units[i]})")
-            ax.grid(alpha=0.3)
-        axes[0].legend(loc="upper right", fontsize=8)
-        axes[-1].set_xlabel("t (s)")
-        fig.suptitle(f"True tracking error over {self.n} samples of “{self.base.name}”")
-        return fig
-
-    def plot_histograms(self) -> Figure:
-        """Histograms of the RMS error over the last window and of the smallest margin."""
-        from matplotlib.figure import Figure
-
-        frame = self.samples()
-        ran = frame[frame["status"].isin(["held", "violated"])]
-        fig = Figure(figsize=(10.0, 3.2), layout="constrained")
-        axes = fig.subplots(1, 4)
-        for i, axis in enumerate(_AXES):
-            values = ran[f"rms_error_last_{axis}"].dropna()
-            axes[i].hist(values, bins=20)
-            axes[i].set_xlabel(f"RMS error {axis} ({'rad' if axis == 'theta' else 'm'})")
-        axes[3].hist(ran["margin_min"].dropna(), bins=20, color="C2")
-        axes[3].axvline(0.0, color="r", ls="--", lw=1)
-        axes[3].set_xlabel("smallest barrier margin")
-        axes[0].set_ylabel("samples")
-        return fig
-
-    def plot_scatter(self) -> Figure:
-        """Each drawn value against the RMS error of the last window, coloured by outcome."""
-        from matplotlib.figure import Figure
-
-        frame = self.samples()
-        drawn = [c for s in self.samples_ for c in s.drawn if c != "sim.seed"]
-        drawn = list(dict.fromkeys(drawn))[:6]
-        fig = Figure(figsize=(3.2 * max(1, len(drawn)), 3.2), layout="constrained")
-        axes = np.atleast_1d(fig.subplots(1, max(1, len(drawn))))
-        worst = frame[["rms_error_last_x", "rms_error_last_y"]].max(axis=1)
-        held = frame["status"] == "held"
-        for ax, column in zip(axes, drawn, strict=False):
-            ax.scatter(frame.loc[held, column], worst[held], s=10, label="held")
-            ax.scatter(frame.loc[~held, column], worst[~held], s=10, c="r", label="not held")
-            ax.set_xlabel(column)
-            ax.grid(alpha=0.3)
-        axes[0].set_ylabel("RMS error of the last window, max of x, y (m)")
-        axes[0].legend(fontsize=8)
-        if not drawn:
-            axes[0].text(0.5, 0.5, "no varied parameter", ha="center", transform=axes[0].transAxes)
-        return fig
-
-    # -- writing ---------------------------------------------------------------
+    def page(self, figures: Mapping[str, Path] | None = None) -> Page:
+        """The study's report page (also its Markdown summary)."""
+        frac, low, high = self.held_fraction()
+        varied = ", ".join(v.describe() for v in self.variations) or "noise seed only"
+        page = Page(
+            title=f"Monte Carlo study of “{self.base.name}”",
+            subtitle=f"{self.n} samples, seed {self.seed}; varied: {varied}",
+            cards=[
+                Card(
+                    "held the bounds",
+                    f"{100 * frac:.1f} % ({100 * low:.1f}–{100 * high:.1f} %, 95 % Wilson)",
+                    frac == 1.0,
+                ),
+                *(Card(s, str(n)) for s, n in self.counts().items() if n),
+            ],
+            footer=self.command(),
+        )
+        page.add(
+            "Outcomes",
+            Table(["status", "samples"], [[s, str(n)] for s, n in self.counts().items()]),
+        )
+        stats = ("mean", "std", "min", "p05", "p50", "p95", "max")
+        rows = [
+            [str(key), *(format_number(row[c]) for c in stats), str(int(row["n"]))]
+            for key, row in self.summary().iterrows()
+        ]
+        page.add(
+            "Metrics over the samples that ran",
+            Table(["metric", *stats, "n"], rows, kinds=("mono", *["num"] * 8)),
+        )
+        failures = [o for o in self.results.outcomes if o.metrics is None][:20]
+        if failures:
+            page.add(
+                "Samples that did not run",
+                Text(bullets=[f"sample {o.label} ({o.status}): {o.note}" for o in failures]),
+            )
+        if figures:
+            page.add("Figures", Figures(figures))
+        return page
 
     def to_markdown(self) -> str:
         """The outcome counts and the metric distribution as Markdown."""
-        counts = self.counts()
-        frac, low, high = self.held_fraction()
-        lines = [
-            f"# Monte Carlo study of “{self.base.name}”",
-            "",
-            f"{self.n} samples, seed {self.seed}; varied: "
-            + (", ".join(f"`{v.describe()}`" for v in self.variations) or "noise seed only"),
-            "",
-            "| outcome | samples |",
-            "|---|---|",
-            *(f"| {k} | {v} |" for k, v in counts.items()),
-            "",
-            f"Held the bounds: {100 * frac:.1f} % (95 % Wilson interval "
-            f"{100 * low:.1f}–{100 * high:.1f} %).",
-            "",
-            "| metric | mean | std | min | p05 | p50 | p95 | max | n |",
-            "|---|---|---|---|---|---|---|---|---|",
-        ]
-        for key, row in self.summary().iterrows():
-            cells = " | ".join(
-                _fmt(row[c]) for c in ("mean", "std", "min", "p05", "p50", "p95", "max")
-            )
-            lines.append(f"| `{key}` | {cells} | {int(row['n'])} |")
-        failures = [s for s in self.samples_ if s.status in ("invalid", "failed")]
-        if failures:
-            lines += ["", "Samples that did not run:", ""]
-            lines += [f"- sample {s.index} ({s.status}): {s.message}" for s in failures[:20]]
-        return "\n".join(lines) + "\n"
+        return self.page().to_markdown()
 
-    def write(self, out: Path) -> list[str]:
-        """Write the study into ``out`` (atomically; see :mod:`omnictrl.outputs`).
+    def write(self, folder: Path) -> list[str]:
+        """Write the study's files into an existing (temporary) folder.
 
-        Files: ``samples.csv``, ``summary.csv``, ``summary.md``,
+        ``samples.csv``, ``samples.parquet``, ``summary.csv``, ``summary.md``,
         ``study.json``, ``scenario.toml`` (the nominal scenario, resolved),
         ``envelope.png``, ``histograms.png``, ``scatter.png`` and
         ``report.html``.
 
         Parameters
         ----------
-        out : Path
-            Destination directory (replaced if it exists).
+        folder : Path
+            Where to write.
 
         Returns
         -------
         list of str
             The names of the files written.
         """
-        figures = {
-            "envelope": self.plot_envelope,
-            "histograms": self.plot_histograms,
-            "scatter": self.plot_scatter,
-        }
-        names: list[str] = []
+        from ..output.files import write_json
+        from ..output.study_figures import plot_envelope, plot_histograms, plot_scatter
 
-        def write(tmp: Path) -> None:
-            self.samples().to_csv(tmp / "samples.csv", index=False)
-            self.summary().to_csv(tmp / "summary.csv", index_label="metric")
-            (tmp / "summary.md").write_text(self.to_markdown(), encoding="utf-8")
-            write_json(tmp / "study.json", self.definition() | {"counts": self.counts()})
-            (tmp / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
-            paths = {}
-            for stem, make in figures.items():
-                paths[stem] = tmp / f"{stem}.png"
-                make().savefig(paths[stem], dpi=110)
-            (tmp / "report.html").write_text(self._html(paths), encoding="utf-8")
-            names.extend(sorted(p.name for p in tmp.iterdir()))
-
-        write_atomically(out, write)
-        return names
-
-    def _html(self, figures: Mapping[str, Path]) -> str:
-        from ..output.report import markdown_page
-
-        return markdown_page(
-            f"omnictrl Monte Carlo — {self.base.name}",
-            self.to_markdown(),
-            figures,
-            footer=self.definition()["command"],
-        )
-
-
-def _fmt(value: Any) -> str:
-    v = float(value)
-    return "n/a" if not math.isfinite(v) else f"{v:.4g}"
-
-
-# ----------------------------------------------------------------------------
-# command line
-# ----------------------------------------------------------------------------
-
-
-def add_montecarlo_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the ``montecarlo`` subcommand's options (besides NAME_OR_FILE and --set).
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The subcommand's parser.
-    """
-    parser.add_argument("--samples", "-n", type=int, default=100, help="number of runs (100)")
-    parser.add_argument(
-        "--vary",
-        action="append",
-        default=[],
-        metavar="FIELD=[DIST:]SPREAD",
-        help=(
-            "perturb a field: plant.m=30%% (uniform, +-30 %% of nominal), "
-            "plant.Iv=normal:10%% (std 10 %%), initial.q=[0.05,0.05,0.1] (absolute); repeatable"
-        ),
-    )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the study (0)")
-    parser.add_argument(
-        "--workers", type=int, default=None, help="parallel runs (default: number of CPUs)"
-    )
-    parser.add_argument(
-        "--fixed-noise-seed",
-        action="store_true",
-        help="keep the scenario's sim.seed in every sample (default: draw one per sample)",
-    )
-    add_output_arguments(parser)
-
-
-def main_montecarlo(args: argparse.Namespace) -> int:
-    """Run ``omnictrl montecarlo``; ConfigError propagates (exit status 2).
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        Parsed arguments (see :func:`add_montecarlo_arguments`).
-
-    Returns
-    -------
-    int
-        0 on success, 1 when the output directory cannot be written.
-    """
-    variations = [parse_variation(text) for text in args.vary]
-    problem = check_out_dir(args.out, force=args.force)
-    if problem is not None:
-        print(f"omnictrl: error: {problem}", file=sys.stderr)
-        return 1
-    os.environ.setdefault("MPLBACKEND", "Agg")
-    from rich.progress import Progress
-
-    base = load_scenario(args.scenario, overrides=args.overrides)
-    with Progress(transient=True, disable=not sys.stderr.isatty()) as bar:
-        task = bar.add_task("samples", total=args.samples)
-        study = monte_carlo(
-            base,
-            samples=args.samples,
-            variations=variations,
-            seed=args.seed,
-            workers=args.workers,
-            vary_noise_seed=not args.fixed_noise_seed,
-            progress=lambda done, total: bar.update(task, completed=done),
-        )
-    study.write(args.out)
-    counts = study.counts()
-    frac, low, high = study.held_fraction()
-    print(
-        f"{study.n} samples of {base.name}: "
-        + ", ".join(f"{k} {v}" for k, v in counts.items())
-        + f"; held {100 * frac:.1f} % (95 % CI {100 * low:.1f}–{100 * high:.1f} %)"
-    )
-    print(f"written: {args.out}")
-    return 0
+        frame = self.samples()
+        frame.to_csv(folder / "samples.csv", index=False)
+        frame.to_parquet(folder / "samples.parquet", index=False)
+        self.summary().to_csv(folder / "summary.csv", index_label="metric")
+        (folder / "summary.md").write_text(self.to_markdown(), encoding="utf-8")
+        write_json(folder / "study.json", self.definition() | {"counts": self.counts()})
+        (folder / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
+        figures = {}
+        for stem, make in (
+            ("envelope", plot_envelope),
+            ("histograms", plot_histograms),
+            ("scatter", plot_scatter),
+        ):
+            figures[stem] = folder / f"{stem}.png"
+            make(self).savefig(figures[stem], dpi=110)
+        self.page(figures).write(folder)
+        return sorted(p.name for p in folder.iterdir())

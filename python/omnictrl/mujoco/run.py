@@ -137,7 +137,9 @@ class MujocoResult(SimResult):
             )
         return lines
 
-    def write_extras(self, out: str | Path, figures: dict[str, Path]) -> list[tuple[str, str]]:
+    def write_extras(
+        self, out: str | Path, figures: dict[str, Path]
+    ) -> list[tuple[str, list[Any]]]:
         """Write what a MuJoCo run adds to the ideal plant's outputs.
 
         Writes ``model.xml`` and, when present, ``ideal_trajectory.csv``,
@@ -155,10 +157,10 @@ class MujocoResult(SimResult):
         Returns
         -------
         list of (str, str)
-            Report sections ``(heading, html)``: the comparison with the
+            Report sections ``(heading, tables)``: the comparison with the
             ideal plant and the MuJoCo diagnostics.
         """
-        from ..output import report
+        from ..output.page import Table
 
         out = Path(out)
         written: dict[str, Path] = {}
@@ -168,7 +170,7 @@ class MujocoResult(SimResult):
             return written[name]
 
         put("model.xml").write_text(self.xml, encoding="utf-8")
-        sections: list[tuple[str, str]] = []
+        sections: list[tuple[str, list[Table]]] = []
         if self.ideal is not None and self.comparison:
             self.ideal.to_pandas().to_csv(put("ideal_trajectory.csv"), index=False)
             write_json(put("comparison.json"), self.comparison)
@@ -180,12 +182,14 @@ class MujocoResult(SimResult):
             sections.append(
                 (
                     "MuJoCo robot against the ideal plant",
-                    report.table_html(["metric", "MuJoCo", "ideal plant"], metric_rows)
-                    + report.table_html(["MuJoCo − ideal difference", "max abs", "RMS"], diff_rows),
+                    [
+                        Table(["metric", "MuJoCo", "ideal plant"], _cells(metric_rows)),
+                        Table(["MuJoCo − ideal difference", "max abs", "RMS"], _cells(diff_rows)),
+                    ],
                 )
             )
         diag_rows = [(k, _fmt(v)) for k, v in self.diagnostics.items()]
-        sections.append(("MuJoCo run", report.table_html(["quantity", "value"], diag_rows)))
+        sections.append(("MuJoCo run", [Table(["quantity", "value"], _cells(diag_rows))]))
         if self.frames:
             from .render import write_strip
 
@@ -704,12 +708,18 @@ def run_mujoco(
 
 def _write_outputs(out: Path, *, resolved: Scenario, result: MujocoResult) -> None:
     """Everything ``omnictrl run`` writes, plus :meth:`MujocoResult.write_extras`."""
+    from ..analysis.claims import check_claims
     from ..output import report
 
     out.mkdir(parents=True, exist_ok=True)
     metrics = result.metrics()
-    claims = report.check_claims(result, metrics)
+    claims = check_claims(result, metrics)
     written = report.write_run(
         out, scenario=resolved, result=result, metrics=metrics, claims=claims
     )
     result.files.update(written)
+
+
+def _cells(rows: Any) -> list[list[str]]:
+    """Table rows as lists of cell texts."""
+    return [[str(c) for c in row] for row in rows]

@@ -1,4 +1,4 @@
-"""The comparison metrics against values computed by hand on tiny trajectories."""
+"""The metrics against values computed by hand on tiny trajectories."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 from conftest import AXES, CORE_COLUMNS
-from omnictrl.analysis import comparison_metrics as cm
+from omnictrl.analysis import metrics as cm
 from omnictrl.run.simulate import SimResult
 from omnictrl.scenario import Scenario
 
@@ -99,25 +99,25 @@ def test_compute_on_a_result() -> None:
     sat = np.array([[1, 0, 0], [0, 0, 0], [0, 1, 1], [1, 1, 1]], dtype=float)
     ok = np.array([1.0, 1.0, 0.0, 1.0])
     m = cm.compute(_result(err=err, verr=verr, tau=tau, sat=sat, ok=ok), rms_window=2.0)
-    assert set(m) == set(cm.COMPARISON_METRIC_DOCS)
+    assert set(m) == set(cm.METRIC_DOCS)
     # x: |e| = 1, 1, 2, 0 (b1 = 0.5 so rows 0..2 violate); theta: 0.6 at the last row
     assert m["iae"] == pytest.approx([3.5, 0.0, 0.3])
     assert m["iae_total"] == pytest.approx(3.8)
     assert m["ise"] == pytest.approx([5.5, 0.0, 0.18])
     assert m["itae"] == pytest.approx([5.0, 0.0, 0.9])
-    assert m["rms_last"] == pytest.approx([1.5, 0.0, math.sqrt(0.18 / 2.0)])
+    assert m["rms_error_last"] == pytest.approx([1.5, 0.0, math.sqrt(0.18 / 2.0)])
     assert m["rms_window_s"] == 2.0
-    assert m["max_abs_error"] == pytest.approx([2.0, 0.0, 0.6])
-    assert m["violation_rows"] == 4
-    assert m["violation_time_s"] == pytest.approx(3.0)
+    assert m["tracking_error_max_abs"] == pytest.approx([2.0, 0.0, 0.6])
+    assert m["true_violation_rows"] == 4
+    assert m["true_violation_time_s"] == pytest.approx(3.0)
     assert m["first_true_violation_t"] == 0.0
     assert m["own_constraint_held"] is False
-    assert m["own_violation_rows"] == 1 and m["first_own_violation_t"] == 2.0
+    assert m["own_violation_rows"] == 1 and m["first_violation_t"] == 2.0
     assert m["finite"] is True
     assert m["sat_fraction"] == pytest.approx(2.0 / 3.0)
     assert m["control_energy"] == pytest.approx(14.0)
     assert m["chattering"] == pytest.approx(8.0 / 3.0)
-    assert m["tau_max_abs"] == 9.0
+    assert m["tau_peak"] == 9.0
 
 
 def test_compute_reports_non_finite_values_as_none() -> None:
@@ -134,4 +134,4 @@ def test_compute_reports_non_finite_values_as_none() -> None:
     )
     assert m["finite"] is False
     assert m["iae"][1] is None and m["iae"][0] == 0.0
-    assert m["violation_rows"] == 1 and m["first_true_violation_t"] == 2.0
+    assert m["true_violation_rows"] == 1 and m["first_true_violation_t"] == 2.0

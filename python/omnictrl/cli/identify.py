@@ -1,10 +1,6 @@
-"""The command-line side of the MuJoCo validation.
+"""``omnictrl identify --plant mujoco``: the MuJoCo robot's model by least squares.
 
-``omnictrl run SCENARIO --plant mujoco [--video]`` and
-``omnictrl identify --plant mujoco [SCENARIO]``. :mod:`omnictrl.cli` calls
-:func:`add_plant_arguments` for ``run``, :func:`run_simulation` from its
-``_run_simulation`` hook and :func:`add_identify` for the ``identify``
-subcommand. Importing this module does not import MuJoCo.
+Importing this module does not import MuJoCo.
 """
 
 from __future__ import annotations
@@ -16,79 +12,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import ConfigError
+from .common import add_overrides_argument
 
 if TYPE_CHECKING:
-    from ..run.simulate import SimResult
-    from ..scenario import Scenario
+    pass
 
-__all__ = ["PLANTS", "add_identify", "add_plant_arguments", "cmd_identify", "run_simulation"]
-
-#: Plants ``omnictrl run --plant`` accepts.
-PLANTS: tuple[str, ...] = ("ideal", "mujoco")
+__all__ = ["add"]
 
 
-def add_plant_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--plant {ideal,mujoco}`` and ``--video`` to the ``run`` parser.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The ``run`` subcommand's parser.
-    """
-    parser.add_argument(
-        "--plant",
-        choices=PLANTS,
-        default="ideal",
-        help=(
-            "plant to close the loop on: 'ideal' (the model, native core, default) or "
-            "'mujoco' (a roller-level MuJoCo robot, needs omnictrl[mujoco]; also writes "
-            "model.xml, ideal_trajectory.csv, comparison.json/.md, mujoco_vs_ideal.png "
-            "and frames.png, and compares the two plants in the report)"
-        ),
-    )
-    parser.add_argument(
-        "--video",
-        action="store_true",
-        help="with --plant mujoco: also write robot.gif, an animation of the run",
-    )
-
-
-def run_simulation(scenario: Scenario, args: argparse.Namespace) -> SimResult:
-    """The run of ``omnictrl run`` on the plant ``args.plant``.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario.
-    args : argparse.Namespace
-        Parsed ``run`` arguments (``plant``, ``video``).
-
-    Returns
-    -------
-    SimResult
-        From :func:`omnictrl.simulate` for ``ideal``; a
-        :class:`~omnictrl.mujoco.run.MujocoResult` for ``mujoco``.
-
-    Raises
-    ------
-    ConfigError
-        For ``--video`` without ``--plant mujoco``, or a scenario the MuJoCo
-        loop cannot run.
-    """
-    plant = getattr(args, "plant", "ideal")
-    video = bool(getattr(args, "video", False))
-    if plant != "mujoco":
-        if video:
-            raise ConfigError("--video: needs --plant mujoco", "plant")
-        from ..run.simulate import simulate
-
-        return simulate(scenario)
-    from ..mujoco.run import run_mujoco
-
-    return run_mujoco(scenario, video=video, frames=True)
-
-
-def add_identify(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the ``identify`` subcommand.
 
     Parameters
@@ -96,8 +28,6 @@ def add_identify(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     sub : argparse subparsers
         The subcommands of ``omnictrl``.
     """
-    from . import add_overrides_argument
-
     p = sub.add_parser(
         "identify",
         help="identify a1, a2, a3 and B of the MuJoCo robot by least squares",
@@ -135,10 +65,10 @@ def add_identify(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         metavar="REL",
         help="exit with status 1 if an entry of B is off by more than REL (e.g. 0.1)",
     )
-    p.set_defaults(func=cmd_identify)
+    p.set_defaults(func=_identify)
 
 
-def cmd_identify(args: argparse.Namespace) -> int:
+def _identify(args: argparse.Namespace) -> int:
     """Run ``omnictrl identify``.
 
     Parameters

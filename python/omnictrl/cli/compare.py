@@ -1,0 +1,89 @@
+"""``omnictrl compare``: several controllers on one scenario."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import ConfigError
+from ..experiments.compare import compare
+from ..experiments.controllers import CONTROLLERS, resolve_controllers
+from ..experiments.engine import PLANTS, ThreadExecutor
+from .common import (
+    EXIT_OK,
+    add_output_arguments,
+    add_scenario_arguments,
+    flag_message,
+    load_scenario_args,
+    progress_bar,
+)
+from .studies import prepare, write
+
+__all__ = ["add"]
+
+_FLAGS = {"timing_runs": "--timing-runs", "controllers": "--controllers", "plant": "--plant"}
+
+
+def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``omnictrl compare``."""
+    p = sub.add_parser(
+        "compare",
+        help="run several controllers (the paper's, its ablations, baselines) on one scenario",
+        description=(
+            "Run the selected controllers on one scenario and write into DIR: "
+            "comparison.csv and .parquet (every metric per controller), comparison.md, "
+            "three overlay figures and report.html. A controller that does not hold "
+            "the bounds gets a note with the time and the cause; an unknown controller "
+            "name exits with status 2 and writes nothing."
+        ),
+    )
+    add_scenario_arguments(p)
+    p.add_argument(
+        "--controllers",
+        "-c",
+        default=None,
+        metavar="A,B,C",
+        help=f"comma-separated controllers (default: all): {', '.join(CONTROLLERS)}",
+    )
+    add_output_arguments(p, default="out/<scenario name>-compare")
+    p.add_argument(
+        "--timing-runs",
+        type=int,
+        default=3,
+        metavar="N",
+        help="simulate each controller N times and report the fastest (default 3)",
+    )
+    p.add_argument(
+        "--plant",
+        choices=PLANTS,
+        default="ideal",
+        help="run every controller on the ideal model (default) or on the MuJoCo robot",
+    )
+    p.set_defaults(func=_compare)
+
+
+def _compare(args: argparse.Namespace) -> int:
+    try:
+        specs = resolve_controllers(args.controllers)
+        scenario = load_scenario_args(args)
+        if args.timing_runs < 1:
+            raise ConfigError(f"timing_runs {args.timing_runs}: allowed range: >= 1", "timing_runs")
+    except ConfigError as exc:
+        raise ConfigError(flag_message(exc, _FLAGS), exc.field) from None
+    out, inputs = prepare(args, scenario, "-compare")
+    with progress_bar("controllers", len(specs)) as update:
+        result = compare(
+            scenario,
+            controllers=specs,
+            timing_runs=args.timing_runs,
+            plant=args.plant,
+            executor=ThreadExecutor(1),
+            progress=update,
+        )
+    write(args, out, inputs, result.write, command="omnictrl compare")
+    held = len(result.runs) - len(result.failed)
+    sys.stdout.write(
+        f"{result.to_markdown(full=False)}\n{held}/{len(result.runs)} controllers held the bounds; "
+        f"wrote {out}\n"
+    )
+    return EXIT_OK

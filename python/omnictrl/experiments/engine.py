@@ -1,0 +1,607 @@
+"""The one experiment engine behind compare, Monte Carlo and sweep.
+
+A study is a base :class:`~omnictrl.Scenario` and a list of
+:class:`Variant` (typed changes of scenario fields: ``{"plant.m": 9.5}``,
+never TOML text). The engine applies each variant, validates it, runs it on
+an :class:`Executor`, scores it with the one metrics module
+(:func:`omnictrl.analysis.metrics.compute`) and classifies it with the one
+status vocabulary (:data:`omnictrl.analysis.claims.STATUSES`). A variant
+that is refused or fails is an :class:`Outcome` with a status and a note,
+never an exception. :class:`Results` is the one results table (pandas; CSV
+and Parquet).
+
+New studies (tuning, faults) are new lists of variants; other executors
+(a cluster) implement :class:`Executor`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..analysis.claims import STATUSES, outcome
+from ..analysis.metrics import DEFAULT_RMS_WINDOW, compute, violation_mask
+from ..errors import ConfigError
+from ..scenario import Scenario
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from ..run.simulate import SimResult
+
+__all__ = [
+    "PLANTS",
+    "STATUSES",
+    "Executor",
+    "Outcome",
+    "Results",
+    "ThreadExecutor",
+    "Variant",
+    "apply_changes",
+    "classify",
+    "evaluate",
+    "run_variants",
+]
+
+FloatArray = NDArray[np.float64]
+T = TypeVar("T")
+R = TypeVar("R")
+
+#: Where a run can close its loop.
+PLANTS: tuple[str, ...] = ("ideal", "mujoco")
+
+#: Progress callback: ``progress(done, total)``.
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One run of a study: typed changes of the base scenario.
+
+    Attributes
+    ----------
+    label : str
+        Its name in tables (a controller name, ``"#12"``, ``"k1=0.5, k2=0.1"``).
+    changes : Mapping of str to Any
+        Dotted scenario field -> new value (``{"controller.k1": (1, 1, 1)}``),
+        applied in order; a ``"model"`` field of a scenario without a
+        ``[model]`` section first copies ``[plant]`` into it.
+    columns : Mapping of str to Any
+        What the results table shows for this variant besides its metrics
+        (drawn values, grid coordinates, a controller's kind).
+    """
+
+    label: str
+    changes: Mapping[str, Any] = field(default_factory=dict)
+    columns: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one variant gave.
+
+    Attributes
+    ----------
+    variant : Variant
+        The variant run.
+    status : str
+        One of :data:`~omnictrl.analysis.claims.STATUSES`.
+    note : str
+        Why it is not ``"held"``, with the time; ``""`` when it held.
+    metrics : dict or None
+        Its metrics (``None`` when it did not run).
+    wall_s : float or None
+        Wall time of the fastest simulation, s.
+    n_steps : int
+        Controller periods simulated.
+    result : SimResult or None
+        The trajectory, when the study keeps it.
+    envelope : ndarray, shape (m, 3), or None
+        ``|q - q_r|`` per axis on the study's time grid, when asked for.
+    """
+
+    variant: Variant
+    status: str
+    note: str = ""
+    metrics: dict[str, Any] | None = None
+    wall_s: float | None = None
+    n_steps: int = 0
+    result: SimResult | None = field(default=None, repr=False)
+    envelope: FloatArray | None = field(default=None, repr=False)
+
+    @property
+    def label(self) -> str:
+        """The variant's label."""
+        return self.variant.label
+
+    @property
+    def held(self) -> bool:
+        """Whether the run held every bound."""
+        return self.status == "held"
+
+    @property
+    def us_per_step(self) -> float | None:
+        """Wall time per controller period, µs."""
+        if self.wall_s is None or self.n_steps <= 0:
+            return None
+        return self.wall_s / self.n_steps * 1e6
+
+
+# ----------------------------------------------------------------------------
+# executors
+# ----------------------------------------------------------------------------
+
+
+class Executor(Protocol):
+    """Runs a function over items, in any order, and returns results in item order."""
+
+    def map(
+        self, fn: Callable[[T], R], items: Sequence[T], *, progress: Progress | None = None
+    ) -> list[R]:
+        """``[fn(item) for item in items]``, computed however the executor likes."""
+        ...
+
+
+@dataclass(frozen=True)
+class ThreadExecutor:
+    """Threads of this process (the native core releases the GIL while it simulates).
+
+    Attributes
+    ----------
+    workers : int or None
+        Threads at once; ``None``: the number of CPUs.
+    """
+
+    workers: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.workers is not None and (
+            isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1
+        ):
+            raise ConfigError(f"workers = {self.workers!r}: allowed range: >= 1", "workers")
+
+    def map(
+        self, fn: Callable[[T], R], items: Sequence[T], *, progress: Progress | None = None
+    ) -> list[R]:
+        """Run ``fn`` on every item; on Ctrl-C, cancel what has not started and re-raise.
+
+        Parameters
+        ----------
+        fn : callable
+            Applied to each item.
+        items : sequence
+            The work.
+        progress : callable, optional
+            ``progress(done, total)`` after each finished item.
+
+        Returns
+        -------
+        list
+            ``fn(item)`` in item order.
+        """
+        n = len(items)
+        results: list[Any] = [None] * n
+        pool = ThreadPoolExecutor(max_workers=self.workers or os.cpu_count() or 1)
+        try:
+            futures: dict[Future[R], int] = {
+                pool.submit(fn, item): i for i, item in enumerate(items)
+            }
+            pending = set(futures)
+            done_count = 0
+            while pending:
+                # a timeout keeps the main thread responsive to Ctrl-C
+                finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    results[futures[future]] = future.result()
+                    done_count += 1
+                    if progress is not None:
+                        progress(done_count, n)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+        return results
+
+
+# ----------------------------------------------------------------------------
+# one run
+# ----------------------------------------------------------------------------
+
+
+def apply_changes(
+    base: Scenario, changes: Mapping[str, Any], *, name: str | None = None
+) -> Scenario:
+    """The base scenario with typed changes, validated like a file.
+
+    Parameters
+    ----------
+    base : Scenario
+        The base scenario.
+    changes : Mapping of str to Any
+        Dotted field -> value; tuples and lists are vectors.
+    name : str, optional
+        The new scenario's name (default the base's).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ConfigError
+        If a field does not exist or the changed scenario is invalid.
+    """
+    with_values = getattr(base, "with_values", None)
+    if callable(with_values) and name is None:
+        return with_values(changes)  # type: ignore[no-any-return]
+    raw = base.to_dict()
+    for path, value in changes.items():
+        section, _, key = path.partition(".")
+        if not key:
+            raise ConfigError(f"{path}: expected section.key", path)
+        if section == "model" and "model" not in raw:
+            raw["model"] = dict(raw["plant"])  # the controller keeps the nominal robot
+        table = dict(raw.get(section, {}))
+        table[key] = list(value) if isinstance(value, tuple) else value
+        raw[section] = table
+    return Scenario.from_dict(raw, name=name or base.name)
+
+
+_AXES = ("x", "y", "theta")
+
+
+def _own_detail(result: SimResult, k: int) -> str:
+    """Which of the controller's own margins are not positive at row ``k``."""
+    parts: list[str] = []
+    for prefix, err, bound in (("margin1", "e1", "b1"), ("margin2", "e2", "b2")):
+        margins = np.asarray(result.vec(prefix)[k], dtype=np.float64)
+        errors = np.asarray(result.vec(err)[k], dtype=np.float64)
+        b = np.asarray(result.params["controller"][bound], dtype=np.float64)
+        for i, axis in enumerate(_AXES):
+            if not margins[i] > 0.0:
+                parts.append(
+                    f"|{err}_{axis}| = {abs(errors[i]):.4g} >= {bound}_{axis} = {b[i]:.4g}"
+                )
+    return "; ".join(parts) if parts else "constraint_ok = 0"
+
+
+def _true_detail(result: SimResult, k: int) -> str:
+    """Which true errors reach their bounds at row ``k``."""
+    q = np.asarray(result.vec("q")[k]) - np.asarray(result.vec("q_ref")[k])
+    v = np.asarray(result.vec("V")[k]) - np.asarray(result.vec("vr")[k])
+    b1 = np.asarray(result.params["controller"]["b1"], dtype=np.float64)
+    b2 = np.asarray(result.params["controller"]["b2"], dtype=np.float64)
+    parts: list[str] = []
+    for i, axis in enumerate(_AXES):
+        if not abs(q[i]) < b1[i]:
+            parts.append(f"|q - q_r|_{axis} = {abs(q[i]):.4g} >= b1_{axis} = {b1[i]:.4g}")
+        if not abs(v[i]) < b2[i]:
+            parts.append(f"|V - V_r|_{axis} = {abs(v[i]):.4g} >= b2_{axis} = {b2[i]:.4g}")
+    return "; ".join(parts)
+
+
+def classify(result: SimResult, metrics: Mapping[str, Any]) -> tuple[str, str]:
+    """The status of a completed run and what went wrong, with the time and the numbers.
+
+    Parameters
+    ----------
+    result : SimResult
+        The run.
+    metrics : Mapping
+        Its metrics.
+
+    Returns
+    -------
+    status : str
+        See :func:`omnictrl.analysis.claims.outcome`.
+    note : str
+        ``""`` when it held.
+    """
+    status = outcome(metrics)
+    t = result.t
+    if status == "non-finite":
+        k = int(np.flatnonzero(~np.all(np.isfinite(result.data), axis=1))[0])
+        finite = np.isfinite(result.data[k])
+        cols = [c for c, ok in zip(result.columns, finite, strict=True) if not ok]
+        return status, f"non-finite values from t = {t[k]:.4g} s (first in {', '.join(cols[:4])})"
+    if status == "violated":
+        k = int(np.flatnonzero(~(np.asarray(result["constraint_ok"]) >= 0.5))[0])
+        held = 100.0 * (1.0 - metrics["own_violation_rows"] / len(result))
+        return status, (
+            f"left its constraint set at t = {t[k]:.4g} s ({_own_detail(result, k)}); "
+            f"own constraint flag set on {held:.3g} % of the rows"
+        )
+    if status == "bounds exceeded":
+        err = result.vec("q") - result.vec("q_ref")
+        verr = result.vec("V") - result.vec("vr")
+        lim = result.params["controller"]
+        k = int(np.flatnonzero(violation_mask(err, verr, b1=lim["b1"], b2=lim["b2"]))[0])
+        return status, (
+            f"true error reached its bound at t = {t[k]:.4g} s ({_true_detail(result, k)}) "
+            "while the controller's own constraint flag held; "
+            f"{metrics['true_violation_time_s']:.4g} s beyond the bounds in all"
+        )
+    return status, ""
+
+
+def evaluate(
+    scenario: Scenario,
+    *,
+    variant: Variant | None = None,
+    plant: str = "ideal",
+    timing_runs: int = 1,
+    rms_window: float = DEFAULT_RMS_WINDOW,
+    keep_result: bool = False,
+    t_grid: FloatArray | None = None,
+) -> Outcome:
+    """Run one scenario and classify it; never raises for the run's failure.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+    variant : Variant, optional
+        Recorded in the outcome (default a variant labelled by the scenario).
+    plant : {"ideal", "mujoco"}, optional
+        The native simulator's model, or the MuJoCo robot.
+    timing_runs : int, optional
+        Simulations (>= 1); the fastest gives the wall time.
+    rms_window : float, optional
+        Trailing window of the RMS error, s.
+    keep_result : bool, optional
+        Keep the trajectory in the outcome.
+    t_grid : ndarray, shape (m,), optional
+        Times, s, at which to sample ``|q - q_r|`` for an error envelope.
+
+    Returns
+    -------
+    Outcome
+    """
+    from ..run.simulate import SimResult
+
+    variant = variant or Variant(scenario.name)
+    if plant not in PLANTS:
+        raise ConfigError(f'plant = {plant!r}: allowed values: "ideal", "mujoco"', "plant")
+    if timing_runs < 1:
+        raise ConfigError(f"timing_runs = {timing_runs}: allowed range: >= 1", "timing_runs")
+    try:
+        config = scenario.to_config()
+        if plant == "mujoco":
+            from ..mujoco.run import simulate_mujoco as simulator
+
+            timing_runs = 1
+        else:
+            from .. import _core
+
+            simulator = _core.simulate
+        best = math.inf
+        out: Any = None
+        for _ in range(timing_runs):
+            start = time.perf_counter()
+            out = simulator(config)
+            best = min(best, time.perf_counter() - start)
+        data, columns, info = out
+        result = SimResult(
+            data=np.asarray(data, dtype=np.float64),
+            columns=tuple(columns),
+            params=config,
+            name=scenario.name,
+            info=dict(info),
+        )
+        metrics = compute(result, rms_window=rms_window)
+    except ConfigError as exc:
+        return Outcome(
+            variant, "invalid", note=f"{exc.field}: {exc.message}" if exc.field else str(exc)
+        )
+    except Exception as exc:  # one failing run is an outcome of the study, not a crash
+        from .. import _core
+        from ..scenario import convert_core_error, core_error_type
+
+        if isinstance(exc, core_error_type(_core)):
+            err = convert_core_error(exc)
+            return Outcome(variant, "invalid", note=str(err))
+        return Outcome(variant, "error", note=f"{type(exc).__name__}: {exc}")
+    status, note = classify(result, metrics)
+    envelope = None
+    if t_grid is not None:
+        err = np.abs(result.vec("q") - result.vec("q_ref"))
+        envelope = np.stack([np.interp(t_grid, result.t, err[:, i]) for i in range(3)], axis=1)
+    return Outcome(
+        variant,
+        status,
+        note=note,
+        metrics=metrics,
+        wall_s=best,
+        n_steps=int(info.get("n_steps", max(len(result) - 1, 1))),
+        result=result if keep_result else None,
+        envelope=envelope,
+    )
+
+
+@dataclass(frozen=True)
+class _Task:
+    """One unit of work: everything a worker needs to run a variant."""
+
+    base: Scenario
+    variant: Variant
+    options: Mapping[str, Any]
+
+    def __call__(self) -> Outcome:
+        try:
+            scenario = (
+                apply_changes(self.base, self.variant.changes)
+                if self.variant.changes
+                else self.base
+            )
+        except ConfigError as exc:
+            return Outcome(
+                self.variant,
+                "invalid",
+                note=f"{exc.field}: {exc.message}" if exc.field else str(exc),
+            )
+        return evaluate(scenario, variant=self.variant, **self.options)
+
+
+def _run_task(task: _Task) -> Outcome:
+    return task()
+
+
+def run_variants(
+    base: Scenario,
+    variants: Sequence[Variant],
+    *,
+    executor: Executor | None = None,
+    progress: Progress | None = None,
+    **options: Any,
+) -> Results:
+    """Run every variant of a base scenario.
+
+    Parameters
+    ----------
+    base : Scenario
+        The base scenario.
+    variants : sequence of Variant
+        The runs.
+    executor : Executor, optional
+        Where they run (default :class:`ThreadExecutor` on every CPU).
+    progress : callable, optional
+        ``progress(done, total)``.
+    **options
+        Passed to :func:`evaluate` (``plant``, ``timing_runs``,
+        ``rms_window``, ``keep_result``, ``t_grid``).
+
+    Returns
+    -------
+    Results
+    """
+    executor = executor or ThreadExecutor()
+    tasks = [_Task(base, v, options) for v in variants]
+    outcomes = executor.map(_run_task, tasks, progress=progress)
+    return Results(base=base, outcomes=tuple(outcomes))
+
+
+# ----------------------------------------------------------------------------
+# the results table
+# ----------------------------------------------------------------------------
+
+
+def _flat_metrics(metrics: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Metrics as scalar columns: per-axis lists as ``name_x``, ``name_y``, ``name_theta``."""
+    from ..analysis.metrics import AXES
+
+    row: dict[str, Any] = {}
+    for key, value in (metrics or {}).items():
+        if isinstance(value, list):
+            per_wheel = key.startswith("tau") or key.endswith("_wheel")
+            labels = ("1", "2", "3") if per_wheel else AXES
+            for label, v in zip(labels, value, strict=False):
+                row[f"{key}_{label}"] = math.nan if v is None else v
+        else:
+            row[key] = math.nan if value is None else value
+    return row
+
+
+@dataclass(frozen=True)
+class Results:
+    """Every outcome of a study, and the one table of them.
+
+    Attributes
+    ----------
+    base : Scenario
+        The base scenario.
+    outcomes : tuple of Outcome
+        In variant order.
+    """
+
+    base: Scenario
+    outcomes: tuple[Outcome, ...]
+
+    def __len__(self) -> int:
+        return len(self.outcomes)
+
+    def __iter__(self) -> Iterator[Outcome]:
+        return iter(self.outcomes)
+
+    def counts(self) -> dict[str, int]:
+        """Number of outcomes per status, every status listed (in :data:`STATUSES` order)."""
+        return {s: sum(o.status == s for o in self.outcomes) for s in STATUSES}
+
+    def held_rate(self, *, level: float = 0.95) -> tuple[float, float, float]:
+        """Share of the runs that held, with its Wilson interval.
+
+        Parameters
+        ----------
+        level : float, optional
+            Confidence level of the interval.
+
+        Returns
+        -------
+        (float, float, float)
+            Share, lower and upper bound.
+        """
+        from ..analysis.stats import wilson_interval
+
+        n = len(self.outcomes)
+        k = sum(o.held for o in self.outcomes)
+        low, high = wilson_interval(k, n, level=level)
+        return k / n, low, high
+
+    def table(self, *, timing: bool = True) -> pd.DataFrame:
+        """One row per variant: label, status, note, the variant's columns, every metric.
+
+        Parameters
+        ----------
+        timing : bool, optional
+            Add the wall-time columns ``wall_s`` and ``us_per_step`` (they
+            differ from run to run; a study that must reproduce its table
+            bit for bit leaves them out).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Missing values are NaN; per-axis metrics are ``name_x`` /
+            ``name_y`` / ``name_theta`` (per wheel ``name_1`` ..).
+        """
+        import pandas as pd
+
+        rows = []
+        for o in self.outcomes:
+            row: dict[str, Any] = {"label": o.label, "status": o.status, "note": o.note}
+            row.update(o.variant.columns)
+            row.update(_flat_metrics(o.metrics))
+            if timing:
+                row["wall_s"] = math.nan if o.wall_s is None else o.wall_s
+                row["us_per_step"] = math.nan if o.us_per_step is None else o.us_per_step
+            rows.append(row)
+        return pd.DataFrame(rows)
+
+    def write_table(self, folder: Path, stem: str, *, timing: bool = True) -> list[str]:
+        """Write :meth:`table` as ``stem.csv`` and ``stem.parquet``.
+
+        Parameters
+        ----------
+        folder : Path
+            Existing folder.
+        stem : str
+            File name without extension.
+        timing : bool, optional
+            See :meth:`table`.
+
+        Returns
+        -------
+        list of str
+            The file names written.
+        """
+        frame = self.table(timing=timing)
+        frame.to_csv(folder / f"{stem}.csv", index=False)
+        frame.to_parquet(folder / f"{stem}.parquet", index=False)
+        return [f"{stem}.csv", f"{stem}.parquet"]
