@@ -57,6 +57,8 @@ c-test:
 py-lint: develop
 	$(VENV)/bin/ruff check python tests benchmarks
 	$(VENV)/bin/ruff format --check python tests benchmarks
+	@# every module must run on the oldest Python the package claims (requires-python)
+	$(VENV)/bin/vermin -q --no-tips --violations --eval-annotations -t=3.10- python tests benchmarks
 
 py-test: develop
 	$(PY) -m pytest -q

@@ -650,7 +650,7 @@ def document(study: Study, figures: Sequence[tuple[str, str]], *, timing_runs: i
         "",
         "All errors are the true errors q − q_r and V − V_r, scored against the "
         "scenario's bounds b1 = b2 = 0.5 for every controller, including the baselines, "
-        "which do not enforce them. Status: `ok`; `violated` (the controller's own "
+        "which do not enforce them. Status: `held`; `violated` (the controller's own "
         "constraint flag dropped: it left its constraint set); `bounds exceeded` (the "
         "true error crossed a bound while the controller's own, β-shifted error stayed "
         "inside). IAE, ISE, ITAE sum the three axes (m and rad mixed); energy is "

@@ -14,17 +14,11 @@ Importing the package needs numpy only; plotting imports matplotlib on use.
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
+from ._version import __version__
 from .errors import ConfigError
 from .run.controller import Controller
 from .run.simulate import SimResult, simulate
 from .scenario import Scenario, list_scenarios, load_scenario
-
-try:
-    __version__: str = version("omnictrl")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0"
 
 __all__ = [
     "ConfigError",

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..output.format import format_number, labelled
+from ..format import format_number, labelled
 from .metrics import MetricValue, ResultLike, controller_limits
 
 __all__ = [

@@ -33,6 +33,21 @@ from typing import Any, Protocol, SupportsFloat
 import numpy as np
 from numpy.typing import NDArray
 
+from .integrals import (
+    DEFAULT_RMS_WINDOW,
+    chattering_index,
+    control_energy,
+    iae,
+    ise,
+    itae,
+    nan_reduce,
+    rms_tail,
+    saturated_fraction,
+    time_fraction,
+    violation_mask,
+    violation_time,
+)
+
 __all__ = [
     "AXES",
     "METRIC_DOCS",
@@ -73,8 +88,6 @@ VELOCITY_COLUMNS: tuple[str, str, str] = ("vx", "vy", "omega")
 #: Columns of the reference body velocity ``V_r = S(theta)^T q_r'`` (m/s, m/s, rad/s).
 VREF_COLUMNS: tuple[str, str, str] = ("vr_x", "vr_y", "vr_theta")
 
-#: Default length of the trailing window of the RMS error, in s.
-DEFAULT_RMS_WINDOW = 10.0
 
 MetricValue = float | bool | None | list[float | None]
 Metrics = dict[str, MetricValue]
@@ -346,92 +359,6 @@ def _clean_list(values: FloatArray) -> list[float | None]:
     return [_clean(v) for v in np.asarray(values, dtype=np.float64).ravel()]
 
 
-def _nan_reduce(values: FloatArray, *, op: str) -> FloatArray:
-    """Column-wise max or min ignoring non-finite samples.
-
-    Parameters
-    ----------
-    values : ndarray, shape (n, m)
-        Samples.
-    op : {"max", "min"}
-        Reduction.
-
-    Returns
-    -------
-    ndarray, shape (m,)
-        The reduction per column; NaN for a column without a finite sample.
-    """
-    finite = np.isfinite(values)
-    fill = -np.inf if op == "max" else np.inf
-    masked = np.where(finite, values, fill)
-    out = masked.max(axis=0) if op == "max" else masked.min(axis=0)
-    return np.where(finite.any(axis=0), out, np.nan)
-
-
-def _trapezoid(f: FloatArray, t: FloatArray) -> FloatArray:
-    """Trapezoid integral of samples over time.
-
-    Parameters
-    ----------
-    f : ndarray, shape (n,) or (n, m)
-        Samples at the times ``t``.
-    t : ndarray, shape (n,)
-        Sample times in s.
-
-    Returns
-    -------
-    ndarray, shape () or (m,)
-        ``sum_k (f_k + f_{k+1}) / 2 * (t_{k+1} - t_k)``; zero for ``n < 2``.
-    """
-    dt = np.diff(t)
-    if f.ndim == 2:
-        dt = dt[:, None]
-    return np.sum(0.5 * (f[1:] + f[:-1]) * dt, axis=0)
-
-
-def _rectangle(f: FloatArray, t: FloatArray) -> FloatArray:
-    """Left-rectangle integral over the intervals ``[t_k, t_k+1)``.
-
-    Parameters
-    ----------
-    f : ndarray, shape (n,) or (n, m)
-        Value held over the interval that starts at each row.
-    t : ndarray, shape (n,)
-        Sample times in s.
-
-    Returns
-    -------
-    ndarray, shape () or (m,)
-        ``sum_{k=0}^{n-2} f_k (t_{k+1} - t_k)``; zero for ``n < 2``.
-    """
-    dt = np.diff(t)
-    if f.ndim == 2:
-        dt = dt[:, None]
-    return np.sum(f[:-1] * dt, axis=0)
-
-
-def _time_fraction(flag: NDArray[np.bool_], t: FloatArray) -> FloatArray:
-    """Fraction of time a per-row flag (held over each interval) is set.
-
-    Parameters
-    ----------
-    flag : ndarray of bool, shape (n,) or (n, m)
-        Flag at each row, held over ``[t_k, t_k+1)``.
-    t : ndarray, shape (n,)
-        Sample times in s.
-
-    Returns
-    -------
-    ndarray, shape () or (m,)
-        Time-weighted fraction in [0, 1]. With a single row the row itself
-        is the fraction (0 or 1).
-    """
-    f = flag.astype(np.float64)
-    if t.size < 2 or t[-1] <= t[0]:
-        return f[-1] if f.size else np.zeros(f.shape[1:])
-    return _rectangle(f, t) / (t[-1] - t[0])
-
-
 def _first_time(bad: NDArray[np.bool_], t: FloatArray) -> float | None:
     """Time of the first ``True`` in ``bad``, or ``None``."""
     idx = np.flatnonzero(bad)
@@ -488,229 +415,6 @@ def tracking_error(result: ResultLike) -> FloatArray:
 
 #: The 3-vector column groups :func:`compute` reads (``e1_x`` .. ``margin2_theta``).
 _VECTOR_PREFIXES: tuple[str, ...] = ("e1", "e2", "margin1", "margin2")
-
-
-# ----------------------------------------------------------------------------
-# array-level metrics (plain arrays: checkable by hand on small trajectories)
-# ----------------------------------------------------------------------------
-
-
-def _check_time(t: FloatArray) -> FloatArray:
-    t = np.asarray(t, dtype=np.float64)
-    if t.ndim != 1 or t.size == 0:
-        msg = f"t must be a non-empty 1-D array, got shape {t.shape}"
-        raise ValueError(msg)
-    return t
-
-
-def iae(err: FloatArray, t: FloatArray) -> FloatArray:
-    """Integral of the absolute error.
-
-    Parameters
-    ----------
-    err : ndarray, shape (n, m)
-        Error samples (e.g. m, m, rad).
-    t : ndarray, shape (n,)
-        Sample times, s, increasing.
-
-    Returns
-    -------
-    ndarray, shape (m,)
-        ``∫|e| dt`` by the trapezoid rule (unit of e times s).
-    """
-    t = _check_time(t)
-    return _trapezoid(np.abs(np.asarray(err, dtype=np.float64)), t)
-
-
-def ise(err: FloatArray, t: FloatArray) -> FloatArray:
-    """Integral of the squared error.
-
-    Parameters
-    ----------
-    err : ndarray, shape (n, m)
-        Error samples.
-    t : ndarray, shape (n,)
-        Sample times, s.
-
-    Returns
-    -------
-    ndarray, shape (m,)
-        ``∫e² dt`` by the trapezoid rule (unit of e squared times s).
-    """
-    t = _check_time(t)
-    return _trapezoid(np.asarray(err, dtype=np.float64) ** 2, t)
-
-
-def itae(err: FloatArray, t: FloatArray) -> FloatArray:
-    """Integral of the time-weighted absolute error.
-
-    Parameters
-    ----------
-    err : ndarray, shape (n, m)
-        Error samples.
-    t : ndarray, shape (n,)
-        Sample times, s (the weight is the time itself, not ``t - t_0``).
-
-    Returns
-    -------
-    ndarray, shape (m,)
-        ``∫ t |e| dt`` by the trapezoid rule (unit of e times s²).
-    """
-    t = _check_time(t)
-    return _trapezoid(t[:, None] * np.abs(np.asarray(err, dtype=np.float64)), t)
-
-
-def rms_tail(
-    err: FloatArray, t: FloatArray, *, window: float = DEFAULT_RMS_WINDOW
-) -> tuple[FloatArray, float]:
-    """RMS of the error over the trailing window.
-
-    Parameters
-    ----------
-    err : ndarray, shape (n, m)
-        Error samples.
-    t : ndarray, shape (n,)
-        Sample times, s.
-    window : float, optional
-        Window length, s (> 0); the whole run if it is shorter.
-
-    Returns
-    -------
-    rms : ndarray, shape (m,)
-        ``sqrt(∫ e² dt / T)`` over ``[t_end - T, t_end]`` (trapezoid rule);
-        ``|e|`` of the last row if the window holds a single sample.
-    span : float
-        The window length ``T`` used, s.
-    """
-    if not window > 0.0:
-        msg = f"window must be > 0 s, got {window!r}"
-        raise ValueError(msg)
-    t = _check_time(t)
-    err = np.asarray(err, dtype=np.float64)
-    tol = 1e-9 * max(1.0, abs(float(t[-1])))
-    k0 = int(np.searchsorted(t, t[-1] - window - tol, side="left"))
-    tw, ew = t[k0:], err[k0:]
-    span = float(tw[-1] - tw[0])
-    if tw.size < 2 or span <= 0.0:
-        return np.abs(ew[-1]), 0.0
-    return np.sqrt(_trapezoid(ew**2, tw) / span), span
-
-
-def violation_mask(
-    err: FloatArray,
-    verr: FloatArray,
-    *,
-    b1: FloatArray,
-    b2: FloatArray,
-) -> NDArray[np.bool_]:
-    """Rows where a true error reaches its bound.
-
-    Parameters
-    ----------
-    err : ndarray, shape (n, 3)
-        ``q - q_r`` (m, m, rad).
-    verr : ndarray, shape (n, 3)
-        ``V - V_r`` (m/s, m/s, rad/s).
-    b1, b2 : array_like, shape (3,)
-        Bounds (m, m, rad) and (m/s, m/s, rad/s).
-
-    Returns
-    -------
-    ndarray of bool, shape (n,)
-        ``True`` where ``|err_i| >= b1_i`` or ``|verr_i| >= b2_i`` on some
-        axis, or where a value is not finite.
-    """
-    err = np.asarray(err, dtype=np.float64)
-    verr = np.asarray(verr, dtype=np.float64)
-    inside1 = np.abs(err) < np.asarray(b1, dtype=np.float64)
-    inside2 = np.abs(verr) < np.asarray(b2, dtype=np.float64)
-    return ~(inside1.all(axis=1) & inside2.all(axis=1))
-
-
-def violation_time(mask: NDArray[np.bool_], t: FloatArray) -> float:
-    """Total time of the flagged rows.
-
-    Parameters
-    ----------
-    mask : ndarray of bool, shape (n,)
-        Per-row flag, each row held over ``[t_k, t_k+1)``.
-    t : ndarray, shape (n,)
-        Sample times, s.
-
-    Returns
-    -------
-    float
-        ``sum_{k <= n-2} mask_k (t_k+1 - t_k)``, s (the last row has no
-        interval).
-    """
-    t = _check_time(t)
-    return float(_rectangle(np.asarray(mask, dtype=np.float64), t))
-
-
-def saturated_fraction(sat: NDArray[np.bool_], t: FloatArray) -> float:
-    """Fraction of the time at least one wheel saturated.
-
-    Parameters
-    ----------
-    sat : ndarray of bool, shape (n, 3)
-        Per-row, per-wheel saturation flags.
-    t : ndarray, shape (n,)
-        Sample times, s.
-
-    Returns
-    -------
-    float
-        In [0, 1]; the flag of the single row when ``n == 1``.
-    """
-    t = _check_time(t)
-    any_sat = np.asarray(sat, dtype=bool).any(axis=1).astype(np.float64)
-    if t.size < 2 or t[-1] <= t[0]:
-        return float(any_sat[-1])
-    return float(_rectangle(any_sat, t) / (t[-1] - t[0]))
-
-
-def control_energy(tau: FloatArray, t: FloatArray) -> float:
-    """Integral of the squared applied torque.
-
-    Parameters
-    ----------
-    tau : ndarray, shape (n, 3)
-        Applied torque ``sat(tau)`` per wheel, N·m, held over each interval.
-    t : ndarray, shape (n,)
-        Sample times, s.
-
-    Returns
-    -------
-    float
-        ``∫ |sat(tau)|² dt``, N²·m²·s (rectangle rule over rows 0..n-2).
-    """
-    t = _check_time(t)
-    tau = np.asarray(tau, dtype=np.float64)
-    return float(_rectangle(np.sum(tau**2, axis=1), t))
-
-
-def chattering_index(tau: FloatArray, t: FloatArray) -> float:
-    """Total variation of the applied torque per second, summed over wheels.
-
-    Parameters
-    ----------
-    tau : ndarray, shape (n, 3)
-        Applied torque per wheel, N·m; rows 0..n-2 are applied.
-    t : ndarray, shape (n,)
-        Sample times, s.
-
-    Returns
-    -------
-    float
-        ``sum_i sum_{k=0}^{n-3} |tau_i,k+1 - tau_i,k| / (t_{n-1} - t_0)``,
-        N·m/s; 0 for fewer than three rows.
-    """
-    t = _check_time(t)
-    tau = np.asarray(tau, dtype=np.float64)
-    if t.size < 3 or t[-1] <= t[0]:
-        return 0.0
-    applied = tau[:-1]
-    return float(np.sum(np.abs(np.diff(applied, axis=0))) / (t[-1] - t[0]))
 
 
 def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Metrics:
@@ -778,8 +482,8 @@ def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Me
     bad_input = _not_one(cols["input_ok"])
     true_bad = violation_mask(err, verr, b1=lim["b1"], b2=lim["b2"])
 
-    margin1_min = _nan_reduce(margin1, op="min")
-    margin2_min = _nan_reduce(margin2, op="min")
+    margin1_min = nan_reduce(margin1, op="min")
+    margin2_min = nan_reduce(margin2, op="min")
     all_margins = np.concatenate([margin1_min, margin2_min])
     margin_min = float(np.nanmin(all_margins)) if np.isfinite(all_margins).any() else math.nan
 
@@ -794,8 +498,8 @@ def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Me
 
     return {
         "duration_s": _clean(t[-1] - t[0]),
-        "e1_max_abs": _clean_list(_nan_reduce(np.abs(e1), op="max")),
-        "e2_max_abs": _clean_list(_nan_reduce(np.abs(e2), op="max")),
+        "e1_max_abs": _clean_list(nan_reduce(np.abs(e1), op="max")),
+        "e2_max_abs": _clean_list(nan_reduce(np.abs(e2), op="max")),
         "margin1_min": _clean_list(margin1_min),
         "margin2_min": _clean_list(margin2_min),
         "margin_min": _clean(margin_min),
@@ -809,8 +513,8 @@ def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Me
         "true_violation_time_s": _clean(violation_time(true_bad, t)),
         "first_true_violation_t": _first_time(true_bad, t),
         "finite": finite,
-        "tracking_error_max_abs": _clean_list(_nan_reduce(np.abs(err), op="max")),
-        "velocity_error_max_abs": _clean_list(_nan_reduce(np.abs(verr), op="max")),
+        "tracking_error_max_abs": _clean_list(nan_reduce(np.abs(err), op="max")),
+        "velocity_error_max_abs": _clean_list(nan_reduce(np.abs(verr), op="max")),
         "rms_error_last": _clean_list(rms),
         "rms_error_last_total": _clean(np.sqrt(np.sum(rms**2))),
         "rms_window_s": _clean(span),
@@ -820,12 +524,12 @@ def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Me
         "ise_total": _clean(np.sum(s)),
         "itae": _clean_list(w),
         "itae_total": _clean(np.sum(w)),
-        "tau_max_abs": _clean_list(_nan_reduce(np.abs(tau), op="max")),
+        "tau_max_abs": _clean_list(nan_reduce(np.abs(tau), op="max")),
         "tau_peak": _clean(np.max(np.abs(tau))) if tau.size else None,
-        "tau_min_observed": _clean_list(_nan_reduce(tau, op="min")),
-        "tau_max_observed": _clean_list(_nan_reduce(tau, op="max")),
-        "sat_fraction": _clean(_time_fraction(sat.any(axis=1), t)),
-        "sat_fraction_wheel": _clean_list(_time_fraction(sat, t)),
+        "tau_min_observed": _clean_list(nan_reduce(tau, op="min")),
+        "tau_max_observed": _clean_list(nan_reduce(tau, op="max")),
+        "sat_fraction": _clean(time_fraction(sat.any(axis=1), t)),
+        "sat_fraction_wheel": _clean_list(time_fraction(sat, t)),
         "control_energy": _clean(control_energy(tau, t)),
         "chattering": _clean(chattering_index(tau, t)),
     }

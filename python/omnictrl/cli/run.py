@@ -84,7 +84,7 @@ def run_header(*, command: str = "omnictrl run") -> list[str]:
         The package version (and the native core's), and how to reproduce
         the run.
     """
-    from .. import __version__
+    from .._version import __version__
     from ..scenario import _load_core
 
     core = _load_core()
@@ -106,8 +106,10 @@ def _simulate(scenario: Scenario, *, plant: str, video: bool) -> SimResult:
 
         return simulate(scenario)
     from ..mujoco.run import run_mujoco
+    from .common import progress_bar
 
-    return run_mujoco(scenario, video=video, frames=True)
+    with progress_bar("MuJoCo steps", scenario.n_steps + 1) as update:
+        return run_mujoco(scenario, video=video, frames=True, progress=update)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -154,7 +156,7 @@ def _print_summary(
     from rich.markup import escape
     from rich.table import Table
 
-    from ..output.format import format_value
+    from ..format import format_value
 
     console = Console(file=sys.stdout, highlight=False)
     table = Table(title=f"scenario {escape(scenario.name)}: metrics", title_justify="left")

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..analysis.metrics import DEFAULT_RMS_WINDOW, METRIC_DOCS
 from ..errors import ConfigError
-from ..output.format import MISSING, format_number, format_param, format_value
+from ..format import MISSING, format_number, format_param, format_value
 from ..output.page import Card, Figures, Note, Page, Table, Text
 from ..scenario import Scenario, load_scenario
 from .controllers import ControllerSpec, resolve_controllers

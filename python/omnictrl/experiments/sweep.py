@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError
-from ..output.format import format_number, format_param, format_value
+from ..format import format_number, format_param, format_value
 from ..output.page import Card, Figures, Page, Table, Text
 from ..scenario import Scenario, load_scenario, parse_override
 from .engine import Executor, Results, Variant, run_variants
@@ -253,6 +253,29 @@ class SweepResult:
         columns = self.results.outcomes[outcome_number].variant.columns
         return tuple(int(columns[f"_index{k}"]) for k in range(len(self.axes)))
 
+    def grid_values(
+        self, names: Sequence[str]
+    ) -> dict[tuple[int, ...], tuple[str, dict[str, float]]]:
+        """Grid index -> (status, metric column -> value; NaN where it did not run).
+
+        Parameters
+        ----------
+        names : sequence of str
+            Metric columns (``rms_error_last_x``, ``margin_min``).
+
+        Returns
+        -------
+        dict
+        """
+        out = {}
+        for k, o in enumerate(self.results.outcomes):
+            values = {}
+            for name in names:
+                v = _metric(o.metrics, name)
+                values[name] = math.nan if v is None else float(v)
+            out[self.index(k)] = (o.status, values)
+        return out
+
     def table(self) -> pd.DataFrame:
         """One row per grid point: the axis values, status, note and every metric.
 
@@ -308,7 +331,7 @@ class SweepResult:
         folder : Path
             Where to write.
         """
-        from .. import __version__
+        from .._version import __version__
         from ..output.files import write_json
         from ..output.study_figures import plot_sweep
 
@@ -327,7 +350,7 @@ class SweepResult:
             },
         )
         (folder / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
-        plot_sweep(self).savefig(folder / "sweep.png", dpi=110)
+        plot_sweep(self, SHOWN_METRICS).savefig(folder / "sweep.png", dpi=110)
         self.page({"sweep": folder / "sweep.png"}).write(folder)
 
 

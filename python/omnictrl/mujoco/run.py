@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -498,6 +498,7 @@ def run_mujoco(
     image_size: tuple[int, int] = (480, 360),
     strip_frames: int = 6,
     gif_frame_ms: int = 100,
+    progress: Callable[[int, int], None] | None = None,
     **changes: Any,
 ) -> MujocoResult:
     """Run a scenario with the controller closed on the MuJoCo robot.
@@ -536,6 +537,8 @@ def run_mujoco(
         Frames in ``frames.png``, evenly spaced over the run.
     gif_frame_ms : int
         Display time of a GIF frame, ms.
+    progress : callable, optional
+        Called as ``progress(rows_done, rows)`` every 100 rows of the loop.
     **changes
         :class:`ModelOptions` fields to change, e.g. ``n_rollers=12``.
 
@@ -580,8 +583,18 @@ def run_mujoco(
         from .render import FrameRecorder
 
         recorder = FrameRecorder(robot.data, every=max(1, round(frame_interval / dt)))
+    on_row = recorder
+    if progress is not None:
+        report, rows = progress, n_steps + 1
+
+        def on_row(k: int, t: float) -> None:
+            if recorder is not None:
+                recorder(k, t)
+            if k % 100 == 0 or k == rows - 1:
+                report(k + 1, rows)
+
     start = time.perf_counter()
-    log = closed_loop(config, stepper, on_row=recorder)
+    log = closed_loop(config, stepper, on_row=on_row)
     wall = time.perf_counter() - start
     duration = n_steps * dt
 

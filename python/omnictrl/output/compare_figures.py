@@ -3,19 +3,47 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
-from typing import TYPE_CHECKING, Any
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .format import format_number
+from ..format import format_number
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ..experiments.compare import ComparisonResult, ControllerRun
-    from ..run.simulate import SimResult
+
+class _Spec(Protocol):
+    kind: str
+
+
+class ControllerRun(Protocol):
+    """What the figures read of one controller's run."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def status(self) -> str: ...
+    @property
+    def failed(self) -> bool: ...
+    @property
+    def result(self) -> Any: ...
+    @property
+    def spec(self) -> _Spec: ...
+
+
+class ComparisonResult(Protocol):
+    """What the figures read of a comparison."""
+
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def runs(self) -> Sequence[ControllerRun]: ...
+    @property
+    def config(self) -> dict[str, Any]: ...
+
 
 __all__ = ["CAPTIONS", "plot_errors", "plot_paths", "plot_torques"]
 
@@ -91,7 +119,7 @@ def _label(run: ControllerRun) -> str:
     return run.name if not run.failed else f"{run.name} ({run.status})"
 
 
-def _plotted(comparison: ComparisonResult) -> list[tuple[int, ControllerRun, SimResult]]:
+def _plotted(comparison: ComparisonResult) -> list[tuple[int, ControllerRun, Any]]:
     return [(i, run, run.result) for i, run in enumerate(comparison.runs) if run.result is not None]
 
 

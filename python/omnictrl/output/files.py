@@ -229,7 +229,7 @@ def write_output(
 
 
 def _write_marker(folder: Path, *, command: str) -> None:
-    from .. import __version__
+    from .._version import __version__
 
     files = sorted(_relative_files(folder))
     marker = {"written_by": command, "version": __version__, "files": files}

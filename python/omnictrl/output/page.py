@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .format import flatten, format_param
+from ..format import flatten, format_param
 
 __all__ = [
     "CSS",

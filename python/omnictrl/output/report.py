@@ -13,7 +13,7 @@ from typing import Any
 
 from ..analysis.claims import CLAIM_STATEMENTS, Claim, check_claims
 from ..analysis.metrics import METRIC_DOCS, Metrics, MetricValue, ResultLike
-from .format import format_number, format_value, labelled
+from ..format import format_number, format_value, labelled
 from .page import Card, Figures, Note, Page, Table, parameter_table
 
 __all__ = ["FIGURE_CAPTIONS", "MODEL_CONSTANTS", "run_page", "write_html", "write_run"]

@@ -3,22 +3,69 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
 if TYPE_CHECKING:
+    import pandas as pd
     from matplotlib.figure import Figure
-
-    from ..experiments.montecarlo import StudyResult
-    from ..experiments.sweep import SweepResult
 
 __all__ = ["plot_envelope", "plot_histograms", "plot_scatter", "plot_sweep"]
 
 _AXES = ("x", "y", "theta")
 
 
-def plot_sweep(result: SweepResult) -> Figure:
+class GridAxisLike(Protocol):
+    """An axis of a sweep: a field and its values."""
+
+    field: str
+    values: tuple[Any, ...]
+
+    def label(self, value: Any) -> str:
+        """A short text for a value."""
+        ...
+
+
+class SweepLike(Protocol):
+    """What :func:`plot_sweep` reads of a sweep."""
+
+    axes: tuple[GridAxisLike, ...]
+
+    def grid_values(
+        self, names: Sequence[str]
+    ) -> dict[tuple[int, ...], tuple[str, dict[str, float]]]:
+        """Grid index -> (status, metric name -> value) of every point."""
+        ...
+
+
+class StudyLike(Protocol):
+    """What the Monte Carlo figures read of a study."""
+
+    t: NDArray[np.float64]
+    n: int
+
+    @property
+    def base(self) -> Any:
+        """The nominal scenario."""
+        ...
+
+    def envelope(self) -> NDArray[np.float64]:
+        """Percentiles (5, 50, 95) of |q - q_r| over time, shape (3, m, 3)."""
+        ...
+
+    def samples(self) -> pd.DataFrame:
+        """One row per sample."""
+        ...
+
+    def drawn_columns(self) -> list[str]:
+        """Names of the drawn values."""
+        ...
+
+
+def plot_sweep(result: SweepLike, shown: Mapping[str, str]) -> Figure:
     """The shown metrics over the grid of a sweep.
 
     One axis: each metric against the axis values. Two or more: a heat map
@@ -30,6 +77,8 @@ def plot_sweep(result: SweepResult) -> Figure:
     ----------
     result : SweepResult
         The sweep.
+    shown : Mapping of str to str
+        Metric column -> title, six of them.
 
     Returns
     -------
@@ -37,17 +86,17 @@ def plot_sweep(result: SweepResult) -> Figure:
     """
     from matplotlib.figure import Figure
 
-    from ..experiments.sweep import SHOWN_METRICS, _metric
-
-    names = list(SHOWN_METRICS)
+    names = list(shown)
     fig = Figure(figsize=(12.0, 6.5), layout="constrained")
     axes = fig.subplots(2, 3).ravel()
     first = result.axes[0]
-    by_index = {result.index(k): o for k, o in enumerate(result.results.outcomes)}
+    grid = result.grid_values(names)
 
     def value(index: tuple[int, ...], name: str) -> float:
-        v = _metric(by_index[index].metrics, name)
-        return math.nan if v is None else float(v)
+        return grid[index][1][name]
+
+    def status(index: tuple[int, ...]) -> str:
+        return grid[index][0]
 
     if len(result.axes) == 1:
         numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in first.values)
@@ -55,9 +104,9 @@ def plot_sweep(result: SweepResult) -> Figure:
         for ax, name in zip(axes, names, strict=True):
             y = np.array([value((i,), name) for i in range(len(x))])
             ax.plot(x, y, "o-")
-            bad = [i for i in range(len(x)) if by_index[(i,)].status != "held"]
+            bad = [i for i in range(len(x)) if status((i,)) != "held"]
             ax.plot(x[bad], y[bad], "rx", ms=9, label="not held" if bad else None)
-            ax.set_title(SHOWN_METRICS[name], fontsize=9)
+            ax.set_title(shown[name], fontsize=9)
             ax.set_xlabel(first.field)
             if not numeric:
                 ax.set_xticks(x, [first.label(v) for v in first.values], rotation=30)
@@ -70,7 +119,7 @@ def plot_sweep(result: SweepResult) -> Figure:
         for i in range(len(first.values)):
             for j in range(len(second.values)):
                 z[j, i] = value((i, j, *rest), name)
-                if by_index[(i, j, *rest)].status not in ("held", "invalid"):
+                if status((i, j, *rest)) not in ("held", "invalid"):
                     ax.plot(i, j, "wx", ms=10, mew=2)
         image = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis")
         fig.colorbar(image, ax=ax, shrink=0.8)
@@ -78,16 +127,16 @@ def plot_sweep(result: SweepResult) -> Figure:
         ax.set_yticks(range(len(second.values)), [second.label(v) for v in second.values])
         ax.set_xlabel(first.field)
         ax.set_ylabel(second.field)
-        ax.set_title(SHOWN_METRICS[name], fontsize=9)
+        ax.set_title(shown[name], fontsize=9)
     return fig
 
 
-def plot_envelope(study: StudyResult) -> Figure:
+def plot_envelope(study: StudyLike) -> Figure:
     """``|q - q_r|`` per axis over time: median and 5–95 % band, with the bound b1.
 
     Parameters
     ----------
-    study : StudyResult
+    study : StudyLike
         A Monte Carlo study.
 
     Returns
@@ -112,17 +161,17 @@ def plot_envelope(study: StudyResult) -> Figure:
     return fig
 
 
-def _ran(study: StudyResult) -> Any:
+def _ran(study: StudyLike) -> Any:
     frame = study.samples()
     return frame[frame["status"].isin(["held", "bounds exceeded", "violated"])]
 
 
-def plot_histograms(study: StudyResult) -> Figure:
+def plot_histograms(study: StudyLike) -> Figure:
     """Histograms of the RMS error over the last window and of the smallest margin.
 
     Parameters
     ----------
-    study : StudyResult
+    study : StudyLike
         A Monte Carlo study.
 
     Returns
@@ -144,12 +193,12 @@ def plot_histograms(study: StudyResult) -> Figure:
     return fig
 
 
-def plot_scatter(study: StudyResult) -> Figure:
+def plot_scatter(study: StudyLike) -> Figure:
     """Each drawn value against the RMS error of the last window, coloured by outcome.
 
     Parameters
     ----------
-    study : StudyResult
+    study : StudyLike
         A Monte Carlo study.
 
     Returns

@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import signals
 from ..scenario import Scenario, load_scenario
+from ..signals import reference_with_acceleration
 
 __all__ = ["Controller"]
 
@@ -114,7 +114,7 @@ class Controller:
             Pose (m, m, rad), its rate (m/s, m/s, rad/s) and acceleration
             (m/s², m/s², rad/s²), as the core's simulator evaluates them.
         """
-        q, dq, ddq = signals.reference_with_acceleration(self._config, np.array([float(t)]))
+        q, dq, ddq = reference_with_acceleration(self._config, np.array([float(t)]))
         return q[0], dq[0], ddq[0]
 
     def init_state(
