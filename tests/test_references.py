@@ -7,7 +7,6 @@ in the columns ``x_ref .. theta_ref`` and ``dx_ref .. dtheta_ref``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -317,9 +316,9 @@ def test_docs_list_every_key_of_every_reference_type(cls: Any, heading: str) -> 
     end = text.find("\n### ", start + 1)
     chunk = text[start : end if end >= 0 else None]
     resolved = omnictrl.Scenario(reference=cls()).to_dict()["reference"]
-    for f in dataclasses.fields(cls):
-        if f.name == "type":
+    for name in cls.model_fields:
+        if name == "type":
             continue
-        rows = [line for line in chunk.splitlines() if line.startswith(f"| `{f.name}` |")]
-        assert len(rows) == 1, f"reference.{f.name} of {cls.__name__} is not documented"
-        assert f"`{toml_value(resolved[f.name])}`" in rows[0], f"default of reference.{f.name}"
+        rows = [line for line in chunk.splitlines() if line.startswith(f"| `{name}` |")]
+        assert len(rows) == 1, f"reference.{name} of {cls.__name__} is not documented"
+        assert f"`{toml_value(resolved[name])}`" in rows[0], f"default of reference.{name}"

@@ -388,9 +388,16 @@ def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]
     return code, captured.out, captured.err
 
 
-def _check_error(err: str, field: str, fragments: tuple[str, ...]) -> None:
+#: The cases whose file has more than one error: every one is reported, one per line.
+ERROR_LINES: dict[str, int] = {
+    # omega and phase both have one row for the two of amplitude
+    "length-disturbance-rows": 2,
+}
+
+
+def _check_error(err: str, field: str, fragments: tuple[str, ...], lines: int = 1) -> None:
     assert err.startswith("omnictrl: error: "), err
-    assert err.count("\n") == 1, err  # one line: no traceback
+    assert err.count("\n") == lines, err  # one line per error: no traceback
     assert "Traceback" not in err
     assert field in err
     for fragment in fragments:
@@ -398,14 +405,15 @@ def _check_error(err: str, field: str, fragments: tuple[str, ...]) -> None:
 
 
 @pytest.mark.parametrize(
-    ("text", "field", "fragments"),
-    [case[1:] for case in BAD_FILES],
+    ("text", "field", "fragments", "lines"),
+    [(*case[1:], ERROR_LINES.get(case[0], 1)) for case in BAD_FILES],
     ids=[case[0] for case in BAD_FILES],
 )
 def test_bad_file_is_refused_by_validate_and_run(
     text: str,
     field: str,
     fragments: tuple[str, ...],
+    lines: int,
     tmp_path: Path,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
@@ -414,12 +422,12 @@ def test_bad_file_is_refused_by_validate_and_run(
 
     code, out, err = _run(capsys, "validate", str(path))
     assert code == 2 and out == ""
-    _check_error(err, field, fragments)
+    _check_error(err, field, fragments, lines)
 
     target = tmp_path / "results" / "bad"
     code, out, err = _run(capsys, "run", str(path), "--out", str(target))
     assert code == 2 and out == ""
-    _check_error(err, field, fragments)
+    _check_error(err, field, fragments, lines)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]  # nothing written
 
 

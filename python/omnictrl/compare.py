@@ -31,7 +31,6 @@ import argparse
 import base64
 import copy
 import csv
-import dataclasses
 import difflib
 import html
 import math
@@ -213,10 +212,10 @@ class ControllerSpec:
         """
         out = copy.deepcopy(dict(config))
         controller = dict(out.get("controller", {}))
-        for f in dataclasses.fields(ControllerParams):
-            if f.name not in controller:
-                value = getattr(_DEFAULTS, f.name)
-                controller[f.name] = list(value) if isinstance(value, tuple) else value
+        for name in ControllerParams.model_fields:
+            if name not in controller:
+                value = getattr(_DEFAULTS, name)
+                controller[name] = list(value) if isinstance(value, tuple) else value
         for key, value in self.settings.items():
             controller[key] = list(value) if isinstance(value, tuple) else value
         out["controller"] = controller

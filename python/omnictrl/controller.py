@@ -70,11 +70,10 @@ class Controller:
     ) -> None:
         from . import _core
 
-        resolved = (
-            scenario.with_overrides(list(overrides))
-            if isinstance(scenario, Scenario)
-            else load_scenario(scenario, overrides=list(overrides))
-        )
+        if isinstance(scenario, Scenario):
+            resolved = scenario.with_overrides(list(overrides)) if overrides else scenario.validate()
+        else:
+            resolved = load_scenario(scenario, overrides=list(overrides))
         self._scenario = resolved
         self._config = resolved.to_config()
         try:

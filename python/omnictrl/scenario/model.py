@@ -1,0 +1,553 @@
+"""The :class:`Scenario`: a complete, validated, immutable scenario."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import Field, PrivateAttr, ValidationError, model_validator
+
+from .. import noise as _noise
+from ..errors import ConfigError
+from . import checks, messages
+from .fields import UNIFORM, ZEROS, shown
+from .reference import ReferenceField, SinusoidReference
+from .sections import (
+    ControllerParams,
+    Disturbance,
+    InitialState,
+    MeasurementNoise,
+    PlantParams,
+    Section,
+    SimSettings,
+    round_half_away,
+)
+
+__all__ = ["Scenario"]
+
+
+def _plain(value: Any) -> Any:
+    """Tuples as lists, recursively (the form of a parsed file and of the core's config)."""
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _table(section: Section, *skip: str) -> dict[str, Any]:
+    """A section's values by key, vectors as lists (``None`` stays ``None``)."""
+    return {k: _plain(getattr(section, k)) for k in type(section).model_fields if k not in skip}
+
+
+def file_table(section: Section) -> dict[str, Any]:
+    """A section as a file has it: unset centres and weights as ``"uniform"``, ``"zeros"``."""
+    out = _table(section)
+    for key, spec in messages.specs(type(section)).items():
+        if out[key] is None and spec.kind == "centres":
+            out[key] = UNIFORM
+        elif out[key] is None and spec.kind == "weights":
+            out[key] = ZEROS
+    return out
+
+
+class Scenario(Section):
+    """A complete, validated scenario.
+
+    Build one with :func:`~omnictrl.scenario.load_scenario` (or
+    :meth:`from_toml`, :meth:`from_dict`); ``Scenario()`` is the paper's
+    scenario with every default. Instances are immutable pydantic models,
+    validated when built: the loaders and :meth:`with_values` raise a
+    :class:`~omnictrl.ConfigError` that lists every problem (direct
+    construction, ``Scenario(plant=...)``, raises pydantic's
+    ``ValidationError``, a ``ValueError`` too). Derive variants with
+    :meth:`with_values` or :meth:`with_overrides`. :attr:`core_checked` tells whether the checks
+    that need the model and the native core's check have passed on this
+    very object (as after every load), so that callers need not run them
+    again; :meth:`validate` runs them when they have not.
+
+    Attributes
+    ----------
+    name : str
+        Scenario name (the ``name`` key, else the file's stem).
+    description : str
+        One-line description.
+    plant : PlantParams
+        The simulated robot.
+    model : PlantParams or None
+        The controller's nominal model; ``None`` means "equal to ``plant``".
+    controller : ControllerParams
+        Controller gains, bounds and options.
+    reference : Reference
+        Reference trajectory (one of the ``REFERENCE_TYPES``, by its ``type``).
+    disturbance : Disturbance
+        Disturbance acting on the plant.
+    noise : MeasurementNoise
+        Noise on the controller's measurements.
+    initial : InitialState
+        Initial state.
+    sim : SimSettings
+        Duration, step, integration settings and seed.
+    """
+
+    name: str = Field("custom", description="scenario name", strict=True)
+    description: str = Field("", description="one-line description", strict=True)
+    plant: PlantParams = Field(default_factory=PlantParams)
+    model: PlantParams | None = None
+    controller: ControllerParams = Field(default_factory=ControllerParams)
+    reference: ReferenceField = Field(default_factory=SinusoidReference)
+    disturbance: Disturbance = Field(default_factory=Disturbance)
+    noise: MeasurementNoise = Field(default_factory=MeasurementNoise)
+    initial: InitialState = Field(default_factory=InitialState)
+    sim: SimSettings = Field(default_factory=SimSettings)
+
+    _core_checked: bool = PrivateAttr(default=False)
+
+    @model_validator(mode="after")
+    def _sections_agree(self) -> Scenario:
+        problems = checks.cross_section_errors(
+            controller=self.controller,
+            disturbance=self.disturbance,
+            initial=self.initial,
+            sim=self.sim,
+        )
+        if problems:
+            raise ConfigError.combine(problems)
+        return self
+
+    # -- identity: the values only, not whether they were checked -----------
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return self.__dict__ == other.__dict__
+
+    def __hash__(self) -> int:
+        return hash(tuple(self.__dict__.values()))
+
+    def model_copy(
+        self, *, update: Mapping[str, Any] | None = None, deep: bool = False
+    ) -> Scenario:
+        """A copy, with some sections replaced (not validated: see :meth:`validate`).
+
+        Parameters
+        ----------
+        update : Mapping, optional
+            Field name -> new value.
+        deep : bool
+            Copy deeply.
+
+        Returns
+        -------
+        Scenario
+            Not :attr:`core_checked` when anything was updated.
+        """
+        out = super().model_copy(update=update, deep=deep)
+        if update:
+            out._core_checked = False
+        return out
+
+    # -- construction -----------------------------------------------------
+
+    @classmethod
+    def from_dict(
+        cls,
+        raw: Mapping[str, Any],
+        *,
+        name: str | None = None,
+        overrides: Sequence[str] = (),
+        core_checks: bool = True,
+        base_dir: str | Path | None = None,
+    ) -> Scenario:
+        """Validate a parsed scenario file and build the scenario.
+
+        Parameters
+        ----------
+        raw : Mapping
+            The TOML document as a mapping (sections are nested mappings).
+        name : str, optional
+            Name used when ``raw`` has no ``name`` key (default ``"custom"``).
+        overrides : sequence of str
+            ``section.key=value`` overrides, applied to ``raw`` first.
+        core_checks : bool
+            Also run the checks that need the model (an invertible B, an
+            initial state inside the barrier bounds), then the native core's
+            own checks when it is importable.
+        base_dir : str or Path, optional
+            Directory that relative file names (``initial.W``) are relative
+            to; default the current directory.
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        ConfigError
+            Carrying every invalid section, key or value found.
+        """
+        from .overrides import apply_overrides
+
+        doc = apply_overrides(raw, overrides)
+        return build(doc, name=name, core_checks=core_checks, base_dir=base_dir)
+
+    @classmethod
+    def from_toml(
+        cls,
+        text: str,
+        *,
+        name: str | None = None,
+        overrides: Sequence[str] = (),
+        source: str = "<string>",
+        core_checks: bool = True,
+        base_dir: str | Path | None = None,
+    ) -> Scenario:
+        """Parse, validate and build a scenario from TOML text.
+
+        Parameters
+        ----------
+        text : str
+            The scenario file's content.
+        name : str, optional
+            Name used when the text has no ``name`` key (default ``"custom"``).
+        overrides : sequence of str
+            ``section.key=value`` overrides.
+        source : str
+            Where the text came from, for error messages.
+        core_checks : bool
+            Also run the model checks and the native core's checks (see
+            :meth:`from_dict`).
+        base_dir : str or Path, optional
+            Directory that relative file names are relative to; default the
+            current directory.
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        ConfigError
+            If the text is not valid TOML or any value is invalid.
+        """
+        from .io import parse_toml
+
+        raw = parse_toml(text, source)
+        return cls.from_dict(
+            raw, name=name, overrides=overrides, core_checks=core_checks, base_dir=base_dir
+        )
+
+    def with_values(self, changes: Mapping[str, Any]) -> Scenario:
+        """A copy with some values changed, validated like a file.
+
+        Parameters
+        ----------
+        changes : Mapping of str to Any
+            Dotted path -> value, applied in order: ``{"controller.k1":
+            (1.0, 1.0, 1.0), "plant.m": 9.5, "controller.compensation":
+            "eq21", "description": "heavier"}``. Values are Python values
+            (numbers, tuples or lists, strings, booleans; numpy scalars and
+            arrays too) in the form a file has them (``"uniform"``,
+            ``"zeros"``). Setting ``reference.type`` to another type starts
+            that reference from its defaults (other ``reference.*`` changes
+            of the same call still apply); a ``model.*`` change creates the
+            ``[model]`` section from ``[plant]``.
+
+        Returns
+        -------
+        Scenario
+            A new, validated scenario (:attr:`core_checked` when the core is
+            built).
+
+        Raises
+        ------
+        ConfigError
+            Carrying every problem: a malformed or unknown path, an invalid
+            value (with the same messages as a file).
+        """
+        from .overrides import apply_changes, parse_path
+
+        parsed = [(parse_path(path), value) for path, value in changes.items()]
+        return Scenario.from_dict(apply_changes(self.to_dict(), parsed), name=self.name)
+
+    def with_overrides(self, overrides: Sequence[str]) -> Scenario:
+        """A copy with ``section.key=value`` overrides applied (TOML value syntax).
+
+        Parameters
+        ----------
+        overrides : sequence of str
+            E.g. ``["plant.m=9.5", "controller.compensation=eq21"]``.
+
+        Returns
+        -------
+        Scenario
+            A new, validated scenario; see :meth:`with_values`.
+
+        Raises
+        ------
+        ConfigError
+            If an override is malformed or gives an invalid value.
+        """
+        return Scenario.from_dict(self.to_dict(), name=self.name, overrides=overrides)
+
+    @property
+    def core_checked(self) -> bool:
+        """Whether the model checks and the native core's check passed on this object."""
+        return self._core_checked
+
+    def validate(self) -> Scenario:  # type: ignore[override]
+        """Check every value again (e.g. after :meth:`model_copy`), unless already checked.
+
+        Returns
+        -------
+        Scenario
+            ``self``, unchanged; :attr:`core_checked` afterwards when the core
+            is built.
+
+        Raises
+        ------
+        ConfigError
+            Carrying every invalid value.
+        """
+        if not self._core_checked:
+            again = Scenario.from_dict(self.to_dict(), name=self.name)
+            self._core_checked = again._core_checked
+        return self
+
+    # -- views ------------------------------------------------------------
+
+    @property
+    def nominal_model(self) -> PlantParams:
+        """The controller's model: ``model`` if set, else ``plant``."""
+        return self.model if self.model is not None else self.plant
+
+    @property
+    def n_steps(self) -> int:
+        """Number of controller periods, ``round(duration / dt)`` (half away from zero)."""
+        return round_half_away(self.sim.duration / self.sim.dt)
+
+    @property
+    def has_disturbance_noise(self) -> bool:
+        """Whether the disturbance has a noise part (any ``noise_std > 0``)."""
+        return any(x > 0.0 for x in self.disturbance.noise_std)
+
+    @property
+    def has_measurement_noise(self) -> bool:
+        """Whether the measurements are noisy (any ``q_std`` or ``V_std > 0``)."""
+        return any(x > 0.0 for x in (*self.noise.q_std, *self.noise.V_std))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as a TOML-shaped mapping (what a file would parse to).
+
+        Returns
+        -------
+        dict
+            Top-level ``name`` and ``description`` and one table per section;
+            vectors are lists, ``rbf_centres`` is ``"uniform"`` and ``W`` is
+            ``"zeros"`` when unset, and ``model`` is absent when it equals
+            ``plant``.
+        """
+        out: dict[str, Any] = {"name": self.name, "description": self.description}
+        for section in messages.SECTIONS:
+            value = getattr(self, section)
+            if value is not None:
+                out[section] = file_table(value)
+        return out
+
+    def signals(self) -> dict[str, NDArray[np.float64]]:
+        """The seeded noise signals of the run, generated from ``sim.seed``.
+
+        Returns
+        -------
+        dict of str to ndarray
+            Only the signals the scenario has:
+            ``"disturbance_noise"``, shape (n_steps + 1, 3), sample k at
+            t = k dt (m/s^2, m/s^2, rad/s^2); ``"measurement_noise_q"`` and
+            ``"measurement_noise_V"``, shape (n_steps + 1, 3) (m, m, rad and
+            m/s, m/s, rad/s), row k added to what the controller reads at t_k.
+            The same scenario always gives the same arrays, bit for bit.
+        """
+        rows = self.n_steps + 1
+        rngs = _noise.streams(self.sim.seed)
+        out: dict[str, NDArray[np.float64]] = {}
+        if self.has_disturbance_noise:
+            out["disturbance_noise"] = _noise.band_limited(
+                rngs.disturbance,
+                n=rows,
+                dt=self.sim.dt,
+                std=self.disturbance.noise_std,
+                bandwidth=self.disturbance.noise_bandwidth,
+            )
+        if self.has_measurement_noise:
+            out["measurement_noise_q"] = _noise.white(
+                rngs.measurement_q, n=rows, std=self.noise.q_std
+            )
+            out["measurement_noise_V"] = _noise.white(
+                rngs.measurement_V, n=rows, std=self.noise.V_std
+            )
+        return out
+
+    def to_config(
+        self, *, signals: Mapping[str, NDArray[np.float64]] | None = None
+    ) -> dict[str, Any]:
+        """The configuration dictionary of the native core.
+
+        Parameters
+        ----------
+        signals : Mapping, optional
+            The noise signals (:meth:`signals`); generated when not given.
+
+        Returns
+        -------
+        dict
+            Sections ``plant``, ``model`` (``plant`` when unset),
+            ``controller``, ``reference`` (in the core's form, see
+            :mod:`omnictrl.references`), ``disturbance``, ``initial`` and
+            ``sim`` with every key filled in; vectors are lists of floats and
+            ``controller.rbf_centres`` is ``None`` for uniform centres. Only
+            when the scenario has them: ``disturbance.noise`` (``{"dt",
+            "values"}``), ``initial.W`` (3 lists of rbf_nodes floats) and
+            ``measurement_noise`` (``{"q", "V"}``, arrays of shape
+            (n_steps + 1, 3)).
+        """
+        config = self.base_config()
+        if self.has_disturbance_noise or self.has_measurement_noise:
+            sig = self.signals() if signals is None else signals
+            if self.has_disturbance_noise:
+                config["disturbance"]["noise"] = {
+                    "dt": self.sim.dt,
+                    "values": np.asarray(sig["disturbance_noise"], dtype=np.float64),
+                }
+            if self.has_measurement_noise:
+                config["measurement_noise"] = {
+                    "q": np.asarray(sig["measurement_noise_q"], dtype=np.float64),
+                    "V": np.asarray(sig["measurement_noise_V"], dtype=np.float64),
+                }
+        return config
+
+    def parameters(self) -> dict[str, Any]:
+        """The core's configuration with the noise tables replaced by their parameters.
+
+        Returns
+        -------
+        dict
+            :meth:`to_config` where ``disturbance.noise`` is
+            ``{"std", "bandwidth", "seed", "dt", "samples"}`` and
+            ``measurement_noise`` is ``{"q_std", "V_std", "seed"}`` instead of
+            the sampled arrays: small enough to display, and enough to
+            generate them again.
+        """
+        config = self.base_config()
+        if self.has_disturbance_noise:
+            config["disturbance"]["noise"] = {
+                "std": list(self.disturbance.noise_std),
+                "bandwidth": self.disturbance.noise_bandwidth,
+                "seed": self.sim.seed,
+                "dt": self.sim.dt,
+                "samples": self.n_steps + 1,
+            }
+        if self.has_measurement_noise:
+            config["measurement_noise"] = {
+                "q_std": list(self.noise.q_std),
+                "V_std": list(self.noise.V_std),
+                "seed": self.sim.seed,
+            }
+        return config
+
+    def base_config(self) -> dict[str, Any]:
+        """:meth:`to_config` without the noise tables (what the core validates)."""
+        initial = _table(self.initial, "W")
+        if self.initial.W is not None:
+            initial["W"] = _plain(self.initial.W)
+        return {
+            "plant": _table(self.plant),
+            "model": _table(self.nominal_model),
+            "controller": _table(self.controller),
+            "reference": self.reference.to_core(),
+            "disturbance": _table(self.disturbance, "noise_std", "noise_bandwidth"),
+            "initial": initial,
+            "sim": _table(self.sim, "seed"),
+        }
+
+    _base_config = base_config
+
+    def to_toml(self, *, header: Sequence[str] = (), minimal: bool = False) -> str:
+        """The resolved scenario as a commented TOML document.
+
+        Every field is written with its value, unit and meaning, so the text
+        can be saved, edited and loaded again; loading it gives a scenario
+        equal to this one (numbers are written in their shortest exact form,
+        initial RBF weights read from a file are written as values).
+
+        Parameters
+        ----------
+        header : sequence of str
+            Extra comment lines written first (without the ``#``).
+        minimal : bool
+            Write only what differs from the defaults (``[model]``: from
+            ``[plant]``), as the built-in files have it; loading that text
+            gives an equal scenario too.
+
+        Returns
+        -------
+        str
+            TOML text.
+        """
+        from .toml import scenario_toml
+
+        return scenario_toml(self, header=header, minimal=minimal)
+
+
+def build(
+    doc: Mapping[str, Any],
+    *,
+    name: str | None = None,
+    core_checks: bool = True,
+    base_dir: str | Path | None = None,
+) -> Scenario:
+    """Validate a scenario document (overrides applied) and build the scenario.
+
+    The ``[model]`` keys a document leaves out are those of ``[plant]``.
+    Every error of the schema is reported at once; the checks that need the
+    model and the native core's check follow when those pass.
+
+    Parameters
+    ----------
+    doc : Mapping
+        The document.
+    name : str, optional
+        Name used when ``doc`` has no ``name`` key (default ``"custom"``).
+    core_checks : bool
+        Also run the model checks and the native core's check.
+    base_dir : str or Path, optional
+        Directory that relative file names (``initial.W``) are relative to.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ConfigError
+    """
+    if not isinstance(doc, Mapping):
+        raise ConfigError(f"scenario: expected a table, got {shown(doc)}", "")
+    full = dict(doc)
+    full.setdefault("name", name or "custom")
+    ignore: list[str] = []
+    model, plant = full.get("model"), full.get("plant", {})
+    if isinstance(model, Mapping) and isinstance(plant, Mapping):
+        ignore = [f"model.{k}" for k in plant if k not in model]
+        full["model"] = {**plant, **model}
+    context = {"base_dir": Path(base_dir) if base_dir is not None else None}
+    try:
+        scenario = Scenario.model_validate(full, context=context)
+    except ValidationError as exc:
+        raise messages.from_validation_error(exc, full, ignore=ignore) from None
+    if core_checks:
+        problems = checks.model_errors(scenario)
+        if problems:
+            raise ConfigError.combine(problems)
+        scenario._core_checked = checks.core_validate(scenario.base_config())
+    return scenario

@@ -1,0 +1,573 @@
+"""The sections of a scenario other than ``[reference]``: pydantic models.
+
+Every model is frozen and forbids unknown keys. Defaults are the paper's
+values; ranges, units and one-line descriptions are part of each field's
+declaration (see :mod:`.fields`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Annotated, Literal
+
+import annotated_types as at
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, model_validator
+
+from ..errors import ConfigError
+from .fields import (
+    MAX_DT,
+    MAX_RBF_NODES,
+    MAX_SEED,
+    MAX_STEPS,
+    MAX_SUBSTEPS,
+    Centres,
+    Flag,
+    Integer,
+    Interval,
+    NonNegativeReal,
+    NonNegativeVec3,
+    PositiveInt,
+    PositiveReal,
+    PositiveVec3,
+    RealVec3,
+    Rows,
+    Vec3,
+    WeightsField,
+    num,
+    shown,
+    spec,
+)
+
+__all__ = [
+    "ControllerParams",
+    "Disturbance",
+    "InitialState",
+    "MeasurementNoise",
+    "ModelCoefficients",
+    "PlantParams",
+    "Section",
+    "SimSettings",
+    "sine_rows",
+]
+
+
+class Section(BaseModel):
+    """Base of every section: frozen, and no unknown keys."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _problem(message: str, field: str) -> ConfigError:
+    """A broken rule between fields of one section (the error mapping keeps the message)."""
+    return ConfigError(message, field)
+
+
+# --------------------------------------------------------------------------
+# [plant] and [model]
+# --------------------------------------------------------------------------
+
+
+class PlantParams(Section):
+    """Physical parameters of the robot (``[plant]`` and ``[model]``).
+
+    Defaults are the paper's robot. All values must be > 0 and finite.
+
+    Attributes
+    ----------
+    m : float
+        Mass, kg.
+    L : float
+        Distance from the centre of mass to each wheel, m.
+    r : float
+        Wheel radius, m.
+    Iv : float
+        Yaw moment of inertia of the robot, kg m^2.
+    Iw : float
+        Moment of inertia of one wheel about its axle, kg m^2.
+    c : float
+        Viscous friction coefficient of a wheel, N m s/rad.
+    n : float
+        Gear ratio from motor to wheel, dimensionless.
+    """
+
+    m: PositiveReal = spec(9.0, "robot mass", "kg")
+    L: PositiveReal = spec(0.4, "distance from the centre of mass to each wheel", "m")
+    r: PositiveReal = spec(0.05, "wheel radius", "m")
+    Iv: PositiveReal = spec(11.0, "yaw moment of inertia of the robot", "kg m^2")
+    Iw: PositiveReal = spec(0.05, "moment of inertia of one wheel about its axle", "kg m^2")
+    c: PositiveReal = spec(0.02, "viscous friction coefficient of a wheel", "N m s/rad")
+    n: PositiveReal = spec(1.0, "gear ratio from motor to wheel")
+
+    def coefficients(self) -> ModelCoefficients:
+        """The lumped coefficients a1, a2, a3, b1, b2 of the dynamic model (5).
+
+        Returns
+        -------
+        ModelCoefficients
+            With ``D1 = 3 Iw + 2 m r^2`` and ``D2 = 3 Iw L^2 + Iv r^2``:
+            ``a1 = -3 c / D1``, ``a2 = 2 m r^2 / D1``, ``a3 = -3 c L^2 / D2``,
+            ``b1 = n r / D1``, ``b2 = n r L / D2``.
+        """
+        # x * x, not x**2: a float power raises OverflowError where a product gives
+        # inf, and an inf here must end as a singular B (a ConfigError), not a crash
+        r2, L2 = self.r * self.r, self.L * self.L
+        d1 = 3.0 * self.Iw + 2.0 * self.m * r2
+        d2 = 3.0 * self.Iw * L2 + self.Iv * r2
+        return ModelCoefficients(
+            a1=-3.0 * self.c / d1,
+            a2=2.0 * self.m * r2 / d1,
+            a3=-3.0 * self.c * L2 / d2,
+            b1=self.n * self.r / d1,
+            b2=self.n * self.r * self.L / d2,
+        )
+
+
+@dataclass(frozen=True)
+class ModelCoefficients:
+    """Lumped coefficients of the dynamic model ``V' = A1 V + F(V) + B tau + d`` (5).
+
+    Attributes
+    ----------
+    a1, a3 : float
+        Viscous damping of the translation and of the rotation, 1/s (< 0).
+    a2 : float
+        Coefficient of the Coriolis term ``F(V) = (a2 w vy, -a2 w vx, 0)``.
+    b1, b2 : float
+        Input gains, 1/(kg m) and 1/(kg m^2).
+    """
+
+    a1: float
+    a2: float
+    a3: float
+    b1: float
+    b2: float
+
+    @property
+    def A1(self) -> NDArray[np.float64]:
+        """``diag(a1, a1, a3)``, shape (3, 3), 1/s."""
+        return np.diag([self.a1, self.a1, self.a3])
+
+    @property
+    def B(self) -> NDArray[np.float64]:
+        """The input matrix B of (5), shape (3, 3); its second row is ``sqrt3 b1 (1, -1, 0)``."""
+        s3 = math.sqrt(3.0)
+        b1, b2 = self.b1, self.b2
+        return np.array([[-b1, -b1, 2.0 * b1], [s3 * b1, -s3 * b1, 0.0], [b2, b2, b2]])
+
+    def drift(self, V: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``A1 V + F(V)`` for body velocities ``V``.
+
+        Parameters
+        ----------
+        V : ndarray, shape (n, 3)
+            Body velocities (vx, vy, w), (m/s, m/s, rad/s).
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            (m/s^2, m/s^2, rad/s^2).
+        """
+        vx, vy, w = V[:, 0], V[:, 1], V[:, 2]
+        return np.stack(
+            [self.a1 * vx + self.a2 * w * vy, self.a1 * vy - self.a2 * w * vx, self.a3 * w],
+            axis=1,
+        )
+
+    def is_invertible(self) -> tuple[bool, float]:
+        """Whether B is numerically invertible, as the core decides it.
+
+        Returns
+        -------
+        invertible : bool
+            ``det(B)`` is finite and ``|det(B)| > eps * max|B_ij|^3``.
+        det : float
+            ``det(B)``.
+        """
+        m = self.B
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is a non-finite det
+            det = (
+                m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1])
+                - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
+                + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0])
+            )
+        scale = float(np.max(np.abs(m)))
+        eps = float(np.finfo(np.float64).eps)
+        ok = bool(math.isfinite(det) and abs(det) > eps * scale * scale * scale)
+        return ok, float(det)
+
+
+# --------------------------------------------------------------------------
+# [controller]: one flat table; each key tagged with the control law that reads it
+# --------------------------------------------------------------------------
+
+ControlLaw = Literal["blf-dsc", "computed-torque", "sliding-mode", "cascade-pi"]
+
+#: The groups of ``[controller]`` keys, by the control law that reads them:
+#: (group, title). ``"all"``: every law; ``"blf-dsc"``: the paper's law and
+#: its ablations; then one group per baseline.
+CONTROLLER_GROUPS: tuple[tuple[str, str], ...] = (
+    ("all", "every law"),
+    ("blf-dsc", 'the paper\'s law (law = "blf-dsc") and its ablations'),
+    ("computed-torque", 'the computed-torque baseline (law = "computed-torque")'),
+    ("sliding-mode", 'the sliding-mode baseline (law = "sliding-mode")'),
+    ("cascade-pi", 'the cascade PI baseline (law = "cascade-pi")'),
+)
+
+_ALL = {"law": "all"}
+_PAPER = {"law": "blf-dsc"}
+_CT = {"law": "computed-torque"}
+_SMC = {"law": "sliding-mode"}
+_PI = {"law": "cascade-pi"}
+
+
+class ControllerParams(Section):
+    """Gains, bounds and options of the controller (``[controller]``).
+
+    One flat table, every key an attribute (``controller.k1``). Each key
+    belongs to the group of the control law that reads it
+    (:data:`CONTROLLER_GROUPS`, :meth:`keys_of`, :meth:`group_of`): the
+    settings every law uses (``law``, ``b1``, ``b2``, ``tau_min``,
+    ``tau_max``), the paper's law with its ablations, and the gains of each
+    baseline (``ct_*``, ``smc_*``, ``cascade_*``). Vectors are per axis
+    (x, y, theta) except ``tau_min``, ``tau_max`` and ``dtau_max``, which are
+    per wheel (1, 2, 3). Defaults are the paper's values.
+    """
+
+    k1: PositiveVec3 = spec((0.5, 0.5, 0.5), "gain of the virtual control (18)", "1/s", **_PAPER)
+    k2: PositiveVec3 = spec((0.1, 0.1, 0.1), "gain of the torque law (25)", "1/s", **_PAPER)
+    b1: PositiveVec3 = spec(
+        (0.5, 0.5, 0.5), "bound on |e1|, the position error (11)", "m, m, rad", **_ALL
+    )
+    b2: PositiveVec3 = spec(
+        (0.5, 0.5, 0.5), "bound on |e2|, the velocity error (12)", "m/s, m/s, rad/s", **_ALL
+    )
+    L1: PositiveVec3 = spec(
+        (20.0, 20.0, 20.0),
+        "diagonal gain of beta1 in the auxiliary system (10)",
+        "1/s",
+        **_PAPER,
+    )
+    L2: PositiveVec3 = spec(
+        (20.0, 20.0, 20.0),
+        "diagonal gain of beta2 in the auxiliary system (10)",
+        "1/s",
+        **_PAPER,
+    )
+    r1: PositiveReal = spec(1.1, "Levant differentiator gain r1 (24)", **_PAPER)
+    r2: PositiveReal = spec(1.1, "Levant differentiator gain r2 (24)", **_PAPER)
+    rho: PositiveReal = spec(2.0, "RBF learning rate (35)", **_PAPER)
+    rho_w: NonNegativeReal = spec(2.0, "RBF leakage (sigma modification) of (35)", **_PAPER)
+    rbf_nodes: Annotated[PositiveInt, at.Le(MAX_RBF_NODES)] = spec(
+        11, "number of RBF nodes", **_PAPER
+    )
+    rbf_centres: Centres = spec(
+        None,
+        '"uniform" or one [vx, vy, w] centre per node',
+        "m/s, m/s, rad/s",
+        **_PAPER,
+    )
+    rbf_centre_range: Interval = spec(
+        (-1.0, 1.0), "[lo, hi] of the uniform centres", "m/s, m/s, rad/s", **_PAPER
+    )
+    rbf_width: PositiveReal = spec(2.0, "width sigma of the Gaussian nodes", "m/s", **_PAPER)
+    tau_min: RealVec3 = spec(
+        (-300.0, -300.0, -300.0),
+        "lower torque limit of each wheel (6)",
+        "N m",
+        note="tau_min <= tau_max",
+        **_ALL,
+    )
+    tau_max: RealVec3 = spec(
+        (300.0, 300.0, 300.0), "upper torque limit of each wheel (6)", "N m", **_ALL
+    )
+    cross_term: Literal["nonsingular", "paper"] = spec(
+        "nonsingular", "form of the cross-term cancellation X in (25)", **_PAPER
+    )
+    cross_eps: PositiveReal = spec(1e-6, 'regularisation of the "paper" form of X', **_PAPER)
+    compensation: Literal["eq7", "eq21", "off", "limited"] = spec(
+        "eq7", "saturation compensation fed to the auxiliary system (10)", **_PAPER
+    )
+    barrier_clip: Annotated[PositiveReal, at.Lt(1.0)] = spec(
+        1e-3, "relative clip of |e| outside the constraint set", **_PAPER
+    )
+    law: ControlLaw = spec("blf-dsc", "control law: the paper's controller or a baseline", **_ALL)
+    precision: Literal["f64", "f32"] = spec(
+        "f64",
+        'float type the controller computes in ("f32": as on a microcontroller)',
+        note='"f32" with law = "blf-dsc" only',
+        **_PAPER,
+    )
+    surface: Literal["levant", "first-order", "exact"] = spec(
+        "levant", "derivative of the virtual control (dynamic surface)", **_PAPER
+    )
+    tau_f: PositiveReal = spec(
+        0.05, 'time constant of the "first-order" surface filter', "s", **_PAPER
+    )
+    lyapunov: Literal["barrier", "quadratic"] = spec(
+        "barrier", "Lyapunov terms: tan-type barrier or plain quadratic", **_PAPER
+    )
+    rbf: Flag = spec(True, "use the RBF network (false: its output is zero)", **_PAPER)
+    dtau_max: PositiveVec3 = spec(
+        (0.1, 0.1, 0.1), '"limited" compensation: limit of dtau per wheel', "N m", **_PAPER
+    )
+    beta2_max: PositiveVec3 = spec(
+        (0.05, 0.05, 0.05),
+        '"limited" compensation: box of beta2',
+        "m/s, m/s, rad/s",
+        **_PAPER,
+    )
+    ct_kp: PositiveVec3 = spec((4.0, 4.0, 4.0), "computed torque: gain on q - q_r", "1/s^2", **_CT)
+    ct_kd: PositiveVec3 = spec((4.0, 4.0, 4.0), "computed torque: gain on q' - q_r'", "1/s", **_CT)
+    smc_lambda: PositiveVec3 = spec((2.0, 2.0, 2.0), "sliding mode: surface slope", "1/s", **_SMC)
+    smc_k: PositiveVec3 = spec(
+        (1.0, 1.0, 1.0), "sliding mode: switching gain", "m/s^2, m/s^2, rad/s^2", **_SMC
+    )
+    smc_phi: PositiveVec3 = spec(
+        (0.1, 0.1, 0.1), "sliding mode: boundary-layer width", "m/s, m/s, rad/s", **_SMC
+    )
+    cascade_kp_pose: PositiveVec3 = spec(
+        (0.5, 0.5, 0.5), "cascade PI: pose (outer) loop gain", "1/s", **_PI
+    )
+    cascade_kp: PositiveVec3 = spec(
+        (2.0, 2.0, 2.0),
+        "cascade PI: wheel velocity loop proportional gain",
+        "N m s/rad",
+        **_PI,
+    )
+    cascade_ki: NonNegativeVec3 = spec(
+        (4.0, 4.0, 4.0), "cascade PI: wheel velocity loop integral gain", "N m/rad", **_PI
+    )
+
+    @classmethod
+    def group_of(cls, key: str) -> str:
+        """The group of a key: ``"all"`` or the control law that reads it.
+
+        Parameters
+        ----------
+        key : str
+            A ``[controller]`` key.
+
+        Returns
+        -------
+        str
+            One of the groups of :data:`CONTROLLER_GROUPS`.
+        """
+        extra = cls.model_fields[key].json_schema_extra
+        assert isinstance(extra, dict)
+        return str(extra["law"])
+
+    @classmethod
+    def keys_of(cls, law: str) -> tuple[str, ...]:
+        """The keys a control law reads: those of every law and its own.
+
+        Parameters
+        ----------
+        law : str
+            ``"blf-dsc"``, ``"computed-torque"``, ``"sliding-mode"`` or
+            ``"cascade-pi"``.
+
+        Returns
+        -------
+        tuple of str
+            In declaration order.
+        """
+        return tuple(k for k in cls.model_fields if cls.group_of(k) in ("all", law))
+
+    @model_validator(mode="after")
+    def _consistent(self) -> ControllerParams:
+        problems: list[ConfigError] = []
+        if self.precision == "f32" and self.law != "blf-dsc":
+            problems.append(
+                _problem(
+                    'controller.precision = "f32": allowed only with controller.law = "blf-dsc"'
+                    f' (the law is "{self.law}")',
+                    "controller.precision",
+                )
+            )
+        for i, (lo, hi) in enumerate(zip(self.tau_min, self.tau_max, strict=True)):
+            if lo > hi:
+                problems.append(
+                    _problem(
+                        f"controller.tau_min[{i}] = {num(lo)} > controller.tau_max[{i}] ="
+                        f" {num(hi)}: allowed range: tau_min <= tau_max (tau_min ="
+                        f" {shown(list(self.tau_min))}, tau_max = {shown(list(self.tau_max))})",
+                        "controller.tau_min",
+                    )
+                )
+                break
+        if self.rbf_centres is not None and len(self.rbf_centres) != self.rbf_nodes:
+            problems.append(
+                _problem(
+                    f"controller.rbf_centres: {len(self.rbf_centres)} centres for"
+                    f" controller.rbf_nodes = {self.rbf_nodes}: allowed: exactly rbf_nodes"
+                    ' centres, or "uniform"',
+                    "controller.rbf_centres",
+                )
+            )
+        _raise_all(problems)
+        return self
+
+
+def _raise_all(problems: list[ConfigError]) -> None:
+    if problems:
+        raise ConfigError.combine(problems)
+
+
+# --------------------------------------------------------------------------
+# [disturbance], [noise], [initial], [sim]
+# --------------------------------------------------------------------------
+
+
+def sine_rows(value: Vec3 | tuple[Vec3, ...]) -> tuple[Vec3, ...]:
+    """The rows of a ``rows`` value: one 3-vector is one row.
+
+    Parameters
+    ----------
+    value : Vec3 or tuple of Vec3
+        E.g. ``Disturbance.amplitude``.
+
+    Returns
+    -------
+    tuple of Vec3
+    """
+    if value and isinstance(value[0], tuple):
+        return value  # type: ignore[return-value]
+    return (value,)  # type: ignore[return-value]
+
+
+class Disturbance(Section):
+    """Additive disturbance: a sum of sinusoids, a bias and seeded band-limited noise.
+
+    ``d(t) = sum_k amplitude_k * sin(omega_k t + phase_k) + bias + n(t)``,
+    element-wise over (x, y, theta); it enters the body acceleration (8).
+    ``amplitude``, ``omega`` and ``phase`` are one row of three numbers (one
+    sinusoid per axis) or as many rows as there are sinusoids (up to
+    ``MAX_SINES``, the same number for all three). ``n(t)`` is Gaussian
+    noise low-pass filtered to ``noise_bandwidth`` with the stationary
+    standard deviation ``noise_std`` (see :mod:`omnictrl.noise`). Defaults are
+    the paper's ``d = 0.01 (sin t, sin 2t, sin 3t)`` with no noise.
+    """
+
+    amplitude: Rows = spec(
+        (0.01, 0.01, 0.01), "amplitude, a row per sinusoid", "m/s^2, m/s^2, rad/s^2"
+    )
+    omega: Rows = spec(
+        (1.0, 2.0, 3.0),
+        "angular frequency, a row per sinusoid",
+        "rad/s",
+        note="as many rows as amplitude",
+    )
+    phase: Rows = spec(
+        (0.0, 0.0, 0.0), "phase, a row per sinusoid", "rad", note="as many rows as amplitude"
+    )
+    bias: RealVec3 = spec((0.0, 0.0, 0.0), "constant part", "m/s^2, m/s^2, rad/s^2")
+    noise_std: NonNegativeVec3 = spec(
+        (0.0, 0.0, 0.0),
+        "stationary standard deviation of the noise n(t)",
+        "m/s^2, m/s^2, rad/s^2",
+    )
+    noise_bandwidth: PositiveReal = spec(
+        2.0, "cut-off frequency of the noise", "Hz", note="< 1 / (2 sim.dt)"
+    )
+
+    def sinusoids(self) -> tuple[tuple[Vec3, Vec3, Vec3], ...]:
+        """The sinusoids as ``(amplitude, omega, phase)`` rows, one per term."""
+        rows = (sine_rows(v) for v in (self.amplitude, self.omega, self.phase))
+        return tuple(zip(*rows, strict=True))
+
+    @model_validator(mode="after")
+    def _same_rows(self) -> Disturbance:
+        n_sines = len(sine_rows(self.amplitude))
+        problems: list[ConfigError] = []
+        for key in ("omega", "phase"):
+            n = len(sine_rows(getattr(self, key)))
+            if n != n_sines:
+                problems.append(
+                    _problem(
+                        f"disturbance.{key}: {n} row(s) for the {n_sines} row(s) of"
+                        " disturbance.amplitude: allowed: one row per sinusoid in amplitude,"
+                        " omega and phase alike",
+                        f"disturbance.{key}",
+                    )
+                )
+        _raise_all(problems)
+        return self
+
+
+class MeasurementNoise(Section):
+    """Seeded white measurement noise on what the controller reads (``[noise]``).
+
+    At every controller period the controller reads ``q + n_q`` and
+    ``V + n_V`` with independent Gaussian ``n_q``, ``n_V``; the trajectory
+    keeps the true state.
+    """
+
+    q_std: NonNegativeVec3 = spec(
+        (0.0, 0.0, 0.0), "standard deviation of the noise on the measured pose", "m, m, rad"
+    )
+    V_std: NonNegativeVec3 = spec(
+        (0.0, 0.0, 0.0),
+        "standard deviation of the noise on the measured velocity",
+        "m/s, m/s, rad/s",
+    )
+
+
+class InitialState(Section):
+    """Initial state of the plant, the auxiliary system and the network (``[initial]``).
+
+    ``W`` holds the initial RBF weights, 3 rows (axes) of ``rbf_nodes``
+    values, in the units of the network output (m/s^2, m/s^2, rad/s^2);
+    ``None`` for zeros. In a file: ``"zeros"``, the name of a ``.npy`` /
+    ``.csv`` file of shape (3, rbf_nodes) relative to the scenario file, or
+    the values.
+    """
+
+    q: RealVec3 = spec(
+        (0.4, -0.4, 0.3), "initial pose (x, y, theta)", "m, m, rad", note="|e1(0)| < b1"
+    )
+    V: RealVec3 = spec(
+        (0.1, 0.1, 0.1),
+        "initial body-frame velocity (vx, vy, w)",
+        "m/s, m/s, rad/s",
+        note="|e2(0)| < b2",
+    )
+    beta1: RealVec3 = spec((0.0, 0.0, 0.0), "initial auxiliary state beta1 (10)", "m, m, rad")
+    beta2: RealVec3 = spec((0.0, 0.0, 0.0), "initial auxiliary state beta2 (10)", "m/s, m/s, rad/s")
+    W: WeightsField = spec(None, "initial RBF weights W(0) of (35)", "m/s^2, m/s^2, rad/s^2")
+
+
+def round_half_away(x: float) -> int:
+    """Round half away from zero, as the core does (Python's round() is half-even)."""
+    return math.floor(x + 0.5) if x >= 0 else -math.floor(-x + 0.5)
+
+
+class SimSettings(Section):
+    """Simulation settings (``[sim]``).
+
+    A run has ``round(duration / dt)`` controller periods, 1..``MAX_STEPS``.
+    """
+
+    duration: PositiveReal = spec(60.0, "simulated time", "s", note=f"1..{MAX_STEPS} periods of dt")
+    dt: Annotated[PositiveReal, at.Le(MAX_DT)] = spec(1e-3, "controller period", "s")
+    substeps: Annotated[PositiveInt, at.Le(MAX_SUBSTEPS)] = spec(
+        1, "RK4 steps of the plant per controller period"
+    )
+    seed: Annotated[Integer, at.Ge(0), at.Le(MAX_SEED)] = spec(
+        0, "seed of the disturbance noise and the measurement noise"
+    )
+
+    @model_validator(mode="after")
+    def _periods(self) -> SimSettings:
+        ratio = self.duration / self.dt  # inf when it overflows: too many periods
+        steps = round_half_away(ratio) if math.isfinite(ratio) else None
+        if steps is None or not 1 <= steps <= MAX_STEPS:
+            raise _problem(
+                f"sim.duration = {num(self.duration)}: with sim.dt = {num(self.dt)} that is"
+                f" {steps if steps is not None else ratio} controller periods: allowed range:"
+                f" 1..{MAX_STEPS} periods (round(duration / dt))",
+                "sim.duration",
+            )
+        return self

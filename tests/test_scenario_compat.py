@@ -1,0 +1,71 @@
+"""Compatibility: files written by omnictrl 0.1.0, the built-in files, the core's configuration.
+
+``tests/data/v0_1_0`` holds the six built-in scenarios as 0.1.0 shipped them
+(every field written out) and ``to_config.json``, the configuration of the
+native core each resolved to then (arrays by shape and SHA-256 of their
+float64 bytes).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from importlib.resources import files
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from omnictrl.scenario import Scenario, list_scenarios, load_scenario
+from omnictrl.scenario.toml import BUILTIN_HEADER
+
+DATA = Path(__file__).resolve().parent / "data" / "v0_1_0"
+BUILTINS = tuple(list_scenarios())
+
+
+def _digest(value: Any) -> Any:
+    """``value`` with every array replaced by its shape and SHA-256, as in to_config.json."""
+    if isinstance(value, np.ndarray):
+        a = np.ascontiguousarray(value, dtype=np.float64)
+        return {"__array__": list(a.shape), "sha256": hashlib.sha256(a.tobytes()).hexdigest()}
+    if isinstance(value, dict):
+        return {k: _digest(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_digest(v) for v in value]
+    return value
+
+
+def test_the_fixtures_cover_every_builtin() -> None:
+    assert sorted(p.stem for p in DATA.glob("*.toml")) == sorted(BUILTINS)
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_a_file_written_by_0_1_0_loads_as_the_builtin(name: str) -> None:
+    old = load_scenario(DATA / f"{name}.toml")
+    assert old == load_scenario(name)
+    assert _digest(old.to_config()) == _digest(load_scenario(name).to_config())
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_to_config_is_what_0_1_0_gave_the_core(name: str) -> None:
+    expected = json.loads((DATA / "to_config.json").read_text(encoding="utf-8"))[name]
+    assert _digest(load_scenario(name).to_config()) == expected
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_builtin_files_hold_only_what_differs_from_the_defaults(name: str) -> None:
+    text = (files("omnictrl") / "scenarios" / f"{name}.toml").read_text(encoding="utf-8")
+    scenario = load_scenario(name)
+    assert text == scenario.to_toml(minimal=True, header=BUILTIN_HEADER)
+    assert len(text.splitlines()) < 30
+    # the full text (`omnictrl show`) loads to the same scenario
+    assert Scenario.from_toml(scenario.to_toml(), name=name) == scenario
+
+
+def test_minimal_text_keeps_a_model_equal_to_the_plant() -> None:
+    s = load_scenario("paper", overrides=["model.m=9.0"])
+    assert s.model is not None and s.model == s.plant
+    text = s.to_toml(minimal=True)
+    assert "[model]" in text
+    assert Scenario.from_toml(text, name="paper") == s
+
