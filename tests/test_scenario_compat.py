@@ -69,3 +69,9 @@ def test_minimal_text_keeps_a_model_equal_to_the_plant() -> None:
     assert "[model]" in text
     assert Scenario.from_toml(text, name="paper") == s
 
+
+def test_docs_scenarios_md_is_generated_from_the_schema() -> None:
+    from omnictrl.scenario import docs
+
+    committed = (Path(__file__).resolve().parents[1] / docs.DOCS_PATH).read_text(encoding="utf-8")
+    assert committed == docs.render(), "run: python -m omnictrl.scenario.docs"

@@ -71,7 +71,9 @@ class Controller:
         from . import _core
 
         if isinstance(scenario, Scenario):
-            resolved = scenario.with_overrides(list(overrides)) if overrides else scenario.validate()
+            resolved = (
+                scenario.with_overrides(list(overrides)) if overrides else scenario.validate()
+            )
         else:
             resolved = load_scenario(scenario, overrides=list(overrides))
         self._scenario = resolved
