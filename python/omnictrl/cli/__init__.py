@@ -99,7 +99,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("omnictrl: interrupted; nothing written", file=sys.stderr)
         return EXIT_INTERRUPTED
     except ConfigError as exc:
-        error(str(exc))
+        for line in str(exc).splitlines() or [""]:  # a file with several errors: one line each
+            error(line)
         return EXIT_CONFIG
     except OutputError as exc:
         error(f"--out {exc.path}: {exc.reason}")

@@ -165,20 +165,9 @@ def apply_changes(
     ConfigError
         If a field does not exist or the changed scenario is invalid.
     """
-    with_values = getattr(base, "with_values", None)
-    if callable(with_values) and name is None:
-        return with_values(changes)  # type: ignore[no-any-return]
-    raw = base.to_dict()
-    for path, value in changes.items():
-        section, _, key = path.partition(".")
-        if not key:
-            raise ConfigError(f"{path}: expected section.key", path)
-        if section == "model" and "model" not in raw:
-            raw["model"] = dict(raw["plant"])  # the controller keeps the nominal robot
-        table = dict(raw.get(section, {}))
-        table[key] = list(value) if isinstance(value, tuple) else value
-        raw[section] = table
-    return Scenario.from_dict(raw, name=name or base.name)
+    if name is not None:
+        changes = {**changes, "name": name}
+    return base.with_values(changes)
 
 
 _AXES = ("x", "y", "theta")

@@ -1,0 +1,193 @@
+"""``docs/scenarios.md``, generated from the schema.
+
+Every table of keys (type, unit, default, allowed values, meaning) is read
+from the pydantic models of the scenario (:mod:`.sections`,
+:mod:`.reference`); the text around the tables is kept here.
+
+Usage::
+
+    python -m omnictrl.scenario.docs            # write docs/scenarios.md
+    python -m omnictrl.scenario.docs --check    # exit 1 if it is out of date
+    python -m omnictrl.scenario.docs --stdout   # print it
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from . import docs_text as prose
+from .fields import FieldSpec, toml_text
+from .messages import specs
+from .model import file_table
+from .reference import (
+    CircleReference,
+    LemniscateReference,
+    SinusoidReference,
+    WaypointsReference,
+)
+from .sections import (
+    CONTROLLER_GROUPS,
+    ControllerParams,
+    Disturbance,
+    InitialState,
+    MeasurementNoise,
+    PlantParams,
+    Section,
+    SimSettings,
+)
+
+__all__ = ["main", "render"]
+
+#: Where the file is, relative to the repository's root.
+DOCS_PATH = Path("docs") / "scenarios.md"
+
+_TYPES: dict[str, str] = {
+    "float": "number",
+    "int": "integer",
+    "vec2": "2 numbers",
+    "vec3": "3 numbers",
+    "interval": "2 numbers",
+    "rows": "3 numbers or rows of 3",
+    "centres": '`"uniform"` or list',
+    "poses": "list of `[x, y, theta]`",
+    "times": "list of numbers",
+    "weights": '`"zeros"`, file or rows',
+    "enum": "string",
+    "text": "string",
+    "bool": "boolean",
+}
+
+
+def _cell(text: str) -> str:
+    """Text for a table cell: ``|`` escaped, ``^2`` as a superscript."""
+    return text.replace("|", "\\|").replace("^2", "²")
+
+
+def _allowed(spec: FieldSpec) -> str:
+    if spec.kind == "enum":
+        text = ", ".join(f'`"{c}"`' for c in spec.choices)
+    elif spec.kind == "bool":
+        text = "`true`, `false`"
+    elif spec.kind in ("float", "vec2", "vec3"):
+        text = spec.allowed()
+        text = text if text == "finite" else text.removesuffix(" and finite")
+    else:
+        text = spec.allowed()
+    return _cell(text + (f"; {spec.note}" if spec.note else ""))
+
+
+def _table(model: type[Section], keys: Sequence[str] | None = None) -> str:
+    """The table of a section's keys: key, type, unit, default, allowed, meaning."""
+    all_specs = specs(model)
+    if keys is None:
+        keys = [k for k in all_specs if k != "type" or model is SinusoidReference]
+    defaults = file_table(model())
+    rows = [
+        "| key | type | unit | default | allowed | meaning |",
+        "|---|---|---|---|---|---|",
+    ]
+    for key in keys:
+        spec = all_specs[key]
+        rows.append(
+            f"| `{key}` | {_TYPES[spec.kind]} | {_cell(spec.unit) or '–'}"
+            f" | `{_cell(toml_text(defaults[key]))}` | {_allowed(spec)} | {_cell(spec.doc)} |"
+        )
+    return "\n".join(rows)
+
+
+def _top_level() -> str:
+    return "\n".join(
+        [
+            "| key | type | default | meaning |",
+            "|---|---|---|---|",
+            "| `name` | string | the file's stem (`my.toml` → `my`), or the built-in name"
+            " | scenario name, shown in reports |",
+            '| `description` | string | `""` | one-line description |',
+        ]
+    )
+
+
+def _controller() -> str:
+    parts: list[str] = []
+    for group, title in CONTROLLER_GROUPS:
+        keys = [k for k in ControllerParams.model_fields if ControllerParams.group_of(k) == group]
+        parts.append(f"#### Keys of {title}\n\n{_table(ControllerParams, keys)}")
+    return "\n\n".join(parts)
+
+
+def render() -> str:
+    """The text of ``docs/scenarios.md``.
+
+    Returns
+    -------
+    str
+    """
+    pieces: list[Any] = [
+        prose.INTRO,
+        _top_level(),
+        prose.PLANT,
+        _table(PlantParams),
+        prose.MODEL_AND_CONTROLLER,
+        _controller(),
+        prose.CONTROLLER_NOTES_AND_REFERENCE,
+        _table(SinusoidReference),
+        prose.CIRCLE,
+        _table(CircleReference),
+        prose.LEMNISCATE,
+        _table(LemniscateReference),
+        prose.WAYPOINTS,
+        _table(WaypointsReference),
+        prose.WAYPOINTS_AFTER_AND_DISTURBANCE,
+        _table(Disturbance),
+        prose.DISTURBANCE_NOTES_AND_NOISE,
+        _table(MeasurementNoise),
+        prose.NOISE_AFTER_AND_INITIAL,
+        _table(InitialState),
+        prose.INITIAL_AFTER_AND_SIM,
+        _table(SimSettings),
+        prose.SIM_AFTER_AND_REST,
+    ]
+    return "\n".join(str(p).strip("\n") + "\n" for p in pieces).replace("\n|", "\n|")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Write, check or print ``docs/scenarios.md``.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        ``[--check | --stdout] [--root DIR]``; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0, or 1 when ``--check`` finds the file out of date.
+    """
+    parser = argparse.ArgumentParser(prog="python -m omnictrl.scenario.docs")
+    parser.add_argument("--check", action="store_true", help="exit 1 if the file is out of date")
+    parser.add_argument("--stdout", action="store_true", help="print the text instead")
+    parser.add_argument(
+        "--root", type=Path, default=Path(), help="the repository's root (default: .)"
+    )
+    args = parser.parse_args(argv)
+    text = render()
+    path = args.root / DOCS_PATH
+    if args.stdout:
+        sys.stdout.write(text)
+        return 0
+    if args.check:
+        current = path.read_text(encoding="utf-8") if path.is_file() else ""
+        if current != text:
+            print(f"{path} is out of date: run python -m omnictrl.scenario.docs", file=sys.stderr)
+            return 1
+        return 0
+    path.write_text(text, encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
