@@ -74,4 +74,4 @@ def test_docs_scenarios_md_is_generated_from_the_schema() -> None:
     from omnictrl.scenario import docs
 
     committed = (Path(__file__).resolve().parents[1] / docs.DOCS_PATH).read_text(encoding="utf-8")
-    assert committed == docs.render(), "run: python -m omnictrl.scenario.docs"
+    assert committed == docs.render(), "run: python -m omnictrl.cli.docs"

@@ -182,13 +182,13 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
         "-",
     ),
     "first_violation_t": (
-        ("Time of the first row with constraint_ok = 0; None if the constraints held throughout."),
+        "Time of the first row with constraint_ok = 0; empty if the constraints held.",
         "s",
     ),
     "first_invalid_t": (
         (
             "Time of the first row with input_ok = 0 (non-finite measurement); "
-            "None if every measurement was finite."
+            "empty (none) if every measurement was finite."
         ),
         "s",
     ),
@@ -269,7 +269,7 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
         "Time of those rows, each weighted by its interval [t_k, t_k+1).",
         "s",
     ),
-    "first_true_violation_t": ("Time of the first such row; None if there is none.", "s"),
+    "first_true_violation_t": ("Time of the first such row; empty (none) if there is none.", "s"),
     "finite": ("True when every logged value is finite.", "-"),
     "velocity_error_max_abs": (
         "Peak true velocity error |V_i - V_r,i| over all rows, per axis (V_r = S(theta)^T q_r').",

@@ -48,7 +48,7 @@ h2 { font-size: 19px; margin: 34px 0 10px; padding-bottom: 4px;
 p.sub { color: var(--muted); margin: 0 0 18px; }
 .summary { display: flex; flex-wrap: wrap; gap: 12px; margin: 16px 0 6px; }
 .card { border: 1px solid var(--line); border-radius: 8px; padding: 10px 16px; min-width: 170px; }
-.card .k { color: var(--muted); font-size: 12px; text-transform: uppercase; letter-spacing: .04em; }
+.card .k { color: var(--muted); font-size: 12px; letter-spacing: .02em; }
 .card .v { font-size: 20px; font-weight: 600; }
 .scroll { overflow-x: auto; }
 table { border-collapse: collapse; font-size: 14px; }

@@ -19,7 +19,7 @@ from .page import Card, Figures, Note, Page, Table, parameter_table
 __all__ = ["FIGURE_CAPTIONS", "MODEL_CONSTANTS", "run_page", "write_html", "write_run"]
 
 _AXIS_LABELS = ("x", "y", "θ")
-_WHEEL_LABELS = ("1", "2", "3")
+_WHEEL_LABELS = ("wheel 1", "wheel 2", "wheel 3")
 
 #: figure stem -> caption used by :func:`write_html`.
 FIGURE_CAPTIONS: dict[str, str] = {

@@ -326,7 +326,7 @@ The checks come in layers with the same field names:
 1. The schema: unknown sections and keys (with the nearest valid name
    suggested, or the section or reference type the key belongs to), types,
    vector lengths and every range in the tables above. This file is
-   generated from that schema (`python -m omnictrl.scenario.docs`).
+   generated from that schema (`python -m omnictrl.cli.docs`).
 2. The consistency of related fields: `tau_min <= tau_max`, one centre per
    node in `rbf_centres`, the shape of `initial.W`, one strictly increasing
    time per waypoint, 1..19999999 controller periods, a noise bandwidth below
@@ -482,23 +482,28 @@ $ omnictrl run paper-tight --out results/heavy \
 
 ## Output of `omnictrl run`
 
-`omnictrl run NAME_OR_FILE --out DIR` writes into DIR:
+`omnictrl run NAME_OR_FILE [--out DIR]` writes into DIR (default
+`out/<scenario name>`):
 
 | file | content |
 |---|---|
-| `trajectory.csv` | every column of the trajectory (SI units), one header row, one row per controller period |
+| `trajectory.csv` | every column of the trajectory (SI units), one header row, one row per controller period (`--log K`: every K-th; `--log none`: no trajectory files) |
 | `trajectory.parquet` | the same table |
 | `metrics.json` | the run's metrics |
-| `claims.json` | the paper's claims checked on the run: name, passed, detail |
+| `claims.json` | the paper's claims checked on the run (the barrier's e1, e2 and the true errors q - q_r, V - V_r against b1, b2; the torque limits; settling): name, passed, detail |
 | `fig2_path.png` … `fig7_torque.png` | the six figures of the paper |
 | `report.html` | a self-contained report: claims, metrics, figures, parameters |
 | `scenario.toml` | the resolved scenario, every default filled in: `omnictrl run DIR/scenario.toml` reproduces the run |
+| `.omnictrl-output.json` | the marker: which command wrote the folder, and the files it wrote |
 
 The files are written to a temporary directory next to DIR, which is moved
-into place at the end, so a failure never leaves partial output. An
-existing DIR that is not empty is refused unless `--force` is given;
-`--check` makes the exit status 1 when a claim fails.
+into place at the end, so a failure or an interrupt never leaves partial
+output. An existing DIR that is not empty is refused; `--force` replaces it
+only if omnictrl wrote it (its marker lists every file in it) and never the
+current folder, a home folder, a folder above them, or one holding an input
+of the run. `--check` makes the exit status 1 when a claim fails.
 
-Exit status of every command: 0 success, 1 other failure (or a failed claim
-with `--check`), 2 invalid scenario or command line.
+Exit status of every command: 0 success, 1 other failure (a folder that may
+not be replaced, an operating-system error, or a failed claim with
+`--check`), 2 invalid scenario or command line, 130 interrupted (Ctrl-C).
 """
