@@ -21,6 +21,7 @@
 //! mean anything; the box bounds are Assumption 5 of the paper
 //! (`|beta_i| < eta_i`) made true by construction instead of assumed.
 
+use crate::error::{each3, positive, Error};
 use crate::linalg::{mat_vec, rotate, Mat3, Vec3};
 use crate::real::Real;
 
@@ -43,6 +44,14 @@ pub enum Compensation<T> {
     },
 }
 
+impl<T: Real> Compensation<T> {
+    /// Limits of [`Compensation::Limited`] when none are chosen:
+    /// `|dtau_i| <= 0.1` N m, `|beta2_i| <= 0.05` (m/s, m/s, rad/s).
+    pub fn limited_default() -> Self {
+        Compensation::Limited { dtau_max: [T::lit(0.1); 3], beta2_max: [T::lit(0.05); 3] }
+    }
+}
+
 /// The saturation error for a convention.
 #[inline(always)]
 pub fn delta_tau<T: Real>(conv: Compensation<T>, tau: &Vec3<T>, sat: &Vec3<T>) -> Vec3<T> {
@@ -60,13 +69,16 @@ pub fn delta_tau<T: Real>(conv: Compensation<T>, tau: &Vec3<T>, sat: &Vec3<T>) -
     }
 }
 
-/// Gains of the auxiliary system (diagonals of L1 and L2), 1/s.
+/// The auxiliary system's parameters: its gains (diagonals of L1 and L2,
+/// which (18) and (25) also use) and the saturation-error convention.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Auxiliary<T> {
-    /// Diagonal of `L1`.
+    /// Diagonal of `L1 > 0`, 1/s.
     pub l1: Vec3<T>,
-    /// Diagonal of `L2`.
+    /// Diagonal of `L2 > 0`, 1/s.
     pub l2: Vec3<T>,
+    /// Which saturation error drives (10).
+    pub compensation: Compensation<T>,
 }
 
 /// The auxiliary states: `beta1` (pose units) and `beta2` (body-velocity units).
@@ -79,6 +91,29 @@ pub struct AuxState<T> {
 }
 
 impl<T: Real> Auxiliary<T> {
+    /// The paper's auxiliary system: `L1 = L2 = 20 I`, eq. (7).
+    pub fn paper() -> Self {
+        Auxiliary { l1: [T::lit(20.0); 3], l2: [T::lit(20.0); 3], compensation: Compensation::Eq7 }
+    }
+
+    /// Checks the gains (`controller.L1`, `controller.L2`) and the limits of
+    /// [`Compensation::Limited`] (`controller.dtau_max`, `controller.beta2_max`).
+    pub fn validate(&self) -> Result<(), Error> {
+        each3("controller.L1", &self.l1, positive)?;
+        each3("controller.L2", &self.l2, positive)?;
+        if let Compensation::Limited { dtau_max, beta2_max } = self.compensation {
+            each3("controller.dtau_max", &dtau_max, positive)?;
+            each3("controller.beta2_max", &beta2_max, positive)?;
+        }
+        Ok(())
+    }
+
+    /// The saturation error fed to (10) for the commanded `tau` and applied `sat`.
+    #[inline(always)]
+    pub fn delta_tau(&self, tau: &Vec3<T>, sat: &Vec3<T>) -> Vec3<T> {
+        delta_tau(self.compensation, tau, sat)
+    }
+
     /// Right-hand side of (10) at heading `(sin, cos)` of theta: `(beta1', beta2')`.
     #[inline(always)]
     #[allow(non_snake_case)]
@@ -97,12 +132,12 @@ impl<T: Real> Auxiliary<T> {
     /// Forward-Euler update with derivatives evaluated at the step start,
     /// then the projection of [`Compensation::Limited`] (if selected).
     #[inline(always)]
-    pub fn advance(s: &mut AuxState<T>, d1: &Vec3<T>, d2: &Vec3<T>, dt: T, conv: Compensation<T>) {
+    pub fn advance(&self, s: &mut AuxState<T>, d1: &Vec3<T>, d2: &Vec3<T>, dt: T) {
         for i in 0..3 {
             s.beta1[i] = s.beta1[i] + dt * d1[i];
             s.beta2[i] = s.beta2[i] + dt * d2[i];
         }
-        if let Compensation::Limited { beta2_max, .. } = conv {
+        if let Compensation::Limited { beta2_max, .. } = self.compensation {
             for i in 0..3 {
                 s.beta2[i] = s.beta2[i].max(-beta2_max[i]).min(beta2_max[i]); // projection onto the box
             }
@@ -127,14 +162,14 @@ mod tests {
 
     #[test]
     fn limited_keeps_beta2_in_its_box() {
-        let aux = Auxiliary::<f64> { l1: [20.0; 3], l2: [20.0; 3] };
-        let b = [[100.0, 0.0, 0.0], [0.0, 100.0, 0.0], [0.0, 0.0, 100.0]];
         let conv = Compensation::Limited { dtau_max: [10.0; 3], beta2_max: [0.2, 0.3, 0.4] };
+        let aux = Auxiliary::<f64> { compensation: conv, ..Auxiliary::paper() };
+        let b = [[100.0, 0.0, 0.0], [0.0, 100.0, 0.0], [0.0, 0.0, 100.0]];
         let mut s = AuxState::default();
         for _ in 0..10_000 {
             let dtau = delta_tau(conv, &[50.0, -50.0, 50.0], &[1.0, -1.0, 1.0]);
             let (d1, d2) = aux.derivatives(&s, 0.0, 1.0, &b, &dtau);
-            Auxiliary::advance(&mut s, &d1, &d2, 1e-3, conv);
+            aux.advance(&mut s, &d1, &d2, 1e-3);
         }
         assert_eq!(s.beta2, [0.2, -0.3, 0.4]);
         // beta1' = -L1 beta1 + beta2 settles at beta2 / L1.
@@ -143,19 +178,19 @@ mod tests {
 
     #[test]
     fn decays_without_saturation() {
-        let aux = Auxiliary::<f64> { l1: [20.0; 3], l2: [20.0; 3] };
+        let aux = Auxiliary::<f64>::paper();
         let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let mut s = AuxState::<f64> { beta1: [0.1; 3], beta2: [0.2; 3] };
         for _ in 0..1000 {
             let (d1, d2) = aux.derivatives(&s, 0.0, 1.0, &id, &[0.0; 3]);
-            Auxiliary::advance(&mut s, &d1, &d2, 1e-3, Compensation::Eq7);
+            aux.advance(&mut s, &d1, &d2, 1e-3);
         }
         assert!(s.beta1.iter().chain(s.beta2.iter()).all(|x| x.abs() < 1e-6));
     }
 
     #[test]
     fn driven_by_b_dtau() {
-        let aux = Auxiliary { l1: [1.0; 3], l2: [1.0; 3] };
+        let aux = Auxiliary { l1: [1.0; 3], l2: [1.0; 3], compensation: Compensation::Eq7 };
         let b = [[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]];
         let s = AuxState::default();
         let (d1, d2) = aux.derivatives(&s, 0.0, 1.0, &b, &[1.0, 1.0, -1.0]);

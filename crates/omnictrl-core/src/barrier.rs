@@ -5,7 +5,107 @@
 //! derivative factor is `lambda = e / cos²(π e² / (2 b²))` (16), and the
 //! stabilising term of (18) and (25) is `h(e, b) = b² sin(π e²/b²) / (2 π e)`.
 
+use crate::error::{each3, positive, Error};
+use crate::linalg::Vec3;
 use crate::real::Real;
+
+/// The Lyapunov terms of the backstepping design.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lyapunov {
+    /// Tan-type barrier (15): the paper's, with full state constraints.
+    Barrier,
+    /// Quadratic `e²/2`, the barrier's small-error limit: plain adaptive
+    /// backstepping, no constraint guarantee.
+    Quadratic,
+}
+
+/// The constraint set and how its barrier is evaluated: the block's parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BarrierParams<T> {
+    /// Pose-error bounds `b1 > 0` (m, m, rad): `|e1| < b1`.
+    pub b1: Vec3<T>,
+    /// Velocity-error bounds `b2 > 0` (m/s, m/s, rad/s): `|e2| < b2`.
+    pub b2: Vec3<T>,
+    /// Barrier or quadratic Lyapunov terms (an ablation switch).
+    pub lyapunov: Lyapunov,
+    /// Relative clip `0 < c < 1`: barrier terms are evaluated at
+    /// `|e| <= (1 - c) b`, so they stay finite outside the constraint set.
+    pub clip: T,
+}
+
+impl<T: Real> BarrierParams<T> {
+    /// The paper's bounds `b1 = b2 = 0.5` with the tan-type barrier, clip `1e-3`.
+    pub fn paper() -> Self {
+        BarrierParams { b1: [T::lit(0.5); 3], b2: [T::lit(0.5); 3], lyapunov: Lyapunov::Barrier, clip: T::lit(1e-3) }
+    }
+
+    /// Checks the bounds (`controller.b1`, `controller.b2`) and the clip
+    /// (`controller.barrier_clip`).
+    pub fn validate(&self) -> Result<(), Error> {
+        each3("controller.b1", &self.b1, positive)?;
+        each3("controller.b2", &self.b2, positive)?;
+        let clip = self.clip.to_f64_lossless();
+        if !(clip > 0.0 && clip < 1.0) {
+            return Err(Error::OutOfRange {
+                field: "controller.barrier_clip",
+                index: None,
+                value: clip,
+                allowed: "0 < barrier_clip < 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The barrier block built from its [`BarrierParams`]: the parameters and
+/// `π / b²` per axis, precomputed so a step does no division by `b²`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Barrier<T> {
+    params: BarrierParams<T>,
+    /// `π / b1²` per axis.
+    k_b1: Vec3<T>,
+    /// `π / b2²` per axis.
+    k_b2: Vec3<T>,
+}
+
+impl<T: Real> Barrier<T> {
+    /// Validates the parameters and precomputes `π / b²`.
+    pub fn new(params: BarrierParams<T>) -> Result<Self, Error> {
+        params.validate()?;
+        let k_of = |b: &Vec3<T>| [T::PI() / (b[0] * b[0]), T::PI() / (b[1] * b[1]), T::PI() / (b[2] * b[2])];
+        Ok(Barrier { k_b1: k_of(&params.b1), k_b2: k_of(&params.b2), params })
+    }
+
+    /// The parameters the block was built from.
+    pub fn params(&self) -> &BarrierParams<T> {
+        &self.params
+    }
+
+    /// Terms of `h(e1, b1)` on axis `i` (16), at the clipped error; whether
+    /// clipping was active.
+    #[inline(always)]
+    pub fn terms1(&self, i: usize, e: T) -> (BarrierTerms<T>, bool) {
+        self.axis_terms(e, self.params.b1[i], self.k_b1[i])
+    }
+
+    /// Terms of `h(e2, b2)` on axis `i` (16), at the clipped error.
+    #[inline(always)]
+    pub fn terms2(&self, i: usize, e: T) -> (BarrierTerms<T>, bool) {
+        self.axis_terms(e, self.params.b2[i], self.k_b2[i])
+    }
+
+    /// Barrier (or quadratic) terms of one axis, at the clipped error.
+    #[inline(always)]
+    fn axis_terms(&self, e: T, b: T, k_b: T) -> (BarrierTerms<T>, bool) {
+        match self.params.lyapunov {
+            Lyapunov::Barrier => {
+                let (ec, clipped) = clip(e, b, self.params.clip);
+                (terms_scaled(ec, k_b), clipped)
+            }
+            Lyapunov::Quadratic => (quadratic(e), false),
+        }
+    }
+}
 
 /// `h(e, b) = b² sin(π e² / b²) / (2 π e)`, the stabilising term of (18) and (25).
 ///

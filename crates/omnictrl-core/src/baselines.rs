@@ -10,16 +10,18 @@
 //!   omni-wheel base controller.
 //!
 //! All three clip their torque to the wheel limits (6). Their report fills
-//! `e1 = q - q_r`, `e2 = V - V_r` (`V_r = S^T q_r'`) and the margins against
-//! the scenario's bounds `b1`, `b2` (which they do not enforce); the terms
-//! they do not have are zero.
+//! the common terms — `e1 = q - q_r`, `e2 = V - V_r` (`V_r = S^T q_r'`, or
+//! the outer loop's `V_cmd`), the margins against the scenario's bounds
+//! `b1`, `b2` (which they do not enforce) — and their own terms
+//! ([`ComputedTorqueTerms`], [`SlidingModeTerms`], [`CascadePiTerms`]).
 
-use crate::controller::{RefPoint, Report, StepOutput, TrackingController};
-use crate::error::{each3, finite, non_negative, positive, Error};
+use crate::antiwindup::AuxState;
+use crate::error::{each3, non_negative, positive, Error};
 use crate::linalg::{all_finite, mat_vec, rotate, rotate_t, Vec3};
 use crate::plant::{ParamGroup, Plant, PlantParams};
 use crate::real::Real;
 use crate::saturation::Saturation;
+use crate::tracking::{LawTerms, RefPoint, Report, StepOutput, TrackingController};
 
 /// What every baseline shares: nominal model, torque limits, report bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,25 +42,16 @@ impl<T: Real> BaselineCommon<T> {
         b2: Vec3<T>,
     ) -> Result<Self, Error> {
         let model = Plant::new(model, ParamGroup::Model)?;
-        each3("controller.tau_min", &tau_min, finite)?;
-        each3("controller.tau_max", &tau_max, finite)?;
-        for i in 0..3 {
-            if tau_min[i] > tau_max[i] {
-                return Err(Error::OutOfRange {
-                    field: "controller.tau_min",
-                    index: Some(i),
-                    value: tau_min[i].to_f64_lossless(),
-                    allowed: "<= controller.tau_max of the same wheel",
-                });
-            }
-        }
+        let sat = Saturation { min: tau_min, max: tau_max };
+        sat.validate()?;
         each3("controller.b1", &b1, positive)?;
         each3("controller.b2", &b2, positive)?;
-        Ok(BaselineCommon { model, sat: Saturation { min: tau_min, max: tau_max }, b1, b2 })
+        Ok(BaselineCommon { model, sat, b1, b2 })
     }
 
-    /// Valid input, or the zero-torque output the paper's controller also gives.
-    fn guard(&self, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T) -> Option<StepOutput<T>> {
+    /// Valid input, or the zero-torque output the paper's controller also
+    /// gives (with the law's terms `law`).
+    fn guard(&self, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T, law: LawTerms<T>) -> Option<StepOutput<T>> {
         let ok = all_finite(q)
             && all_finite(v)
             && all_finite(&r.q)
@@ -70,16 +63,16 @@ impl<T: Real> BaselineCommon<T> {
             return None;
         }
         let (tau, saturated) = self.sat.apply(&[T::zero(); 3]);
-        let report = Report { input_ok: false, finite_ok: true, saturated, ..Report::default() };
+        let report = Report { input_ok: false, finite_ok: true, saturated, law, ..Report::default() };
         Some(StepOutput { tau_cmd: [T::zero(); 3], tau, report })
     }
 
-    /// Clips `tau_cmd` and fills the report's errors and margins.
-    fn finish(&self, tau_cmd: Vec3<T>, e1: Vec3<T>, e2: Vec3<T>, alpha: Vec3<T>) -> StepOutput<T> {
+    /// Clips `tau_cmd` and fills the report's errors, margins and the law's terms.
+    fn finish(&self, tau_cmd: Vec3<T>, e1: Vec3<T>, e2: Vec3<T>, law: LawTerms<T>) -> StepOutput<T> {
         let finite_ok = all_finite(&tau_cmd);
         let tau_cmd = if finite_ok { tau_cmd } else { [T::zero(); 3] };
         let (tau, saturated) = self.sat.apply(&tau_cmd); // (6)
-        let mut report = Report { e1, e2, alpha, input_ok: true, finite_ok, saturated, ..Report::default() };
+        let mut report = Report { e1, e2, input_ok: true, finite_ok, saturated, law, ..Report::default() };
         let mut inside = true;
         for i in 0..3 {
             report.margin1[i] = self.b1[i] - e1[i].abs();
@@ -92,8 +85,8 @@ impl<T: Real> BaselineCommon<T> {
 
     /// The shape both model-inverting baselines share: checks the input,
     /// asks `law(e, e', q_r'')` for a world-frame pose acceleration (and a
-    /// 3-vector to report as its internal variable), inverts the nominal
-    /// model and fills the report.
+    /// 3-vector of its own, e.g. a sliding variable), inverts the nominal
+    /// model and fills the report; `terms(V_r, q'', own)` makes the law's terms.
     fn accelerate(
         &self,
         q: &Vec3<T>,
@@ -101,17 +94,17 @@ impl<T: Real> BaselineCommon<T> {
         r: &RefPoint<T>,
         dt: T,
         law: impl Fn(&Vec3<T>, &Vec3<T>, &Vec3<T>) -> (Vec3<T>, Vec3<T>),
+        terms: impl Fn(Vec3<T>, Vec3<T>, Vec3<T>) -> LawTerms<T>,
     ) -> StepOutput<T> {
-        if let Some(out) = self.guard(q, v, r, dt) {
+        let zero = [T::zero(); 3];
+        if let Some(out) = self.guard(q, v, r, dt, terms(zero, zero, zero)) {
             return out;
         }
         let (sin, cos) = q[2].sin_cos_fast();
         let (e, de, vr) = self.errors(sin, cos, q, v, r);
-        let (qdd, internal) = law(&e, &de, &r.ddq);
+        let (qdd, own) = law(&e, &de, &r.ddq);
         let tau = self.invert(sin, cos, v, &qdd);
-        let mut out = self.finish(tau, e, [v[0] - vr[0], v[1] - vr[1], v[2] - vr[2]], vr);
-        out.report.lambda2 = internal;
-        out
+        self.finish(tau, e, [v[0] - vr[0], v[1] - vr[1], v[2] - vr[2]], terms(vr, qdd, own))
     }
 
     /// Pose error `q - q_r`, its rate `S V - q_r'` (world frame), `V_r = S^T q_r'`.
@@ -133,6 +126,37 @@ impl<T: Real> BaselineCommon<T> {
     }
 }
 
+/// The computed-torque law's own terms of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ComputedTorqueTerms<T> {
+    /// Reference body velocity `V_r = S^T q_r'` (m/s, m/s, rad/s); `e2 = V - V_r`.
+    pub v_r: Vec3<T>,
+    /// Commanded world-frame pose acceleration `q''` (m/s², m/s², rad/s²).
+    pub qdd: Vec3<T>,
+}
+
+/// The sliding-mode law's own terms of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SlidingModeTerms<T> {
+    /// Reference body velocity `V_r = S^T q_r'`; `e2 = V - V_r`.
+    pub v_r: Vec3<T>,
+    /// Sliding variable `s = (q' - q_r') + Lambda (q - q_r)` (m/s, m/s, rad/s).
+    pub s: Vec3<T>,
+    /// Commanded world-frame pose acceleration `q''`.
+    pub qdd: Vec3<T>,
+}
+
+/// The cascade PI law's own terms of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CascadePiTerms<T> {
+    /// Body velocity command of the outer loop `V_cmd`; `e2 = V - V_cmd`.
+    pub v_cmd: Vec3<T>,
+    /// Wheel speed commands (rad/s).
+    pub w_cmd: Vec3<T>,
+    /// Wheel speed errors `w_cmd - w` fed to the PI loops (rad/s).
+    pub w_err: Vec3<T>,
+}
+
 /// Computed-torque control: `q'' = q_r'' - Kd (q' - q_r') - Kp (q - q_r)`
 /// realised through the nominal model.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -143,6 +167,11 @@ pub struct ComputedTorque<T> {
 }
 
 impl<T: Real> ComputedTorque<T> {
+    /// Default gains `(kp, kd)`: 4 1/s² and 4 1/s per axis (critically damped).
+    pub fn default_gains() -> (Vec3<T>, Vec3<T>) {
+        ([T::lit(4.0); 3], [T::lit(4.0); 3])
+    }
+
     /// `kp` (1/s²) and `kd` (1/s) positive per axis.
     pub fn new(common: BaselineCommon<T>, kp: Vec3<T>, kd: Vec3<T>) -> Result<Self, Error> {
         each3("controller.ct_kp", &kp, positive)?;
@@ -153,14 +182,22 @@ impl<T: Real> ComputedTorque<T> {
 
 impl<T: Real> TrackingController<T> for ComputedTorque<T> {
     type State = ();
+    fn init_state(&self, _: &Vec3<T>, _: &Vec3<T>, _: &RefPoint<T>, _: &AuxState<T>) {}
     fn step(&self, _: &mut (), _t: T, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T) -> StepOutput<T> {
-        self.common.accelerate(q, v, r, dt, |e, de, ddq| {
-            let mut qdd = [T::zero(); 3];
-            for i in 0..3 {
-                qdd[i] = ddq[i] - self.kd[i] * de[i] - self.kp[i] * e[i]; // PD + feed-forward
-            }
-            (qdd, [T::zero(); 3])
-        })
+        self.common.accelerate(
+            q,
+            v,
+            r,
+            dt,
+            |e, de, ddq| {
+                let mut qdd = [T::zero(); 3];
+                for i in 0..3 {
+                    qdd[i] = ddq[i] - self.kd[i] * de[i] - self.kp[i] * e[i]; // PD + feed-forward
+                }
+                (qdd, [T::zero(); 3])
+            },
+            |v_r, qdd, _| LawTerms::ComputedTorque(ComputedTorqueTerms { v_r, qdd }),
+        )
     }
 }
 
@@ -176,6 +213,12 @@ pub struct SlidingMode<T> {
 }
 
 impl<T: Real> SlidingMode<T> {
+    /// Default `(lambda, k, phi)`: 2 1/s, 1 (m/s², m/s², rad/s²) and 0.1
+    /// (m/s, m/s, rad/s) per axis.
+    pub fn default_gains() -> (Vec3<T>, Vec3<T>, Vec3<T>) {
+        ([T::lit(2.0); 3], [T::lit(1.0); 3], [T::lit(0.1); 3])
+    }
+
     /// `lambda` (1/s), switching gain `k` (m/s², m/s², rad/s²) and boundary
     /// layer `phi` (m/s, m/s, rad/s), all positive.
     pub fn new(common: BaselineCommon<T>, lambda: Vec3<T>, k: Vec3<T>, phi: Vec3<T>) -> Result<Self, Error> {
@@ -188,18 +231,25 @@ impl<T: Real> SlidingMode<T> {
 
 impl<T: Real> TrackingController<T> for SlidingMode<T> {
     type State = ();
+    fn init_state(&self, _: &Vec3<T>, _: &Vec3<T>, _: &RefPoint<T>, _: &AuxState<T>) {}
     fn step(&self, _: &mut (), _t: T, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T) -> StepOutput<T> {
-        // The sliding variable is reported in `lambda2`, for plots.
-        self.common.accelerate(q, v, r, dt, |e, de, ddq| {
-            let mut qdd = [T::zero(); 3];
-            let mut surface = [T::zero(); 3];
-            for i in 0..3 {
-                surface[i] = de[i] + self.lambda[i] * e[i]; // s
-                let sat_s = (surface[i] / self.phi[i]).max(-T::one()).min(T::one()); // boundary layer
-                qdd[i] = ddq[i] - self.lambda[i] * de[i] - self.k[i] * sat_s;
-            }
-            (qdd, surface)
-        })
+        self.common.accelerate(
+            q,
+            v,
+            r,
+            dt,
+            |e, de, ddq| {
+                let mut qdd = [T::zero(); 3];
+                let mut surface = [T::zero(); 3];
+                for i in 0..3 {
+                    surface[i] = de[i] + self.lambda[i] * e[i]; // s
+                    let sat_s = (surface[i] / self.phi[i]).max(-T::one()).min(T::one()); // boundary layer
+                    qdd[i] = ddq[i] - self.lambda[i] * de[i] - self.k[i] * sat_s;
+                }
+                (qdd, surface)
+            },
+            |v_r, qdd, s| LawTerms::SlidingMode(SlidingModeTerms { v_r, s, qdd }),
+        )
     }
 }
 
@@ -223,6 +273,11 @@ pub struct CascadeState<T> {
 }
 
 impl<T: Real> CascadePi<T> {
+    /// Default `(kp_pose, kp, ki)`: 0.5 1/s, 2 N m s/rad and 4 N m/rad.
+    pub fn default_gains() -> (Vec3<T>, Vec3<T>, Vec3<T>) {
+        ([T::lit(0.5); 3], [T::lit(2.0); 3], [T::lit(4.0); 3])
+    }
+
     /// `kp_pose` (1/s) > 0 per axis; wheel gains `kp` (N m s/rad) > 0 and
     /// `ki` (N m/rad) >= 0 per wheel.
     pub fn new(common: BaselineCommon<T>, kp_pose: Vec3<T>, kp: Vec3<T>, ki: Vec3<T>) -> Result<Self, Error> {
@@ -235,13 +290,16 @@ impl<T: Real> CascadePi<T> {
 
 impl<T: Real> TrackingController<T> for CascadePi<T> {
     type State = CascadeState<T>;
+    fn init_state(&self, _: &Vec3<T>, _: &Vec3<T>, _: &RefPoint<T>, _: &AuxState<T>) -> CascadeState<T> {
+        CascadeState::default()
+    }
     fn step(&self, s: &mut CascadeState<T>, _t: T, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T) -> StepOutput<T> {
         let c = &self.common;
-        if let Some(out) = c.guard(q, v, r, dt) {
+        if let Some(out) = c.guard(q, v, r, dt, LawTerms::CascadePi(CascadePiTerms::default())) {
             return out;
         }
         let (sin, cos) = q[2].sin_cos_fast();
-        let (e, _, vr) = c.errors(sin, cos, q, v, r);
+        let (e, _, _) = c.errors(sin, cos, q, v, r);
         let mut world = [T::zero(); 3];
         for i in 0..3 {
             world[i] = r.dq[i] - self.kp_pose[i] * e[i]; // outer P loop, world frame
@@ -255,7 +313,8 @@ impl<T: Real> TrackingController<T> for CascadePi<T> {
             err[i] = w_cmd[i] - w[i];
             tau[i] = self.kp[i] * err[i] + s.integral[i]; // PI
         }
-        let out = c.finish(tau, e, [v[0] - v_cmd[0], v[1] - v_cmd[1], v[2] - v_cmd[2]], v_cmd);
+        let terms = LawTerms::CascadePi(CascadePiTerms { v_cmd, w_cmd, w_err: err });
+        let out = c.finish(tau, e, [v[0] - v_cmd[0], v[1] - v_cmd[1], v[2] - v_cmd[2]], terms);
         for i in 0..3 {
             let pushing_out =
                 (tau[i] > c.sat.max[i] && err[i] > T::zero()) || (tau[i] < c.sat.min[i] && err[i] < T::zero());
@@ -263,7 +322,6 @@ impl<T: Real> TrackingController<T> for CascadePi<T> {
                 s.integral[i] = s.integral[i] + dt * self.ki[i] * err[i]; // conditional integration
             }
         }
-        let _ = vr;
         out
     }
 }
@@ -307,6 +365,23 @@ mod tests {
         let ct = ComputedTorque::new(common(), [4.0; 3], [4.0; 3]).unwrap();
         let out = ct.step(&mut (), 0.0, &[f64::NAN; 3], &[0.0; 3], &RefPoint::default(), 1e-3);
         assert!(!out.report.input_ok && out.tau == [0.0; 3]);
+    }
+
+    #[test]
+    fn baselines_report_their_own_terms() {
+        let smc = SlidingMode::new(common(), [2.0; 3], [1.0; 3], [0.1; 3]).unwrap();
+        let r = RefPoint::<f64> { q: [0.1, 0.0, 0.0], dq: [0.1, 0.0, 0.0], ddq: [0.0; 3] };
+        let out = smc.step(&mut (), 0.0, &[0.0; 3], &[0.0; 3], &r, 1e-3);
+        let LawTerms::SlidingMode(t) = out.report.law else { panic!("{:?}", out.report.law) };
+        // s = (q' - q_r') + lambda (q - q_r) at q = 0, V = 0
+        assert_eq!(t.s, [-0.1 - 2.0 * 0.1, 0.0, 0.0]);
+        assert_eq!(out.report.law.paper_layout().lambda2, t.s);
+        assert_eq!(out.report.law.paper_layout().alpha, t.v_r);
+        assert!(out.report.paper().is_none());
+        let pi = CascadePi::new(common(), [1.0; 3], [1.0; 3], [1.0; 3]).unwrap();
+        let mut st = pi.init_state(&[0.0; 3], &[0.0; 3], &r, &AuxState::default());
+        let out = pi.step(&mut st, 0.0, &[0.0; 3], &[0.0; 3], &r, 1e-3);
+        assert!(matches!(out.report.law, LawTerms::CascadePi(c) if c.w_err == c.w_cmd));
     }
 
     #[test]

@@ -1,79 +1,25 @@
-//! The paper's controller: barrier backstepping (18), Levant dynamic surface
-//! (24), RBF network (9)(35), auxiliary system (10) and the torque law
-//! (25)(34), composed from the block modules and nothing else.
+//! The paper's controller: barrier backstepping (18), dynamic surface (24),
+//! RBF network (9)(35), auxiliary system (10) and the torque law (25)(34),
+//! composed from the block modules and nothing else.
 //!
-//! The [`Controller`] is built once and never changes; everything that
-//! evolves lives in a [`State`] the caller owns. [`Controller::step`] never
-//! allocates, never panics and never returns a non-finite torque.
+//! Each block owns its parameters ([`BarrierParams`], [`Surface`],
+//! [`RbfParams`], [`Auxiliary`], [`Saturation`], the backstepping gains
+//! [`Backstepping`]); [`ControllerParams`] is their composition, and the
+//! [`Controller`] stores each of them once, inside the block built from it.
+//! Everything that evolves lives in a [`State`] the caller owns.
+//! [`Controller::step`] never allocates, never panics and never returns a
+//! non-finite torque.
 
-use crate::antiwindup::{delta_tau, AuxState, Auxiliary, Compensation};
-use crate::barrier::{self, BarrierTerms};
-use crate::differentiator::{Levant, LevantState};
-use crate::error::{each3, finite, non_negative, positive, Error};
+use crate::antiwindup::{AuxState, Auxiliary};
+use crate::barrier::{self, Barrier, BarrierParams, BarrierTerms};
+use crate::error::{each3, positive, Error};
 use crate::linalg::{all_finite, mat_vec, rotate, rotate_t, Vec3};
 use crate::plant::{ParamGroup, Plant, PlantParams};
-use crate::rbf::{Basis, Rbf, RbfWeights};
+use crate::rbf::{Basis, Rbf, RbfParams, RbfWeights};
 use crate::real::Real;
 use crate::saturation::Saturation;
-
-/// The reference at one instant: pose `q_r` and its time derivatives
-/// (world frame; m, m, rad; m/s, m/s, rad/s; m/s², m/s², rad/s²).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RefPoint<T> {
-    /// `q_r`.
-    pub q: Vec3<T>,
-    /// `q_r'`.
-    pub dq: Vec3<T>,
-    /// `q_r''`: used only by the exact-derivative surface and the
-    /// model-based baselines; the paper's controller does not need it.
-    pub ddq: Vec3<T>,
-}
-
-/// A trajectory-tracking controller with the step API of [`Controller`]:
-/// fixed after construction, its evolving state apart, one
-/// [`StepOutput`] (torques and report) per period. The simulator and the
-/// comparison tools take any of them.
-pub trait TrackingController<T: Real> {
-    /// Everything the controller remembers between steps.
-    type State: Copy;
-    /// One control period at time `t` (see [`Controller::step`]).
-    fn step(
-        &self,
-        state: &mut Self::State,
-        t: T,
-        q: &Vec3<T>,
-        v: &Vec3<T>,
-        reference: &RefPoint<T>,
-        dt: T,
-    ) -> StepOutput<T>;
-}
-
-/// How `alpha'` is obtained in the torque law (25).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Surface<T> {
-    /// Levant's second-order sliding-mode differentiator (24), the paper's.
-    Levant,
-    /// Swaroop's first-order dynamic-surface filter
-    /// `tau_f alpha_f' + alpha_f = alpha`, estimate `(alpha - alpha_f) / tau_f`.
-    FirstOrder {
-        /// Filter time constant, s.
-        tau_f: T,
-    },
-    /// `alpha'` computed analytically from (18) with the measured V, the
-    /// known `q_r''` and the auxiliary states: the "no differentiator"
-    /// reference (it needs what the dynamic surface exists to avoid).
-    Exact,
-}
-
-/// The Lyapunov terms of the backstepping design.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Lyapunov {
-    /// Tan-type barrier (15): the paper's, with full state constraints.
-    Barrier,
-    /// Quadratic `e²/2`, the barrier's small-error limit: plain adaptive
-    /// backstepping, no constraint guarantee.
-    Quadratic,
-}
+use crate::surface::{Surface, SurfaceState};
+pub use crate::tracking::{LawTerms, RefPoint, Report, StepOutput, TrackingController};
 
 /// How the cross term `X` that cancels `sum_i lambda1_i (S e2)_i` is formed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -90,85 +36,73 @@ pub enum CrossTerm<T> {
     },
 }
 
-/// Every option of the controller, with the paper's values as [`Default`].
+impl<T: Real> CrossTerm<T> {
+    /// Regularisation of the paper's form when none is chosen, m/s.
+    pub const DEFAULT_EPS: f64 = 1e-6;
+}
+
+/// The backstepping gains of (18) and (25) and the form of the cross term.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Backstepping<T> {
+    /// Kinematic gains `k1 > 0` of (18), 1/s.
+    pub k1: Vec3<T>,
+    /// Dynamic gains `k2 > 0` of (25), 1/s.
+    pub k2: Vec3<T>,
+    /// Form of the cross term of (25).
+    pub cross_term: CrossTerm<T>,
+}
+
+impl<T: Real> Backstepping<T> {
+    /// The paper's gains `k1 = 0.5`, `k2 = 0.1`, with the non-singular cross term.
+    pub fn paper() -> Self {
+        Backstepping { k1: [T::lit(0.5); 3], k2: [T::lit(0.1); 3], cross_term: CrossTerm::NonSingular }
+    }
+
+    /// Checks the gains (`controller.k1`, `controller.k2`) and the
+    /// regularisation of the paper's cross term (`controller.cross_eps`).
+    pub fn validate(&self) -> Result<(), Error> {
+        each3("controller.k1", &self.k1, positive)?;
+        each3("controller.k2", &self.k2, positive)?;
+        if let CrossTerm::Paper { eps } = self.cross_term {
+            positive("controller.cross_eps", None, eps.to_f64_lossless())?;
+        }
+        Ok(())
+    }
+}
+
+/// Every option of the controller: the composition of its blocks'
+/// parameters, with the paper's values as [`Default`]. No value is held twice.
 ///
 /// Vectors are per axis (x, y, theta) except the torque limits (per wheel).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerParams<T, const N: usize = 64> {
     /// The controller's nominal model (B and B^-1 come from it).
     pub model: PlantParams<T>,
-    /// Kinematic gains `k1 > 0` of (18), 1/s.
-    pub k1: Vec3<T>,
-    /// Dynamic gains `k2 > 0` of (25), 1/s.
-    pub k2: Vec3<T>,
-    /// Pose-error bounds `b1 > 0` (m, m, rad): `|e1| < b1`.
-    pub b1: Vec3<T>,
-    /// Velocity-error bounds `b2 > 0` (m/s, m/s, rad/s): `|e2| < b2`.
-    pub b2: Vec3<T>,
-    /// Diagonal of the auxiliary-system gain `L1 > 0` of (10), 1/s.
-    pub l1: Vec3<T>,
-    /// Diagonal of the auxiliary-system gain `L2 > 0` of (10), 1/s.
-    pub l2: Vec3<T>,
-    /// Levant differentiator gain `r1 > 0` of (24).
-    pub r1: T,
-    /// Levant differentiator gain `r2 > 0` of (24).
-    pub r2: T,
-    /// Adaptation gain `rho > 0` of (35), 1/s.
-    pub rho: T,
-    /// Sigma-modification gain `rho_w >= 0` of (35).
-    pub rho_w: T,
-    /// Number of active RBF nodes, `1..=N`.
-    pub rbf_nodes: usize,
-    /// RBF centres (only the first `rbf_nodes` are used), in m/s, m/s, rad/s.
-    pub rbf_centres: [Vec3<T>; N],
-    /// RBF width `sigma > 0`, same units as the centres.
-    pub rbf_width: T,
-    /// Lower torque limits per wheel, N m.
-    pub tau_min: Vec3<T>,
-    /// Upper torque limits per wheel, N m.
-    pub tau_max: Vec3<T>,
-    /// Form of the cross term of (25).
-    pub cross_term: CrossTerm<T>,
-    /// Saturation-error convention of the auxiliary system (10).
-    pub compensation: Compensation<T>,
-    /// How `alpha'` is obtained (the paper: Levant's differentiator).
+    /// Gains of (18) and (25) and the cross term.
+    pub backstepping: Backstepping<T>,
+    /// Constraint bounds `b1`, `b2`, the Lyapunov terms and the clip.
+    pub barrier: BarrierParams<T>,
+    /// How `alpha'` is obtained (the paper: Levant's differentiator (24)).
     pub surface: Surface<T>,
-    /// Whether the RBF network (9)(35) is used (an ablation switch).
-    pub rbf_enabled: bool,
-    /// Barrier or quadratic Lyapunov terms (an ablation switch).
-    pub lyapunov: Lyapunov,
-    /// Relative clip `0 < c < 1`: barrier terms are evaluated at
-    /// `|e| <= (1 - c) b`, so they stay finite outside the constraint set.
-    pub barrier_clip: T,
+    /// The RBF network (9)(35).
+    pub rbf: RbfParams<T, N>,
+    /// The auxiliary system (10): `L1`, `L2` and the saturation-error convention.
+    pub aux: Auxiliary<T>,
+    /// Per-wheel torque limits (6), N m.
+    pub saturation: Saturation<T>,
 }
 
 impl<T: Real, const N: usize> ControllerParams<T, N> {
     /// The paper's controller (section "Numerical simulation").
     pub fn paper() -> Self {
-        let v = |x: f64| [T::lit(x); 3];
         ControllerParams {
             model: PlantParams::paper(),
-            k1: v(0.5),
-            k2: v(0.1),
-            b1: v(0.5),
-            b2: v(0.5),
-            l1: v(20.0),
-            l2: v(20.0),
-            r1: T::lit(1.1),
-            r2: T::lit(1.1),
-            rho: T::lit(2.0),
-            rho_w: T::lit(2.0),
-            rbf_nodes: 11.min(N),
-            rbf_centres: Rbf::<T, N>::uniform_centres(11.min(N), T::lit(-1.0), T::lit(1.0)),
-            rbf_width: T::lit(2.0),
-            tau_min: v(-300.0),
-            tau_max: v(300.0),
-            cross_term: CrossTerm::NonSingular,
-            compensation: Compensation::Eq7,
-            surface: Surface::Levant,
-            rbf_enabled: true,
-            lyapunov: Lyapunov::Barrier,
-            barrier_clip: T::lit(1e-3),
+            backstepping: Backstepping::paper(),
+            barrier: BarrierParams::paper(),
+            surface: Surface::paper(),
+            rbf: RbfParams::paper(),
+            aux: Auxiliary::paper(),
+            saturation: Saturation::paper(),
         }
     }
 }
@@ -184,19 +118,22 @@ impl<T: Real, const N: usize> Default for ControllerParams<T, N> {
 pub struct State<T, const N: usize = 64> {
     /// Auxiliary system states `beta1`, `beta2` (10).
     pub aux: AuxState<T>,
-    /// Levant differentiator states `xi1`, `xi2` (24).
-    pub levant: LevantState<T>,
+    /// Dynamic-surface states `xi1`, `xi2` (24).
+    pub surface: SurfaceState<T>,
     /// RBF weights `W` (35).
     pub weights: RbfWeights<T, N>,
 }
 
-/// The terms one step computed: what plots, metrics and tests read.
+impl<T: Real, const N: usize> State<T, N> {
+    /// The given auxiliary states, a zero surface state and zero weights.
+    pub fn with_aux(aux: AuxState<T>) -> Self {
+        State { aux, surface: SurfaceState::default(), weights: RbfWeights::default() }
+    }
+}
+
+/// The paper's law's own terms of one step (what plots, metrics and tests read).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Report<T> {
-    /// Pose error `e1 = q - q_r - beta1` (11).
-    pub e1: Vec3<T>,
-    /// Velocity error `e2 = V - alpha - beta2` (12).
-    pub e2: Vec3<T>,
+pub struct PaperTerms<T> {
     /// Virtual control `alpha` (18).
     pub alpha: Vec3<T>,
     /// `xi1'` of (24): the dynamic surface's estimate of `alpha'`.
@@ -213,43 +150,24 @@ pub struct Report<T> {
     pub beta2: Vec3<T>,
     /// Saturation error `dtau` fed to (10).
     pub dtau: Vec3<T>,
-    /// Barrier margins `b1 - |e1|` (positive inside the constraint set).
-    pub margin1: Vec3<T>,
-    /// Barrier margins `b2 - |e2|`.
-    pub margin2: Vec3<T>,
-    /// `|e1| < b1` and `|e2| < b2` on every axis.
-    pub constraint_ok: bool,
-    /// Some barrier term was evaluated at a clipped error (see `barrier_clip`).
+    /// Some barrier term was evaluated at a clipped error (see
+    /// [`BarrierParams::clip`]).
     pub clipped: bool,
-    /// The measurement, reference and `dt` were finite (and `dt > 0`). When
-    /// false the step output zero torque and left the state unchanged.
-    pub input_ok: bool,
-    /// The torque law produced finite values. When false (a corrupted state)
-    /// the step output zero torque and left the state unchanged.
-    pub finite_ok: bool,
-    /// Which wheels were clamped by the saturation (6).
-    pub saturated: [bool; 3],
-}
-
-/// The result of one step.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct StepOutput<T> {
-    /// Commanded torque `tau` (25)(34), N m. Always finite.
-    pub tau_cmd: Vec3<T>,
-    /// Applied torque `sat(tau)` (6), N m. Always within the limits.
-    pub tau: Vec3<T>,
-    /// The terms of this step.
-    pub report: Report<T>,
 }
 
 /// `alpha` (18) with what went into it.
-struct VirtualControl<T> {
-    alpha: Vec3<T>,
-    e1: Vec3<T>,
-    bt: [BarrierTerms<T>; 3],
-    clipped: [bool; 3],
-    /// The bracket of (18) in the world frame, `alpha = S^T world`.
-    world: Vec3<T>,
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VirtualControl<T> {
+    /// Virtual control `alpha = S^T world` (18), body frame.
+    pub alpha: Vec3<T>,
+    /// Pose error `e1 = q - q_r - beta1` (11).
+    pub e1: Vec3<T>,
+    /// Barrier terms of `e1` per axis (at the clipped error).
+    pub terms: [BarrierTerms<T>; 3],
+    /// Whether the barrier terms of an axis used a clipped error.
+    pub clipped: [bool; 3],
+    /// The bracket of (18) in the world frame, `-k1 h(e1, b1) + q_r' - L1 beta1`.
+    pub world: Vec3<T>,
 }
 
 /// Intermediate values of one evaluation, before any state update.
@@ -259,6 +177,7 @@ struct Terms<T, const N: usize> {
     phi: Basis<T, N>,
     xi1_dot: Vec3<T>,
     xi2_dot: Vec3<T>,
+    paper: PaperTerms<T>,
     out: StepOutput<T>,
 }
 
@@ -273,84 +192,52 @@ struct Terms<T, const N: usize> {
 /// let mut state = ctrl.init_state(&q, &v, &r, &Default::default());
 /// let out = ctrl.step(&mut state, 0.0, &q, &v, &r, 1e-3);
 /// assert!(out.report.constraint_ok && out.tau.iter().all(|t| t.is_finite()));
+/// assert!(out.report.paper().is_some_and(|p| !p.clipped));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[allow(non_snake_case)]
 pub struct Controller<T, const N: usize = 64> {
-    params: ControllerParams<T, N>,
     model: Plant<T>,
-    levant: Levant<T>,
+    backstepping: Backstepping<T>,
+    barrier: Barrier<T>,
+    surface: Surface<T>,
     rbf: Rbf<T, N>,
     aux: Auxiliary<T>,
     sat: Saturation<T>,
-    /// `π / b1²` per axis (precomputed for the barrier terms).
-    k_b1: Vec3<T>,
-    /// `π / b2²` per axis.
-    k_b2: Vec3<T>,
 }
 
 impl<T: Real, const N: usize> Controller<T, N> {
     /// Validates every parameter once; the error names the field.
     pub fn new(params: ControllerParams<T, N>) -> Result<Self, Error> {
-        let p = &params;
+        let p = params;
         let model = Plant::new(p.model, ParamGroup::Model)?;
-        each3("controller.k1", &p.k1, positive)?;
-        each3("controller.k2", &p.k2, positive)?;
-        each3("controller.b1", &p.b1, positive)?;
-        each3("controller.b2", &p.b2, positive)?;
-        each3("controller.L1", &p.l1, positive)?;
-        each3("controller.L2", &p.l2, positive)?;
-        positive("controller.r1", None, p.r1.to_f64_lossless())?;
-        positive("controller.r2", None, p.r2.to_f64_lossless())?;
-        let rbf = Rbf::new(p.rbf_nodes, p.rbf_centres, p.rbf_width, p.rho, p.rho_w)?;
-        each3("controller.tau_min", &p.tau_min, finite)?;
-        each3("controller.tau_max", &p.tau_max, finite)?;
-        for i in 0..3 {
-            if p.tau_min[i] > p.tau_max[i] {
-                return Err(Error::OutOfRange {
-                    field: "controller.tau_min",
-                    index: Some(i),
-                    value: p.tau_min[i].to_f64_lossless(),
-                    allowed: "<= controller.tau_max of the same wheel",
-                });
-            }
-        }
-        if let CrossTerm::Paper { eps } = p.cross_term {
-            positive("controller.cross_eps", None, eps.to_f64_lossless())?;
-        }
-        let clip = p.barrier_clip.to_f64_lossless();
-        if !(clip > 0.0 && clip < 1.0) {
-            return Err(Error::OutOfRange {
-                field: "controller.barrier_clip",
-                index: None,
-                value: clip,
-                allowed: "0 < barrier_clip < 1",
-            });
-        }
-        non_negative("controller.rho_w", None, p.rho_w.to_f64_lossless())?;
-        if let Surface::FirstOrder { tau_f } = p.surface {
-            positive("controller.tau_f", None, tau_f.to_f64_lossless())?;
-        }
-        if let Compensation::Limited { dtau_max, beta2_max } = p.compensation {
-            each3("controller.dtau_max", &dtau_max, positive)?;
-            each3("controller.beta2_max", &beta2_max, positive)?;
-        }
-        let k_of = |b: &Vec3<T>| [T::PI() / (b[0] * b[0]), T::PI() / (b[1] * b[1]), T::PI() / (b[2] * b[2])];
+        p.backstepping.validate()?;
+        let barrier = Barrier::new(p.barrier)?;
+        p.aux.validate()?;
+        p.surface.validate()?;
+        let rbf = Rbf::new(p.rbf)?;
+        p.saturation.validate()?;
         Ok(Controller {
-            k_b1: k_of(&p.b1),
-            k_b2: k_of(&p.b2),
-            params,
             model,
-            levant: Levant { r1: p.r1, r2: p.r2 },
+            backstepping: p.backstepping,
+            barrier,
+            surface: p.surface,
             rbf,
-            aux: Auxiliary { l1: p.l1, l2: p.l2 },
-            sat: Saturation { min: p.tau_min, max: p.tau_max },
+            aux: p.aux,
+            sat: p.saturation,
         })
     }
 
-    /// The parameters the controller was built from.
-    pub fn params(&self) -> &ControllerParams<T, N> {
-        &self.params
+    /// The parameters the controller was built from (composed from its blocks).
+    pub fn params(&self) -> ControllerParams<T, N> {
+        ControllerParams {
+            model: *self.model.params(),
+            backstepping: self.backstepping,
+            barrier: *self.barrier.params(),
+            surface: self.surface,
+            rbf: *self.rbf.params(),
+            aux: self.aux,
+            saturation: self.sat,
+        }
     }
 
     /// The nominal model (coefficients, B, B^-1).
@@ -358,16 +245,20 @@ impl<T: Real, const N: usize> Controller<T, N> {
         &self.model
     }
 
+    /// The barrier block (bounds, clip, Lyapunov terms).
+    pub fn barrier(&self) -> &Barrier<T> {
+        &self.barrier
+    }
+
     /// The initial state: the given `beta`, `W = 0`, `xi1 = alpha(0)`, `xi2 = 0`.
     ///
     /// Non-finite inputs give `xi1 = 0` (the first valid step then starts the
     /// differentiator from there).
     pub fn init_state(&self, q: &Vec3<T>, v: &Vec3<T>, reference: &RefPoint<T>, aux: &AuxState<T>) -> State<T, N> {
-        let mut state = State { aux: *aux, levant: LevantState::default(), weights: RbfWeights::default() };
+        let mut state = State::with_aux(*aux);
         if all_finite(q) && all_finite(v) && all_finite(&reference.q) && all_finite(&reference.dq) {
-            let (sin, cos) = q[2].sin_cos_fast();
-            let vc = self.virtual_control(sin, cos, q, reference, &aux.beta1);
-            state.levant = LevantState::new(&vc.alpha);
+            let vc = self.virtual_control(q, reference, &aux.beta1);
+            state.surface = SurfaceState::new(&vc.alpha);
         }
         state
     }
@@ -383,7 +274,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
     ) -> Result<(), Error> {
         let t = self.terms(state, q, v, reference);
         let r = &t.out.report;
-        for (field, e, b) in [("initial.q", &r.e1, &self.params.b1), ("initial.V", &r.e2, &self.params.b2)] {
+        let b = self.barrier.params();
+        for (field, e, b) in [("initial.q", &r.e1, &b.b1), ("initial.V", &r.e2, &b.b2)] {
             for i in 0..3 {
                 if !(e[i].abs() < b[i]) {
                     return Err(Error::InitialOutsideConstraint {
@@ -398,9 +290,16 @@ impl<T: Real, const N: usize> Controller<T, N> {
         Ok(())
     }
 
-    /// `alpha` (18) with the pose error `e1` (11) and its barrier terms.
+    /// The virtual control `alpha` (18) at pose `q` (world frame) with the
+    /// reference and the auxiliary state `beta1`, and what went into it.
+    pub fn virtual_control(&self, q: &Vec3<T>, reference: &RefPoint<T>, beta1: &Vec3<T>) -> VirtualControl<T> {
+        let (sin, cos) = q[2].sin_cos_fast();
+        self.virtual_control_at(sin, cos, q, reference, beta1)
+    }
+
+    /// [`Controller::virtual_control`] with `(sin, cos)` of the heading given.
     #[inline(always)]
-    fn virtual_control(
+    fn virtual_control_at(
         &self,
         sin: T,
         cos: T,
@@ -408,31 +307,20 @@ impl<T: Real, const N: usize> Controller<T, N> {
         reference: &RefPoint<T>,
         beta1: &Vec3<T>,
     ) -> VirtualControl<T> {
-        let p = &self.params;
+        let g = &self.backstepping;
+        let l1 = &self.aux.l1;
         let mut e1 = [T::zero(); 3];
-        let mut bt = [barrier::quadratic(T::zero()); 3];
+        let mut terms = [barrier::quadratic(T::zero()); 3];
         let mut world = [T::zero(); 3];
         let mut clipped = [false; 3];
         for i in 0..3 {
             e1[i] = q[i] - reference.q[i] - beta1[i]; // (11)
-            (bt[i], clipped[i]) = self.barrier_terms(e1[i], p.b1[i], self.k_b1[i]); // (16), h(e1, b1)
-            let (k1, l1) = (p.k1[i], p.l1[i]);
-            world[i] = -k1 * bt[i].h + reference.dq[i] - l1 * beta1[i]; // (18) bracket
+            (terms[i], clipped[i]) = self.barrier.terms1(i, e1[i]); // (16), h(e1, b1)
+            world[i] = -g.k1[i] * terms[i].h + reference.dq[i] - l1[i] * beta1[i];
+            // (18) bracket
         }
         let alpha = rotate_t(sin, cos, &world); // (18) alpha = S^T [...]
-        VirtualControl { alpha, e1, bt, clipped, world }
-    }
-
-    /// Barrier (or quadratic) terms of one axis, at the clipped error.
-    #[inline(always)]
-    fn barrier_terms(&self, e: T, b: T, k_b: T) -> (BarrierTerms<T>, bool) {
-        match self.params.lyapunov {
-            Lyapunov::Barrier => {
-                let (ec, clipped) = barrier::clip(e, b, self.params.barrier_clip);
-                (barrier::terms_scaled(ec, k_b), clipped)
-            }
-            Lyapunov::Quadratic => (barrier::quadratic(e), false),
-        }
+        VirtualControl { alpha, e1, terms, clipped, world }
     }
 
     /// `alpha'` from (18) by the chain rule:
@@ -448,15 +336,15 @@ impl<T: Real, const N: usize> Controller<T, N> {
         aux: &AuxState<T>,
         vc: &VirtualControl<T>,
     ) -> Vec3<T> {
-        let p = &self.params;
+        let (k1, l1) = (&self.backstepping.k1, &self.aux.l1);
         let sv = rotate(sin, cos, v);
         let sb2 = rotate(sin, cos, &aux.beta2);
         let mut dw = [T::zero(); 3];
         for i in 0..3 {
-            let db1 = -p.l1[i] * aux.beta1[i] + sb2[i]; // (10) beta1'
+            let db1 = -l1[i] * aux.beta1[i] + sb2[i]; // (10) beta1'
             let de1 = sv[i] - reference.dq[i] - db1; // e1' from (1), (11)
-            let dh = if vc.clipped[i] { T::zero() } else { vc.bt[i].dh };
-            dw[i] = -p.k1[i] * dh * de1 + reference.ddq[i] - p.l1[i] * db1; // (18) bracket, differentiated
+            let dh = if vc.clipped[i] { T::zero() } else { vc.terms[i].dh };
+            dw[i] = -k1[i] * dh * de1 + reference.ddq[i] - l1[i] * db1; // (18) bracket, differentiated
         }
         let w = &vc.world;
         let om = v[2];
@@ -468,40 +356,34 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// Evaluates every term at the current state; changes nothing.
     #[inline(always)]
     fn terms(&self, state: &State<T, N>, q: &Vec3<T>, v: &Vec3<T>, reference: &RefPoint<T>) -> Terms<T, N> {
-        let p = &self.params;
+        let g = &self.backstepping;
         let aux = &state.aux;
         let (sin, cos) = q[2].sin_cos_fast();
-        let vc = self.virtual_control(sin, cos, q, reference, &aux.beta1);
-        let (alpha, e1, bt1) = (vc.alpha, vc.e1, vc.bt);
+        let vc = self.virtual_control_at(sin, cos, q, reference, &aux.beta1);
+        let (alpha, e1, bt1) = (vc.alpha, vc.e1, vc.terms);
         let mut e2 = [T::zero(); 3];
         let mut bt2 = bt1;
         let mut clipped = vc.clipped[0] || vc.clipped[1] || vc.clipped[2];
         for i in 0..3 {
             e2[i] = v[i] - alpha[i] - aux.beta2[i]; // (12)
-            let (terms, c) = self.barrier_terms(e2[i], p.b2[i], self.k_b2[i]); // (16), h(e2, b2)
+            let (terms, c) = self.barrier.terms2(i, e2[i]); // (16), h(e2, b2)
             bt2[i] = terms;
             clipped |= c;
         }
         let lambda1 = [bt1[0].lambda, bt1[1].lambda, bt1[2].lambda];
         let lambda2 = [bt2[0].lambda, bt2[1].lambda, bt2[2].lambda];
-        let (xi1_dot, xi2_dot) = match p.surface {
-            Surface::Levant => self.levant.derivatives(&state.levant, &alpha), // (24)
-            Surface::FirstOrder { tau_f } => {
-                let xi1 = &state.levant.xi1;
-                let d = [(alpha[0] - xi1[0]) / tau_f, (alpha[1] - xi1[1]) / tau_f, (alpha[2] - xi1[2]) / tau_f];
-                (d, [T::zero(); 3]) // tau_f alpha_f' + alpha_f = alpha
-            }
-            Surface::Exact => (self.exact_alpha_dot(sin, cos, v, reference, aux, &vc), [T::zero(); 3]),
-        };
+        let (xi1_dot, xi2_dot) = self.surface.derivatives(&state.surface, &alpha, || {
+            self.exact_alpha_dot(sin, cos, v, reference, aux, &vc) // (24) or its alternatives
+        });
         let mut phi = [T::zero(); N];
-        let nn = if p.rbf_enabled {
+        let nn = if self.rbf.enabled() {
             self.rbf.basis(v, &mut phi); // phi(V)
             self.rbf.output(&state.weights, &phi) // (9)
         } else {
             [T::zero(); 3]
         };
         let mut cross = [T::zero(); 3];
-        match p.cross_term {
+        match g.cross_term {
             CrossTerm::NonSingular => {
                 let st_l1 = rotate_t(sin, cos, &lambda1); // S^T lambda1
                 for i in 0..3 {
@@ -520,24 +402,23 @@ impl<T: Real, const N: usize> Controller<T, N> {
         let mut u = [T::zero(); 3];
         let three_halves = T::lit(1.5);
         for i in 0..3 {
-            let damping = p.k2[i] * bt2[i].h + p.l2[i] * aux.beta2[i];
+            let damping = g.k2[i] * bt2[i].h + self.aux.l2[i] * aux.beta2[i];
             let tau2 = three_halves * lambda2[i]; // (34) 3/2 lambda2
             u[i] = -damping - cross[i] - nn[i] + xi1_dot[i] - tau2; // (25)(34) bracket
         }
         let tau_cmd = mat_vec(&self.model.B_inv, &u); // (25)(34) tau = B^-1 [...]
         let (tau, saturated) = self.sat.apply(&tau_cmd); // (6)
-        let dtau = delta_tau(p.compensation, &tau_cmd, &tau); // (7) or (21)
+        let dtau = self.aux.delta_tau(&tau_cmd, &tau); // (7) or (21)
+        let b = self.barrier.params();
         let mut margin1 = [T::zero(); 3];
         let mut margin2 = [T::zero(); 3];
         let mut inside = true;
         for i in 0..3 {
-            margin1[i] = barrier::margin(e1[i], p.b1[i]);
-            margin2[i] = barrier::margin(e2[i], p.b2[i]);
+            margin1[i] = barrier::margin(e1[i], b.b1[i]);
+            margin2[i] = barrier::margin(e2[i], b.b2[i]);
             inside &= margin1[i] > T::zero() && margin2[i] > T::zero();
         }
-        let report = Report {
-            e1,
-            e2,
+        let paper = PaperTerms {
             alpha,
             alpha_dot: xi1_dot,
             lambda1,
@@ -546,15 +427,20 @@ impl<T: Real, const N: usize> Controller<T, N> {
             beta1: aux.beta1,
             beta2: aux.beta2,
             dtau,
+            clipped,
+        };
+        let report = Report {
+            e1,
+            e2,
             margin1,
             margin2,
             constraint_ok: inside,
-            clipped,
             input_ok: true,
             finite_ok: all_finite(&tau_cmd),
             saturated,
+            law: LawTerms::Paper(paper),
         };
-        Terms { sin, cos, phi, xi1_dot, xi2_dot, out: StepOutput { tau_cmd, tau, report } }
+        Terms { sin, cos, phi, xi1_dot, xi2_dot, paper, out: StepOutput { tau_cmd, tau, report } }
     }
 
     /// The output for an input the controller cannot use: zero torque
@@ -591,18 +477,19 @@ impl<T: Real, const N: usize> Controller<T, N> {
             && dt.is_finite()
             && dt > T::zero();
         if !valid {
-            return self.safe_output(Report { input_ok: false, finite_ok: true, ..Report::default() });
+            let law = LawTerms::Paper(PaperTerms::default());
+            return self.safe_output(Report { input_ok: false, finite_ok: true, law, ..Report::default() });
         }
         let terms = self.terms(state, q, v, reference);
         if !terms.out.report.finite_ok {
             return self.safe_output(Report { finite_ok: false, ..terms.out.report });
         }
-        let r = &terms.out.report;
-        let (db1, db2) = self.aux.derivatives(&state.aux, terms.sin, terms.cos, &self.model.B, &r.dtau); // (10)
-        Auxiliary::advance(&mut state.aux, &db1, &db2, dt, self.params.compensation);
-        Levant::advance(&mut state.levant, &terms.xi1_dot, &terms.xi2_dot, dt); // (24)
-        if self.params.rbf_enabled {
-            self.rbf.adapt(&mut state.weights, &terms.phi, &r.lambda2, dt); // (35)
+        let p = &terms.paper;
+        let (db1, db2) = self.aux.derivatives(&state.aux, terms.sin, terms.cos, &self.model.B, &p.dtau); // (10)
+        self.aux.advance(&mut state.aux, &db1, &db2, dt);
+        Surface::advance(&mut state.surface, &terms.xi1_dot, &terms.xi2_dot, dt); // (24)
+        if self.rbf.enabled() {
+            self.rbf.adapt(&mut state.weights, &terms.phi, &p.lambda2, dt); // (35)
         }
         terms.out
     }
@@ -610,6 +497,10 @@ impl<T: Real, const N: usize> Controller<T, N> {
 
 impl<T: Real, const N: usize> TrackingController<T> for Controller<T, N> {
     type State = State<T, N>;
+    #[inline(always)]
+    fn init_state(&self, q: &Vec3<T>, v: &Vec3<T>, reference: &RefPoint<T>, aux: &AuxState<T>) -> State<T, N> {
+        Controller::init_state(self, q, v, reference, aux)
+    }
     #[inline(always)]
     fn step(
         &self,
@@ -660,7 +551,7 @@ mod tests {
         assert!(c.check_inside(&s, &q, &v, &reference(0.0)).is_ok());
         let out = c.step(&mut s, 0.0, &q, &v, &reference(0.0), 1e-3);
         assert!(out.report.constraint_ok && out.report.input_ok && out.report.finite_ok);
-        assert_eq!(out.report.alpha_dot, [0.0; 3], "xi1(0) = alpha(0), xi2(0) = 0");
+        assert_eq!(out.report.paper().unwrap().alpha_dot, [0.0; 3], "xi1(0) = alpha(0), xi2(0) = 0");
         assert!(out.tau.iter().all(|t| t.abs() < 300.0));
     }
 
@@ -697,8 +588,7 @@ mod tests {
 
         fn limited() -> Controller<f64, 16> {
             let mut p = ControllerParams::paper();
-            p.tau_min = [-1.0; 3];
-            p.tau_max = [1.0; 3];
+            p.saturation = Saturation { min: [-1.0; 3], max: [1.0; 3] };
             Controller::new(p).unwrap()
         }
 
@@ -730,7 +620,7 @@ mod tests {
                         prop_assert!(!out.report.constraint_ok);
                     }
                 }
-                let st = [s.aux.beta1, s.aux.beta2, s.levant.xi1, s.levant.xi2];
+                let st = [s.aux.beta1, s.aux.beta2, s.surface.xi1, s.surface.xi2];
                 prop_assert!(st.iter().flatten().all(|x| x.is_finite()));
                 prop_assert!(s.weights.w.iter().flatten().all(|x| x.is_finite()));
             }
@@ -762,7 +652,7 @@ mod tests {
             Err(Error::InitialOutsideConstraint { field: "initial.q", axis: 0, .. })
         ));
         let out = c.step(&mut s, 0.0, &far, &v, &reference(0.0), 1e-3);
-        assert!(!out.report.constraint_ok && out.report.clipped && out.report.input_ok);
+        assert!(!out.report.constraint_ok && out.report.paper().unwrap().clipped && out.report.input_ok);
         assert!(out.tau_cmd.iter().all(|t| t.is_finite()));
         assert!(out.tau.iter().all(|t| t.abs() <= 300.0));
         assert!(out.report.margin1[0] < 0.0);
@@ -771,19 +661,19 @@ mod tests {
     #[test]
     fn invalid_parameters_name_their_field() {
         let mut p = ControllerParams::<f64, 16>::paper();
-        p.b1[1] = 0.0;
+        p.barrier.b1[1] = 0.0;
         assert_eq!(Controller::new(p).unwrap_err().field(), "controller.b1");
         let mut p = ControllerParams::<f64, 16>::paper();
-        p.tau_min[2] = 400.0;
+        p.saturation.min[2] = 400.0;
         assert_eq!(Controller::new(p).unwrap_err().field(), "controller.tau_min");
         let mut p = ControllerParams::<f64, 16>::paper();
         p.model.m = 0.0;
         assert_eq!(Controller::new(p).unwrap_err().field(), "model.m");
         let mut p = ControllerParams::<f64, 16>::paper();
-        p.barrier_clip = 1.0;
+        p.barrier.clip = 1.0;
         assert_eq!(Controller::new(p).unwrap_err().field(), "controller.barrier_clip");
         let mut p = ControllerParams::<f64, 16>::paper();
-        p.cross_term = CrossTerm::Paper { eps: 0.0 };
+        p.backstepping.cross_term = CrossTerm::Paper { eps: 0.0 };
         assert_eq!(Controller::new(p).unwrap_err().field(), "controller.cross_eps");
     }
 
@@ -792,16 +682,16 @@ mod tests {
         // sum_i lambda2_i X_i = lambda1^T S e2 for both forms (away from e2_i = 0).
         let mut p = ControllerParams::<f64, 16>::paper();
         let c_ns = Controller::new(p).unwrap();
-        p.cross_term = CrossTerm::Paper { eps: 1e-300 };
+        p.backstepping.cross_term = CrossTerm::Paper { eps: 1e-300 };
         let c_p = Controller::new(p).unwrap();
         let q = [0.4, -0.4, 0.3];
         let v = [0.3, -0.2, 0.25];
         let s = c_ns.init_state(&q, &v, &reference(0.0), &AuxState::default());
         let t_ns = c_ns.terms(&s, &q, &v, &reference(0.0));
         let t_p = c_p.terms(&s, &q, &v, &reference(0.0));
-        let r = &t_ns.out.report;
+        let r = &t_ns.paper;
         let (sin, cos) = q[2].sin_cos();
-        let s_e2 = rotate(sin, cos, &r.e2);
+        let s_e2 = rotate(sin, cos, &t_ns.out.report.e2);
         let target: f64 = (0..3).map(|i| r.lambda1[i] * s_e2[i]).sum();
         // Recover X from the torque: B u = tau, X = (everything else) - u.
         let u_ns = mat_vec(&c_ns.model.B, &t_ns.out.tau_cmd);
@@ -811,6 +701,33 @@ mod tests {
         let x_ns: Vec3<f64> = core::array::from_fn(|i| x_p[i] - (u_ns[i] - u_p[i]));
         let got: f64 = (0..3).map(|i| r.lambda2[i] * x_ns[i]).sum();
         assert!((got - target).abs() < 1e-10, "{got} vs {target}");
+    }
+
+    #[test]
+    fn parameters_are_stored_once_and_composed_back() {
+        let mut p = ControllerParams::<f64, 16>::paper();
+        p.barrier.b1 = [0.4, 0.5, 0.6];
+        p.surface = Surface::FirstOrder { tau_f: 0.02 };
+        p.aux.compensation = crate::antiwindup::Compensation::limited_default();
+        p.rbf.enabled = false;
+        assert_eq!(Controller::new(p).unwrap().params(), p);
+        assert_eq!(paper().params(), ControllerParams::paper());
+    }
+
+    #[test]
+    fn the_report_carries_the_papers_terms() {
+        let c = paper();
+        let (q, v) = ([0.4, -0.4, 0.3], [0.1, 0.1, 0.1]);
+        let mut s = c.init_state(&q, &v, &reference(0.0), &AuxState::default());
+        let out = c.step(&mut s, 0.0, &q, &v, &reference(0.0), 1e-3);
+        let p = out.report.paper().unwrap();
+        assert_eq!(out.report.law.paper_layout(), *p);
+        let vc = c.virtual_control(&q, &reference(0.0), &[0.0; 3]);
+        assert_eq!(vc.alpha, p.alpha);
+        assert_eq!(vc.e1, out.report.e1);
+        // A bad input still reports the paper's law, with zero terms.
+        let bad = c.step(&mut s, 0.0, &[f64::NAN; 3], &v, &reference(0.0), 1e-3);
+        assert_eq!(bad.report.law, LawTerms::Paper(PaperTerms::default()));
     }
 
     #[test]

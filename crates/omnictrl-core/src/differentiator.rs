@@ -10,8 +10,11 @@
 
 use crate::linalg::Vec3;
 use crate::real::{sign0, Real};
+use crate::surface::SurfaceState;
 
-/// Gains of the differentiator (fixed after construction).
+/// Gains of the differentiator (fixed after construction). Its state is the
+/// dynamic surface's [`SurfaceState`]: `xi1` tracks `alpha`, `xi2` the
+/// integral of the switching term.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Levant<T> {
     /// Gain of the square-root term, in sqrt(units of alpha)/s.
@@ -21,26 +24,10 @@ pub struct Levant<T> {
     pub r2: T,
 }
 
-/// The differentiator's state: `xi1` tracks `alpha`, `xi2` its derivative.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LevantState<T> {
-    /// `xi1`, the filtered copy of alpha.
-    pub xi1: Vec3<T>,
-    /// `xi2`, the integral of the switching term.
-    pub xi2: Vec3<T>,
-}
-
-impl<T: Real> LevantState<T> {
-    /// Starts at `xi1 = alpha(0)`, `xi2 = 0`, so no transient is injected.
-    pub fn new(alpha0: &Vec3<T>) -> Self {
-        LevantState { xi1: *alpha0, xi2: [T::zero(); 3] }
-    }
-}
-
 impl<T: Real> Levant<T> {
     /// Right-hand side of (24): returns `(xi1', xi2')`.
     #[inline(always)]
-    pub fn derivatives(&self, s: &LevantState<T>, alpha: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+    pub fn derivatives(&self, s: &SurfaceState<T>, alpha: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
         let mut d1 = [T::zero(); 3];
         let mut d2 = [T::zero(); 3];
         for i in 0..3 {
@@ -55,7 +42,7 @@ impl<T: Real> Levant<T> {
     /// Forward-Euler update of the state over `dt` with the derivatives
     /// already evaluated at the start of the step.
     #[inline(always)]
-    pub fn advance(s: &mut LevantState<T>, d1: &Vec3<T>, d2: &Vec3<T>, dt: T) {
+    pub fn advance(s: &mut SurfaceState<T>, d1: &Vec3<T>, d2: &Vec3<T>, dt: T) {
         for i in 0..3 {
             s.xi1[i] = s.xi1[i] + dt * d1[i];
             s.xi2[i] = s.xi2[i] + dt * d2[i];
@@ -70,7 +57,7 @@ mod tests {
     #[test]
     fn sign_of_zero_is_zero() {
         let lev = Levant { r1: 1.1, r2: 1.1 };
-        let s = LevantState::new(&[0.3, -0.2, 0.0]);
+        let s = SurfaceState::new(&[0.3, -0.2, 0.0]);
         let (d1, d2) = lev.derivatives(&s, &[0.3, -0.2, 0.0]);
         assert_eq!(d1, [0.0; 3]);
         assert_eq!(d2, [0.0; 3]);
@@ -81,7 +68,7 @@ mod tests {
         // alpha(t) = sin(0.5 t): alpha'' is bounded by 0.25 < r2.
         let lev = Levant { r1: 1.5, r2: 1.1 };
         let dt = 1e-4;
-        let mut s = LevantState::new(&[0.0; 3]);
+        let mut s = SurfaceState::new(&[0.0; 3]);
         let mut worst_late = 0.0f64;
         for k in 0..200_000 {
             let t = k as f64 * dt;
@@ -99,7 +86,7 @@ mod tests {
     #[test]
     fn works_in_f32() {
         let lev = Levant { r1: 1.1f32, r2: 1.1 };
-        let s = LevantState::new(&[0.0f32; 3]);
+        let s = SurfaceState::new(&[0.0f32; 3]);
         let (d1, d2) = lev.derivatives(&s, &[0.25, 0.0, -0.25]);
         assert!((d1[0] - 0.55).abs() < 1e-6 && d2[0] == 1.1 && d2[2] == -1.1);
     }

@@ -53,11 +53,16 @@ pub mod real;
 pub mod reference;
 pub mod saturation;
 pub mod sim;
+pub mod surface;
+pub mod tracking;
 
-pub use antiwindup::{AuxState, Compensation};
-pub use controller::{
-    Controller, ControllerParams, CrossTerm, Lyapunov, RefPoint, Report, State, StepOutput, Surface, TrackingController,
-};
+pub use antiwindup::{AuxState, Auxiliary, Compensation};
+pub use barrier::{BarrierParams, Lyapunov};
+pub use controller::{Backstepping, Controller, ControllerParams, CrossTerm, PaperTerms, State};
 pub use error::Error;
 pub use plant::{ParamGroup, Plant, PlantParams};
+pub use rbf::RbfParams;
 pub use real::Real;
+pub use saturation::Saturation;
+pub use surface::{Surface, SurfaceState};
+pub use tracking::{LawTerms, RefPoint, Report, StepOutput, TrackingController};

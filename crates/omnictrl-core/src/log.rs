@@ -2,6 +2,11 @@
 //!
 //! Front ends (Python, C) read a run as a `(rows, COLUMNS.len())` array; this
 //! is the one place that layout is defined.
+//!
+//! The columns named after the paper's terms (`alpha_*`, `lambda2_*`, …)
+//! hold the law's terms in the paper's layout ([`crate::LawTerms::paper_layout`]):
+//! for a baseline, its body-velocity target in `alpha_*`, the sliding
+//! variable in `lambda2_*`, zero where it has no such term.
 
 use crate::linalg::Vec3;
 use crate::real::Real;
@@ -83,6 +88,7 @@ pub const COLUMNS: [&str; N_COLUMNS] = cat::<49, 14, 63>(cat::<13, 36, 49>(HEAD,
 /// Writes one record as a row of `f64` in the order of [`COLUMNS`].
 pub fn write_row<T: Real>(rec: &Record<T>, row: &mut [f64; N_COLUMNS]) {
     let r = &rec.out.report;
+    let p = r.law.paper_layout();
     let mut i = 0;
     let mut put = |x: T| {
         row[i] = x.to_f64_lossless();
@@ -97,13 +103,13 @@ pub fn write_row<T: Real>(rec: &Record<T>, row: &mut [f64; N_COLUMNS]) {
         &rec.vr,
         &r.e1,
         &r.e2,
-        &r.alpha,
-        &r.alpha_dot,
-        &r.lambda1,
-        &r.lambda2,
-        &r.nn,
-        &r.beta1,
-        &r.beta2,
+        &p.alpha,
+        &p.alpha_dot,
+        &p.lambda1,
+        &p.lambda2,
+        &p.nn,
+        &p.beta1,
+        &p.beta2,
         &r.margin1,
         &r.margin2,
         &rec.out.tau_cmd,

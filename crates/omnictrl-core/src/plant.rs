@@ -46,6 +46,67 @@ impl<T: Real> Default for PlantParams<T> {
     }
 }
 
+/// The lumped coefficients of the model (5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficients<T> {
+    /// Translational damping `a1 = -3c / D1`, 1/s (negative).
+    pub a1: T,
+    /// Coriolis coupling `a2 = 2 m r² / D1`, dimensionless.
+    pub a2: T,
+    /// Rotational damping `a3 = -3 c L² / D2`, 1/s (negative).
+    pub a3: T,
+    /// Translational input gain `b1 = n r / D1`, 1/(kg m).
+    pub b1: T,
+    /// Rotational input gain `b2 = n r L / D2`, 1/(kg m²).
+    pub b2: T,
+}
+
+impl<T: Real> PlantParams<T> {
+    /// Checks that every parameter is positive and finite; the error names
+    /// the field in `group` (`plant.m`, `model.Iv`, …).
+    pub fn validate(&self, group: ParamGroup) -> Result<(), Error> {
+        let p = self;
+        let values = [p.m, p.l, p.r, p.iv, p.iw, p.c, p.n];
+        for (name, v) in group.names().iter().zip(values) {
+            positive(name, None, v.to_f64_lossless())?;
+        }
+        Ok(())
+    }
+
+    /// The coefficients of (5), with `D1 = 3 Iw + 2 m r²` and
+    /// `D2 = 3 Iw L² + Iv r²` (no validation: see [`Plant::new`]).
+    pub fn coefficients(&self) -> Coefficients<T> {
+        let p = self;
+        let three = T::lit(3.0);
+        let two = T::lit(2.0);
+        let d1 = three * p.iw + two * p.m * p.r * p.r; // D1 = 3 Iw + 2 m r²
+        let d2 = three * p.iw * p.l * p.l + p.iv * p.r * p.r; // D2 = 3 Iw L² + Iv r²
+        Coefficients {
+            a1: -three * p.c / d1,             // (5) a1 = -3c / D1 (sign corrected)
+            a2: two * p.m * p.r * p.r / d1,    // (5) a2 = 2 m r² / D1
+            a3: -three * p.c * p.l * p.l / d2, // (5) a3 = -3 c L² / D2 (sign corrected)
+            b1: p.n * p.r / d1,                // (5) b1 = n r / D1
+            b2: p.n * p.r * p.l / d2,          // (5) b2 = n r L / D2 (paper's k = n)
+        }
+    }
+}
+
+/// The input matrix B of (5) for the gains `b1`, `b2`, second row corrected.
+pub fn input_matrix<T: Real>(b1: T, b2: T) -> Mat3<T> {
+    let s3 = T::lit(3.0).sqrt();
+    [
+        [-b1, -b1, T::lit(2.0) * b1],   // (5) row 1
+        [s3 * b1, -s3 * b1, T::zero()], // (5) row 2, corrected: (√3 b1, -√3 b1, 0)
+        [b2, b2, b2],                   // (5) row 3
+    ]
+}
+
+/// `B^-1`, or `None` when the core counts B as singular: `det B` not finite
+/// or `|det B| <= eps max|B_ij|³` (`eps` the float type's epsilon).
+pub fn invert_input_matrix<T: Real>(b: &Mat3<T>) -> Option<Mat3<T>> {
+    inverse(b, T::epsilon())
+}
+
 /// Which parameter group a [`Plant`] was built from; it prefixes field names
 /// in errors (`plant.m` for the simulated robot, `model.m` for the
 /// controller's nominal model).
@@ -109,28 +170,12 @@ impl<T: Real> Plant<T> {
     pub fn new(params: PlantParams<T>, group: ParamGroup) -> Result<Self, Error> {
         let names = group.names();
         let p = params;
-        let values = [p.m, p.l, p.r, p.iv, p.iw, p.c, p.n];
-        for (name, v) in names.iter().zip(values) {
-            positive(name, None, v.to_f64_lossless())?;
-        }
-        let three = T::lit(3.0);
-        let two = T::lit(2.0);
-        let d1 = three * p.iw + two * p.m * p.r * p.r; // D1 = 3 Iw + 2 m r²
-        let d2 = three * p.iw * p.l * p.l + p.iv * p.r * p.r; // D2 = 3 Iw L² + Iv r²
-        let a1 = -three * p.c / d1; // (5) a1 = -3c / D1 (sign corrected)
-        let a2 = two * p.m * p.r * p.r / d1; // (5) a2 = 2 m r² / D1
-        let a3 = -three * p.c * p.l * p.l / d2; // (5) a3 = -3 c L² / D2 (sign corrected)
-        let b1 = p.n * p.r / d1; // (5) b1 = n r / D1
-        let b2 = p.n * p.r * p.l / d2; // (5) b2 = n r L / D2 (paper's k = n)
-        let s3 = three.sqrt();
+        p.validate(group)?;
+        let Coefficients { a1, a2, a3, b1, b2 } = p.coefficients();
         #[allow(non_snake_case)]
-        let B = [
-            [-b1, -b1, two * b1],           // (5) row 1
-            [s3 * b1, -s3 * b1, T::zero()], // (5) row 2, corrected: (√3 b1, -√3 b1, 0)
-            [b2, b2, b2],                   // (5) row 3
-        ];
+        let B = input_matrix(b1, b2);
         #[allow(non_snake_case)]
-        let B_inv = inverse(&B, T::epsilon())
+        let B_inv = invert_input_matrix(&B)
             .ok_or(Error::SingularInputMatrix { field: names[7], det: crate::linalg::det(&B).to_f64_lossless() })?;
         Ok(Plant { params, a1, a2, a3, b1, b2, B, B_inv })
     }

@@ -3,15 +3,18 @@
 //! in another: the `f32` controller a microcontroller would run, closed on
 //! the `f64` plant of the simulator.
 
-use crate::antiwindup::{AuxState, Compensation};
-use crate::controller::{
-    ControllerParams, CrossTerm, RefPoint, Report, State, StepOutput, Surface, TrackingController,
-};
-use crate::differentiator::LevantState;
+use crate::antiwindup::{AuxState, Auxiliary, Compensation};
+use crate::barrier::BarrierParams;
+use crate::baselines::{CascadePiTerms, ComputedTorqueTerms, SlidingModeTerms};
+use crate::controller::{Backstepping, ControllerParams, CrossTerm, PaperTerms, State};
+use crate::differentiator::Levant;
 use crate::linalg::Vec3;
 use crate::plant::PlantParams;
-use crate::rbf::RbfWeights;
+use crate::rbf::{RbfParams, RbfWeights};
 use crate::real::Real;
+use crate::saturation::Saturation;
+use crate::surface::{Surface, SurfaceState};
+use crate::tracking::{LawTerms, RefPoint, Report, StepOutput, TrackingController};
 
 /// `x` in another float type (rounded to nearest for `f64` to `f32`).
 #[inline(always)]
@@ -40,51 +43,87 @@ impl<T: Real> PlantParams<T> {
     }
 }
 
-impl<T: Real, const N: usize> ControllerParams<T, N> {
-    /// The same parameters in another float type (e.g. the `f32` controller
-    /// of an `f64` design).
-    pub fn cast<U: Real>(&self) -> ControllerParams<U, N> {
+impl<T: Real> Backstepping<T> {
+    /// The same gains in another float type.
+    pub fn cast<U: Real>(&self) -> Backstepping<U> {
+        let cross_term = match self.cross_term {
+            CrossTerm::NonSingular => CrossTerm::NonSingular,
+            CrossTerm::Paper { eps } => CrossTerm::Paper { eps: cast(eps) },
+        };
+        Backstepping { k1: cast3(&self.k1), k2: cast3(&self.k2), cross_term }
+    }
+}
+
+impl<T: Real> BarrierParams<T> {
+    /// The same bounds in another float type.
+    pub fn cast<U: Real>(&self) -> BarrierParams<U> {
+        BarrierParams { b1: cast3(&self.b1), b2: cast3(&self.b2), lyapunov: self.lyapunov, clip: cast(self.clip) }
+    }
+}
+
+impl<T: Real> Surface<T> {
+    /// The same surface in another float type.
+    pub fn cast<U: Real>(&self) -> Surface<U> {
+        match *self {
+            Surface::Levant(l) => Surface::Levant(Levant { r1: cast(l.r1), r2: cast(l.r2) }),
+            Surface::FirstOrder { tau_f } => Surface::FirstOrder { tau_f: cast(tau_f) },
+            Surface::Exact => Surface::Exact,
+        }
+    }
+}
+
+impl<T: Real, const N: usize> RbfParams<T, N> {
+    /// The same network in another float type.
+    pub fn cast<U: Real>(&self) -> RbfParams<U, N> {
         let mut centres = [[U::zero(); 3]; N];
-        for (dst, src) in centres.iter_mut().zip(self.rbf_centres.iter()) {
+        for (dst, src) in centres.iter_mut().zip(self.centres.iter()) {
             *dst = cast3(src);
         }
-        ControllerParams {
-            model: self.model.cast(),
-            k1: cast3(&self.k1),
-            k2: cast3(&self.k2),
-            b1: cast3(&self.b1),
-            b2: cast3(&self.b2),
-            l1: cast3(&self.l1),
-            l2: cast3(&self.l2),
-            r1: cast(self.r1),
-            r2: cast(self.r2),
+        RbfParams {
+            enabled: self.enabled,
+            nodes: self.nodes,
+            centres,
+            width: cast(self.width),
             rho: cast(self.rho),
             rho_w: cast(self.rho_w),
-            rbf_nodes: self.rbf_nodes,
-            rbf_centres: centres,
-            rbf_width: cast(self.rbf_width),
-            tau_min: cast3(&self.tau_min),
-            tau_max: cast3(&self.tau_max),
-            cross_term: match self.cross_term {
-                CrossTerm::NonSingular => CrossTerm::NonSingular,
-                CrossTerm::Paper { eps } => CrossTerm::Paper { eps: cast(eps) },
-            },
-            compensation: match self.compensation {
-                Compensation::Eq7 => Compensation::Eq7,
-                Compensation::Eq21 => Compensation::Eq21,
-                Compensation::Off => Compensation::Off,
-                Compensation::Limited { dtau_max, beta2_max } => {
-                    Compensation::Limited { dtau_max: cast3(&dtau_max), beta2_max: cast3(&beta2_max) }
-                }
-            },
-            surface: match self.surface {
-                Surface::Levant => Surface::Levant,
-                Surface::FirstOrder { tau_f } => Surface::FirstOrder { tau_f: cast(tau_f) },
-                Surface::Exact => Surface::Exact,
-            },
-            rbf_enabled: self.rbf_enabled,
-            lyapunov: self.lyapunov,
-            barrier_clip: cast(self.barrier_clip),
+        }
+    }
+}
+
+impl<T: Real> Auxiliary<T> {
+    /// The same auxiliary system in another float type.
+    pub fn cast<U: Real>(&self) -> Auxiliary<U> {
+        let compensation = match self.compensation {
+            Compensation::Eq7 => Compensation::Eq7,
+            Compensation::Eq21 => Compensation::Eq21,
+            Compensation::Off => Compensation::Off,
+            Compensation::Limited { dtau_max, beta2_max } => {
+                Compensation::Limited { dtau_max: cast3(&dtau_max), beta2_max: cast3(&beta2_max) }
+            }
+        };
+        Auxiliary { l1: cast3(&self.l1), l2: cast3(&self.l2), compensation }
+    }
+}
+
+impl<T: Real> Saturation<T> {
+    /// The same limits in another float type.
+    pub fn cast<U: Real>(&self) -> Saturation<U> {
+        Saturation { min: cast3(&self.min), max: cast3(&self.max) }
+    }
+}
+
+impl<T: Real, const N: usize> ControllerParams<T, N> {
+    /// The same parameters in another float type (e.g. the `f32` controller
+    /// of an `f64` design): each block's parameters cast by that block.
+    pub fn cast<U: Real>(&self) -> ControllerParams<U, N> {
+        ControllerParams {
+            model: self.model.cast(),
+            backstepping: self.backstepping.cast(),
+            barrier: self.barrier.cast(),
+            surface: self.surface.cast(),
+            rbf: self.rbf.cast(),
+            aux: self.aux.cast(),
+            saturation: self.saturation.cast(),
         }
     }
 }
@@ -107,7 +146,7 @@ impl<T: Real, const N: usize> State<T, N> {
         }
         State {
             aux: self.aux.cast(),
-            levant: LevantState { xi1: cast3(&self.levant.xi1), xi2: cast3(&self.levant.xi2) },
+            surface: SurfaceState { xi1: cast3(&self.surface.xi1), xi2: cast3(&self.surface.xi2) },
             weights: RbfWeights { w },
         }
     }
@@ -117,6 +156,37 @@ impl<T: Real> RefPoint<T> {
     /// The same reference point in another float type.
     pub fn cast<U: Real>(&self) -> RefPoint<U> {
         RefPoint { q: cast3(&self.q), dq: cast3(&self.dq), ddq: cast3(&self.ddq) }
+    }
+}
+
+impl<T: Real> LawTerms<T> {
+    /// The same terms in another float type (exact from `f32` to `f64`).
+    pub fn cast<U: Real>(&self) -> LawTerms<U> {
+        match self {
+            LawTerms::None => LawTerms::None,
+            LawTerms::Paper(p) => LawTerms::Paper(PaperTerms {
+                alpha: cast3(&p.alpha),
+                alpha_dot: cast3(&p.alpha_dot),
+                lambda1: cast3(&p.lambda1),
+                lambda2: cast3(&p.lambda2),
+                nn: cast3(&p.nn),
+                beta1: cast3(&p.beta1),
+                beta2: cast3(&p.beta2),
+                dtau: cast3(&p.dtau),
+                clipped: p.clipped,
+            }),
+            LawTerms::ComputedTorque(c) => {
+                LawTerms::ComputedTorque(ComputedTorqueTerms { v_r: cast3(&c.v_r), qdd: cast3(&c.qdd) })
+            }
+            LawTerms::SlidingMode(c) => {
+                LawTerms::SlidingMode(SlidingModeTerms { v_r: cast3(&c.v_r), s: cast3(&c.s), qdd: cast3(&c.qdd) })
+            }
+            LawTerms::CascadePi(c) => LawTerms::CascadePi(CascadePiTerms {
+                v_cmd: cast3(&c.v_cmd),
+                w_cmd: cast3(&c.w_cmd),
+                w_err: cast3(&c.w_err),
+            }),
+        }
     }
 }
 
@@ -130,21 +200,13 @@ impl<T: Real> StepOutput<T> {
             report: Report {
                 e1: cast3(&r.e1),
                 e2: cast3(&r.e2),
-                alpha: cast3(&r.alpha),
-                alpha_dot: cast3(&r.alpha_dot),
-                lambda1: cast3(&r.lambda1),
-                lambda2: cast3(&r.lambda2),
-                nn: cast3(&r.nn),
-                beta1: cast3(&r.beta1),
-                beta2: cast3(&r.beta2),
-                dtau: cast3(&r.dtau),
                 margin1: cast3(&r.margin1),
                 margin2: cast3(&r.margin2),
                 constraint_ok: r.constraint_ok,
-                clipped: r.clipped,
                 input_ok: r.input_ok,
                 finite_ok: r.finite_ok,
                 saturated: r.saturated,
+                law: r.law.cast(),
             },
         }
     }
@@ -189,6 +251,11 @@ impl<C, T> Cast<C, T> {
 impl<T: Real, U: Real, C: TrackingController<T>> TrackingController<U> for Cast<C, T> {
     type State = C::State;
 
+    /// The inner controller's state from the inputs rounded to `T`.
+    fn init_state(&self, q: &Vec3<U>, v: &Vec3<U>, reference: &RefPoint<U>, aux: &AuxState<U>) -> C::State {
+        self.inner.init_state(&cast3(q), &cast3(v), &reference.cast(), &aux.cast())
+    }
+
     #[inline]
     fn step(
         &self,
@@ -216,19 +283,23 @@ mod tests {
     fn casting_to_f32_and_back_keeps_f32_exact_values() {
         let p = ControllerParams::<f64>::paper();
         let back: ControllerParams<f64> = p.cast::<f32>().cast();
-        assert_eq!(back.k1, [0.5; 3]);
-        assert_eq!(back.rbf_nodes, p.rbf_nodes);
-        assert!((back.model.m - 9.0).abs() < 1e-12 && (back.r1 - 1.1).abs() < 1e-6);
+        assert_eq!(back.backstepping.k1, [0.5; 3]);
+        assert_eq!(back.rbf.nodes, p.rbf.nodes);
+        assert!(matches!(back.surface, Surface::Levant(l) if (l.r1 - 1.1).abs() < 1e-6));
+        assert!((back.model.m - 9.0).abs() < 1e-12);
         let limited = ControllerParams::<f64> {
-            compensation: Compensation::Limited { dtau_max: [0.1; 3], beta2_max: [0.05; 3] },
+            aux: Auxiliary {
+                compensation: Compensation::Limited { dtau_max: [0.1; 3], beta2_max: [0.05; 3] },
+                ..p.aux
+            },
             surface: Surface::FirstOrder { tau_f: 0.05 },
-            cross_term: CrossTerm::Paper { eps: 1e-6 },
+            backstepping: Backstepping { cross_term: CrossTerm::Paper { eps: 1e-6 }, ..p.backstepping },
             ..p
         };
         let c = limited.cast::<f32>();
-        assert!(matches!(c.compensation, Compensation::Limited { .. }));
+        assert!(matches!(c.aux.compensation, Compensation::Limited { .. }));
         assert!(matches!(c.surface, Surface::FirstOrder { tau_f } if (tau_f - 0.05).abs() < 1e-9));
-        assert!(matches!(c.cross_term, CrossTerm::Paper { .. }));
+        assert!(matches!(c.backstepping.cross_term, CrossTerm::Paper { .. }));
     }
 
     #[test]
@@ -243,7 +314,7 @@ mod tests {
         let (q0, v0) = ([0.4, -0.4, 0.3], [0.1, 0.1, 0.1]);
         let r0 = reference.eval(0.0);
         let mut s64 = c64.init_state(&q0, &v0, &r0, &Default::default());
-        let mut s32 = c32.inner().init_state(&cast3(&q0), &cast3(&v0), &r0.cast(), &Default::default());
+        let mut s32 = c32.init_state(&q0, &v0, &r0, &Default::default());
         let (mut a, mut b) = (Vec::new(), Vec::new());
         let sum64 = simulate(&plant, &c64, &reference, &d, &NoNoise, &spec, &q0, &v0, &mut s64, |r| a.push(r.q));
         let sum32 = simulate(&plant, &c32, &reference, &d, &NoNoise, &spec, &q0, &v0, &mut s32, |r| b.push(r.q));

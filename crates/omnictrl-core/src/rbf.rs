@@ -30,21 +30,57 @@ struct DiagonalGrid<T> {
 /// so nothing underflows or overflows.
 const RECURRENCE_EXPONENT_LIMIT: f64 = 30.0;
 
+/// The network's parameters (the block owns them; the controller stores
+/// them once, inside its [`Rbf`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RbfParams<T, const N: usize> {
+    /// Whether the network (9)(35) is used (an ablation switch).
+    pub enabled: bool,
+    /// Number of active nodes, `1..=N`.
+    pub nodes: usize,
+    /// Centres (only the first `nodes` are used), in m/s, m/s, rad/s.
+    pub centres: [Vec3<T>; N],
+    /// Width `sigma > 0`, same units as the centres.
+    pub width: T,
+    /// Adaptation gain `rho > 0` of (35), 1/s.
+    pub rho: T,
+    /// Sigma-modification (leakage) gain `rho_w >= 0` of (35), dimensionless.
+    pub rho_w: T,
+}
+
+impl<T: Real, const N: usize> RbfParams<T, N> {
+    /// The paper's network: 11 nodes (or `N` if fewer) uniform on `[-1, 1]`,
+    /// `sigma = 2`, `rho = rho_w = 2`.
+    pub fn paper() -> Self {
+        let nodes = PAPER_NODES.min(N);
+        RbfParams {
+            enabled: true,
+            nodes,
+            centres: Rbf::<T, N>::uniform_centres(nodes, T::lit(PAPER_CENTRE_RANGE.0), T::lit(PAPER_CENTRE_RANGE.1)),
+            width: T::lit(2.0),
+            rho: T::lit(2.0),
+            rho_w: T::lit(2.0),
+        }
+    }
+}
+
+/// Node count of the paper's network.
+pub const PAPER_NODES: usize = 11;
+
+/// Interval `[lo, hi]` of the paper's uniform centres ("uniformly
+/// distributed in [-1, 1]"), m/s, m/s, rad/s on every axis.
+pub const PAPER_CENTRE_RANGE: (f64, f64) = (-1.0, 1.0);
+
 /// A fixed-capacity Gaussian RBF network with `nodes <= N` active nodes.
 ///
 /// Capacity `N` is a compile-time constant so that no step allocates; the
 /// node count is chosen at run time up to it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rbf<T, const N: usize> {
-    nodes: usize,
-    centres: [Vec3<T>; N],
+    params: RbfParams<T, N>,
     grid: Option<DiagonalGrid<T>>,
     /// `1 / sigma²`, 1 / (input unit)².
     inv_width2: T,
-    /// Adaptation gain `rho` of (35), 1/s.
-    pub rho: T,
-    /// Sigma-modification (leakage) gain `rho_w` of (35), dimensionless.
-    pub rho_w: T,
 }
 
 /// Weights `W` of the network: `w[i][j]` is the weight of node j on axis i.
@@ -77,8 +113,10 @@ impl<T: Real, const N: usize> Rbf<T, N> {
         centres
     }
 
-    /// Builds the network; `nodes` in `1..=N`, `width`, `rho` > 0, `rho_w >= 0`.
-    pub fn new(nodes: usize, centres: [Vec3<T>; N], width: T, rho: T, rho_w: T) -> Result<Self, Error> {
+    /// Builds the network; `nodes` in `1..=N`, `width`, `rho` > 0, `rho_w >= 0`,
+    /// finite centres. Errors name `controller.rbf_nodes`, `controller.rbf_width`, ….
+    pub fn new(params: RbfParams<T, N>) -> Result<Self, Error> {
+        let RbfParams { nodes, centres, width, rho, rho_w, .. } = params;
         if nodes == 0 || nodes > N {
             return Err(Error::OutOfRange {
                 field: "controller.rbf_nodes",
@@ -97,7 +135,18 @@ impl<T: Real, const N: usize> Rbf<T, N> {
         }
         let inv_width2 = T::one() / (width * width);
         let grid = Self::detect_grid(nodes, &centres, inv_width2);
-        Ok(Rbf { nodes, centres, grid, inv_width2, rho, rho_w })
+        Ok(Rbf { params, grid, inv_width2 })
+    }
+
+    /// The parameters the network was built from.
+    pub fn params(&self) -> &RbfParams<T, N> {
+        &self.params
+    }
+
+    /// Whether the network is used (see [`RbfParams::enabled`]).
+    #[inline(always)]
+    pub fn enabled(&self) -> bool {
+        self.params.enabled
     }
 
     /// Recognises centres on the diagonal with uniform spacing.
@@ -120,12 +169,12 @@ impl<T: Real, const N: usize> Rbf<T, N> {
 
     /// Number of active nodes.
     pub fn nodes(&self) -> usize {
-        self.nodes
+        self.params.nodes
     }
 
     /// Centre of node `j`.
     pub fn centre(&self, j: usize) -> Vec3<T> {
-        self.centres[j]
+        self.params.centres[j]
     }
 
     /// Evaluates the basis `phi_j(x) = exp(-|x - c_j|² / sigma²)` into `phi`.
@@ -140,7 +189,7 @@ impl<T: Real, const N: usize> Rbf<T, N> {
             if e0 > -lim && a0.abs() < lim {
                 let mut p = e0.exp(); // phi_0
                 let mut r = a0.exp(); // r_0
-                for v in phi.iter_mut().take(self.nodes) {
+                for v in phi.iter_mut().take(self.params.nodes) {
                     *v = p; // phi_j
                     p = p * r; // phi_{j+1} = phi_j r_j
                     r = r * grid.g; // r_{j+1} = r_j g
@@ -154,7 +203,7 @@ impl<T: Real, const N: usize> Rbf<T, N> {
     /// The basis node by node (any centres).
     #[inline(always)]
     pub fn basis_direct(&self, x: &Vec3<T>, phi: &mut Basis<T, N>) {
-        for (p, c) in phi.iter_mut().zip(self.centres.iter()).take(self.nodes) {
+        for (p, c) in phi.iter_mut().zip(self.params.centres.iter()).take(self.params.nodes) {
             let d0 = x[0] - c[0];
             let d1 = x[1] - c[1];
             let d2 = x[2] - c[2];
@@ -168,7 +217,7 @@ impl<T: Real, const N: usize> Rbf<T, N> {
         let mut g = [T::zero(); 3];
         for (gi, wi) in g.iter_mut().zip(w.w.iter()) {
             let mut acc = T::zero();
-            for (a, p) in wi.iter().zip(phi.iter()).take(self.nodes) {
+            for (a, p) in wi.iter().zip(phi.iter()).take(self.params.nodes) {
                 acc = acc + *a * *p;
             }
             *gi = acc; // (9) W_i^T phi
@@ -180,10 +229,10 @@ impl<T: Real, const N: usize> Rbf<T, N> {
     /// `W_i += dt rho (lambda2_i phi - rho_w W_i)`.
     #[inline(always)]
     pub fn adapt(&self, w: &mut RbfWeights<T, N>, phi: &Basis<T, N>, lambda2: &Vec3<T>, dt: T) {
-        let g = dt * self.rho;
+        let g = dt * self.params.rho;
         for (wi, &l) in w.w.iter_mut().zip(lambda2.iter()) {
-            for (a, p) in wi.iter_mut().zip(phi.iter()).take(self.nodes) {
-                *a = *a + g * (l * *p - self.rho_w * *a); // (35)
+            for (a, p) in wi.iter_mut().zip(phi.iter()).take(self.params.nodes) {
+                *a = *a + g * (l * *p - self.params.rho_w * *a); // (35)
             }
         }
     }
@@ -194,7 +243,11 @@ mod tests {
     use super::*;
 
     fn paper() -> Rbf<f64, 16> {
-        Rbf::new(11, Rbf::<f64, 16>::uniform_centres(11, -1.0, 1.0), 2.0, 2.0, 2.0).unwrap()
+        Rbf::new(RbfParams::paper()).unwrap()
+    }
+
+    fn with(nodes: usize, centres: [Vec3<f64>; 16], width: f64) -> RbfParams<f64, 16> {
+        RbfParams { nodes, centres, width, ..RbfParams::paper() }
     }
 
     #[test]
@@ -234,7 +287,7 @@ mod tests {
         // Centres off the diagonal are not a grid.
         let mut c = Rbf::<f64, 16>::uniform_centres(11, -1.0, 1.0);
         c[3][1] = 0.0;
-        assert!(Rbf::new(11, c, 2.0, 2.0, 2.0).unwrap().grid.is_none());
+        assert!(Rbf::new(with(11, c, 2.0)).unwrap().grid.is_none());
     }
 
     #[test]
@@ -260,8 +313,8 @@ mod tests {
     #[test]
     fn rejects_bad_configuration() {
         let c = Rbf::<f64, 16>::uniform_centres(11, -1.0, 1.0);
-        assert_eq!(Rbf::new(0, c, 2.0, 2.0, 2.0).unwrap_err().field(), "controller.rbf_nodes");
-        assert_eq!(Rbf::new(17, c, 2.0, 2.0, 2.0).unwrap_err().field(), "controller.rbf_nodes");
-        assert_eq!(Rbf::new(11, c, 0.0, 2.0, 2.0).unwrap_err().field(), "controller.rbf_width");
+        assert_eq!(Rbf::new(with(0, c, 2.0)).unwrap_err().field(), "controller.rbf_nodes");
+        assert_eq!(Rbf::new(with(17, c, 2.0)).unwrap_err().field(), "controller.rbf_nodes");
+        assert_eq!(Rbf::new(with(11, c, 0.0)).unwrap_err().field(), "controller.rbf_width");
     }
 }

@@ -1,5 +1,6 @@
 //! Actuator saturation, eq. (6) (lower branch corrected to `tau_min`).
 
+use crate::error::{each3, finite, Error};
 use crate::linalg::Vec3;
 use crate::real::Real;
 
@@ -13,6 +14,29 @@ pub struct Saturation<T> {
 }
 
 impl<T: Real> Saturation<T> {
+    /// The paper's limits, ±300 N m on every wheel.
+    pub fn paper() -> Self {
+        Saturation { min: [T::lit(-300.0); 3], max: [T::lit(300.0); 3] }
+    }
+
+    /// Checks finite limits with `min <= max` per wheel; errors name
+    /// `controller.tau_min` or `controller.tau_max`.
+    pub fn validate(&self) -> Result<(), Error> {
+        each3("controller.tau_min", &self.min, finite)?;
+        each3("controller.tau_max", &self.max, finite)?;
+        for i in 0..3 {
+            if self.min[i] > self.max[i] {
+                return Err(Error::OutOfRange {
+                    field: "controller.tau_min",
+                    index: Some(i),
+                    value: self.min[i].to_f64_lossless(),
+                    allowed: "<= controller.tau_max of the same wheel",
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// `sat(tau_i) = clamp(tau_i, tau_min_i, tau_max_i)` (6); returns the
     /// saturated torque and which wheels were clamped. A non-finite command
     /// (which the controller never produces) maps to 0 clamped into the limits.

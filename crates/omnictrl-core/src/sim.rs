@@ -6,6 +6,7 @@
 //! with the controller's terms at `t_k` and the torque applied over
 //! `[t_k, t_k + dt)`. The caller owns every buffer; nothing here allocates.
 
+use crate::antiwindup::AuxState;
 use crate::controller::{RefPoint, StepOutput, TrackingController};
 use crate::error::{positive, Error};
 use crate::linalg::{rotate_t, Vec3};
@@ -25,6 +26,16 @@ pub struct SimSpec<T> {
 }
 
 impl<T: Real> SimSpec<T> {
+    /// The paper's simulation: 60 s at `dt = 1 ms`, one RK4 step per period.
+    pub fn paper() -> Self {
+        SimSpec { dt: T::lit(1e-3), substeps: 1, n_steps: 60_000 }
+    }
+
+    /// Simulated time `n_steps dt`, s.
+    pub fn duration(&self) -> T {
+        T::lit(self.n_steps as f64) * self.dt
+    }
+
     /// Checks `dt > 0` and `substeps >= 1`.
     pub fn validate(&self) -> Result<(), Error> {
         positive("sim.dt", None, self.dt.to_f64_lossless())?;
@@ -32,6 +43,24 @@ impl<T: Real> SimSpec<T> {
             return Err(Error::OutOfRange { field: "sim.substeps", index: None, value: 0.0, allowed: ">= 1" });
         }
         Ok(())
+    }
+}
+
+/// Where a run starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Initial<T> {
+    /// Pose `q(0)` (m, m, rad).
+    pub q: Vec3<T>,
+    /// Body velocity `V(0)` (m/s, m/s, rad/s).
+    pub v: Vec3<T>,
+    /// Auxiliary states `beta(0)` of (10).
+    pub aux: AuxState<T>,
+}
+
+impl<T: Real> Initial<T> {
+    /// The paper's: `q(0) = (0.4, -0.4, 0.3)`, `V(0) = (0.1, 0.1, 0.1)`, `beta(0) = 0`.
+    pub fn paper() -> Self {
+        Initial { q: [T::lit(0.4), T::lit(-0.4), T::lit(0.3)], v: [T::lit(0.1); 3], aux: AuxState::default() }
     }
 }
 
@@ -224,7 +253,6 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::antiwindup::AuxState;
     use crate::controller::{Controller, ControllerParams};
     use crate::plant::{ParamGroup, PlantParams};
     use crate::reference::{Sinusoid, SinusoidDisturbance};

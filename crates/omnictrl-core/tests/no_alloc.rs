@@ -117,22 +117,22 @@ fn paper_with(f: impl FnOnce(&mut ControllerParams<f64>)) -> usize {
 #[test]
 fn the_papers_controller_never_allocates_in_any_configuration() {
     assert_eq!(paper_with(|_| {}), 0, "paper");
-    assert_eq!(paper_with(|p| p.compensation = Compensation::Eq21), 0, "eq21");
-    assert_eq!(paper_with(|p| p.compensation = Compensation::Off), 0, "off");
+    assert_eq!(paper_with(|p| p.aux.compensation = Compensation::Eq21), 0, "eq21");
+    assert_eq!(paper_with(|p| p.aux.compensation = Compensation::Off), 0, "off");
     assert_eq!(
-        paper_with(|p| p.compensation = Compensation::Limited { dtau_max: [1.0; 3], beta2_max: [0.2; 3] }),
+        paper_with(|p| p.aux.compensation = Compensation::Limited { dtau_max: [1.0; 3], beta2_max: [0.2; 3] }),
         0,
         "limited"
     );
-    assert_eq!(paper_with(|p| p.cross_term = CrossTerm::Paper { eps: 1e-6 }), 0, "paper cross term");
+    assert_eq!(paper_with(|p| p.backstepping.cross_term = CrossTerm::Paper { eps: 1e-6 }), 0, "paper cross term");
     assert_eq!(paper_with(|p| p.surface = Surface::FirstOrder { tau_f: 0.02 }), 0, "first order");
     assert_eq!(paper_with(|p| p.surface = Surface::Exact), 0, "exact");
-    assert_eq!(paper_with(|p| p.lyapunov = Lyapunov::Quadratic), 0, "quadratic");
-    assert_eq!(paper_with(|p| p.rbf_enabled = false), 0, "no rbf");
+    assert_eq!(paper_with(|p| p.barrier.lyapunov = Lyapunov::Quadratic), 0, "quadratic");
+    assert_eq!(paper_with(|p| p.rbf.enabled = false), 0, "no rbf");
     assert_eq!(
         paper_with(|p| {
-            p.tau_min = [-1.0; 3];
-            p.tau_max = [1.0; 3];
+            p.saturation.min = [-1.0; 3];
+            p.saturation.max = [1.0; 3];
         }),
         0,
         "tight limits"

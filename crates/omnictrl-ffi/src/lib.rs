@@ -7,9 +7,12 @@
 
 use core::ffi::c_char;
 use core::mem::{align_of, size_of};
+use omnictrl_core::differentiator::Levant;
+use omnictrl_core::rbf::{Rbf, PAPER_CENTRE_RANGE};
 use omnictrl_core::{
     AuxState, Compensation, Controller, ControllerParams, CrossTerm, PlantParams, RefPoint, State, StepOutput,
 };
+use omnictrl_core::{Saturation, Surface};
 
 /// Bytes reserved for a controller (checked against the real size at compile time).
 pub const OMNICTRL_CONTROLLER_BYTES: usize = 8192;
@@ -42,33 +45,52 @@ pub struct OmnictrlPlantParams {
 }
 
 /// Controller options, as `ControllerParams` (RBF centres uniform on
-/// `[rbf_centre_lo, rbf_centre_hi]` on every axis).
+/// `[rbf_centre_lo, rbf_centre_hi]` on every axis; Levant's differentiator).
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
-#[allow(non_snake_case, missing_docs)]
+#[allow(non_snake_case)]
 pub struct OmnictrlParams {
+    /// The controller's nominal model.
     pub model: OmnictrlPlantParams,
+    /// Gains of (18), 1/s.
     pub k1: [f64; 3],
+    /// Gains of (25), 1/s.
     pub k2: [f64; 3],
+    /// Barrier bounds on e1 (m, m, rad).
     pub b1: [f64; 3],
+    /// Barrier bounds on e2 (m/s, m/s, rad/s).
     pub b2: [f64; 3],
+    /// Auxiliary-system gains L1 of (10), 1/s.
     pub L1: [f64; 3],
+    /// Auxiliary-system gains L2 of (10), 1/s.
     pub L2: [f64; 3],
+    /// Levant differentiator gain r1 of (24).
     pub r1: f64,
+    /// Levant differentiator gain r2 of (24).
     pub r2: f64,
+    /// Adaptation gain of (35), 1/s.
     pub rho: f64,
+    /// Sigma-modification gain of (35).
     pub rho_w: f64,
+    /// Number of RBF nodes, 1..64.
     pub rbf_nodes: u32,
+    /// Lower end of the uniform RBF centres (every axis).
     pub rbf_centre_lo: f64,
+    /// Upper end of the uniform RBF centres (every axis).
     pub rbf_centre_hi: f64,
+    /// RBF width sigma.
     pub rbf_width: f64,
+    /// Lower torque limits per wheel, N m.
     pub tau_min: [f64; 3],
+    /// Upper torque limits per wheel, N m.
     pub tau_max: [f64; 3],
     /// 0: non-singular (default), 1: the paper's literal form.
     pub cross_term: u32,
+    /// Regularisation of the literal form.
     pub cross_eps: f64,
     /// 0: eq. (7) (default), 1: eq. (21), 2: off.
     pub compensation: u32,
+    /// Relative clip of the barrier terms, 0 < c < 1.
     pub barrier_clip: f64,
 }
 
@@ -84,23 +106,35 @@ pub struct OmnictrlState {
     opaque: [u8; OMNICTRL_STATE_BYTES],
 }
 
-/// One step's torques and report (see `Report` in the core).
+/// One step's torques and report (see `Report` and `PaperTerms` in the core).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default)]
-#[allow(missing_docs)]
 pub struct OmnictrlOutput {
+    /// Commanded torque (25)(34), N m.
     pub tau_cmd: [f64; 3],
+    /// Applied torque sat(tau) (6), N m.
     pub tau: [f64; 3],
+    /// Pose error e1 (11).
     pub e1: [f64; 3],
+    /// Velocity error e2 (12).
     pub e2: [f64; 3],
+    /// Virtual control alpha (18).
     pub alpha: [f64; 3],
+    /// Dynamic-surface estimate of alpha' (24).
     pub alpha_dot: [f64; 3],
+    /// lambda1 (16).
     pub lambda1: [f64; 3],
+    /// lambda2 (16).
     pub lambda2: [f64; 3],
+    /// RBF network output (9).
     pub nn: [f64; 3],
+    /// Auxiliary state beta1 (10) at the start of the step.
     pub beta1: [f64; 3],
+    /// Auxiliary state beta2 (10) at the start of the step.
     pub beta2: [f64; 3],
+    /// Margins b1 - |e1|.
     pub margin1: [f64; 3],
+    /// Margins b2 - |e2|.
     pub margin2: [f64; 3],
     /// `OMNICTRL_*` flag bits.
     pub flags: u32,
@@ -117,28 +151,74 @@ pub const OMNICTRL_FINITE_OK: u32 = 8;
 /// Wheel 1 saturated (wheel 2: `<< 1`, wheel 3: `<< 2`).
 pub const OMNICTRL_SATURATED_1: u32 = 16;
 
+/// The core's parameters for the C ones: the paper's (`ControllerParams::paper`)
+/// with every field the C struct carries replaced.
 fn to_core(p: &OmnictrlParams) -> Result<ControllerParams<f64>, &'static str> {
     let m = &p.model;
     let mut c = ControllerParams::<f64>::paper();
     c.model = PlantParams { m: m.m, l: m.L, r: m.r, iv: m.Iv, iw: m.Iw, c: m.c, n: m.n };
-    (c.k1, c.k2, c.b1, c.b2, c.l1, c.l2) = (p.k1, p.k2, p.b1, p.b2, p.L1, p.L2);
-    (c.r1, c.r2, c.rho, c.rho_w) = (p.r1, p.r2, p.rho, p.rho_w);
-    c.rbf_nodes = p.rbf_nodes as usize;
-    c.rbf_centres = omnictrl_core::rbf::Rbf::<f64, 64>::uniform_centres(c.rbf_nodes, p.rbf_centre_lo, p.rbf_centre_hi);
-    c.rbf_width = p.rbf_width;
-    (c.tau_min, c.tau_max, c.barrier_clip) = (p.tau_min, p.tau_max, p.barrier_clip);
-    c.cross_term = match p.cross_term {
+    (c.backstepping.k1, c.backstepping.k2) = (p.k1, p.k2);
+    (c.barrier.b1, c.barrier.b2, c.barrier.clip) = (p.b1, p.b2, p.barrier_clip);
+    (c.aux.l1, c.aux.l2) = (p.L1, p.L2);
+    c.surface = Surface::Levant(Levant { r1: p.r1, r2: p.r2 });
+    c.rbf.nodes = p.rbf_nodes as usize;
+    c.rbf.centres = Rbf::<f64, 64>::uniform_centres(c.rbf.nodes, p.rbf_centre_lo, p.rbf_centre_hi);
+    (c.rbf.width, c.rbf.rho, c.rbf.rho_w) = (p.rbf_width, p.rho, p.rho_w);
+    c.saturation = Saturation { min: p.tau_min, max: p.tau_max };
+    c.backstepping.cross_term = match p.cross_term {
         0 => CrossTerm::NonSingular,
         1 => CrossTerm::Paper { eps: p.cross_eps },
         _ => return Err("controller.cross_term: allowed values: 0 (non-singular), 1 (paper)"),
     };
-    c.compensation = match p.compensation {
+    c.aux.compensation = match p.compensation {
         0 => Compensation::Eq7,
         1 => Compensation::Eq21,
         2 => Compensation::Off,
         _ => return Err("controller.compensation: allowed values: 0 (eq7), 1 (eq21), 2 (off)"),
     };
     Ok(c)
+}
+
+/// The C parameters of the core's: the inverse of [`to_core`] on what the C
+/// struct can express (uniform centres, no limited compensation).
+fn from_core(c: &ControllerParams<f64>) -> OmnictrlParams {
+    let m = c.model;
+    let (r1, r2) = match c.surface {
+        Surface::Levant(l) => (l.r1, l.r2),
+        _ => (f64::NAN, f64::NAN),
+    };
+    let (cross_term, cross_eps) = match c.backstepping.cross_term {
+        CrossTerm::NonSingular => (0, CrossTerm::<f64>::DEFAULT_EPS),
+        CrossTerm::Paper { eps } => (1, eps),
+    };
+    let compensation = match c.aux.compensation {
+        Compensation::Eq21 => 1,
+        Compensation::Off => 2,
+        _ => 0,
+    };
+    OmnictrlParams {
+        model: OmnictrlPlantParams { m: m.m, L: m.l, r: m.r, Iv: m.iv, Iw: m.iw, c: m.c, n: m.n },
+        k1: c.backstepping.k1,
+        k2: c.backstepping.k2,
+        b1: c.barrier.b1,
+        b2: c.barrier.b2,
+        L1: c.aux.l1,
+        L2: c.aux.l2,
+        r1,
+        r2,
+        rho: c.rbf.rho,
+        rho_w: c.rbf.rho_w,
+        rbf_nodes: c.rbf.nodes as u32,
+        rbf_centre_lo: PAPER_CENTRE_RANGE.0,
+        rbf_centre_hi: PAPER_CENTRE_RANGE.1,
+        rbf_width: c.rbf.width,
+        tau_min: c.saturation.min,
+        tau_max: c.saturation.max,
+        cross_term,
+        cross_eps,
+        compensation,
+        barrier_clip: c.barrier.clip,
+    }
 }
 
 fn write_message(err: *mut c_char, err_len: usize, msg: &dyn core::fmt::Display) {
@@ -168,7 +248,7 @@ fn write_message(err: *mut c_char, err_len: usize, msg: &dyn core::fmt::Display)
     buf.out[end] = 0;
 }
 
-/// Fills `out` with the paper's parameters.
+/// Fills `out` with the paper's parameters (the core's `ControllerParams::paper`).
 ///
 /// # Safety
 /// `out` must point to writable memory for one `OmnictrlParams`.
@@ -177,31 +257,7 @@ pub unsafe extern "C" fn omnictrl_params_paper(out: *mut OmnictrlParams) {
     if out.is_null() {
         return;
     }
-    let c = ControllerParams::<f64>::paper();
-    let m = c.model;
-    let p = OmnictrlParams {
-        model: OmnictrlPlantParams { m: m.m, L: m.l, r: m.r, Iv: m.iv, Iw: m.iw, c: m.c, n: m.n },
-        k1: c.k1,
-        k2: c.k2,
-        b1: c.b1,
-        b2: c.b2,
-        L1: c.l1,
-        L2: c.l2,
-        r1: c.r1,
-        r2: c.r2,
-        rho: c.rho,
-        rho_w: c.rho_w,
-        rbf_nodes: c.rbf_nodes as u32,
-        rbf_centre_lo: -1.0,
-        rbf_centre_hi: 1.0,
-        rbf_width: c.rbf_width,
-        tau_min: c.tau_min,
-        tau_max: c.tau_max,
-        cross_term: 0,
-        cross_eps: 1e-6,
-        compensation: 0,
-        barrier_clip: c.barrier_clip,
-    };
+    let p = from_core(&ControllerParams::<f64>::paper());
     // SAFETY: checked non-null; the caller guarantees it is writable.
     unsafe { out.write(p) };
 }
@@ -328,7 +384,7 @@ fn flags_of(o: &StepOutput<f64>) -> u32 {
     let mut f = 0;
     for (bit, on) in [
         (OMNICTRL_CONSTRAINT_OK, r.constraint_ok),
-        (OMNICTRL_CLIPPED, r.clipped),
+        (OMNICTRL_CLIPPED, r.paper().is_some_and(|p| p.clipped)),
         (OMNICTRL_INPUT_OK, r.input_ok),
         (OMNICTRL_FINITE_OK, r.finite_ok),
     ] {
@@ -346,18 +402,19 @@ fn flags_of(o: &StepOutput<f64>) -> u32 {
 
 fn convert(o: &StepOutput<f64>, flags: u32) -> OmnictrlOutput {
     let r = &o.report;
+    let p = r.law.paper_layout();
     OmnictrlOutput {
         tau_cmd: o.tau_cmd,
         tau: o.tau,
         e1: r.e1,
         e2: r.e2,
-        alpha: r.alpha,
-        alpha_dot: r.alpha_dot,
-        lambda1: r.lambda1,
-        lambda2: r.lambda2,
-        nn: r.nn,
-        beta1: r.beta1,
-        beta2: r.beta2,
+        alpha: p.alpha,
+        alpha_dot: p.alpha_dot,
+        lambda1: p.lambda1,
+        lambda2: p.lambda2,
+        nn: p.nn,
+        beta1: p.beta1,
+        beta2: p.beta2,
         margin1: r.margin1,
         margin2: r.margin2,
         flags,
@@ -398,6 +455,8 @@ mod tests {
             let r = RefPoint { q: qr, dq: dqr, ddq: [0.0; 3] };
             let mut s = c.init_state(&q, &v, &r, &AuxState::default());
             assert_eq!(c.step(&mut s, 0.0, &q, &v, &r, 1e-3).tau, out.tau);
+            // The C defaults are the core's.
+            assert_eq!(to_core(&p).unwrap(), ControllerParams::paper());
             // A bad parameter names its field.
             p.model.m = -1.0;
             assert_eq!(omnictrl_controller_init(&mut *ctrl, &p, err.as_mut_ptr(), err.len()), 1);

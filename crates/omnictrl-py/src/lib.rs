@@ -1,6 +1,15 @@
 //! Python bindings of `omnictrl-core`: conversions between Python objects
 //! and the core's types, nothing else. All maths lives in the core.
+//!
+//! The config dict is deserialised with serde (`config`).
 
+mod config;
+
+use config::{
+    config_error, core_error, from_py, model_section, plant_params, section, BaselineCfg, CascadePiCfg,
+    ComputedTorqueCfg, ConfigError, DisturbanceCfg, InitialCfg, LawCfg, Num, PaperCfg, ReferenceCfg, SimCfg,
+    SlidingModeCfg, Vec3,
+};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use omnictrl_core::baselines::{BaselineCommon, CascadePi, CascadeState, ComputedTorque, SlidingMode};
 use omnictrl_core::log::{write_row, COLUMNS, N_COLUMNS};
@@ -9,197 +18,19 @@ use omnictrl_core::reference::{PiecewiseCubic, Reference, SampledDisturbance, Si
 use omnictrl_core::sim::Summary;
 use omnictrl_core::sim::{simulate as run_loop, SampledNoise, SimSpec};
 use omnictrl_core::{
-    AuxState, Compensation, Controller, ControllerParams, CrossTerm, Error, Lyapunov, ParamGroup, Plant, PlantParams,
-    RefPoint, State, StepOutput, Surface, TrackingController,
+    AuxState, Controller, Lyapunov, ParamGroup, Plant, RefPoint, State, StepOutput, TrackingController,
 };
-use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-create_exception!(_core, ConfigError, PyValueError, "A configuration the core refuses: args = (message, field).");
-
 /// Largest number of recorded rows one call may produce (memory guard).
 const MAX_ROWS: f64 = 2.0e7;
-
-type Vec3 = [f64; 3];
-
-fn config_error(field: &str, message: String) -> PyErr {
-    ConfigError::new_err((message, field.to_owned()))
-}
-
-fn core_error(e: Error) -> PyErr {
-    config_error(e.field(), e.to_string())
-}
-
-/// A section of the config dict.
-fn section<'py>(cfg: &Bound<'py, PyDict>, name: &str) -> PyResult<Bound<'py, PyDict>> {
-    match cfg.get_item(name)? {
-        Some(v) => v.cast_into::<PyDict>().map_err(|_| config_error(name, format!("{name}: expected a table"))),
-        None => Err(config_error(name, format!("{name}: missing section"))),
-    }
-}
-
-fn item<'py>(sec: &Bound<'py, PyDict>, name: &str, key: &str) -> PyResult<Bound<'py, PyAny>> {
-    sec.get_item(key)?.ok_or_else(|| config_error(&format!("{name}.{key}"), format!("{name}.{key}: missing")))
-}
-
-fn num(sec: &Bound<'_, PyDict>, name: &str, key: &str) -> PyResult<f64> {
-    let field = format!("{name}.{key}");
-    item(sec, name, key)?.extract::<f64>().map_err(|_| config_error(&field, format!("{field}: expected a number")))
-}
-
-fn vec3(sec: &Bound<'_, PyDict>, name: &str, key: &str) -> PyResult<Vec3> {
-    let field = format!("{name}.{key}");
-    let v: Vec<f64> = item(sec, name, key)?
-        .extract()
-        .map_err(|_| config_error(&field, format!("{field}: expected a list of 3 numbers")))?;
-    <[f64; 3]>::try_from(v.as_slice())
-        .map_err(|_| config_error(&field, format!("{field}: expected 3 numbers, got {}", v.len())))
-}
-
-/// One 3-vector (`[a, b, c]`) or rows of them (`[[a, b, c], ...]`).
-fn rows3(sec: &Bound<'_, PyDict>, name: &str, key: &str) -> PyResult<Vec<Vec3>> {
-    let field = format!("{name}.{key}");
-    let obj = item(sec, name, key)?;
-    if let Ok(v) = obj.extract::<Vec<f64>>() {
-        let row = <[f64; 3]>::try_from(v.as_slice())
-            .map_err(|_| config_error(&field, format!("{field}: expected 3 numbers, got {}", v.len())))?;
-        return Ok(vec![row]);
-    }
-    table3(&obj, &field)
-}
 
 fn vec3_arg(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec3> {
     let v: Vec<f64> = obj.extract().map_err(|_| PyValueError::new_err(format!("{field}: expected 3 numbers")))?;
     <[f64; 3]>::try_from(v.as_slice())
         .map_err(|_| PyValueError::new_err(format!("{field}: expected 3 numbers, got {}", v.len())))
-}
-
-fn text(sec: &Bound<'_, PyDict>, name: &str, key: &str) -> PyResult<String> {
-    let field = format!("{name}.{key}");
-    item(sec, name, key)?.extract::<String>().map_err(|_| config_error(&field, format!("{field}: expected a string")))
-}
-
-fn plant_params(cfg: &Bound<'_, PyDict>, name: &str) -> PyResult<PlantParams<f64>> {
-    let s = section(cfg, name)?;
-    Ok(PlantParams {
-        m: num(&s, name, "m")?,
-        l: num(&s, name, "L")?,
-        r: num(&s, name, "r")?,
-        iv: num(&s, name, "Iv")?,
-        iw: num(&s, name, "Iw")?,
-        c: num(&s, name, "c")?,
-        n: num(&s, name, "n")?,
-    })
-}
-
-fn controller_params(cfg: &Bound<'_, PyDict>) -> PyResult<ControllerParams<f64>> {
-    let name = "controller";
-    let s = section(cfg, name)?;
-    let model_name = if cfg.contains("model")? { "model" } else { "plant" };
-    let nodes_field = "controller.rbf_nodes";
-    let nodes: usize = item(&s, name, "rbf_nodes")?
-        .extract()
-        .map_err(|_| config_error(nodes_field, format!("{nodes_field}: expected a positive integer")))?;
-    let mut p = ControllerParams::<f64>::paper();
-    p.model = plant_params(cfg, model_name)?;
-    p.k1 = vec3(&s, name, "k1")?;
-    p.k2 = vec3(&s, name, "k2")?;
-    p.b1 = vec3(&s, name, "b1")?;
-    p.b2 = vec3(&s, name, "b2")?;
-    p.l1 = vec3(&s, name, "L1")?;
-    p.l2 = vec3(&s, name, "L2")?;
-    p.r1 = num(&s, name, "r1")?;
-    p.r2 = num(&s, name, "r2")?;
-    p.rho = num(&s, name, "rho")?;
-    p.rho_w = num(&s, name, "rho_w")?;
-    p.rbf_nodes = nodes;
-    p.rbf_width = num(&s, name, "rbf_width")?;
-    p.tau_min = vec3(&s, name, "tau_min")?;
-    p.tau_max = vec3(&s, name, "tau_max")?;
-    p.barrier_clip = num(&s, name, "barrier_clip")?;
-    let centres = s.get_item("rbf_centres")?.filter(|c| !c.is_none());
-    if let Some(c) = centres {
-        let field = "controller.rbf_centres";
-        let rows: Vec<Vec<f64>> = c
-            .extract()
-            .map_err(|_| config_error(field, format!("{field}: expected a list of [x, y, theta] centres")))?;
-        if rows.len() != nodes {
-            return Err(config_error(field, format!("{field}: {} centres given for rbf_nodes = {nodes}", rows.len())));
-        }
-        for (j, row) in rows.iter().enumerate() {
-            let c3 = <[f64; 3]>::try_from(row.as_slice())
-                .map_err(|_| config_error(field, format!("{field}[{j}]: expected 3 numbers, got {}", row.len())))?;
-            if j < p.rbf_centres.len() {
-                p.rbf_centres[j] = c3;
-            }
-        }
-    } else {
-        let range = vec_n(&s, name, "rbf_centre_range", 2)?;
-        p.rbf_centres = omnictrl_core::rbf::Rbf::<f64, 64>::uniform_centres(nodes, range[0], range[1]);
-    }
-    p.cross_term = match text(&s, name, "cross_term")?.as_str() {
-        "nonsingular" => CrossTerm::NonSingular,
-        "paper" => CrossTerm::Paper { eps: num(&s, name, "cross_eps")? },
-        other => {
-            return Err(config_error(
-                "controller.cross_term",
-                format!("controller.cross_term = {other:?}: allowed values: \"nonsingular\", \"paper\""),
-            ))
-        }
-    };
-    p.compensation = match text(&s, name, "compensation")?.as_str() {
-        "eq7" => Compensation::Eq7,
-        "eq21" => Compensation::Eq21,
-        "off" => Compensation::Off,
-        "limited" => {
-            Compensation::Limited { dtau_max: vec3(&s, name, "dtau_max")?, beta2_max: vec3(&s, name, "beta2_max")? }
-        }
-        other => {
-            return Err(config_error(
-                "controller.compensation",
-                format!("controller.compensation = {other:?}: allowed values: \"eq7\", \"eq21\", \"off\", \"limited\""),
-            ))
-        }
-    };
-    p.surface = match optional_text(&s, name, "surface", "levant")?.as_str() {
-        "levant" => Surface::Levant,
-        "first-order" => Surface::FirstOrder { tau_f: num(&s, name, "tau_f")? },
-        "exact" => Surface::Exact,
-        other => {
-            return Err(config_error(
-                "controller.surface",
-                format!("controller.surface = {other:?}: allowed values: \"levant\", \"first-order\", \"exact\""),
-            ))
-        }
-    };
-    p.lyapunov = match optional_text(&s, name, "lyapunov", "barrier")?.as_str() {
-        "barrier" => Lyapunov::Barrier,
-        "quadratic" => Lyapunov::Quadratic,
-        other => {
-            return Err(config_error(
-                "controller.lyapunov",
-                format!("controller.lyapunov = {other:?}: allowed values: \"barrier\", \"quadratic\""),
-            ))
-        }
-    };
-    p.rbf_enabled = match s.get_item("rbf")?.filter(|v| !v.is_none()) {
-        Some(v) => v
-            .extract::<bool>()
-            .map_err(|_| config_error("controller.rbf", "controller.rbf: expected true or false".to_owned()))?,
-        None => true,
-    };
-    Ok(p)
-}
-
-/// A string option that may be absent (then `default`, the paper's choice).
-fn optional_text(sec: &Bound<'_, PyDict>, name: &str, key: &str, default: &str) -> PyResult<String> {
-    if sec.get_item(key)?.is_some_and(|v| !v.is_none()) {
-        text(sec, name, key)
-    } else {
-        Ok(default.to_owned())
-    }
 }
 
 /// Any of the control laws, built from the config's `controller.law`.
@@ -227,22 +58,20 @@ impl Law {
     }
 }
 
+/// The paper's controller of a config (`controller` and `model` or `plant`).
+fn paper_controller(cfg: &Bound<'_, PyDict>) -> PyResult<Controller<f64>> {
+    let model = plant_params(cfg, model_section(cfg)?)?;
+    let params = section::<PaperCfg>(cfg, "controller")?.params(model)?;
+    Controller::new(params).map_err(core_error)
+}
+
 fn law(cfg: &Bound<'_, PyDict>) -> PyResult<Law> {
-    let name = "controller";
-    let s = section(cfg, name)?;
-    let kind = optional_text(&s, name, "law", "blf-dsc")?;
-    let precision = optional_text(&s, name, "precision", "f64")?;
-    if precision != "f64" && precision != "f32" {
-        return Err(config_error(
-            "controller.precision",
-            format!("controller.precision = {precision:?}: allowed values: \"f64\", \"f32\""),
-        ));
-    }
+    let choice: LawCfg = section(cfg, "controller")?;
+    let (kind, precision) = (choice.law(), choice.precision()?);
     if kind == "blf-dsc" {
-        let params = controller_params(cfg)?;
-        let design = Controller::new(params).map_err(core_error)?;
+        let design = paper_controller(cfg)?;
         if precision == "f32" {
-            let ctrl = Cast::new(Controller::new(params.cast()).map_err(core_error)?);
+            let ctrl = Cast::new(Controller::new(design.params().cast()).map_err(core_error)?);
             return Ok(Law::PaperF32 { ctrl, design });
         }
         return Ok(Law::Paper(design));
@@ -253,43 +82,34 @@ fn law(cfg: &Bound<'_, PyDict>) -> PyResult<Law> {
             format!("controller.precision = \"f32\": allowed only with controller.law = \"blf-dsc\", not {kind:?}"),
         ));
     }
-    let model_name = if cfg.contains("model")? { "model" } else { "plant" };
-    let common = BaselineCommon::new(
-        plant_params(cfg, model_name)?,
-        vec3(&s, name, "tau_min")?,
-        vec3(&s, name, "tau_max")?,
-        vec3(&s, name, "b1")?,
-        vec3(&s, name, "b2")?,
-    )
-    .map_err(core_error)?;
-    let v = |key: &str| vec3(&s, name, key);
-    Ok(match kind.as_str() {
-        "computed-torque" => Law::ComputedTorque(ComputedTorque::new(common, v("ct_kp")?, v("ct_kd")?).map_err(core_error)?),
-        "sliding-mode" => Law::SlidingMode(
-            SlidingMode::new(common, v("smc_lambda")?, v("smc_k")?, v("smc_phi")?).map_err(core_error)?,
-        ),
-        "cascade-pi" => Law::CascadePi(
-            CascadePi::new(common, v("cascade_kp_pose")?, v("cascade_kp")?, v("cascade_ki")?).map_err(core_error)?,
-        ),
-        other => {
-            return Err(config_error(
-                "controller.law",
-                format!(
-                    "controller.law = {other:?}: allowed values: \"blf-dsc\", \"computed-torque\", \"sliding-mode\", \"cascade-pi\""
-                ),
-            ))
+    let known = ["computed-torque", "sliding-mode", "cascade-pi"];
+    if !known.contains(&kind) {
+        return Err(config_error(
+            "controller.law",
+            format!(
+                "controller.law = {kind:?}: allowed values: \"blf-dsc\", \"computed-torque\", \"sliding-mode\", \"cascade-pi\""
+            ),
+        ));
+    }
+    let c: BaselineCfg = section(cfg, "controller")?;
+    let common = BaselineCommon::new(plant_params(cfg, model_section(cfg)?)?, c.tau_min.0, c.tau_max.0, c.b1.0, c.b2.0)
+        .map_err(core_error)?;
+    Ok(match kind {
+        "computed-torque" => {
+            let g: ComputedTorqueCfg = section(cfg, "controller")?;
+            Law::ComputedTorque(ComputedTorque::new(common, g.ct_kp.0, g.ct_kd.0).map_err(core_error)?)
+        }
+        "sliding-mode" => {
+            let g: SlidingModeCfg = section(cfg, "controller")?;
+            Law::SlidingMode(SlidingMode::new(common, g.smc_lambda.0, g.smc_k.0, g.smc_phi.0).map_err(core_error)?)
+        }
+        _ => {
+            let g: CascadePiCfg = section(cfg, "controller")?;
+            Law::CascadePi(
+                CascadePi::new(common, g.cascade_kp_pose.0, g.cascade_kp.0, g.cascade_ki.0).map_err(core_error)?,
+            )
         }
     })
-}
-
-fn vec_n(sec: &Bound<'_, PyDict>, name: &str, key: &str, n: usize) -> PyResult<Vec<f64>> {
-    let field = format!("{name}.{key}");
-    let v: Vec<f64> =
-        item(sec, name, key)?.extract().map_err(|_| config_error(&field, format!("{field}: expected {n} numbers")))?;
-    if v.len() != n {
-        return Err(config_error(&field, format!("{field}: expected {n} numbers, got {}", v.len())));
-    }
-    Ok(v)
 }
 
 /// The reference's tables, owned here and borrowed by the core's types.
@@ -309,47 +129,37 @@ impl RefData {
     }
 }
 
-fn optional_vec3(sec: &Bound<'_, PyDict>, name: &str, key: &str) -> PyResult<Vec3> {
-    if sec.get_item(key)?.is_some_and(|v| !v.is_none()) {
-        vec3(sec, name, key)
-    } else {
-        Ok([0.0; 3])
-    }
-}
-
 fn reference(cfg: &Bound<'_, PyDict>) -> PyResult<RefData> {
     let name = "reference";
-    let s = section(cfg, name)?;
-    let kind = text(&s, name, "type")?;
-    match kind.as_str() {
+    let r: ReferenceCfg = section(cfg, name)?;
+    match r.kind.0.as_str() {
         "sinusoid" => {
-            let r = Sinusoid {
-                amplitude: vec3(&s, name, "amplitude")?,
-                omega: vec3(&s, name, "omega")?,
-                phase: vec3(&s, name, "phase")?,
-                offset: vec3(&s, name, "offset")?,
-                rate: optional_vec3(&s, name, "rate")?,
+            let need = |v: Option<config::V3>, key: &str| {
+                v.map(|v| v.0).ok_or_else(|| config_error(&format!("{name}.{key}"), format!("{name}.{key}: missing")))
+            };
+            let s = Sinusoid {
+                amplitude: need(r.amplitude, "amplitude")?,
+                omega: need(r.omega, "omega")?,
+                phase: need(r.phase, "phase")?,
+                offset: need(r.offset, "offset")?,
+                rate: r.rate.map_or([0.0; 3], |v| v.0),
             };
             for (key, v) in [
-                ("amplitude", r.amplitude),
-                ("omega", r.omega),
-                ("phase", r.phase),
-                ("offset", r.offset),
-                ("rate", r.rate),
+                ("amplitude", s.amplitude),
+                ("omega", s.omega),
+                ("phase", s.phase),
+                ("offset", s.offset),
+                ("rate", s.rate),
             ] {
                 check_finite3(name, key, &v)?;
             }
-            Ok(RefData::Sinusoid(r))
+            Ok(RefData::Sinusoid(s))
         }
         "spline" => {
-            let field = "reference.breaks";
-            let breaks: Vec<f64> = item(&s, name, "breaks")?
-                .extract()
-                .map_err(|_| config_error(field, format!("{field}: expected a list of times")))?;
+            let breaks =
+                r.breaks.ok_or_else(|| config_error("reference.breaks", "reference.breaks: missing".into()))?;
+            let raw = r.coeffs.ok_or_else(|| config_error("reference.coeffs", "reference.coeffs: missing".into()))?;
             let field = "reference.coeffs";
-            let raw: Vec<Vec<Vec<f64>>> = item(&s, name, "coeffs")?
-                .extract()
-                .map_err(|_| config_error(field, format!("{field}: expected [segment][axis][4] coefficients")))?;
             let mut coeffs = Vec::with_capacity(raw.len());
             for (j, seg) in raw.iter().enumerate() {
                 let mut block = [[0.0; 4]; 3];
@@ -357,16 +167,19 @@ fn reference(cfg: &Bound<'_, PyDict>) -> PyResult<RefData> {
                     return Err(config_error(field, format!("{field}[{j}]: expected 3 axes, got {}", seg.len())));
                 }
                 for (b, axis) in block.iter_mut().zip(seg) {
-                    *b = <[f64; 4]>::try_from(axis.as_slice()).map_err(|_| {
-                        config_error(
+                    if axis.len() != 4 {
+                        return Err(config_error(
                             field,
                             format!("{field}[{j}]: expected 4 coefficients per axis, got {}", axis.len()),
-                        )
-                    })?;
+                        ));
+                    }
+                    for (dst, src) in b.iter_mut().zip(axis) {
+                        *dst = src.0;
+                    }
                 }
                 coeffs.push(block);
             }
-            let data = RefData::Spline { breaks, coeffs };
+            let data = RefData::Spline { breaks: breaks.iter().map(|b| b.0).collect(), coeffs };
             data.get()?;
             Ok(data)
         }
@@ -427,23 +240,20 @@ impl DistData {
 
 fn disturbance(cfg: &Bound<'_, PyDict>) -> PyResult<DistData> {
     let name = "disturbance";
-    let s = section(cfg, name)?;
-    let amplitude = rows3(&s, name, "amplitude")?;
-    let omega = rows3(&s, name, "omega")?;
-    let phase = rows3(&s, name, "phase")?;
-    let bias = vec3(&s, name, "bias")?;
-    for (key, rows) in [("amplitude", &amplitude), ("omega", &omega), ("phase", &phase)] {
+    let s: DisturbanceCfg = section(cfg, name)?;
+    for (key, rows) in [("amplitude", &s.amplitude.0), ("omega", &s.omega.0), ("phase", &s.phase.0)] {
         for v in rows {
             check_finite3(name, key, v)?;
         }
     }
-    check_finite3(name, "bias", &bias)?;
-    let d = SinusoidSum::new(&amplitude, &omega, &phase, bias).map_err(core_error)?;
+    check_finite3(name, "bias", &s.bias.0)?;
+    let d = SinusoidSum::new(&s.amplitude.0, &s.omega.0, &s.phase.0, s.bias.0).map_err(core_error)?;
     let field = "disturbance.noise";
-    let table = match s.get_item("noise")?.filter(|n| !n.is_none()) {
+    let noise = cfg.get_item(name)?.and_then(|sec| sec.get_item("noise").ok()).filter(|n| !n.is_none());
+    let table = match noise {
         Some(n) => {
             let n = n.cast_into::<PyDict>().map_err(|_| config_error(field, format!("{field}: expected a table")))?;
-            let dt = num(&n, field, "dt")?;
+            let dt = from_py::<Num>(&item(&n, field, "dt")?, &format!("{field}.dt"))?.0;
             let values = table3(&item(&n, field, "values")?, field)?;
             Some((dt, values))
         }
@@ -452,6 +262,10 @@ fn disturbance(cfg: &Bound<'_, PyDict>) -> PyResult<DistData> {
     let data = DistData { sinusoid: d, table };
     data.get()?;
     Ok(data)
+}
+
+fn item<'py>(sec: &Bound<'py, PyDict>, name: &str, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    sec.get_item(key)?.ok_or_else(|| config_error(&format!("{name}.{key}"), format!("{name}.{key}: missing")))
 }
 
 fn check_finite3(name: &str, key: &str, v: &Vec3) -> PyResult<()> {
@@ -483,20 +297,15 @@ fn setup(cfg: &Bound<'_, PyDict>) -> PyResult<Setup> {
     let law = law(cfg)?;
     let reference = reference(cfg)?;
     let disturbance = disturbance(cfg)?;
-    let init = section(cfg, "initial")?;
-    let q0 = vec3(&init, "initial", "q")?;
-    let v0 = vec3(&init, "initial", "V")?;
-    let aux = AuxState { beta1: vec3(&init, "initial", "beta1")?, beta2: vec3(&init, "initial", "beta2")? };
-    let weights = init.get_item("W")?.filter(|w| !w.is_none());
+    let init: InitialCfg = section(cfg, "initial")?;
+    let (q0, v0) = (init.q.0, init.V.0);
+    let aux = AuxState { beta1: init.beta1.0, beta2: init.beta2.0 };
+    let weights = cfg.get_item("initial")?.and_then(|i| i.get_item("W").ok()).filter(|w| !w.is_none());
     for (key, v) in [("q", q0), ("V", v0), ("beta1", aux.beta1), ("beta2", aux.beta2)] {
         check_finite3("initial", key, &v)?;
     }
-    let sim = section(cfg, "sim")?;
-    let dt = num(&sim, "sim", "dt")?;
-    let duration = num(&sim, "sim", "duration")?;
-    let substeps: u32 = item(&sim, "sim", "substeps")?
-        .extract()
-        .map_err(|_| config_error("sim.substeps", "sim.substeps: expected an integer >= 1".to_owned()))?;
+    let sim: SimCfg = section(cfg, "sim")?;
+    let (dt, duration, substeps) = (sim.dt.0, sim.duration.0, sim.substeps.0);
     let spec = SimSpec { dt, substeps, n_steps: 0 };
     spec.validate().map_err(core_error)?;
     if !(duration.is_finite() && duration > 0.0) {
@@ -535,11 +344,11 @@ fn setup(cfg: &Bound<'_, PyDict>) -> PyResult<Setup> {
     let r0 = reference.get()?.eval(0.0);
     let mut state = match law.paper_f64() {
         Some(c) => c.init_state(&q0, &v0, &r0, &aux),
-        None => State { aux, levant: Default::default(), weights: Default::default() },
+        None => State::with_aux(aux),
     };
     if let (Some(w), Some(controller)) = (weights, law.paper_f64()) {
         let field = "initial.W";
-        let nodes = controller.params().rbf_nodes;
+        let nodes = controller.params().rbf.nodes;
         let rows: Vec<Vec<f64>> =
             w.extract().map_err(|_| config_error(field, format!("{field}: expected 3 rows of {nodes} weights")))?;
         if rows.len() != 3 || rows.iter().any(|r| r.len() != nodes) {
@@ -555,7 +364,7 @@ fn setup(cfg: &Bound<'_, PyDict>) -> PyResult<Setup> {
         }
     }
     if let Some(controller) = law.paper_f64() {
-        if controller.params().lyapunov == Lyapunov::Barrier {
+        if controller.barrier().params().lyapunov == Lyapunov::Barrier {
             controller.check_inside(&state, &q0, &v0, &r0).map_err(core_error)?;
         }
     }
@@ -624,11 +433,7 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
     let info = PyDict::new(py);
     let m = match &s.law {
         Law::Paper(c) | Law::PaperF32 { design: c, .. } => *c.model(),
-        _ => Plant::new(
-            plant_params(config, if config.contains("model")? { "model" } else { "plant" })?,
-            ParamGroup::Model,
-        )
-        .map_err(core_error)?,
+        _ => Plant::new(plant_params(config, model_section(config)?)?, ParamGroup::Model).map_err(core_error)?,
     };
     let t_of = |k: Option<usize>| k.map_or(f64::NAN, |k| k as f64 * s.spec.dt);
     info.set_item("n_steps", s.spec.n_steps)?;
@@ -674,7 +479,7 @@ impl ControllerState {
     #[getter]
     fn xi(&self) -> (Vec3, Vec3) {
         let s = self.live();
-        (s.levant.xi1, s.levant.xi2)
+        (s.surface.xi1, s.surface.xi2)
     }
 }
 
@@ -685,30 +490,33 @@ struct PyController {
     inner: Law,
 }
 
+/// A step's output as a dict: the common terms and the law's terms in the
+/// paper's layout (`LawTerms::paper_layout`, as in the log).
 fn output_dict<'py>(py: Python<'py>, out: &StepOutput<f64>) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let r = &out.report;
+    let p = r.law.paper_layout();
     let arr = |v: &Vec3| PyArray1::from_slice(py, v);
     d.set_item("tau_cmd", arr(&out.tau_cmd))?;
     d.set_item("tau", arr(&out.tau))?;
     for (k, v) in [
         ("e1", &r.e1),
         ("e2", &r.e2),
-        ("alpha", &r.alpha),
-        ("alpha_dot", &r.alpha_dot),
-        ("lambda1", &r.lambda1),
-        ("lambda2", &r.lambda2),
-        ("nn", &r.nn),
-        ("beta1", &r.beta1),
-        ("beta2", &r.beta2),
-        ("dtau", &r.dtau),
+        ("alpha", &p.alpha),
+        ("alpha_dot", &p.alpha_dot),
+        ("lambda1", &p.lambda1),
+        ("lambda2", &p.lambda2),
+        ("nn", &p.nn),
+        ("beta1", &p.beta1),
+        ("beta2", &p.beta2),
+        ("dtau", &p.dtau),
         ("margin1", &r.margin1),
         ("margin2", &r.margin2),
     ] {
         d.set_item(k, arr(v))?;
     }
     d.set_item("constraint_ok", r.constraint_ok)?;
-    d.set_item("clipped", r.clipped)?;
+    d.set_item("clipped", p.clipped)?;
     d.set_item("input_ok", r.input_ok)?;
     d.set_item("finite_ok", r.finite_ok)?;
     d.set_item("saturated", r.saturated.to_vec())?;
@@ -755,7 +563,7 @@ impl PyController {
         let (q, v) = (vec3_arg(q, "q")?, vec3_arg(v, "v")?);
         let inner = match self.inner.paper_f64() {
             Some(c) => c.init_state(&q, &v, &r, &aux),
-            None => State { aux, levant: Default::default(), weights: Default::default() },
+            None => State::with_aux(aux),
         };
         let inner32 = matches!(self.inner, Law::PaperF32 { .. }).then(|| inner.cast());
         Ok(ControllerState { inner, inner32, cascade: CascadeState::default() })

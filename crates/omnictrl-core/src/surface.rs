@@ -1,0 +1,133 @@
+//! The dynamic surface: how the torque law (25) obtains `alpha'`, the time
+//! derivative of the virtual control (18), without differentiating (18)
+//! analytically.
+//!
+//! - [`Surface::Levant`]: Levant's second-order sliding-mode differentiator
+//!   (24), the paper's choice (`crate::differentiator`);
+//! - [`Surface::FirstOrder`]: Swaroop's first-order filter
+//!   `tau_f alpha_f' + alpha_f = alpha`, estimate `(alpha - alpha_f) / tau_f`;
+//! - [`Surface::Exact`]: `alpha'` by the chain rule of (18), the "no
+//!   differentiator" reference (computed by the controller, which knows (18)).
+//!
+//! All three keep the same [`SurfaceState`] and advance it by forward Euler
+//! with the estimate, so a state can move between them.
+
+use crate::differentiator::Levant;
+use crate::error::{positive, Error};
+use crate::linalg::Vec3;
+use crate::real::Real;
+
+/// How `alpha'` is obtained in the torque law (25), with the parameters of
+/// each choice.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Surface<T> {
+    /// Levant's second-order sliding-mode differentiator (24), the paper's.
+    Levant(Levant<T>),
+    /// Swaroop's first-order dynamic-surface filter.
+    FirstOrder {
+        /// Filter time constant `tau_f > 0`, s.
+        tau_f: T,
+    },
+    /// `alpha'` computed analytically from (18) with the measured V, the
+    /// known `q_r''` and the auxiliary states: the "no differentiator"
+    /// reference (it needs what the dynamic surface exists to avoid).
+    Exact,
+}
+
+impl<T: Real> Surface<T> {
+    /// The paper's surface: Levant's differentiator with `r1 = r2 = 1.1`.
+    pub fn paper() -> Self {
+        Surface::Levant(Levant { r1: T::lit(1.1), r2: T::lit(1.1) })
+    }
+
+    /// Time constant of the first-order filter when none is chosen, s.
+    pub const DEFAULT_TAU_F: f64 = 0.05;
+
+    /// Checks the parameters; errors name `controller.r1`, `controller.r2`
+    /// or `controller.tau_f`.
+    pub fn validate(&self) -> Result<(), Error> {
+        match self {
+            Surface::Levant(l) => {
+                positive("controller.r1", None, l.r1.to_f64_lossless())?;
+                positive("controller.r2", None, l.r2.to_f64_lossless())
+            }
+            Surface::FirstOrder { tau_f } => positive("controller.tau_f", None, tau_f.to_f64_lossless()),
+            Surface::Exact => Ok(()),
+        }
+    }
+
+    /// `(xi1', xi2')` at the state `s` for the current `alpha`; `xi1'` is the
+    /// estimate of `alpha'`. `exact` computes the chain-rule `alpha'` and is
+    /// called only by [`Surface::Exact`].
+    #[inline(always)]
+    pub fn derivatives(
+        &self,
+        s: &SurfaceState<T>,
+        alpha: &Vec3<T>,
+        exact: impl FnOnce() -> Vec3<T>,
+    ) -> (Vec3<T>, Vec3<T>) {
+        match self {
+            Surface::Levant(levant) => levant.derivatives(s, alpha), // (24)
+            Surface::FirstOrder { tau_f } => {
+                let tau_f = *tau_f;
+                let xi1 = &s.xi1;
+                let d = [(alpha[0] - xi1[0]) / tau_f, (alpha[1] - xi1[1]) / tau_f, (alpha[2] - xi1[2]) / tau_f];
+                (d, [T::zero(); 3]) // tau_f alpha_f' + alpha_f = alpha
+            }
+            Surface::Exact => (exact(), [T::zero(); 3]),
+        }
+    }
+
+    /// Forward-Euler update of the state over `dt` with the derivatives
+    /// evaluated at the start of the step.
+    #[inline(always)]
+    pub fn advance(s: &mut SurfaceState<T>, d1: &Vec3<T>, d2: &Vec3<T>, dt: T) {
+        Levant::advance(s, d1, d2, dt);
+    }
+}
+
+/// The surface's state: `xi1` follows `alpha` (Levant's `xi1`, the
+/// first-order filter's `alpha_f`), `xi2` is Levant's integral of the
+/// switching term (zero for the other surfaces).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SurfaceState<T> {
+    /// `xi1`, the filtered copy of alpha.
+    pub xi1: Vec3<T>,
+    /// `xi2`, the integral of the switching term of (24).
+    pub xi2: Vec3<T>,
+}
+
+impl<T: Real> SurfaceState<T> {
+    /// Starts at `xi1 = alpha(0)`, `xi2 = 0`, so no transient is injected.
+    pub fn new(alpha0: &Vec3<T>) -> Self {
+        SurfaceState { xi1: *alpha0, xi2: [T::zero(); 3] }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_order_filter_estimates_the_lag() {
+        let s = Surface::FirstOrder { tau_f: 0.5 };
+        let st = SurfaceState::new(&[0.0, 1.0, -1.0]);
+        let (d1, d2) = s.derivatives(&st, &[1.0, 1.0, 0.0], || [9.0; 3]);
+        assert_eq!(d1, [2.0, 0.0, 2.0]);
+        assert_eq!(d2, [0.0; 3]);
+    }
+
+    #[test]
+    fn exact_uses_the_chain_rule_it_is_given() {
+        let st = SurfaceState::<f64>::default();
+        assert_eq!(Surface::Exact.derivatives(&st, &[1.0; 3], || [0.5, 0.25, 0.0]).0, [0.5, 0.25, 0.0]);
+    }
+
+    #[test]
+    fn invalid_parameters_name_their_field() {
+        let bad = Surface::Levant(Levant { r1: 1.0, r2: 0.0 });
+        assert_eq!(bad.validate().unwrap_err().field(), "controller.r2");
+        assert_eq!(Surface::FirstOrder { tau_f: -1.0 }.validate().unwrap_err().field(), "controller.tau_f");
+        assert!(Surface::<f64>::paper().validate().is_ok());
+    }
+}
