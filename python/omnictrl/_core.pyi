@@ -69,3 +69,78 @@ class Controller:
         qr_ddot: Sequence[float] | None = None,
     ) -> dict[str, Any]:
         """One period: ``tau_cmd``, ``tau`` (saturated) and the report's terms."""
+
+# --------------------------------------------------------------------------
+# The model's maths, exactly as the core computes it. Each function takes the
+# config sections the functions above accept (a ``plant``/``model`` section,
+# or a whole config dict); vectors are over the axes (x, y, theta), SI units.
+# --------------------------------------------------------------------------
+
+def input_matrix(plant: Mapping[str, float]) -> dict[str, Any]:
+    """The input matrix B of (5) for a plant section (keys m, L, r, Iv, Iw, c, n).
+
+    Returns ``{"B": ndarray (3, 3), "B_inv": ndarray (3, 3) or None,
+    "invertible": bool, "det": float}``; ``invertible`` is the core's own test
+    (the one that makes ``validate`` refuse a singular model). Raises
+    ConfigError (field ``plant.m`` ...) for a non-positive parameter.
+    """
+
+def model_coefficients(plant: Mapping[str, float]) -> dict[str, float]:
+    """The coefficients ``a1, a2, a3`` (1/s, -, 1/s) and ``b1, b2`` of (5)."""
+
+def drift(plant: Mapping[str, float], V: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """``A1 V + F(V)`` of (5) for body velocities V, shape (3,) or (n, 3) (same shape out)."""
+
+def barrier_terms(
+    e: npt.ArrayLike, b: npt.ArrayLike, clip: float | None = None
+) -> dict[str, npt.NDArray[Any]]:
+    """Barrier terms element-wise, ``b`` broadcast to the shape of ``e``.
+
+    Returns ``h`` (18), ``lambda`` (16), ``cos2`` (cos^2(pi e^2 / (2 b^2))),
+    ``margin`` (b - |e|) and ``clipped`` (bool); with ``clip`` the first three
+    are taken at ``e`` clipped to ``(1 - clip) b``, as the controller does.
+    """
+
+def virtual_control(
+    config: Mapping[str, Any],
+    q: npt.ArrayLike,
+    q_r: npt.ArrayLike,
+    q_r_dot: npt.ArrayLike,
+    beta1: npt.ArrayLike | None = None,
+) -> dict[str, npt.NDArray[Any]]:
+    """The virtual control (18) of the paper's controller a config builds.
+
+    ``q``, ``q_r``, ``q_r_dot``, ``beta1`` (zero if None): shape (3,) or
+    (n, 3) (a (3,) one is used for every row). Returns ``alpha`` (body frame),
+    ``e1`` (11), ``h1`` (h(e1, b1)), ``lambda1`` (16), ``world`` (the bracket
+    of (18) in the world frame) shaped like ``q``, and ``clipped`` (bool).
+    """
+
+def plant_step(
+    plant: Mapping[str, float],
+    q: npt.ArrayLike,
+    v: npt.ArrayLike,
+    tau: npt.ArrayLike,
+    h: float,
+    d: npt.ArrayLike | None = None,
+    n: int = 1,
+    t: float = 0.0,
+    disturbance: Mapping[str, Any] | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """``n`` RK4 steps of length ``h`` (s) of the core's plant with ``tau`` (N m) held.
+
+    The disturbance is ``d`` held (zero if None) or, when ``disturbance`` (a
+    config with a ``disturbance`` section) is given, that disturbance at the
+    stage times from ``t``. Returns ``(q, V)`` at ``t + n h``, shape (3,) each.
+    """
+
+def eval_reference(
+    config: Mapping[str, Any], t: npt.ArrayLike
+) -> dict[str, npt.NDArray[np.float64]]:
+    """The config's reference at times ``t``: ``{"q", "dq", "ddq"}`` = q_r, q_r', q_r''.
+
+    Shape (n, 3) for a 1-D ``t``, (3,) for a number.
+    """
+
+def defaults() -> dict[str, Any]:
+    """The core's defaults (the paper's scenario) as a config dict in the layout above."""

@@ -524,9 +524,9 @@ mod tests {
         // docs/embedded.md quotes these bounds; the state is what a firmware
         // keeps between periods, the controller what it builds once.
         use core::mem::size_of;
-        assert!(size_of::<Controller<f32, 16>>() <= 1024);
+        assert!(size_of::<Controller<f32, 16>>() <= 640);
         assert!(size_of::<State<f32, 16>>() <= 256);
-        assert!(size_of::<Controller<f64, 64>>() <= 4096);
+        assert!(size_of::<Controller<f64, 64>>() <= 2304);
         assert!(size_of::<State<f64, 64>>() <= 1664);
         assert!(size_of::<StepOutput<f32>>() <= 192);
     }

@@ -1,9 +1,11 @@
 //! Python bindings of `omnictrl-core`: conversions between Python objects
 //! and the core's types, nothing else. All maths lives in the core.
 //!
-//! The config dict is deserialised with serde (`config`).
+//! The config dict is deserialised with serde (`config`); the functions that
+//! expose the model's maths to Python are in `maths`.
 
 mod config;
+mod maths;
 
 use config::{
     config_error, core_error, from_py, model_section, plant_params, section, BaselineCfg, CascadePiCfg,
@@ -612,6 +614,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(validate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(columns, m)?)?;
+    maths::register(m)?;
     m.add_class::<PyController>()?;
     m.add_class::<ControllerState>()?;
     m.add("Controller", m.getattr("PyController")?)?;
