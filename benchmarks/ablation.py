@@ -446,20 +446,27 @@ def finding_mujoco(s: Study) -> str:
     }
     worst = max(change, key=lambda n: abs(change[n]))
     pc = mj["paper-cross"]
-    pc_text = (
-        f"leaves its constraint set at t = {g(metric(pc, 'first_violation_t'), 4)} s"
-        if pc.status == "violated"
-        else f"ends `{pc.status}`"
-    )
+    ideal_t = g(metric(ideal["paper-cross"], "first_violation_t"), 4)
+    if pc.status == "violated":
+        pc_text = (
+            f"`paper-cross` leaves its constraint set at t = "
+            f"{g(metric(pc, 'first_violation_t'), 4)} s (on the ideal model at t = {ideal_t} s): "
+            "its failure is a property of the control law, not of the model it runs on."
+        )
+    else:
+        pc_text = (
+            f"`paper-cross` ends `{pc.status}` on MuJoCo within the 60 s, while on the ideal "
+            f"model it leaves its constraint set at t = {ideal_t} s: when, and within a finite "
+            "run whether, the literal cross term blows up is chaotic (see its finding above); "
+            "it moves with the last bits of the arithmetic, here those of the contact solver."
+        )
     return (
-        "**On the MuJoCo robot, with rollers and contacts, every controller ends as it does "
+        "**On the MuJoCo robot, with rollers and contacts, the controllers end as they do "
         "on the ideal model.** On `paper` all controllers but `paper-cross` stay inside their "
         "bounds on MuJoCo too; the RMS error of the last 10 s (root of the sum over the axes) "
         f"changes by at most {g(100 * abs(change[worst]), 2)} % (`{worst}`), and for the "
         f"paper's controller it is {g(metric(mj['blf-dsc'], 'rms_error_last_total'))} against "
-        f"{g(metric(ideal['blf-dsc'], 'rms_error_last_total'))}. `paper-cross` {pc_text} "
-        f"(on the ideal model at t = {g(metric(ideal['paper-cross'], 'first_violation_t'), 4)}"
-        " s): its failure is a property of the control law, not of the model it runs on."
+        f"{g(metric(ideal['blf-dsc'], 'rms_error_last_total'))}. {pc_text}"
     )
 
 
@@ -670,7 +677,7 @@ def document(study: Study, figures: Sequence[tuple[str, str]], *, timing_runs: i
         lines += [finding(study), ""]
     for name, result in study.cases.items():
         lines += [f"## `{name}`" if name in SCENARIOS else f"## {name}", ""]
-        lines += [result.to_markdown().rstrip("\n"), ""]
+        lines += [result.to_markdown(full=False).rstrip("\n"), ""]
     lines += [
         "## Compensators against the torque limit",
         "",

@@ -247,11 +247,17 @@ def test_sigint_in_a_long_study(tmp_path: Path) -> None:
             str(out),
         ],
         cwd=tmp_path,
+        env={**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(4.0)  # loaded, and well into the runs
+    deadline = time.monotonic() + 120.0
+    while time.monotonic() < deadline and proc.poll() is None:
+        if len(os.listdir(f"/proc/{proc.pid}/task")) >= 3:  # main + the two workers
+            break
+        time.sleep(0.05)
+    time.sleep(0.5)  # well into the runs
     assert proc.poll() is None, proc.communicate()
     proc.send_signal(signal.SIGINT)
     _, stderr = proc.communicate(timeout=60)

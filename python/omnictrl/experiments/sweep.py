@@ -91,15 +91,9 @@ class GridAxis:
 
     def argument(self) -> str:
         """The axis as it is written on the command line."""
-        return f"{self.field}=[{', '.join(_toml(v) for v in self.values)}]"
+        import tomlkit
 
-
-def _toml(value: Any) -> str:
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
-    return format_param(value)
+        return f"{self.field}={tomlkit.item(list(self.values)).as_string()}"
 
 
 def parse_grid_axis(text: str) -> GridAxis:
