@@ -80,7 +80,7 @@ py-lint: develop
 	$(VENV)/bin/vermin -q --no-tips --violations --eval-annotations -t=3.10- python tests benchmarks
 
 py-test: develop
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto
 	$(PY) -m pytest -q --doctest-modules python/omnictrl
 
 ## bench: criterion benches (native CPU) and the end-to-end Python benchmark
