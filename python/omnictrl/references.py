@@ -21,9 +21,10 @@ The scenario types map onto them:
 * ``"waypoints"`` (:func:`waypoints_config`) is a clamped cubic spline
   through timed poses, converted to the ``"spline"`` form.
 
-:func:`evaluate` and :func:`acceleration` evaluate a core configuration in
-plain numpy, in the same floating-point operations as the core, for tests,
-plots and the feasibility check.
+:func:`evaluate`, :func:`acceleration` and :func:`evaluate_all` evaluate a
+core configuration in the native core (``omnictrl._core.eval_reference``),
+for the Python loops, plots and the feasibility check; :func:`body_velocity`
+rotates the result into the body frame.
 """
 
 from __future__ import annotations
@@ -35,12 +36,15 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _native
+
 __all__ = [
     "CORE_TYPES",
     "acceleration",
     "body_velocity",
     "circle_config",
     "evaluate",
+    "evaluate_all",
     "lemniscate_config",
     "sinusoid_config",
     "waypoints_config",
@@ -276,48 +280,10 @@ def _times(t: ArrayLike) -> FloatArray:
     return np.atleast_1d(np.asarray(t, dtype=np.float64)).reshape(-1)
 
 
-def _sinusoid_terms(
-    ref: Mapping[str, Any], t: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    amplitude = np.asarray(ref["amplitude"], dtype=np.float64)
-    omega = np.asarray(ref["omega"], dtype=np.float64)
-    phase = np.asarray(ref["phase"], dtype=np.float64)
-    offset = np.asarray(ref["offset"], dtype=np.float64)
-    rate = np.asarray(ref.get("rate", (0.0, 0.0, 0.0)), dtype=np.float64)
-    arg = omega[None, :] * t[:, None] + phase[None, :]
-    return amplitude, omega, arg, offset, rate
-
-
-def _spline_parts(ref: Mapping[str, Any]) -> tuple[FloatArray, FloatArray]:
-    breaks = np.asarray(ref["breaks"], dtype=np.float64)
-    coeffs = np.asarray(ref["coeffs"], dtype=np.float64)
-    if breaks.ndim != 1 or breaks.size < 2 or coeffs.shape != (breaks.size - 1, 3, 4):
-        raise ValueError(
-            f"spline with breaks of shape {breaks.shape} and coeffs of shape {coeffs.shape}:"
-            " expected (M + 1,) and (M, 3, 4)"
-        )
-    return breaks, coeffs
-
-
-def _spline_segments(
-    breaks: FloatArray, t: FloatArray
-) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.bool_], NDArray[np.bool_]]:
-    """Segment index, local variable s and the before/after masks, as in the core."""
-    m = breaks.size - 1
-    before = ~(t > breaks[0])
-    after = t >= breaks[-1]
-    j = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, m - 1)
-    s = t - breaks[j]
-    s = np.where(before, 0.0, s)
-    s = np.where(after, breaks[-1] - breaks[m - 1], s)
-    j = np.where(before, 0, np.where(after, m - 1, j))
-    return j, s, before, after
-
-
-def evaluate(
+def evaluate_all(
     reference: Mapping[str, Any] | HasCoreConfig, t: ArrayLike
-) -> tuple[FloatArray, FloatArray]:
-    """The reference pose and its derivative at the times ``t``.
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The reference pose and its first two derivatives, as the native core evaluates them.
 
     Parameters
     ----------
@@ -334,35 +300,60 @@ def evaluate(
         Pose (x_r, y_r, theta_r), (m, m, rad).
     q_r_dot : ndarray, shape (n, 3)
         Its time derivative, (m/s, m/s, rad/s).
+    q_r_ddot : ndarray, shape (n, 3)
+        Its second time derivative, (m/s^2, m/s^2, rad/s^2).
 
     Raises
     ------
-    ValueError
-        For an unknown reference type or inconsistent spline arrays.
+    ConfigError
+        For an unknown reference type or inconsistent spline arrays (a
+        ``ValueError``).
+    ImportError
+        If the native core is not built.
+
+    Notes
+    -----
+    ``omnictrl._core.eval_reference``: the values the core's simulator feeds
+    its controller. A spline holds its end poses at rest: ``q_r'`` and
+    ``q_r''`` are zero for ``t <= t_0`` and ``t >= t_M``.
     """
-    ref = _core_form(reference)
-    times = _times(t)
-    kind = ref.get("type", "sinusoid")
-    if kind == "sinusoid":
-        amplitude, omega, arg, offset, rate = _sinusoid_terms(ref, times)
-        q = amplitude * np.sin(arg) + offset + rate * times[:, None]
-        dq = amplitude * omega * np.cos(arg) + rate
-        return q, dq
-    if kind == "spline":
-        breaks, coeffs = _spline_parts(ref)
-        j, s, before, after = _spline_segments(breaks, times)
-        c = coeffs[j]  # (n, 3, 4)
-        s3 = s[:, None]
-        c0, c1, c2, c3 = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
-        q = c0 + s3 * (c1 + s3 * (c2 + s3 * c3))
-        dq = c1 + s3 * (2.0 * c2 + s3 * 3.0 * c3)
-        dq[before | after] = 0.0
-        return q, dq
-    raise ValueError(f"reference.type = {kind!r}: allowed values: {', '.join(CORE_TYPES)}")
+    out = _native.call("eval_reference", {"reference": dict(_core_form(reference))}, _times(t))
+    return (
+        np.asarray(out["q"], dtype=np.float64),
+        np.asarray(out["dq"], dtype=np.float64),
+        np.asarray(out["ddq"], dtype=np.float64),
+    )
+
+
+def evaluate(
+    reference: Mapping[str, Any] | HasCoreConfig, t: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """The reference pose and its derivative at the times ``t``.
+
+    See :func:`evaluate_all` (this drops the second derivative).
+
+    Parameters
+    ----------
+    reference : Mapping or scenario reference
+        The core's reference configuration or a scenario reference object.
+    t : array_like, shape (n,) or scalar
+        Times, s.
+
+    Returns
+    -------
+    q_r : ndarray, shape (n, 3)
+        Pose (x_r, y_r, theta_r), (m, m, rad).
+    q_r_dot : ndarray, shape (n, 3)
+        Its time derivative, (m/s, m/s, rad/s).
+    """
+    q, dq, _ = evaluate_all(reference, t)
+    return q, dq
 
 
 def acceleration(reference: Mapping[str, Any] | HasCoreConfig, t: ArrayLike) -> FloatArray:
     """The second time derivative of the reference, ``q_r''(t)``.
+
+    See :func:`evaluate_all` (this keeps only the second derivative).
 
     Parameters
     ----------
@@ -375,22 +366,9 @@ def acceleration(reference: Mapping[str, Any] | HasCoreConfig, t: ArrayLike) -> 
     -------
     ndarray, shape (n, 3)
         ``q_r''``, (m/s^2, m/s^2, rad/s^2); zero where a spline holds its end
-        pose (the one-sided value at the first and last break).
+        pose (``t <= t_0`` and ``t >= t_M``).
     """
-    ref = _core_form(reference)
-    times = _times(t)
-    kind = ref.get("type", "sinusoid")
-    if kind == "sinusoid":
-        amplitude, omega, arg, _, _ = _sinusoid_terms(ref, times)
-        return np.asarray(-amplitude * omega * omega * np.sin(arg), dtype=np.float64)
-    if kind == "spline":
-        breaks, coeffs = _spline_parts(ref)
-        j, s, _before, _after = _spline_segments(breaks, times)
-        c = coeffs[j]
-        ddq = 2.0 * c[..., 2] + 6.0 * s[:, None] * c[..., 3]
-        ddq[(times < breaks[0]) | (times > breaks[-1])] = 0.0
-        return np.asarray(ddq, dtype=np.float64)
-    raise ValueError(f"reference.type = {kind!r}: allowed values: {', '.join(CORE_TYPES)}")
+    return evaluate_all(reference, t)[2]
 
 
 def body_velocity(

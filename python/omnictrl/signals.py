@@ -1,8 +1,12 @@
-"""The scenario's time signals in numpy: reference ``q_r``, ``q_r'`` and disturbance ``d``.
+"""The scenario's time signals on whole time grids: reference ``q_r`` and disturbance ``d``.
 
-They mirror the native core's definitions, evaluated on whole time grids,
-so that a loop written in Python (the MuJoCo loop) feeds the controller the
-same reference and applies the same disturbance as the core's simulator.
+A loop written in Python (the MuJoCo loop) feeds the controller the same
+reference and applies the same disturbance as the core's simulator. The
+reference is the core's own (``omnictrl._core.eval_reference``, through
+:func:`omnictrl.references.evaluate_all`). The core evaluates the
+disturbance only inside a plant step (``omnictrl._core.plant_step``, which
+the ideal plant uses); :func:`disturbance` is its numpy transcription, for
+the log's ``d`` columns and for a plant the core does not step (MuJoCo).
 """
 
 from __future__ import annotations
@@ -12,6 +16,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .references import evaluate_all
 
 __all__ = ["disturbance", "reference", "reference_with_acceleration"]
 
@@ -55,8 +61,8 @@ def reference(config: Mapping[str, Any], t: FloatArray) -> tuple[FloatArray, Flo
 
     Raises
     ------
-    ValueError
-        For an unknown reference type.
+    ConfigError
+        For an unknown reference type or inconsistent spline arrays.
     """
     q, dq, _ = reference_with_acceleration(config, t)
     return q, dq
@@ -80,54 +86,16 @@ def reference_with_acceleration(
     -------
     q_r, dq_r, ddq_r : ndarray, shape (n, 3)
         ``q_r(t)`` (m, m, rad), ``q_r'(t)`` (m/s, m/s, rad/s) and
-        ``q_r''(t)`` (m/s^2, m/s^2, rad/s^2).
+        ``q_r''(t)`` (m/s^2, m/s^2, rad/s^2), as the core evaluates them.
 
     Raises
     ------
-    ValueError
-        For an unknown reference type.
+    ConfigError
+        For an unknown reference type or inconsistent spline arrays.
+    ImportError
+        If the native core is not built.
     """
-    ref = config["reference"]
-    t = np.asarray(t, dtype=np.float64).reshape(-1)
-    kind = ref.get("type", "sinusoid")
-    if kind == "sinusoid":
-        amp = _vec(ref, "amplitude")
-        omega = _vec(ref, "omega")
-        phase = _vec(ref, "phase")
-        offset = _vec(ref, "offset")
-        rate = _vec(ref, "rate")
-        arg = t[:, None] * omega[None, :] + phase[None, :]
-        q = amp * np.sin(arg) + offset + rate * t[:, None]
-        dq = amp * omega * np.cos(arg) + rate
-        ddq = -amp * omega * omega * np.sin(arg)
-        return q, np.broadcast_to(dq, q.shape).copy(), np.broadcast_to(ddq, q.shape).copy()
-    if kind == "spline":
-        breaks = np.asarray(ref["breaks"], dtype=np.float64)
-        coeffs = np.asarray(ref["coeffs"], dtype=np.float64)  # (segments, 3, 4)
-        n_seg = coeffs.shape[0]
-        j = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, n_seg - 1)
-        s = t - breaks[j]
-        c = coeffs[j]  # (n, 3, 4)
-        ss = s[:, None]
-        q = c[..., 0] + ss * (c[..., 1] + ss * (c[..., 2] + ss * c[..., 3]))
-        dq = c[..., 1] + ss * (2.0 * c[..., 2] + ss * 3.0 * c[..., 3])
-        ddq = 2.0 * c[..., 2] + 6.0 * ss * c[..., 3]
-        before = ~(t > breaks[0])
-        after = t >= breaks[-1]
-        if before.any():
-            q[before] = coeffs[0, :, 0]
-            dq[before] = 0.0
-            ddq[before] = 0.0
-        if after.any():
-            last = breaks[-1] - breaks[-2]
-            c_last = coeffs[-1]
-            q[after] = c_last[:, 0] + last * (
-                c_last[:, 1] + last * (c_last[:, 2] + last * c_last[:, 3])
-            )
-            dq[after] = 0.0
-            ddq[after] = 0.0
-        return q, dq, ddq
-    raise ValueError(f"reference.type = {kind!r}: allowed values: 'sinusoid', 'spline'")
+    return evaluate_all(config["reference"], t)
 
 
 def disturbance(config: Mapping[str, Any], t: FloatArray) -> FloatArray:

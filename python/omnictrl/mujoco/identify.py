@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import SQRT3, ModelOptions, plant_coefficients
+from .model import ModelOptions, input_pattern, plant_coefficients
 
 __all__ = ["Identification", "excitation", "fit_coefficients", "identify"]
 
@@ -102,18 +102,19 @@ def fit_coefficients(v: FloatArray, dv: FloatArray, tau: FloatArray) -> dict[str
     Parameters
     ----------
     v : ndarray, shape (n, 3)
-        Body velocities (vx, vy, omega).
+        Body velocities (vx, vy, omega), (m/s, m/s, rad/s).
     dv : ndarray, shape (n, 3)
-        Their derivatives.
+        Their derivatives, (m/s^2, m/s^2, rad/s^2).
     tau : ndarray, shape (n, 3)
-        Torques.
+        Wheel torques, N m.
 
     Returns
     -------
     dict
         ``a1, a2, a3`` (float), ``B`` (3x3), ``b1, b2`` (the projections of
-        ``B`` on the model's pattern), ``residual_rms`` (per axis) and
-        ``r2`` (coefficient of determination per axis).
+        ``B`` on the pattern of the core's input matrix,
+        :func:`omnictrl.mujoco.model.input_pattern`), ``residual_rms`` (per
+        axis) and ``r2`` (coefficient of determination per axis).
     """
     v = np.asarray(v, dtype=np.float64)
     dv = np.asarray(dv, dtype=np.float64)
@@ -129,7 +130,7 @@ def fit_coefficients(v: FloatArray, dv: FloatArray, tau: FloatArray) -> dict[str
     mat_w = np.column_stack([v[:, 2], tau])
     sol_w, *_ = np.linalg.lstsq(mat_w, dv[:, 2], rcond=None)
     big_b = np.vstack([sol_xy[2:5], sol_xy[5:8], sol_w[1:4]])
-    pattern = np.array([[-1.0, -1.0, 2.0], [SQRT3, -SQRT3, 0.0]])
+    pattern = input_pattern()
     b1 = float(np.sum(big_b[:2] * pattern) / np.sum(pattern * pattern))
     b2 = float(np.mean(big_b[2]))
     pred = np.column_stack(

@@ -8,8 +8,8 @@ report work on the result unchanged. Row ``k`` holds the plant state at
 ``t_k``, the controller's terms at ``t_k`` and the torque applied over
 ``[t_k, t_k + dt)``.
 
-:class:`IdealStepper` is the ideal plant (paper eq. 5, RK4), used to check
-the loop against the native simulator.
+:class:`IdealStepper` is the ideal plant (paper eq. 5), stepped by the
+native core's RK4, used to check the loop against the native simulator.
 """
 
 from __future__ import annotations
@@ -21,30 +21,33 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import signals
-from .model import plant_coefficients
+from .. import _native, signals
 
 __all__ = ["IdealStepper", "LoopLog", "PlantStepper", "closed_loop", "columns"]
 
 FloatArray = NDArray[np.float64]
 
-#: Report terms of ``Controller.step`` in the order of their columns
-#: (``e1_x`` .. ``margin2_theta``, then ``tau_cmd_1`` .. ``tau_3``).
-_REPORT_KEYS: tuple[str, ...] = (
-    "e1",
-    "e2",
-    "alpha",
-    "alpha_dot",
-    "lambda1",
-    "lambda2",
-    "nn",
-    "beta1",
-    "beta2",
-    "margin1",
-    "margin2",
-    "tau_cmd",
-    "tau",
-)
+
+def _block(col: Mapping[str, int], names: Sequence[str]) -> int:
+    """The first index of ``names``, which the core's layout keeps adjacent and in order."""
+    first = col[names[0]]
+    if [col[n] for n in names] != list(range(first, first + len(names))):
+        raise RuntimeError(f"the core's columns do not hold {', '.join(names)} side by side")
+    return first
+
+
+def _report_keys(names: Sequence[str]) -> tuple[str, ...]:
+    """The report terms of ``Controller.step`` logged from ``e1_x`` to ``tau_3``, in column order.
+
+    Each is three columns, ``key_x, key_y, key_theta`` or ``key_1, key_2,
+    key_3`` (``tau_cmd_1`` is the term ``tau_cmd``), as ``omnictrl._core.columns()``
+    lays them out.
+    """
+    span = names[names.index("e1_x") : names.index("tau_3") + 1]
+    keys = tuple(dict.fromkeys(name.rsplit("_", 1)[0] for name in span))
+    if len(span) != 3 * len(keys):
+        raise RuntimeError("the core's report columns are not three per term")
+    return keys
 
 
 def columns() -> list[str]:
@@ -68,58 +71,51 @@ class PlantStepper(Protocol):
 
 
 class IdealStepper:
-    """The ideal plant ``q' = S V``, ``V' = A1 V + F(V) + B tau + d`` by RK4.
+    """The ideal plant ``q' = S V``, ``V' = A1 V + F(V) + B tau + d``, stepped by the core.
+
+    Each controller period is ``substeps`` RK4 steps of the native core's
+    plant (``omnictrl._core.plant_step``) with the torque held and the
+    scenario's disturbance at the stage times, as ``omnictrl.simulate``
+    steps it.
 
     Parameters
     ----------
     config : Mapping
-        Resolved scenario configuration (its ``plant``, ``disturbance`` and
-        ``initial`` sections).
+        Resolved scenario configuration (its ``plant``, ``disturbance``,
+        ``initial`` and ``sim`` sections).
     substeps : int, optional
         RK4 steps per controller period (default the scenario's).
+
+    Raises
+    ------
+    ImportError
+        If the native core is not built.
     """
 
     def __init__(self, config: Mapping[str, Any], *, substeps: int | None = None) -> None:
-        k = plant_coefficients(config["plant"])
-        self.a1, self.a2, self.a3 = float(k["a1"]), float(k["a2"]), float(k["a3"])
-        self.B = np.asarray(k["B"], dtype=np.float64)
-        self.config = config
+        self._step = _native.core().plant_step
+        self.plant = dict(config["plant"])
+        self.disturbance = {"disturbance": config.get("disturbance") or {}}
         self.substeps = int(substeps if substeps is not None else config["sim"].get("substeps", 1))
         self.q = np.asarray(config["initial"]["q"], dtype=np.float64).copy()
         self.v = np.asarray(config["initial"]["V"], dtype=np.float64).copy()
 
     def state(self) -> tuple[list[float], list[float]]:
-        """``(q, V)`` now."""
+        """``(q, V)`` now: pose (m, m, rad) and body velocity (m/s, m/s, rad/s)."""
         return self.q.tolist(), self.v.tolist()
 
-    def _f(
-        self, q: FloatArray, v: FloatArray, bt: FloatArray, d: FloatArray
-    ) -> tuple[FloatArray, FloatArray]:
-        c, s = math.cos(q[2]), math.sin(q[2])
-        dq = np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
-        dv = np.array(
-            [
-                self.a1 * v[0] + self.a2 * v[2] * v[1],
-                self.a1 * v[1] - self.a2 * v[2] * v[0],
-                self.a3 * v[2],
-            ]
-        )
-        return dq, dv + bt + d
-
     def advance(self, t: float, dt: float, tau: Sequence[float]) -> None:
-        """RK4 over ``[t, t + dt]`` with ``tau`` held and ``d`` at the stage times."""
-        bt = self.B @ np.asarray(tau, dtype=np.float64)
-        h = dt / self.substeps
-        for j in range(self.substeps):
-            t0 = t + j * h
-            dd = signals.disturbance(self.config, np.array([t0, t0 + 0.5 * h, t0 + h]))
-            q, v = self.q, self.v
-            k1q, k1v = self._f(q, v, bt, dd[0])
-            k2q, k2v = self._f(q + 0.5 * h * k1q, v + 0.5 * h * k1v, bt, dd[1])
-            k3q, k3v = self._f(q + 0.5 * h * k2q, v + 0.5 * h * k2v, bt, dd[1])
-            k4q, k4v = self._f(q + h * k3q, v + h * k3v, bt, dd[2])
-            self.q = q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-            self.v = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        """RK4 over ``[t, t + dt]`` (s) with ``tau`` (N m) held and ``d`` at the stage times."""
+        self.q, self.v = self._step(
+            self.plant,
+            self.q,
+            self.v,
+            list(tau),
+            dt / self.substeps,
+            n=self.substeps,
+            t=t,
+            disturbance=self.disturbance,
+        )
 
 
 class LoopLog:
@@ -215,22 +211,26 @@ def closed_loop(
     )
     data = np.zeros((n_rows, len(names)), dtype=np.float64)
     data[:, col["t"]] = t_grid
-    data[:, col["x_ref"] : col["x_ref"] + 3] = q_ref
-    data[:, col["dx_ref"] : col["dx_ref"] + 3] = dq_ref
-    data[:, col["d_x"] : col["d_x"] + 3] = d_grid
-    i_q = col["x"]
+    for block, values in (
+        (("x_ref", "y_ref", "theta_ref"), q_ref),
+        (("dx_ref", "dy_ref", "dtheta_ref"), dq_ref),
+        (("d_x", "d_y", "d_theta"), d_grid),
+    ):
+        first = _block(col, block)
+        data[:, first : first + 3] = values
+    i_q = _block(col, ("x", "y", "theta", "vx", "vy", "omega"))
+    keys = _report_keys(names)
     i_report = col["e1_x"]
     i_report_end = col["tau_3"] + 1
-    i_sat = col["sat_1"]
+    i_sat = _block(col, ("sat_1", "sat_2", "sat_3"))
     i_ok = col["constraint_ok"]
     i_in = col["input_ok"]
-    i_vr = col["vr_x"]
+    i_vr = _block(col, ("vr_x", "vr_y", "vr_theta"))
     qr_list = q_ref.tolist()
     dqr_list = dq_ref.tolist()
     ddqr_list = ddq_ref.tolist()
     step = controller.step
     concat = np.concatenate
-    keys = _REPORT_KEYS
     first_violation = math.nan
     first_invalid = math.nan
     for k in range(n_rows):

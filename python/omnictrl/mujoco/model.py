@@ -29,6 +29,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _native
+from ..scenario.sections import ModelCoefficients
 from .options import ROLLER_SHAPES, ModelOptions
 from .rollers import RollerDesign, roller_design, rolling_radius
 
@@ -39,6 +41,7 @@ __all__ = [
     "ModelOptions",
     "RollerDesign",
     "build_model",
+    "input_pattern",
     "model_geometry",
     "plant_coefficients",
     "plant_values",
@@ -90,12 +93,14 @@ def plant_values(plant: Any) -> dict[str, float]:
 
 
 def plant_coefficients(plant: Any) -> dict[str, Any]:
-    """The corrected model's coefficients ``a1, a2, a3, b1, b2`` and ``B``.
+    """The corrected model's coefficients ``a1, a2, a3, b1, b2`` and ``B``, from the core.
 
     ``D1 = 3 Iw + 2 m r^2``, ``D2 = 3 Iw L^2 + Iv r^2``,
     ``a1 = -3 c / D1``, ``a2 = 2 m r^2 / D1``, ``a3 = -3 c L^2 / D2``,
     ``b1 = n r / D1``, ``b2 = n r L / D2`` and
-    ``B = [[-b1, -b1, 2 b1], [sqrt3 b1, -sqrt3 b1, 0], [b2, b2, b2]]``.
+    ``B = [[-b1, -b1, 2 b1], [sqrt3 b1, -sqrt3 b1, 0], [b2, b2, b2]]``, as
+    the native core computes them (``omnictrl._core.model_coefficients``,
+    ``input_matrix``).
 
     Parameters
     ----------
@@ -105,27 +110,48 @@ def plant_coefficients(plant: Any) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``a1, a2, a3, b1, b2`` (float), ``B`` (3x3 ndarray), ``D1, D2``.
+        ``a1, a2, a3, b1, b2`` (float), ``B`` (3x3 ndarray, 1/(kg m) and
+        1/(kg m^2)), and the reduced inertias ``D1`` (kg m^2) and ``D2``
+        (kg m^4) of (5).
+
+    Raises
+    ------
+    ValueError
+        If a parameter is missing or not > 0.
+    ImportError
+        If the native core is not built.
     """
     p = plant_values(plant)
-    m, ell, r, iv, iw, c, n = (p[k] for k in _PLANT_KEYS)
-    d1 = 3.0 * iw + 2.0 * m * r * r
-    d2 = 3.0 * iw * ell * ell + iv * r * r
-    b1 = n * r / d1
-    b2 = n * r * ell / d2
-    big_b = np.array(
-        [[-b1, -b1, 2.0 * b1], [SQRT3 * b1, -SQRT3 * b1, 0.0], [b2, b2, b2]], dtype=np.float64
-    )
+    k = ModelCoefficients.of(p)
+    m, ell, r, iv, iw = (p[key] for key in ("m", "L", "r", "Iv", "Iw"))
     return {
-        "a1": -3.0 * c / d1,
-        "a2": 2.0 * m * r * r / d1,
-        "a3": -3.0 * c * ell * ell / d2,
-        "b1": b1,
-        "b2": b2,
-        "B": big_b,
-        "D1": d1,
-        "D2": d2,
+        "a1": k.a1,
+        "a2": k.a2,
+        "a3": k.a3,
+        "b1": k.b1,
+        "b2": k.b2,
+        "B": k.B,
+        "D1": 3.0 * iw + 2.0 * m * r * r,
+        "D2": 3.0 * iw * ell * ell + iv * r * r,
     }
+
+
+def input_pattern() -> NDArray[np.float64]:
+    """The pattern of B's translational rows, ``B[:2] / b1``, from the core's B.
+
+    Returns
+    -------
+    ndarray, shape (2, 3)
+        ``[[-1, -1, 2], [sqrt3, -sqrt3, 0]]`` (dimensionless), computed from
+        the input matrix the native core builds for the paper's plant.
+
+    Raises
+    ------
+    ImportError
+        If the native core is not built.
+    """
+    k = ModelCoefficients.of(_native.core().defaults()["plant"])
+    return np.asarray(k.B[:2] / k.b1, dtype=np.float64)
 
 
 @dataclass(frozen=True)

@@ -4,23 +4,22 @@
   initial RBF weights against ``controller.rbf_nodes``, the noise bandwidth
   against the sampling rate); run by pydantic whenever a scenario is built.
 * :func:`model_errors`: an invertible input matrix B, of ``[plant]`` and of
-  ``[model]``, and an initial state inside the barrier bounds.
+  ``[model]``, and an initial state inside the barrier bounds, evaluated by
+  the native core (its input matrix, reference, virtual control (18) and
+  barrier terms), when the core is built.
 * :func:`core_validate`: the native core's own check of the complete
   configuration (``omnictrl._core.validate``), when the core is built.
 """
 
 from __future__ import annotations
 
-import importlib
-import math
 from collections.abc import Sequence
-from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import references as _references
+from .. import _native
 from ..errors import ConfigError
 from .fields import num
 
@@ -82,16 +81,8 @@ def cross_section_errors(
     return out
 
 
-def _barrier_h(e: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``h(e, b) = b^2 sin(pi e^2 / b^2) / (2 pi e)``, regular at e = 0, of (18) and (25)."""
-    u = np.pi * e**2 / b**2
-    tiny = np.abs(u) < 1e-8
-    sinc = np.where(tiny, 1.0, np.sin(np.where(tiny, 1.0, u)) / np.where(tiny, 1.0, u))
-    return np.asarray(0.5 * e * sinc, dtype=np.float64)
-
-
 def initial_errors(s: Scenario) -> tuple[NDArray[np.float64], ...]:
-    """The initial errors of (11), (12) and (18).
+    """The initial errors of (11), (12) and the virtual control (18), from the core.
 
     Parameters
     ----------
@@ -101,24 +92,28 @@ def initial_errors(s: Scenario) -> tuple[NDArray[np.float64], ...]:
     -------
     e1, e2, alpha, q_r0 : ndarray, shape (3,)
         ``e1(0)`` (m, m, rad), ``e2(0)`` (m/s, m/s, rad/s), ``alpha(0)``
-        (m/s, m/s, rad/s) and ``q_r(0)`` (m, m, rad).
+        (m/s, m/s, rad/s) and ``q_r(0)`` (m, m, rad): ``q_r`` from
+        ``omnictrl._core.eval_reference``, ``e1`` and ``alpha`` from
+        ``omnictrl._core.virtual_control`` (which takes the barrier term at
+        ``e1`` clipped into the bound where it lies outside).
+
+    Raises
+    ------
+    ConfigError
+        If the core refuses the configuration (a singular nominal model, say).
+    ImportError
+        If the native core is not built.
     """
-    c, i = s.controller, s.initial
-    q_r, q_r_dot = _references.evaluate(s.reference.to_core(), 0.0)
-    q = np.asarray(i.q, dtype=np.float64)
-    b1 = np.asarray(c.b1, dtype=np.float64)
-    beta1 = np.asarray(i.beta1, dtype=np.float64)
-    e1 = q - q_r[0] - beta1
-    inside = np.abs(e1) < b1
-    world = (
-        -np.asarray(c.k1) * _barrier_h(np.where(inside, e1, 0.0), b1)
-        + q_r_dot[0]
-        - np.asarray(c.L1) * beta1
+    config = s.base_config()
+    i = s.initial
+    ref = _native.call("eval_reference", config, 0.0)
+    vc = _native.call(
+        "virtual_control", config, list(i.q), ref["q"], ref["dq"], beta1=list(i.beta1)
     )
-    cos, sin = math.cos(q[2]), math.sin(q[2])
-    alpha = np.array([cos * world[0] + sin * world[1], -sin * world[0] + cos * world[1], world[2]])
-    e2 = np.asarray(i.V) - alpha - np.asarray(i.beta2)
-    return e1, e2, alpha, q_r[0]
+    e1 = np.asarray(vc["e1"], dtype=np.float64)
+    alpha = np.asarray(vc["alpha"], dtype=np.float64)
+    e2 = np.asarray(i.V, dtype=np.float64) - alpha - np.asarray(i.beta2, dtype=np.float64)
+    return e1, e2, alpha, np.asarray(ref["q"], dtype=np.float64)
 
 
 def model_errors(s: Scenario) -> list[ConfigError]:
@@ -132,9 +127,13 @@ def model_errors(s: Scenario) -> list[ConfigError]:
     Returns
     -------
     list of ConfigError
-        Empty when the checks pass.
+        Empty when the checks pass, and when the native core, which
+        computes B, the reference and the virtual control (18), is not built
+        (as for :func:`core_validate`).
     """
     out: list[ConfigError] = []
+    if load_core() is None:
+        return out
     for section, params in (("plant", s.plant), ("model", s.model)):
         if params is None:
             continue
@@ -147,10 +146,16 @@ def model_errors(s: Scenario) -> list[ConfigError]:
                     section,
                 )
             )
-    e1, e2, alpha, q_r0 = initial_errors(s)
+    try:
+        e1, e2, alpha, q_r0 = initial_errors(s)
+    except ConfigError:
+        if out:  # the controller of a singular nominal model cannot be built
+            return out
+        raise
+    margin1 = _native.call("barrier_terms", e1, list(s.controller.b1))["margin"]
     for k in range(3):
         b = s.controller.b1[k]
-        if not abs(e1[k]) < b:
+        if not margin1[k] > 0.0:
             out.append(
                 ConfigError(
                     f"initial.q[{k}]: initial e1[{k}] = {num(float(e1[k]))} lies outside the"
@@ -161,9 +166,10 @@ def model_errors(s: Scenario) -> list[ConfigError]:
                 )
             )
             return out  # e2(0) depends on alpha(0), defined with e1(0) inside the bound
+    margin2 = _native.call("barrier_terms", e2, list(s.controller.b2))["margin"]
     for k in range(3):
         b = s.controller.b2[k]
-        if not abs(e2[k]) < b:
+        if not margin2[k] > 0.0:
             out.append(
                 ConfigError(
                     f"initial.V[{k}]: initial e2[{k}] = {num(float(e2[k]))} lies outside the"
@@ -182,37 +188,9 @@ def model_errors(s: Scenario) -> list[ConfigError]:
 # --------------------------------------------------------------------------
 
 
-def load_core() -> ModuleType | None:
-    """The native core module, or ``None`` if it is not built."""
-    try:
-        return importlib.import_module("omnictrl._core")
-    except ImportError:
-        return None
-
-
-def convert_core_error(exc: BaseException) -> ConfigError:
-    """Turn the core's ``ConfigError`` (args ``(message, field)``) into ours.
-
-    Parameters
-    ----------
-    exc : BaseException
-        An ``omnictrl._core.ConfigError``.
-
-    Returns
-    -------
-    ConfigError
-        With the same message and field.
-    """
-    args = exc.args
-    message = str(args[0]) if args else str(exc)
-    field_name = str(args[1]) if len(args) > 1 else ""
-    return ConfigError(message, field_name)
-
-
-def core_error_type(core: ModuleType) -> type[BaseException]:
-    """The core's ``ConfigError`` class (``ValueError`` if it has none)."""
-    error_type = getattr(core, "ConfigError", ValueError)
-    return error_type if isinstance(error_type, type) else ValueError
+load_core = _native.load_core
+convert_core_error = _native.convert_error
+core_error_type = _native.core_error_type
 
 
 def core_validate(config: dict[str, Any]) -> bool:

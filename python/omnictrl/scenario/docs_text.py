@@ -149,7 +149,7 @@ The default is the paper's `q_r(t) = (1.5 sin 0.1t, sin 0.2t, sin 0.1t)`.
 
 The other types are converted to one of the two forms the native core
 evaluates: circles and figure eights are sinusoids with rates, waypoints a
-piecewise cubic. Python evaluates the same forms with the same operations
+piecewise cubic. Python asks the core to evaluate them
 (`omnictrl.references.evaluate`), for plots and the feasibility checks.
 
 ### Circle (`type = "circle"`)

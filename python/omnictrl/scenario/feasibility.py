@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import references as _references
+from ..errors import ConfigError
 from .checks import vec_text as _vec_text
 from .fields import Vec3
 from .fields import num as _num
@@ -152,6 +153,13 @@ def feasibility_report(scenario: Scenario) -> Feasibility:
     Returns
     -------
     Feasibility
+        The reference, the model's drift and the inverse of B are the native
+        core's (``eval_reference``, ``drift``, ``input_matrix``).
+
+    Raises
+    ------
+    ImportError
+        If the native core is not built.
     """
     s = scenario
     c = s.controller
@@ -161,8 +169,7 @@ def feasibility_report(scenario: Scenario) -> Feasibility:
     if ref["type"] == "spline":
         breaks = np.asarray(ref["breaks"], dtype=np.float64)
         t = np.union1d(t, breaks[(breaks > 0.0) & (breaks < duration)])
-    q_r, dq_r = _references.evaluate(ref, t)
-    ddq_r = _references.acceleration(ref, t)
+    q_r, dq_r, ddq_r = _references.evaluate_all(ref, t)
     V_r, dV_r = _references.body_velocity(q_r, dq_r, ddq_r)
     assert dV_r is not None
 
@@ -180,8 +187,12 @@ def feasibility_report(scenario: Scenario) -> Feasibility:
     y2 = b2 + alpha_max + eta2
 
     coeffs = s.nominal_model.coefficients()
+    if coeffs.B_inv is None:  # refused by validation; possible only without the model checks
+        raise ConfigError(
+            f"model: the input matrix B is singular (det = {coeffs.det:.3e})", "model"
+        )
     needed = dV_r - coeffs.drift(V_r)
-    tau = np.linalg.solve(coeffs.B, needed.T).T  # (n, 3), per wheel
+    tau = needed @ coeffs.B_inv.T  # (n, 3), per wheel
     tau_min, tau_max = tau.min(axis=0), tau.max(axis=0)
     peak_index = np.argmax(np.abs(tau), axis=0)
     tau_time = t[peak_index]

@@ -8,7 +8,8 @@ declaration (see :mod:`.fields`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Annotated, Literal
 
 import annotated_types as at
@@ -16,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, model_validator
 
+from .. import _native
 from ..errors import ConfigError
 from .fields import (
     MAX_DT,
@@ -102,32 +104,33 @@ class PlantParams(Section):
     n: PositiveReal = spec(1.0, "gear ratio from motor to wheel")
 
     def coefficients(self) -> ModelCoefficients:
-        """The lumped coefficients a1, a2, a3, b1, b2 of the dynamic model (5).
+        """The lumped coefficients of the dynamic model (5) and its input matrix, from the core.
 
         Returns
         -------
         ModelCoefficients
-            With ``D1 = 3 Iw + 2 m r^2`` and ``D2 = 3 Iw L^2 + Iv r^2``:
-            ``a1 = -3 c / D1``, ``a2 = 2 m r^2 / D1``, ``a3 = -3 c L^2 / D2``,
-            ``b1 = n r / D1``, ``b2 = n r L / D2``.
+            ``a1, a2, a3, b1, b2`` with ``D1 = 3 Iw + 2 m r^2`` and
+            ``D2 = 3 Iw L^2 + Iv r^2``: ``a1 = -3 c / D1``, ``a2 = 2 m r^2 / D1``,
+            ``a3 = -3 c L^2 / D2``, ``b1 = n r / D1``, ``b2 = n r L / D2``, as
+            the native core computes them (``omnictrl._core.model_coefficients``,
+            ``input_matrix``).
+
+        Raises
+        ------
+        ConfigError
+            If the core refuses a parameter (not > 0 and finite).
+        ImportError
+            If the native core is not built.
         """
-        # x * x, not x**2: a float power raises OverflowError where a product gives
-        # inf, and an inf here must end as a singular B (a ConfigError), not a crash
-        r2, L2 = self.r * self.r, self.L * self.L
-        d1 = 3.0 * self.Iw + 2.0 * self.m * r2
-        d2 = 3.0 * self.Iw * L2 + self.Iv * r2
-        return ModelCoefficients(
-            a1=-3.0 * self.c / d1,
-            a2=2.0 * self.m * r2 / d1,
-            a3=-3.0 * self.c * L2 / d2,
-            b1=self.n * self.r / d1,
-            b2=self.n * self.r * self.L / d2,
-        )
+        return ModelCoefficients.of(self.model_dump())
 
 
 @dataclass(frozen=True)
 class ModelCoefficients:
     """Lumped coefficients of the dynamic model ``V' = A1 V + F(V) + B tau + d`` (5).
+
+    Every value is the native core's (:meth:`of`); equality compares the
+    five coefficients.
 
     Attributes
     ----------
@@ -137,6 +140,17 @@ class ModelCoefficients:
         Coefficient of the Coriolis term ``F(V) = (a2 w vy, -a2 w vx, 0)``.
     b1, b2 : float
         Input gains, 1/(kg m) and 1/(kg m^2).
+    B : ndarray, shape (3, 3)
+        The input matrix of (5); its second row is ``sqrt3 b1 (1, -1, 0)``.
+    B_inv : ndarray, shape (3, 3), or None
+        Its inverse, ``None`` when B is singular.
+    det : float
+        ``det(B)``.
+    invertible : bool
+        Whether the core counts B invertible (the test that makes it refuse
+        a singular model).
+    plant : dict of str to float
+        The plant parameters ``m, L, r, Iv, Iw, c, n`` they come from.
     """
 
     a1: float
@@ -144,37 +158,70 @@ class ModelCoefficients:
     a3: float
     b1: float
     b2: float
+    B: NDArray[np.float64] = field(repr=False, compare=False)
+    B_inv: NDArray[np.float64] | None = field(repr=False, compare=False)
+    det: float = field(repr=False, compare=False)
+    invertible: bool = field(repr=False, compare=False)
+    plant: Mapping[str, float] = field(repr=False, compare=False)
+
+    @classmethod
+    def of(cls, plant: Mapping[str, float]) -> ModelCoefficients:
+        """The coefficients of a plant section, as the native core computes them.
+
+        Parameters
+        ----------
+        plant : Mapping
+            ``m, L, r, Iv, Iw, c, n`` (SI units).
+
+        Returns
+        -------
+        ModelCoefficients
+
+        Raises
+        ------
+        ConfigError
+            If the core refuses a parameter (field ``plant.m`` ...).
+        ImportError
+            If the native core is not built.
+        """
+        values = {k: float(v) for k, v in plant.items()}
+        k = _native.call("model_coefficients", values)
+        b = _native.call("input_matrix", values)
+        return cls(
+            a1=float(k["a1"]),
+            a2=float(k["a2"]),
+            a3=float(k["a3"]),
+            b1=float(k["b1"]),
+            b2=float(k["b2"]),
+            B=np.asarray(b["B"], dtype=np.float64),
+            B_inv=None if b["B_inv"] is None else np.asarray(b["B_inv"], dtype=np.float64),
+            det=float(b["det"]),
+            invertible=bool(b["invertible"]),
+            plant=values,
+        )
 
     @property
     def A1(self) -> NDArray[np.float64]:
         """``diag(a1, a1, a3)``, shape (3, 3), 1/s."""
         return np.diag([self.a1, self.a1, self.a3])
 
-    @property
-    def B(self) -> NDArray[np.float64]:
-        """The input matrix B of (5), shape (3, 3); its second row is ``sqrt3 b1 (1, -1, 0)``."""
-        s3 = math.sqrt(3.0)
-        b1, b2 = self.b1, self.b2
-        return np.array([[-b1, -b1, 2.0 * b1], [s3 * b1, -s3 * b1, 0.0], [b2, b2, b2]])
-
     def drift(self, V: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``A1 V + F(V)`` for body velocities ``V``.
+        """``A1 V + F(V)`` for body velocities ``V`` (``omnictrl._core.drift``).
 
         Parameters
         ----------
-        V : ndarray, shape (n, 3)
+        V : ndarray, shape (n, 3) or (3,)
             Body velocities (vx, vy, w), (m/s, m/s, rad/s).
 
         Returns
         -------
-        ndarray, shape (n, 3)
+        ndarray, same shape as ``V``
             (m/s^2, m/s^2, rad/s^2).
         """
-        vx, vy, w = V[:, 0], V[:, 1], V[:, 2]
-        return np.stack(
-            [self.a1 * vx + self.a2 * w * vy, self.a1 * vy - self.a2 * w * vx, self.a3 * w],
-            axis=1,
+        out: NDArray[np.float64] = _native.call(
+            "drift", self.plant, np.asarray(V, dtype=np.float64)
         )
+        return out
 
     def is_invertible(self) -> tuple[bool, float]:
         """Whether B is numerically invertible, as the core decides it.
@@ -182,21 +229,11 @@ class ModelCoefficients:
         Returns
         -------
         invertible : bool
-            ``det(B)`` is finite and ``|det(B)| > eps * max|B_ij|^3``.
+            The core's test (``omnictrl._core.input_matrix``).
         det : float
             ``det(B)``.
         """
-        m = self.B
-        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is a non-finite det
-            det = (
-                m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1])
-                - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
-                + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0])
-            )
-        scale = float(np.max(np.abs(m)))
-        eps = float(np.finfo(np.float64).eps)
-        ok = bool(math.isfinite(det) and abs(det) > eps * scale * scale * scale)
-        return ok, float(det)
+        return self.invertible, self.det
 
 
 # --------------------------------------------------------------------------
