@@ -137,7 +137,10 @@ def test_stepped_loop_matches_the_native_simulator(name: str) -> None:
     log = closed_loop(config, IdealStepper(config))
     native = simulate(scenario)
     assert log.columns == list(native.columns)
-    np.testing.assert_allclose(log.data, native.data, rtol=0, atol=1e-9)
+    # the plant is the core's RK4 (plant_step); what remains is rounding: the
+    # loop logs d and V_r in numpy, and the simulator carries d(t_k) from the
+    # end of the previous period where plant_step evaluates it at t_k
+    np.testing.assert_allclose(log.data, native.data, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("law", ["computed-torque", "sliding-mode", "cascade-pi"])
@@ -146,4 +149,4 @@ def test_stepped_loop_runs_the_baselines_like_the_native_simulator(law: str) -> 
     config = scenario.to_config()
     log = closed_loop(config, IdealStepper(config))
     native = simulate(scenario)
-    np.testing.assert_allclose(log.data, native.data, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(log.data, native.data, rtol=0, atol=1e-12)

@@ -229,6 +229,58 @@ def test_to_config_has_every_key_of_the_core() -> None:
     assert mismatch["model"]["m"] == 12.0 and mismatch["plant"]["m"] == 9.0
 
 
+#: Schema keys with no counterpart in the core's defaults: generated signals
+#: (noise), their seed, and initial RBF weights (None, zeros in the core).
+PYTHON_ONLY_KEYS: dict[str, set[str]] = {
+    "disturbance": {"noise_std", "noise_bandwidth"},
+    "initial": {"W"},
+    "sim": {"seed"},
+}
+
+
+def _plain(value: Any) -> Any:
+    """Tuples as lists, recursively (the schema keeps tuples, the core gives lists)."""
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def test_schema_defaults_are_the_cores_defaults() -> None:
+    """Every default of the schema, section by section, is the core's (``_core.defaults()``)."""
+    core = pytest.importorskip("omnictrl._core")
+    from omnictrl.scenario import Disturbance, InitialState, SimSettings, SinusoidReference
+
+    want = core.defaults()
+    schema: dict[str, dict[str, Any]] = {
+        "plant": PlantParams().model_dump(),
+        "model": PlantParams().model_dump(),
+        "controller": ControllerParams().model_dump(),
+        "reference": SinusoidReference().to_core(),
+        "disturbance": Disturbance().model_dump(),
+        "initial": InitialState().model_dump(),
+        "sim": SimSettings().model_dump(),
+    }
+    assert set(schema) == set(want)
+    for section, values in schema.items():
+        ours = {k: _plain(v) for k, v in values.items()}
+        extra = PYTHON_ONLY_KEYS.get(section, set())
+        assert set(ours) - extra == set(want[section]), section
+        for key, value in want[section].items():
+            assert ours[key] == value, f"{section}.{key}: schema {ours[key]!r}, core {value!r}"
+    # the default reference type is the core's sinusoid
+    assert Scenario.from_dict({}, core_checks=False).reference == SinusoidReference()
+
+
+def test_h_peak_is_the_peak_of_the_cores_barrier_term() -> None:
+    """The feasibility bound on alpha uses max |h(e, b)| / b over |e| < b, from the core's h."""
+    core = pytest.importorskip("omnictrl._core")
+    from omnictrl.scenario import H_PEAK
+
+    x = np.linspace(-0.999, 0.999, 200_001)
+    h = core.barrier_terms(x, 1.0)["h"]
+    assert float(np.max(np.abs(h))) == pytest.approx(H_PEAK, rel=1e-7)
+
+
 # --------------------------------------------------------------------------
 # Overrides
 # --------------------------------------------------------------------------

@@ -93,9 +93,12 @@ class IdealStepper:
     """
 
     def __init__(self, config: Mapping[str, Any], *, substeps: int | None = None) -> None:
-        self._step = _native.core().plant_step
+        core = _native.core()
+        self._step = core.plant_step
+        self._error = _native.core_error_type(core)
         self.plant = dict(config["plant"])
-        self.disturbance = {"disturbance": config.get("disturbance") or {}}
+        dist = config.get("disturbance")
+        self.disturbance = {"disturbance": dist} if dist else None  # None: d = 0
         self.substeps = int(substeps if substeps is not None else config["sim"].get("substeps", 1))
         self.q = np.asarray(config["initial"]["q"], dtype=np.float64).copy()
         self.v = np.asarray(config["initial"]["V"], dtype=np.float64).copy()
@@ -105,17 +108,26 @@ class IdealStepper:
         return self.q.tolist(), self.v.tolist()
 
     def advance(self, t: float, dt: float, tau: Sequence[float]) -> None:
-        """RK4 over ``[t, t + dt]`` (s) with ``tau`` (N m) held and ``d`` at the stage times."""
-        self.q, self.v = self._step(
-            self.plant,
-            self.q,
-            self.v,
-            list(tau),
-            dt / self.substeps,
-            n=self.substeps,
-            t=t,
-            disturbance=self.disturbance,
-        )
+        """RK4 over ``[t, t + dt]`` (s) with ``tau`` (N m) held and ``d`` at the stage times.
+
+        Raises
+        ------
+        ConfigError
+            If the core refuses the plant, the disturbance or the step.
+        """
+        try:
+            self.q, self.v = self._step(
+                self.plant,
+                self.q,
+                self.v,
+                list(tau),
+                dt / self.substeps,
+                n=self.substeps,
+                t=t,
+                disturbance=self.disturbance,
+            )
+        except self._error as exc:
+            raise _native.convert_error(exc) from None
 
 
 class LoopLog:
