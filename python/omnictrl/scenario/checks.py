@@ -14,7 +14,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,8 +24,22 @@ from ..errors import ConfigError
 from .fields import num
 
 if TYPE_CHECKING:
-    from .model import Scenario
-    from .sections import ControllerParams, Disturbance, InitialState, SimSettings
+    from .sections import ControllerParams, Disturbance, InitialState, PlantParams, SimSettings
+
+
+class ScenarioLike(Protocol):
+    """What the model checks read of a scenario (the checks sit below the Scenario class)."""
+
+    @property
+    def plant(self) -> PlantParams: ...
+    @property
+    def model(self) -> PlantParams | None: ...
+    @property
+    def controller(self) -> ControllerParams: ...
+    @property
+    def initial(self) -> InitialState: ...
+    def base_config(self) -> dict[str, Any]: ...
+
 
 __all__ = [
     "convert_core_error",
@@ -81,7 +95,7 @@ def cross_section_errors(
     return out
 
 
-def initial_errors(s: Scenario) -> tuple[NDArray[np.float64], ...]:
+def initial_errors(s: ScenarioLike) -> tuple[NDArray[np.float64], ...]:
     """The initial errors of (11), (12) and the virtual control (18), from the core.
 
     Parameters
@@ -116,7 +130,7 @@ def initial_errors(s: Scenario) -> tuple[NDArray[np.float64], ...]:
     return e1, e2, alpha, np.asarray(ref["q"], dtype=np.float64)
 
 
-def model_errors(s: Scenario) -> list[ConfigError]:
+def model_errors(s: ScenarioLike) -> list[ConfigError]:
     """The checks that need the model: an invertible B, an initial state inside the bounds.
 
     Parameters

@@ -20,7 +20,6 @@ from typing import Any
 from . import docs_text as prose
 from .fields import FieldSpec, toml_text
 from .messages import specs
-from .model import file_table
 from .reference import (
     CircleReference,
     LemniscateReference,
@@ -37,6 +36,7 @@ from .sections import (
     Section,
     SimSettings,
 )
+from .tables import file_table
 
 __all__ = ["DOCS_PATH", "render"]
 

@@ -16,6 +16,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 from ..errors import ConfigError
 from .messages import suggest
 from .model import Scenario
+from .toml import parse_toml
 
 __all__ = ["builtin_scenarios", "list_scenarios", "load_scenario", "parse_toml"]
 
@@ -23,32 +24,6 @@ __all__ = ["builtin_scenarios", "list_scenarios", "load_scenario", "parse_toml"]
 def scenario_dir() -> Any:
     """The directory of the built-in scenario files (an importlib resource)."""
     return importlib.resources.files("omnictrl") / "scenarios"
-
-
-def parse_toml(text: str, source: str) -> dict[str, Any]:
-    """Parse TOML text.
-
-    Parameters
-    ----------
-    text : str
-        The text.
-    source : str
-        Where it came from, for the message.
-
-    Returns
-    -------
-    dict
-
-    Raises
-    ------
-    ConfigError
-        With ``field = ""``, if the text is not valid TOML.
-    """
-    try:
-        doc: dict[str, Any] = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: not valid TOML: {exc}", "") from None
-    return doc
 
 
 def builtin_scenarios() -> dict[str, str]:

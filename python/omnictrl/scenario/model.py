@@ -13,7 +13,7 @@ from pydantic import Field, PrivateAttr, ValidationError, model_validator
 from .. import noise as _noise
 from ..errors import ConfigError
 from . import checks, messages
-from .fields import UNIFORM, ZEROS, shown
+from .fields import shown
 from .reference import ReferenceField, SinusoidReference
 from .sections import (
     ControllerParams,
@@ -25,31 +25,9 @@ from .sections import (
     SimSettings,
     round_half_away,
 )
+from .tables import file_table, plain, section_table
 
 __all__ = ["Scenario"]
-
-
-def _plain(value: Any) -> Any:
-    """Tuples as lists, recursively (the form of a parsed file and of the core's config)."""
-    if isinstance(value, tuple):
-        return [_plain(v) for v in value]
-    return value
-
-
-def _table(section: Section, *skip: str) -> dict[str, Any]:
-    """A section's values by key, vectors as lists (``None`` stays ``None``)."""
-    return {k: _plain(getattr(section, k)) for k in type(section).model_fields if k not in skip}
-
-
-def file_table(section: Section) -> dict[str, Any]:
-    """A section as a file has it: unset centres and weights as ``"uniform"``, ``"zeros"``."""
-    out = _table(section)
-    for key, spec in messages.specs(type(section)).items():
-        if out[key] is None and spec.kind == "centres":
-            out[key] = UNIFORM
-        elif out[key] is None and spec.kind == "weights":
-            out[key] = ZEROS
-    return out
 
 
 class Scenario(Section):
@@ -231,7 +209,7 @@ class Scenario(Section):
         ConfigError
             If the text is not valid TOML or any value is invalid.
         """
-        from .io import parse_toml
+        from .toml import parse_toml
 
         raw = parse_toml(text, source)
         return cls.from_dict(
@@ -457,17 +435,17 @@ class Scenario(Section):
 
     def base_config(self) -> dict[str, Any]:
         """:meth:`to_config` without the noise tables (what the core validates)."""
-        initial = _table(self.initial, "W")
+        initial = section_table(self.initial, "W")
         if self.initial.W is not None:
-            initial["W"] = _plain(self.initial.W)
+            initial["W"] = plain(self.initial.W)
         return {
-            "plant": _table(self.plant),
-            "model": _table(self.nominal_model),
-            "controller": _table(self.controller),
+            "plant": section_table(self.plant),
+            "model": section_table(self.nominal_model),
+            "controller": section_table(self.controller),
             "reference": self.reference.to_core(),
-            "disturbance": _table(self.disturbance, "noise_std", "noise_bandwidth"),
+            "disturbance": section_table(self.disturbance, "noise_std", "noise_bandwidth"),
             "initial": initial,
-            "sim": _table(self.sim, "seed"),
+            "sim": section_table(self.sim, "seed"),
         }
 
     _base_config = base_config

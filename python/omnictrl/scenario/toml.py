@@ -1,21 +1,29 @@
-"""Writing scenarios as commented TOML (with tomlkit)."""
+"""Scenarios as TOML: reading a file's text, writing commented TOML (with tomlkit)."""
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import tomlkit
 from tomlkit.items import Array, Item, Table
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+from ..errors import ConfigError
 from .messages import SECTIONS, specs
 from .sections import CONTROLLER_GROUPS as _GROUPS
 from .sections import ControllerParams
+from .tables import file_table
 
 if TYPE_CHECKING:
-    from .model import Scenario
+    from .sections import Section
 
-__all__ = ["BUILTIN_HEADER", "scenario_toml"]
+__all__ = ["BUILTIN_HEADER", "parse_toml", "scenario_toml"]
 
 #: The comment lines at the top of a built-in scenario file.
 BUILTIN_HEADER: tuple[str, ...] = (
@@ -56,7 +64,7 @@ def _rows(model: type[Any], values: dict[str, Any], keys: Sequence[str]) -> list
     return [(k, _value(spec[k].kind, values[k]), spec[k].comment()) for k in keys]
 
 
-def scenario_toml(scenario: Scenario, *, header: Sequence[str] = (), minimal: bool = False) -> str:
+def scenario_toml(scenario: Section, *, header: Sequence[str] = (), minimal: bool = False) -> str:
     """A scenario as a commented TOML document.
 
     Parameters
@@ -77,7 +85,6 @@ def scenario_toml(scenario: Scenario, *, header: Sequence[str] = (), minimal: bo
         TOML text; every key has a comment with its description, unit and
         range. Loading it gives a scenario equal to ``scenario``.
     """
-    from .model import file_table
 
     doc = tomlkit.document()
     for line in (*header, *(() if minimal else _RESOLVED)):
@@ -122,3 +129,29 @@ def scenario_toml(scenario: Scenario, *, header: Sequence[str] = (), minimal: bo
         table.trivia.indent = f"\n# {doc_line}\n"  # a blank line, the comment, the header
         doc.add(section, table)
     return tomlkit.dumps(doc)
+
+
+def parse_toml(text: str, source: str) -> dict[str, Any]:
+    """Parse TOML text.
+
+    Parameters
+    ----------
+    text : str
+        The text.
+    source : str
+        Where it came from, for the message.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ConfigError
+        With ``field = ""``, if the text is not valid TOML.
+    """
+    try:
+        doc: dict[str, Any] = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: not valid TOML: {exc}", "") from None
+    return doc
