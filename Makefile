@@ -42,14 +42,17 @@ rust-lint: $(VENV)/.deps
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	cargo clippy -p omnictrl-core --no-default-features -- -D warnings
+	cargo clippy -p omnictrl-core --no-default-features --features serde -- -D warnings
 
 rust-test: $(VENV)/.deps
 	cargo test -p omnictrl-core
 	cargo test -p omnictrl-core --no-default-features --lib
+	cargo test -p omnictrl-core --features serde --lib
 
 embedded:
 	rustup target add thumbv7em-none-eabihf
 	cargo build -p omnictrl-core --no-default-features --release --target thumbv7em-none-eabihf
+	cargo build -p omnictrl-core --no-default-features --features serde --release --target thumbv7em-none-eabihf
 
 cbindgen:
 	@cbindgen --version 2>/dev/null | grep -qx "cbindgen $(CBINDGEN_VERSION)" \

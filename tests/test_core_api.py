@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import omnictrl
 import pytest
+from omnictrl.scenario import ControllerParams
 
 core = pytest.importorskip("omnictrl._core")
 
@@ -242,6 +243,23 @@ def test_defaults_are_the_paper_scenario() -> None:
     np.testing.assert_array_equal(a, b)
 
 
+def _lists(value: Any) -> Any:
+    """Tuples as lists, recursively (the schema's vectors in the core's layout)."""
+    if isinstance(value, (tuple, list)):
+        return [_lists(v) for v in value]
+    return value
+
+
+def test_schema_defaults_are_the_cores() -> None:
+    # Every [controller] key of the schema is one of the core's (its laws'
+    # and blocks' parameter structs), with the same default, and back.
+    core_keys = core.defaults()["controller"]
+    schema = ControllerParams()
+    assert set(core_keys) == set(type(schema).model_fields)
+    for key in type(schema).model_fields:
+        assert _lists(getattr(schema, key)) == core_keys[key], f"controller.{key}"
+
+
 def test_defaults_agree_with_the_oracle_config() -> None:
     got = core.defaults()
     for section, values in oracle.paper_config().items():
@@ -289,12 +307,57 @@ def test_type_errors_name_the_field(
     assert message.startswith(prefix), message
 
 
+@pytest.mark.parametrize(
+    ("changes", "args"),
+    [
+        (
+            {"surface": "x"},
+            (
+                'controller.surface = "x": allowed values: "levant", "first-order", "exact"',
+                "controller.surface",
+            ),
+        ),
+        (
+            {"surface": "first-order", "tau_f": None},
+            ("controller.tau_f: missing", "controller.tau_f"),
+        ),
+        (
+            {"rbf_centres": [[0.0, 0.0, 0.0]] * 3},
+            (
+                "controller.rbf_centres: 3 centres given for rbf_nodes = 11",
+                "controller.rbf_centres",
+            ),
+        ),
+        (
+            {"law": "sliding-mode", "smc_phi": [0.1, 0.0, 0.1]},
+            ("controller.smc_phi[1] = 0: allowed range: > 0 and finite", "controller.smc_phi"),
+        ),
+        (
+            {"law": "cascade-pi", "cascade_ki": "a"},
+            ("controller.cascade_ki: expected a list of 3 numbers", "controller.cascade_ki"),
+        ),
+    ],
+)
+def test_block_keys_errors_name_the_field(changes: dict[str, Any], args: tuple[str, str]) -> None:
+    config = paper()
+    config["controller"].update(changes)
+    with pytest.raises(core.ConfigError) as info:
+        core.validate(config)
+    assert info.value.args == args
+
+
 def test_missing_keys_and_sections_name_the_field() -> None:
     config = paper()
     del config["controller"]["k1"]
     with pytest.raises(core.ConfigError) as info:
         core.validate(config)
     assert info.value.args == ("controller.k1: missing", "controller.k1")
+    config = paper()
+    config["controller"]["law"] = "sliding-mode"
+    del config["controller"]["smc_phi"]
+    with pytest.raises(core.ConfigError) as info:
+        core.validate(config)
+    assert info.value.args == ("controller.smc_phi: missing", "controller.smc_phi")
     config = paper()
     config["plant"] = 9
     with pytest.raises(core.ConfigError) as info:

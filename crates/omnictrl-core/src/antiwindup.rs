@@ -71,6 +71,9 @@ pub fn delta_tau<T: Real>(conv: Compensation<T>, tau: &Vec3<T>, sat: &Vec3<T>) -
 
 /// The auxiliary system's parameters: its gains (diagonals of L1 and L2,
 /// which (18) and (25) also use) and the saturation-error convention.
+///
+/// Keys (`serde`): `L1`, `L2`, `compensation` (`"eq7"`, `"eq21"`, `"off"`
+/// or `"limited"`) and `dtau_max`, `beta2_max` (needed with `"limited"`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Auxiliary<T> {
     /// Diagonal of `L1 > 0`, 1/s.
@@ -79,6 +82,63 @@ pub struct Auxiliary<T> {
     pub l2: Vec3<T>,
     /// Which saturation error drives (10).
     pub compensation: Compensation<T>,
+}
+
+#[cfg(feature = "serde")]
+crate::keys::via_keys!(Auxiliary, AuxiliaryKeys);
+
+/// The keys of [`Auxiliary`].
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+struct AuxiliaryKeys<T> {
+    #[serde(rename = "L1")]
+    l1: Vec3<T>,
+    #[serde(rename = "L2")]
+    l2: Vec3<T>,
+    compensation: CompensationKind,
+    dtau_max: Option<Vec3<T>>,
+    beta2_max: Option<Vec3<T>>,
+}
+
+/// The name of a [`Compensation`] in a scenario file.
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum CompensationKind {
+    Eq7,
+    Eq21,
+    Off,
+    Limited,
+}
+
+#[cfg(feature = "serde")]
+impl<T: Real> AuxiliaryKeys<T> {
+    fn from_block(a: &Auxiliary<T>) -> Self {
+        let (kind, limits) = match a.compensation {
+            Compensation::Eq7 => (CompensationKind::Eq7, Compensation::limited_default()),
+            Compensation::Eq21 => (CompensationKind::Eq21, Compensation::limited_default()),
+            Compensation::Off => (CompensationKind::Off, Compensation::limited_default()),
+            limited @ Compensation::Limited { .. } => (CompensationKind::Limited, limited),
+        };
+        let (dtau_max, beta2_max) = match limits {
+            Compensation::Limited { dtau_max, beta2_max } => (Some(dtau_max), Some(beta2_max)),
+            _ => (None, None),
+        };
+        AuxiliaryKeys { l1: a.l1, l2: a.l2, compensation: kind, dtau_max, beta2_max }
+    }
+
+    fn into_block<E: serde::de::Error>(self) -> Result<Auxiliary<T>, E> {
+        let compensation = match self.compensation {
+            CompensationKind::Eq7 => Compensation::Eq7,
+            CompensationKind::Eq21 => Compensation::Eq21,
+            CompensationKind::Off => Compensation::Off,
+            CompensationKind::Limited => Compensation::Limited {
+                dtau_max: crate::keys::need(self.dtau_max, "dtau_max")?,
+                beta2_max: crate::keys::need(self.beta2_max, "beta2_max")?,
+            },
+        };
+        Ok(Auxiliary { l1: self.l1, l2: self.l2, compensation })
+    }
 }
 
 /// The auxiliary states: `beta1` (pose units) and `beta2` (body-velocity units).

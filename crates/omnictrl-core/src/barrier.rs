@@ -9,27 +9,34 @@ use crate::error::{each3, positive, Error};
 use crate::linalg::Vec3;
 use crate::real::Real;
 
-/// The Lyapunov terms of the backstepping design.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The Lyapunov terms of the backstepping design (`"barrier"`, `"quadratic"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum Lyapunov {
-    /// Tan-type barrier (15): the paper's, with full state constraints.
+    /// Tan-type barrier (15): the paper's, with full state constraints. The default.
+    #[default]
     Barrier,
     /// Quadratic `e²/2`, the barrier's small-error limit: plain adaptive
     /// backstepping, no constraint guarantee.
     Quadratic,
 }
 
-/// The constraint set and how its barrier is evaluated: the block's parameters.
+/// The constraint set and how its barrier is evaluated: the block's
+/// parameters (keys `b1`, `b2`, `lyapunov`, default `"barrier"`, and `barrier_clip`).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BarrierParams<T> {
     /// Pose-error bounds `b1 > 0` (m, m, rad): `|e1| < b1`.
     pub b1: Vec3<T>,
     /// Velocity-error bounds `b2 > 0` (m/s, m/s, rad/s): `|e2| < b2`.
     pub b2: Vec3<T>,
     /// Barrier or quadratic Lyapunov terms (an ablation switch).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub lyapunov: Lyapunov,
     /// Relative clip `0 < c < 1`: barrier terms are evaluated at
     /// `|e| <= (1 - c) b`, so they stay finite outside the constraint set.
+    #[cfg_attr(feature = "serde", serde(rename = "barrier_clip"))]
     pub clip: T,
 }
 

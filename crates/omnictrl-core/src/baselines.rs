@@ -14,6 +14,11 @@
 //! the outer loop's `V_cmd`), the margins against the scenario's bounds
 //! `b1`, `b2` (which they do not enforce) — and their own terms
 //! ([`ComputedTorqueTerms`], [`SlidingModeTerms`], [`CascadePiTerms`]).
+//!
+//! Each law's gains are one struct ([`ComputedTorqueGains`],
+//! [`SlidingModeGains`], [`CascadePiGains`]) whose [`Default`] is the
+//! default of the scenario files; with the `serde` feature its field names
+//! are the flat `[controller]` keys (`ct_kp`, `smc_phi`, `cascade_ki`, ...).
 
 use crate::antiwindup::AuxState;
 use crate::error::{each3, non_negative, positive, Error};
@@ -157,26 +162,55 @@ pub struct CascadePiTerms<T> {
     pub w_err: Vec3<T>,
 }
 
+/// The computed-torque gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ComputedTorqueGains<T> {
+    /// Pose gain `Kp > 0` per axis, 1/s² (`controller.ct_kp`).
+    #[cfg_attr(feature = "serde", serde(rename = "ct_kp"))]
+    pub kp: Vec3<T>,
+    /// Rate gain `Kd > 0` per axis, 1/s (`controller.ct_kd`).
+    #[cfg_attr(feature = "serde", serde(rename = "ct_kd"))]
+    pub kd: Vec3<T>,
+}
+
+impl<T: Real> ComputedTorqueGains<T> {
+    /// The defaults: 4 1/s² and 4 1/s per axis (critically damped).
+    pub fn paper() -> Self {
+        ComputedTorqueGains { kp: [T::lit(4.0); 3], kd: [T::lit(4.0); 3] }
+    }
+
+    /// Checks the gains; errors name `controller.ct_kp`, `controller.ct_kd`.
+    pub fn validate(&self) -> Result<(), Error> {
+        each3("controller.ct_kp", &self.kp, positive)?;
+        each3("controller.ct_kd", &self.kd, positive)
+    }
+}
+
+impl<T: Real> Default for ComputedTorqueGains<T> {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
 /// Computed-torque control: `q'' = q_r'' - Kd (q' - q_r') - Kp (q - q_r)`
 /// realised through the nominal model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ComputedTorque<T> {
     common: BaselineCommon<T>,
-    kp: Vec3<T>,
-    kd: Vec3<T>,
+    gains: ComputedTorqueGains<T>,
 }
 
 impl<T: Real> ComputedTorque<T> {
-    /// Default gains `(kp, kd)`: 4 1/s² and 4 1/s per axis (critically damped).
-    pub fn default_gains() -> (Vec3<T>, Vec3<T>) {
-        ([T::lit(4.0); 3], [T::lit(4.0); 3])
+    /// Validates the gains.
+    pub fn new(common: BaselineCommon<T>, gains: ComputedTorqueGains<T>) -> Result<Self, Error> {
+        gains.validate()?;
+        Ok(ComputedTorque { common, gains })
     }
 
-    /// `kp` (1/s²) and `kd` (1/s) positive per axis.
-    pub fn new(common: BaselineCommon<T>, kp: Vec3<T>, kd: Vec3<T>) -> Result<Self, Error> {
-        each3("controller.ct_kp", &kp, positive)?;
-        each3("controller.ct_kd", &kd, positive)?;
-        Ok(ComputedTorque { common, kp, kd })
+    /// The gains the law was built with.
+    pub fn gains(&self) -> &ComputedTorqueGains<T> {
+        &self.gains
     }
 }
 
@@ -192,7 +226,8 @@ impl<T: Real> TrackingController<T> for ComputedTorque<T> {
             |e, de, ddq| {
                 let mut qdd = [T::zero(); 3];
                 for i in 0..3 {
-                    qdd[i] = ddq[i] - self.kd[i] * de[i] - self.kp[i] * e[i]; // PD + feed-forward
+                    qdd[i] = ddq[i] - self.gains.kd[i] * de[i] - self.gains.kp[i] * e[i];
+                    // PD + feed-forward
                 }
                 (qdd, [T::zero(); 3])
             },
@@ -207,25 +242,54 @@ impl<T: Real> TrackingController<T> for ComputedTorque<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlidingMode<T> {
     common: BaselineCommon<T>,
-    lambda: Vec3<T>,
-    k: Vec3<T>,
-    phi: Vec3<T>,
+    gains: SlidingModeGains<T>,
+}
+
+/// The sliding-mode gains, all positive per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SlidingModeGains<T> {
+    /// Surface slope `Lambda`, 1/s (`controller.smc_lambda`).
+    #[cfg_attr(feature = "serde", serde(rename = "smc_lambda"))]
+    pub lambda: Vec3<T>,
+    /// Switching gain `K`, m/s², m/s², rad/s² (`controller.smc_k`).
+    #[cfg_attr(feature = "serde", serde(rename = "smc_k"))]
+    pub k: Vec3<T>,
+    /// Boundary-layer width `phi`, m/s, m/s, rad/s (`controller.smc_phi`).
+    #[cfg_attr(feature = "serde", serde(rename = "smc_phi"))]
+    pub phi: Vec3<T>,
+}
+
+impl<T: Real> SlidingModeGains<T> {
+    /// The defaults: `lambda = 2` 1/s, `k = 1`, `phi = 0.1` per axis.
+    pub fn paper() -> Self {
+        SlidingModeGains { lambda: [T::lit(2.0); 3], k: [T::lit(1.0); 3], phi: [T::lit(0.1); 3] }
+    }
+
+    /// Checks the gains; errors name `controller.smc_lambda`, `controller.smc_k`, `controller.smc_phi`.
+    pub fn validate(&self) -> Result<(), Error> {
+        each3("controller.smc_lambda", &self.lambda, positive)?;
+        each3("controller.smc_k", &self.k, positive)?;
+        each3("controller.smc_phi", &self.phi, positive)
+    }
+}
+
+impl<T: Real> Default for SlidingModeGains<T> {
+    fn default() -> Self {
+        Self::paper()
+    }
 }
 
 impl<T: Real> SlidingMode<T> {
-    /// Default `(lambda, k, phi)`: 2 1/s, 1 (m/s², m/s², rad/s²) and 0.1
-    /// (m/s, m/s, rad/s) per axis.
-    pub fn default_gains() -> (Vec3<T>, Vec3<T>, Vec3<T>) {
-        ([T::lit(2.0); 3], [T::lit(1.0); 3], [T::lit(0.1); 3])
+    /// Validates the gains.
+    pub fn new(common: BaselineCommon<T>, gains: SlidingModeGains<T>) -> Result<Self, Error> {
+        gains.validate()?;
+        Ok(SlidingMode { common, gains })
     }
 
-    /// `lambda` (1/s), switching gain `k` (m/s², m/s², rad/s²) and boundary
-    /// layer `phi` (m/s, m/s, rad/s), all positive.
-    pub fn new(common: BaselineCommon<T>, lambda: Vec3<T>, k: Vec3<T>, phi: Vec3<T>) -> Result<Self, Error> {
-        each3("controller.smc_lambda", &lambda, positive)?;
-        each3("controller.smc_k", &k, positive)?;
-        each3("controller.smc_phi", &phi, positive)?;
-        Ok(SlidingMode { common, lambda, k, phi })
+    /// The gains the law was built with.
+    pub fn gains(&self) -> &SlidingModeGains<T> {
+        &self.gains
     }
 }
 
@@ -241,10 +305,11 @@ impl<T: Real> TrackingController<T> for SlidingMode<T> {
             |e, de, ddq| {
                 let mut qdd = [T::zero(); 3];
                 let mut surface = [T::zero(); 3];
+                let g = &self.gains;
                 for i in 0..3 {
-                    surface[i] = de[i] + self.lambda[i] * e[i]; // s
-                    let sat_s = (surface[i] / self.phi[i]).max(-T::one()).min(T::one()); // boundary layer
-                    qdd[i] = ddq[i] - self.lambda[i] * de[i] - self.k[i] * sat_s;
+                    surface[i] = de[i] + g.lambda[i] * e[i]; // s
+                    let sat_s = (surface[i] / g.phi[i]).max(-T::one()).min(T::one()); // boundary layer
+                    qdd[i] = ddq[i] - g.lambda[i] * de[i] - g.k[i] * sat_s;
                 }
                 (qdd, surface)
             },
@@ -260,9 +325,43 @@ impl<T: Real> TrackingController<T> for SlidingMode<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadePi<T> {
     common: BaselineCommon<T>,
-    kp_pose: Vec3<T>,
-    kp: Vec3<T>,
-    ki: Vec3<T>,
+    gains: CascadePiGains<T>,
+}
+
+/// The cascade PI gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct CascadePiGains<T> {
+    /// Outer pose gain `> 0` per axis, 1/s (`controller.cascade_kp_pose`).
+    #[cfg_attr(feature = "serde", serde(rename = "cascade_kp_pose"))]
+    pub kp_pose: Vec3<T>,
+    /// Wheel proportional gain `> 0` per wheel, N m s/rad (`controller.cascade_kp`).
+    #[cfg_attr(feature = "serde", serde(rename = "cascade_kp"))]
+    pub kp: Vec3<T>,
+    /// Wheel integral gain `>= 0` per wheel, N m/rad (`controller.cascade_ki`).
+    #[cfg_attr(feature = "serde", serde(rename = "cascade_ki"))]
+    pub ki: Vec3<T>,
+}
+
+impl<T: Real> CascadePiGains<T> {
+    /// The defaults: `kp_pose = 0.5` 1/s, `kp = 2` N m s/rad, `ki = 4` N m/rad.
+    pub fn paper() -> Self {
+        CascadePiGains { kp_pose: [T::lit(0.5); 3], kp: [T::lit(2.0); 3], ki: [T::lit(4.0); 3] }
+    }
+
+    /// Checks the gains; errors name `controller.cascade_kp_pose`,
+    /// `controller.cascade_kp`, `controller.cascade_ki`.
+    pub fn validate(&self) -> Result<(), Error> {
+        each3("controller.cascade_kp_pose", &self.kp_pose, positive)?;
+        each3("controller.cascade_kp", &self.kp, positive)?;
+        each3("controller.cascade_ki", &self.ki, non_negative)
+    }
+}
+
+impl<T: Real> Default for CascadePiGains<T> {
+    fn default() -> Self {
+        Self::paper()
+    }
 }
 
 /// Integrators of the wheel PI loops, N m.
@@ -273,18 +372,15 @@ pub struct CascadeState<T> {
 }
 
 impl<T: Real> CascadePi<T> {
-    /// Default `(kp_pose, kp, ki)`: 0.5 1/s, 2 N m s/rad and 4 N m/rad.
-    pub fn default_gains() -> (Vec3<T>, Vec3<T>, Vec3<T>) {
-        ([T::lit(0.5); 3], [T::lit(2.0); 3], [T::lit(4.0); 3])
+    /// Validates the gains.
+    pub fn new(common: BaselineCommon<T>, gains: CascadePiGains<T>) -> Result<Self, Error> {
+        gains.validate()?;
+        Ok(CascadePi { common, gains })
     }
 
-    /// `kp_pose` (1/s) > 0 per axis; wheel gains `kp` (N m s/rad) > 0 and
-    /// `ki` (N m/rad) >= 0 per wheel.
-    pub fn new(common: BaselineCommon<T>, kp_pose: Vec3<T>, kp: Vec3<T>, ki: Vec3<T>) -> Result<Self, Error> {
-        each3("controller.cascade_kp_pose", &kp_pose, positive)?;
-        each3("controller.cascade_kp", &kp, positive)?;
-        each3("controller.cascade_ki", &ki, non_negative)?;
-        Ok(CascadePi { common, kp_pose, kp, ki })
+    /// The gains the law was built with.
+    pub fn gains(&self) -> &CascadePiGains<T> {
+        &self.gains
     }
 }
 
@@ -302,7 +398,7 @@ impl<T: Real> TrackingController<T> for CascadePi<T> {
         let (e, _, _) = c.errors(sin, cos, q, v, r);
         let mut world = [T::zero(); 3];
         for i in 0..3 {
-            world[i] = r.dq[i] - self.kp_pose[i] * e[i]; // outer P loop, world frame
+            world[i] = r.dq[i] - self.gains.kp_pose[i] * e[i]; // outer P loop, world frame
         }
         let v_cmd = rotate_t(sin, cos, &world);
         let w_cmd = c.model.wheel_speeds(&v_cmd);
@@ -311,7 +407,7 @@ impl<T: Real> TrackingController<T> for CascadePi<T> {
         let mut err = [T::zero(); 3];
         for i in 0..3 {
             err[i] = w_cmd[i] - w[i];
-            tau[i] = self.kp[i] * err[i] + s.integral[i]; // PI
+            tau[i] = self.gains.kp[i] * err[i] + s.integral[i]; // PI
         }
         let terms = LawTerms::CascadePi(CascadePiTerms { v_cmd, w_cmd, w_err: err });
         let out = c.finish(tau, e, [v[0] - v_cmd[0], v[1] - v_cmd[1], v[2] - v_cmd[2]], terms);
@@ -319,7 +415,7 @@ impl<T: Real> TrackingController<T> for CascadePi<T> {
             let pushing_out =
                 (tau[i] > c.sat.max[i] && err[i] > T::zero()) || (tau[i] < c.sat.min[i] && err[i] < T::zero());
             if !pushing_out {
-                s.integral[i] = s.integral[i] + dt * self.ki[i] * err[i]; // conditional integration
+                s.integral[i] = s.integral[i] + dt * self.gains.ki[i] * err[i]; // conditional integration
             }
         }
         out
@@ -356,20 +452,30 @@ mod tests {
 
     #[test]
     fn baselines_reject_bad_gains_and_inputs() {
-        assert_eq!(ComputedTorque::new(common(), [0.0; 3], [1.0; 3]).unwrap_err().field(), "controller.ct_kp");
-        assert_eq!(SlidingMode::new(common(), [1.0; 3], [1.0; 3], [0.0; 3]).unwrap_err().field(), "controller.smc_phi");
         assert_eq!(
-            CascadePi::new(common(), [1.0; 3], [1.0; 3], [-1.0; 3]).unwrap_err().field(),
+            ComputedTorque::new(common(), ComputedTorqueGains { kp: [0.0; 3], kd: [1.0; 3] }).unwrap_err().field(),
+            "controller.ct_kp"
+        );
+        assert_eq!(
+            SlidingMode::new(common(), SlidingModeGains { lambda: [1.0; 3], k: [1.0; 3], phi: [0.0; 3] })
+                .unwrap_err()
+                .field(),
+            "controller.smc_phi"
+        );
+        assert_eq!(
+            CascadePi::new(common(), CascadePiGains { kp_pose: [1.0; 3], kp: [1.0; 3], ki: [-1.0; 3] })
+                .unwrap_err()
+                .field(),
             "controller.cascade_ki"
         );
-        let ct = ComputedTorque::new(common(), [4.0; 3], [4.0; 3]).unwrap();
+        let ct = ComputedTorque::new(common(), ComputedTorqueGains::paper()).unwrap();
         let out = ct.step(&mut (), 0.0, &[f64::NAN; 3], &[0.0; 3], &RefPoint::default(), 1e-3);
         assert!(!out.report.input_ok && out.tau == [0.0; 3]);
     }
 
     #[test]
     fn baselines_report_their_own_terms() {
-        let smc = SlidingMode::new(common(), [2.0; 3], [1.0; 3], [0.1; 3]).unwrap();
+        let smc = SlidingMode::new(common(), SlidingModeGains::paper()).unwrap();
         let r = RefPoint::<f64> { q: [0.1, 0.0, 0.0], dq: [0.1, 0.0, 0.0], ddq: [0.0; 3] };
         let out = smc.step(&mut (), 0.0, &[0.0; 3], &[0.0; 3], &r, 1e-3);
         let LawTerms::SlidingMode(t) = out.report.law else { panic!("{:?}", out.report.law) };
@@ -378,7 +484,7 @@ mod tests {
         assert_eq!(out.report.law.paper_layout().lambda2, t.s);
         assert_eq!(out.report.law.paper_layout().alpha, t.v_r);
         assert!(out.report.paper().is_none());
-        let pi = CascadePi::new(common(), [1.0; 3], [1.0; 3], [1.0; 3]).unwrap();
+        let pi = CascadePi::new(common(), CascadePiGains { kp_pose: [1.0; 3], kp: [1.0; 3], ki: [1.0; 3] }).unwrap();
         let mut st = pi.init_state(&[0.0; 3], &[0.0; 3], &r, &AuxState::default());
         let out = pi.step(&mut st, 0.0, &[0.0; 3], &[0.0; 3], &r, 1e-3);
         assert!(matches!(out.report.law, LawTerms::CascadePi(c) if c.w_err == c.w_cmd));
@@ -387,7 +493,7 @@ mod tests {
     #[test]
     fn cascade_integrator_holds_under_saturation() {
         let c = BaselineCommon::new(PlantParams::paper(), [-0.1; 3], [0.1; 3], [0.5; 3], [0.5; 3]).unwrap();
-        let pi = CascadePi::new(c, [1.0; 3], [1.0; 3], [5.0; 3]).unwrap();
+        let pi = CascadePi::new(c, CascadePiGains { kp_pose: [1.0; 3], kp: [1.0; 3], ki: [5.0; 3] }).unwrap();
         let mut s = CascadeState::<f64>::default();
         let r = RefPoint::<f64> { q: [1.0, 0.0, 0.0], ..RefPoint::default() };
         for _ in 0..1000 {

@@ -42,6 +42,9 @@ impl<T: Real> CrossTerm<T> {
 }
 
 /// The backstepping gains of (18) and (25) and the form of the cross term.
+///
+/// Keys (`serde`): `k1`, `k2`, `cross_term` (`"nonsingular"` or
+/// `"paper"`) and `cross_eps` (needed with `"paper"`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Backstepping<T> {
     /// Kinematic gains `k1 > 0` of (18), 1/s.
@@ -70,10 +73,53 @@ impl<T: Real> Backstepping<T> {
     }
 }
 
+#[cfg(feature = "serde")]
+crate::keys::via_keys!(Backstepping, BacksteppingKeys);
+
+/// The keys of [`Backstepping`].
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+struct BacksteppingKeys<T> {
+    k1: Vec3<T>,
+    k2: Vec3<T>,
+    cross_term: CrossTermKind,
+    cross_eps: Option<T>,
+}
+
+/// The name of a [`CrossTerm`] in a scenario file.
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum CrossTermKind {
+    NonSingular,
+    Paper,
+}
+
+#[cfg(feature = "serde")]
+impl<T: Real> BacksteppingKeys<T> {
+    fn from_block(b: &Backstepping<T>) -> Self {
+        let (cross_term, eps) = match b.cross_term {
+            CrossTerm::NonSingular => (CrossTermKind::NonSingular, T::lit(CrossTerm::<T>::DEFAULT_EPS)),
+            CrossTerm::Paper { eps } => (CrossTermKind::Paper, eps),
+        };
+        BacksteppingKeys { k1: b.k1, k2: b.k2, cross_term, cross_eps: Some(eps) }
+    }
+
+    fn into_block<E: serde::de::Error>(self) -> Result<Backstepping<T>, E> {
+        let cross_term = match self.cross_term {
+            CrossTermKind::NonSingular => CrossTerm::NonSingular,
+            CrossTermKind::Paper => CrossTerm::Paper { eps: crate::keys::need(self.cross_eps, "cross_eps")? },
+        };
+        Ok(Backstepping { k1: self.k1, k2: self.k2, cross_term })
+    }
+}
+
 /// Every option of the controller: the composition of its blocks'
 /// parameters, with the paper's values as [`Default`]. No value is held twice.
 ///
 /// Vectors are per axis (x, y, theta) except the torque limits (per wheel).
+/// With the `serde` feature each block (but the model, a section of its
+/// own) reads and writes its keys of the one flat `[controller]` table.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerParams<T, const N: usize = 64> {
     /// The controller's nominal model (B and B^-1 come from it).

@@ -19,6 +19,19 @@ pub enum Error {
         /// The allowed range, in words, e.g. `"> 0 and finite"`.
         allowed: &'static str,
     },
+    /// A list with another number of entries than a count asks for.
+    WrongCount {
+        /// Scenario field of the list, e.g. `"controller.rbf_centres"`.
+        field: &'static str,
+        /// Entries given.
+        given: usize,
+        /// What the entries are, e.g. `"centres"`.
+        items: &'static str,
+        /// The key of the count, e.g. `"rbf_nodes"`.
+        per: &'static str,
+        /// Its value.
+        expected: usize,
+    },
     /// The input matrix B built from the parameters is (numerically) singular.
     SingularInputMatrix {
         /// The parameter group B was built from (`"plant"` or `"model"`).
@@ -45,6 +58,7 @@ impl Error {
     pub fn field(&self) -> &'static str {
         match self {
             Error::OutOfRange { field, .. }
+            | Error::WrongCount { field, .. }
             | Error::SingularInputMatrix { field, .. }
             | Error::InitialOutsideConstraint { field, .. } => field,
         }
@@ -59,6 +73,9 @@ impl fmt::Display for Error {
             }
             Error::OutOfRange { field, index: None, value, allowed } => {
                 write!(f, "{field} = {value}: allowed range: {allowed}")
+            }
+            Error::WrongCount { field, given, items, per, expected } => {
+                write!(f, "{field}: {given} {items} given for {per} = {expected}")
             }
             Error::SingularInputMatrix { field, det } => write!(
                 f,

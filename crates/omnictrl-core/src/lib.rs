@@ -44,6 +44,8 @@ pub mod baselines;
 pub mod controller;
 pub mod differentiator;
 pub mod error;
+#[cfg(feature = "serde")]
+mod keys;
 pub mod linalg;
 pub mod log;
 pub mod plant;

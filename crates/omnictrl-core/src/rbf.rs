@@ -32,6 +32,11 @@ const RECURRENCE_EXPONENT_LIMIT: f64 = 30.0;
 
 /// The network's parameters (the block owns them; the controller stores
 /// them once, inside its [`Rbf`]).
+///
+/// Keys (`serde`): `rbf` (default `true`), `rbf_nodes`, `rbf_centres`
+/// (one `[vx, vy, w]` per node) or, when it is absent or null,
+/// `rbf_centre_range` (`[lo, hi]` of uniform centres), `rbf_width`, `rho`
+/// and `rho_w`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RbfParams<T, const N: usize> {
     /// Whether the network (9)(35) is used (an ablation switch).
@@ -61,6 +66,68 @@ impl<T: Real, const N: usize> RbfParams<T, N> {
             rho: T::lit(2.0),
             rho_w: T::lit(2.0),
         }
+    }
+}
+
+#[cfg(feature = "serde")]
+crate::keys::via_keys!(RbfParams, RbfKeys, const N);
+
+/// The keys of [`RbfParams`].
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(bound(serialize = "T: serde::Serialize", deserialize = "T: serde::Deserialize<'de> + Real"))]
+struct RbfKeys<T, const N: usize> {
+    rbf: Option<bool>,
+    rbf_nodes: usize,
+    rbf_centres: Option<crate::keys::Rows<Vec3<T>, N>>,
+    rbf_centre_range: Option<[T; 2]>,
+    rbf_width: T,
+    rho: T,
+    rho_w: T,
+}
+
+#[cfg(feature = "serde")]
+impl<T: Real, const N: usize> RbfKeys<T, N> {
+    fn from_block(p: &RbfParams<T, N>) -> Self {
+        let (lo, hi) = (T::lit(PAPER_CENTRE_RANGE.0), T::lit(PAPER_CENTRE_RANGE.1));
+        let uniform = p.centres == Rbf::<T, N>::uniform_centres(p.nodes, lo, hi);
+        RbfKeys {
+            rbf: Some(p.enabled),
+            rbf_nodes: p.nodes,
+            rbf_centres: (!uniform).then_some(crate::keys::Rows { rows: p.centres, len: p.nodes }),
+            rbf_centre_range: Some([lo, hi]),
+            rbf_width: p.width,
+            rho: p.rho,
+            rho_w: p.rho_w,
+        }
+    }
+
+    fn into_block<E: serde::de::Error>(self) -> Result<RbfParams<T, N>, E> {
+        let nodes = self.rbf_nodes;
+        let centres = match self.rbf_centres {
+            Some(c) if c.len != nodes => {
+                return Err(E::custom(Error::WrongCount {
+                    field: "controller.rbf_centres",
+                    given: c.len,
+                    items: "centres",
+                    per: "rbf_nodes",
+                    expected: nodes,
+                }))
+            }
+            Some(c) => c.rows,
+            None => {
+                let [lo, hi] = crate::keys::need(self.rbf_centre_range, "rbf_centre_range")?;
+                Rbf::<T, N>::uniform_centres(nodes, lo, hi)
+            }
+        };
+        Ok(RbfParams {
+            enabled: self.rbf.unwrap_or(true),
+            nodes,
+            centres,
+            width: self.rbf_width,
+            rho: self.rho,
+            rho_w: self.rho_w,
+        })
     }
 }
 

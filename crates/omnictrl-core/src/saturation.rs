@@ -4,12 +4,15 @@ use crate::error::{each3, finite, Error};
 use crate::linalg::Vec3;
 use crate::real::Real;
 
-/// Per-wheel torque limits, N m.
+/// Per-wheel torque limits, N m (keys `tau_min`, `tau_max`).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Saturation<T> {
     /// Lower limits `tau_min_i`.
+    #[cfg_attr(feature = "serde", serde(rename = "tau_min"))]
     pub min: Vec3<T>,
     /// Upper limits `tau_max_i`.
+    #[cfg_attr(feature = "serde", serde(rename = "tau_max"))]
     pub max: Vec3<T>,
 }
 

@@ -19,6 +19,10 @@ use crate::real::Real;
 
 /// How `alpha'` is obtained in the torque law (25), with the parameters of
 /// each choice.
+///
+/// Keys (`serde`): `surface` (`"levant"`, the default, `"first-order"` or
+/// `"exact"`), Levant's `r1`, `r2` (always given) and `tau_f` (needed with
+/// `"first-order"`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Surface<T> {
     /// Levant's second-order sliding-mode differentiator (24), the paper's.
@@ -83,6 +87,54 @@ impl<T: Real> Surface<T> {
     #[inline(always)]
     pub fn advance(s: &mut SurfaceState<T>, d1: &Vec3<T>, d2: &Vec3<T>, dt: T) {
         Levant::advance(s, d1, d2, dt);
+    }
+}
+
+#[cfg(feature = "serde")]
+crate::keys::via_keys!(Surface, SurfaceKeys);
+
+/// The keys of [`Surface`].
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SurfaceKeys<T> {
+    surface: Option<SurfaceKind>,
+    r1: T,
+    r2: T,
+    tau_f: Option<T>,
+}
+
+/// The name of a [`Surface`] in a scenario file.
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum SurfaceKind {
+    Levant,
+    FirstOrder,
+    Exact,
+}
+
+#[cfg(feature = "serde")]
+impl<T: Real> SurfaceKeys<T> {
+    fn from_block(s: &Surface<T>) -> Self {
+        let levant = match Surface::<T>::paper() {
+            Surface::Levant(l) => l,
+            _ => Levant { r1: T::zero(), r2: T::zero() },
+        };
+        let tau_f = T::lit(Surface::<T>::DEFAULT_TAU_F);
+        let (kind, l, tau_f) = match *s {
+            Surface::Levant(l) => (SurfaceKind::Levant, l, tau_f),
+            Surface::FirstOrder { tau_f } => (SurfaceKind::FirstOrder, levant, tau_f),
+            Surface::Exact => (SurfaceKind::Exact, levant, tau_f),
+        };
+        SurfaceKeys { surface: Some(kind), r1: l.r1, r2: l.r2, tau_f: Some(tau_f) }
+    }
+
+    fn into_block<E: serde::de::Error>(self) -> Result<Surface<T>, E> {
+        Ok(match self.surface.unwrap_or(SurfaceKind::Levant) {
+            SurfaceKind::Levant => Surface::Levant(Levant { r1: self.r1, r2: self.r2 }),
+            SurfaceKind::FirstOrder => Surface::FirstOrder { tau_f: crate::keys::need(self.tau_f, "tau_f")? },
+            SurfaceKind::Exact => Surface::Exact,
+        })
     }
 }
 

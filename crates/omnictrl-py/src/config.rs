@@ -1,24 +1,23 @@
-//! The config dict, deserialised with serde (`pythonize`): one struct per
-//! section in the layout the Python package sends, then the core's types.
+//! The config dict, deserialised with serde ([`PyDe`]): the sections other
+//! than `[controller]` into one struct each here, the `[controller]` table
+//! into the core's own parameter structs (each law's gains and each block of
+//! the paper's law reads its keys of that one flat table; the core's `serde`
+//! feature names their fields by the keys), so a gain added to the core
+//! needs no change here.
 //!
 //! Errors name the field as the core's do: `ConfigError(message, field)`
 //! with `field` the dotted key (`controller.k1`) and the message starting
 //! with the key and, for an element, its index (`controller.k2[1]: expected
 //! a number`). Unknown keys are ignored (the Python layer reports them).
 
-use omnictrl_core::differentiator::Levant;
-use omnictrl_core::rbf::Rbf;
-use omnictrl_core::{
-    Auxiliary, Backstepping, BarrierParams, Compensation, ControllerParams, CrossTerm, Error, Lyapunov, PlantParams,
-    RbfParams, Saturation, Surface,
-};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
-use pythonize::Depythonizer;
-use serde::de::{self, DeserializeOwned, Deserializer, SeqAccess, Visitor};
-use serde::Deserialize;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use serde::de::{self, DeserializeOwned, Deserializer, IntoDeserializer, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Serialize};
+
+use omnictrl_core::{Error, PlantParams};
 
 create_exception!(_core, ConfigError, PyValueError, "A configuration the core refuses: args = (message, field).");
 
@@ -35,12 +34,259 @@ pub fn core_error(e: Error) -> PyErr {
     config_error(e.field(), e.to_string())
 }
 
-/// Marks the messages of this module's leaf types, so that the error
-/// translation can tell them from the deserialiser's own.
+/// Marks the messages of this module's leaf types and of [`PyDe`], so that
+/// the error translation can tell them from serde's own.
 const MARK: char = '\u{1}';
+
+/// Marks a message that follows the key without a colon (`= "x": allowed values: ...`).
+const VALUE_MARK: char = '\u{2}';
 
 fn marked<E: de::Error>(msg: impl core::fmt::Display) -> E {
     E::custom(format!("{MARK}{msg}"))
+}
+
+/// The error of [`PyDe`]: a message.
+#[derive(Debug)]
+pub struct DeError(String);
+
+impl core::fmt::Display for DeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for DeError {}
+
+impl de::Error for DeError {
+    fn custom<M: core::fmt::Display>(msg: M) -> Self {
+        DeError(msg.to_string())
+    }
+}
+
+/// A serde deserialiser over the plain Python values of a config (dicts
+/// with string keys, lists, numbers, booleans, strings, `None`; see
+/// [`plain`]). A value of the wrong kind is refused in the words of the type
+/// asked for: `expected a number` (a float), `expected a list of 3 numbers`
+/// and `expected 3 numbers, got 2` (an array: the core's arrays hold
+/// numbers), `expected true or false`, `expected a non-negative integer`
+/// (`u64`, `usize`), `expected a string`, and for a name of the core's
+/// enums (`surface = "x"`) the allowed names.
+pub struct PyDe<'py>(Bound<'py, PyAny>);
+
+/// The items of a Python list.
+struct PySeq<'py> {
+    items: Vec<Bound<'py, PyAny>>,
+    next: usize,
+}
+
+impl<'de, 'py> SeqAccess<'de> for PySeq<'py> {
+    type Error = DeError;
+    fn next_element_seed<S: de::DeserializeSeed<'de>>(&mut self, seed: S) -> Result<Option<S::Value>, DeError> {
+        match self.items.get(self.next) {
+            Some(item) => {
+                self.next += 1;
+                seed.deserialize(PyDe(item.clone())).map(Some)
+            }
+            None => Ok(None),
+        }
+    }
+    fn size_hint(&self) -> Option<usize> {
+        Some(self.items.len() - self.next)
+    }
+}
+
+/// The entries of a Python dict.
+struct PyMap<'py> {
+    entries: Vec<(Bound<'py, PyAny>, Bound<'py, PyAny>)>,
+    next: usize,
+}
+
+impl<'de, 'py> MapAccess<'de> for PyMap<'py> {
+    type Error = DeError;
+    fn next_key_seed<K: de::DeserializeSeed<'de>>(&mut self, seed: K) -> Result<Option<K::Value>, DeError> {
+        match self.entries.get(self.next) {
+            Some((k, _)) => seed.deserialize(PyDe(k.clone())).map(Some),
+            None => Ok(None),
+        }
+    }
+    fn next_value_seed<V: de::DeserializeSeed<'de>>(&mut self, seed: V) -> Result<V::Value, DeError> {
+        let (_, v) = self.entries.get(self.next).ok_or_else(|| DeError("a value without a key".into()))?;
+        self.next += 1;
+        seed.deserialize(PyDe(v.clone()))
+    }
+}
+
+impl<'py> PyDe<'py> {
+    fn list(&self) -> Option<PySeq<'py>> {
+        let list = self.0.cast::<PyList>().ok()?;
+        Some(PySeq { items: list.iter().collect(), next: 0 })
+    }
+
+    fn map(&self) -> Option<PyMap<'py>> {
+        let dict = self.0.cast::<PyDict>().ok()?;
+        Some(PyMap { entries: dict.iter().collect(), next: 0 })
+    }
+
+    fn text(&self) -> Option<String> {
+        self.0.cast::<PyString>().ok().and_then(|s| s.to_str().ok().map(str::to_owned))
+    }
+}
+
+/// An integer type the config does not use for a count: an unmarked error
+/// (the leaf type that asked says what it expected).
+macro_rules! integer {
+    ($($method:ident => $visit:ident: $t:ty),*) => {$(
+        fn $method<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+            match self.0.extract::<$t>() {
+                Ok(x) => v.$visit(x),
+                Err(_) => Err(DeError("expected an integer".into())),
+            }
+        }
+    )*};
+}
+
+impl<'de, 'py> Deserializer<'de> for PyDe<'py> {
+    type Error = DeError;
+
+    fn deserialize_any<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        let obj = &self.0;
+        if obj.is_none() {
+            v.visit_unit()
+        } else if let Ok(b) = obj.cast::<PyBool>() {
+            v.visit_bool(b.is_true())
+        } else if obj.is_instance_of::<PyInt>() {
+            match obj.extract::<i64>() {
+                Ok(x) => v.visit_i64(x),
+                Err(_) => obj
+                    .extract::<u64>()
+                    .map_err(|_| DeError("integer out of range".into()))
+                    .and_then(|x| v.visit_u64(x)),
+            }
+        } else if let Ok(x) = obj.cast::<PyFloat>() {
+            v.visit_f64(x.value())
+        } else if let Some(s) = self.text() {
+            v.visit_str(&s)
+        } else if let Some(seq) = self.list() {
+            v.visit_seq(seq)
+        } else if let Some(map) = self.map() {
+            v.visit_map(map)
+        } else {
+            Err(DeError("unsupported value".into()))
+        }
+    }
+
+    fn deserialize_bool<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        match self.0.cast::<PyBool>() {
+            Ok(b) => v.visit_bool(b.is_true()),
+            Err(_) => Err(marked("expected true or false")),
+        }
+    }
+
+    fn deserialize_f64<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        match self.0.extract::<f64>() {
+            Ok(x) => v.visit_f64(x),
+            Err(_) => Err(marked("expected a number")),
+        }
+    }
+
+    fn deserialize_f32<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        self.deserialize_f64(v)
+    }
+
+    fn deserialize_u64<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        match self.0.extract::<u64>() {
+            Ok(x) => v.visit_u64(x),
+            Err(_) => Err(marked("expected a non-negative integer")),
+        }
+    }
+
+    integer!(
+        deserialize_i8 => visit_i8: i8, deserialize_i16 => visit_i16: i16, deserialize_i32 => visit_i32: i32,
+        deserialize_i64 => visit_i64: i64, deserialize_u8 => visit_u8: u8, deserialize_u16 => visit_u16: u16,
+        deserialize_u32 => visit_u32: u32
+    );
+
+    fn deserialize_str<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        match self.text() {
+            Some(s) => v.visit_str(&s),
+            None => Err(marked("expected a string")),
+        }
+    }
+
+    fn deserialize_string<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        self.deserialize_str(v)
+    }
+
+    fn deserialize_identifier<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        self.deserialize_str(v)
+    }
+
+    fn deserialize_option<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        if self.0.is_none() {
+            v.visit_none()
+        } else {
+            v.visit_some(self)
+        }
+    }
+
+    fn deserialize_seq<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        match self.list() {
+            Some(seq) => v.visit_seq(seq),
+            None => Err(DeError("expected a list".into())),
+        }
+    }
+
+    fn deserialize_tuple<V: Visitor<'de>>(self, len: usize, v: V) -> Result<V::Value, DeError> {
+        match self.list() {
+            Some(seq) if seq.items.len() == len => v.visit_seq(seq),
+            Some(seq) => Err(marked(format!("expected {len} numbers, got {}", seq.items.len()))),
+            None => Err(marked(format!("expected a list of {len} numbers"))),
+        }
+    }
+
+    fn deserialize_tuple_struct<V: Visitor<'de>>(self, _: &'static str, len: usize, v: V) -> Result<V::Value, DeError> {
+        self.deserialize_tuple(len, v)
+    }
+
+    fn deserialize_map<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        match self.map() {
+            Some(map) => v.visit_map(map),
+            None => Err(DeError("expected a table".into())),
+        }
+    }
+
+    fn deserialize_struct<V: Visitor<'de>>(
+        self,
+        _: &'static str,
+        _: &'static [&'static str],
+        v: V,
+    ) -> Result<V::Value, DeError> {
+        self.deserialize_map(v)
+    }
+
+    fn deserialize_enum<V: Visitor<'de>>(
+        self,
+        _: &'static str,
+        variants: &'static [&'static str],
+        v: V,
+    ) -> Result<V::Value, DeError> {
+        let name = self.text().ok_or_else(|| marked("expected a string"))?;
+        if !variants.contains(&name.as_str()) {
+            let allowed: Vec<String> = variants.iter().map(|n| format!("{n:?}")).collect();
+            return Err(DeError(format!("{VALUE_MARK} = {name:?}: allowed values: {}", allowed.join(", "))));
+        }
+        v.visit_enum(name.into_deserializer())
+    }
+
+    fn deserialize_newtype_struct<V: Visitor<'de>>(self, _: &'static str, v: V) -> Result<V::Value, DeError> {
+        v.visit_newtype_struct(self)
+    }
+
+    fn deserialize_ignored_any<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
+        v.visit_unit()
+    }
+
+    serde::forward_to_deserialize_any! { i128 u128 char bytes byte_buf unit unit_struct }
 }
 
 /// `e` if it is one of ours or serde's "missing field" (which reaches a leaf
@@ -71,39 +317,6 @@ pub struct Text(pub String);
 impl<'de> Deserialize<'de> for Text {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         String::deserialize(d).map(Text).map_err(|e| expected(e, "a string"))
-    }
-}
-
-/// `true` or `false`.
-#[derive(Debug, Clone, Copy)]
-pub struct Flag(pub bool);
-
-/// Accepts a boolean only (not any truthy value).
-struct FlagVisitor;
-
-impl Visitor<'_> for FlagVisitor {
-    type Value = Flag;
-    fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str("true or false")
-    }
-    fn visit_bool<E: de::Error>(self, v: bool) -> Result<Flag, E> {
-        Ok(Flag(v))
-    }
-}
-
-impl<'de> Deserialize<'de> for Flag {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_any(FlagVisitor).map_err(|e| expected(e, "true or false"))
-    }
-}
-
-/// A non-negative integer.
-#[derive(Debug, Clone, Copy)]
-pub struct Count(pub u64);
-
-impl<'de> Deserialize<'de> for Count {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        u64::deserialize(d).map(Count).map_err(|e| expected(e, "a non-negative integer"))
     }
 }
 
@@ -144,16 +357,6 @@ pub struct V3(pub Vec3);
 impl<'de> Deserialize<'de> for V3 {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         numbers::<D, 3>(d, "a list of 3 numbers").map(V3)
-    }
-}
-
-/// `[a, b]`.
-#[derive(Debug, Clone, Copy)]
-pub struct V2(pub [f64; 2]);
-
-impl<'de> Deserialize<'de> for V2 {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        numbers::<D, 2>(d, "2 numbers").map(V2)
     }
 }
 
@@ -207,11 +410,16 @@ fn plain<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     Ok(obj.clone())
 }
 
+/// `value` as plain Python values (arrays as lists): what [`from_py`] reads.
+pub fn to_py<'py, T: Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+    let obj = pythonize::pythonize(py, value).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    plain(&obj)
+}
+
 /// Deserialises `obj` (the value at `prefix`) into `T`; errors name the field.
 pub fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, prefix: &str) -> PyResult<T> {
     let obj = plain(obj)?;
-    let mut de = Depythonizer::from_object(&obj);
-    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+    serde_path_to_error::deserialize(PyDe(obj)).map_err(|e| {
         let inner = e.path().to_string();
         let path = match (prefix.is_empty(), inner.as_str()) {
             (_, ".") => prefix.to_owned(),
@@ -229,11 +437,20 @@ fn translate(path: &str, msg: &str) -> PyErr {
         return config_error(&field, format!("{field}: missing"));
     }
     let field = strip_indices(path);
-    match msg.strip_prefix(MARK) {
-        Some(m) => config_error(&field, format!("{path}: {m}")),
-        // Only a section (a struct) is left to the deserialiser itself.
-        None => config_error(&field, format!("{path}: expected a table")),
+    if let Some(m) = msg.strip_prefix(MARK) {
+        return config_error(&field, format!("{path}: {m}"));
     }
+    if let Some(m) = msg.strip_prefix(VALUE_MARK) {
+        return config_error(&field, format!("{path}{m}"));
+    }
+    // A core error (a block refusing its keys): its message starts with its field.
+    let section = path.split('.').next().unwrap_or(path);
+    if !section.is_empty() && msg.starts_with(&format!("{section}.")) {
+        let end = msg.find([' ', ':', '[', '=']).unwrap_or(msg.len());
+        return config_error(&msg[..end], msg.to_owned());
+    }
+    // Only a section (a struct) is left to the deserialiser itself.
+    config_error(&field, format!("{path}: expected a table"))
 }
 
 /// `controller.k2[1]` → `controller.k2`.
@@ -286,15 +503,27 @@ pub struct LawCfg {
     precision: Option<Text>,
 }
 
+/// The defaults of [`LawCfg`], as written by `defaults()`.
+#[derive(Debug, Clone, Serialize)]
+pub struct LawDefaults {
+    /// The paper's law.
+    pub law: &'static str,
+    /// Double precision.
+    pub precision: &'static str,
+}
+
+/// The default law and precision.
+pub const LAW_DEFAULTS: LawDefaults = LawDefaults { law: "blf-dsc", precision: "f64" };
+
 impl LawCfg {
     /// `controller.law` (default: the paper's, `"blf-dsc"`).
     pub fn law(&self) -> &str {
-        self.law.as_ref().map_or("blf-dsc", |t| t.0.as_str())
+        self.law.as_ref().map_or(LAW_DEFAULTS.law, |t| t.0.as_str())
     }
 
     /// `controller.precision` (default `"f64"`), checked.
     pub fn precision(&self) -> PyResult<&str> {
-        let p = self.precision.as_ref().map_or("f64", |t| t.0.as_str());
+        let p = self.precision.as_ref().map_or(LAW_DEFAULTS.precision, |t| t.0.as_str());
         if p != "f64" && p != "f32" {
             return Err(config_error(
                 "controller.precision",
@@ -302,120 +531,6 @@ impl LawCfg {
             ));
         }
         Ok(p)
-    }
-}
-
-/// The keys of `[controller]` the paper's law reads.
-#[derive(Debug, Clone, Deserialize)]
-#[allow(non_snake_case)]
-pub struct PaperCfg {
-    k1: V3,
-    k2: V3,
-    b1: V3,
-    b2: V3,
-    L1: V3,
-    L2: V3,
-    r1: Num,
-    r2: Num,
-    rho: Num,
-    rho_w: Num,
-    rbf_nodes: Count,
-    rbf_centres: Option<Vec<V3>>,
-    rbf_centre_range: Option<V2>,
-    rbf_width: Num,
-    tau_min: V3,
-    tau_max: V3,
-    cross_term: Text,
-    cross_eps: Option<Num>,
-    compensation: Text,
-    barrier_clip: Num,
-    surface: Option<Text>,
-    tau_f: Option<Num>,
-    lyapunov: Option<Text>,
-    rbf: Option<Flag>,
-    dtau_max: Option<V3>,
-    beta2_max: Option<V3>,
-}
-
-/// `Some(value)` or the error of a missing key.
-fn required<T: Copy>(value: Option<T>, field: &str) -> PyResult<T> {
-    value.ok_or_else(|| config_error(field, format!("{field}: missing")))
-}
-
-/// The error of a string option outside its values.
-fn not_allowed(field: &str, value: &str, allowed: &str) -> PyErr {
-    config_error(field, format!("{field} = {value:?}: allowed values: {allowed}"))
-}
-
-impl PaperCfg {
-    /// The core's parameters, with the nominal model `model`.
-    pub fn params(&self, model: PlantParams<f64>) -> PyResult<ControllerParams<f64>> {
-        let nodes = usize::try_from(self.rbf_nodes.0).unwrap_or(usize::MAX);
-        let mut centres = [[0.0; 3]; 64];
-        match &self.rbf_centres {
-            Some(rows) => {
-                let field = "controller.rbf_centres";
-                if rows.len() != nodes {
-                    return Err(config_error(
-                        field,
-                        format!("{field}: {} centres given for rbf_nodes = {nodes}", rows.len()),
-                    ));
-                }
-                for (dst, src) in centres.iter_mut().zip(rows) {
-                    *dst = src.0;
-                }
-            }
-            None => {
-                let range = required(self.rbf_centre_range, "controller.rbf_centre_range")?.0;
-                centres = Rbf::<f64, 64>::uniform_centres(nodes, range[0], range[1]);
-            }
-        }
-        let num = |v: Option<Num>, field: &str| required(v, field).map(|n| n.0);
-        let vec = |v: Option<V3>, field: &str| required(v, field).map(|n| n.0);
-        let cross_term = match self.cross_term.0.as_str() {
-            "nonsingular" => CrossTerm::NonSingular,
-            "paper" => CrossTerm::Paper { eps: num(self.cross_eps, "controller.cross_eps")? },
-            other => return Err(not_allowed("controller.cross_term", other, "\"nonsingular\", \"paper\"")),
-        };
-        let compensation = match self.compensation.0.as_str() {
-            "eq7" => Compensation::Eq7,
-            "eq21" => Compensation::Eq21,
-            "off" => Compensation::Off,
-            "limited" => Compensation::Limited {
-                dtau_max: vec(self.dtau_max, "controller.dtau_max")?,
-                beta2_max: vec(self.beta2_max, "controller.beta2_max")?,
-            },
-            other => {
-                return Err(not_allowed("controller.compensation", other, "\"eq7\", \"eq21\", \"off\", \"limited\""))
-            }
-        };
-        let surface = match self.surface.as_ref().map_or("levant", |t| t.0.as_str()) {
-            "levant" => Surface::Levant(Levant { r1: self.r1.0, r2: self.r2.0 }),
-            "first-order" => Surface::FirstOrder { tau_f: num(self.tau_f, "controller.tau_f")? },
-            "exact" => Surface::Exact,
-            other => return Err(not_allowed("controller.surface", other, "\"levant\", \"first-order\", \"exact\"")),
-        };
-        let lyapunov = match self.lyapunov.as_ref().map_or("barrier", |t| t.0.as_str()) {
-            "barrier" => Lyapunov::Barrier,
-            "quadratic" => Lyapunov::Quadratic,
-            other => return Err(not_allowed("controller.lyapunov", other, "\"barrier\", \"quadratic\"")),
-        };
-        Ok(ControllerParams {
-            model,
-            backstepping: Backstepping { k1: self.k1.0, k2: self.k2.0, cross_term },
-            barrier: BarrierParams { b1: self.b1.0, b2: self.b2.0, lyapunov, clip: self.barrier_clip.0 },
-            surface,
-            rbf: RbfParams {
-                enabled: self.rbf.is_none_or(|f| f.0),
-                nodes,
-                centres,
-                width: self.rbf_width.0,
-                rho: self.rho.0,
-                rho_w: self.rho_w.0,
-            },
-            aux: Auxiliary { l1: self.L1.0, l2: self.L2.0, compensation },
-            saturation: Saturation { min: self.tau_min.0, max: self.tau_max.0 },
-        })
     }
 }
 
@@ -430,37 +545,6 @@ pub struct BaselineCfg {
     pub b1: V3,
     /// Report bounds on `e2`.
     pub b2: V3,
-}
-
-/// Computed-torque gains.
-#[derive(Debug, Clone, Copy, Deserialize)]
-pub struct ComputedTorqueCfg {
-    /// Pose gain, 1/s².
-    pub ct_kp: V3,
-    /// Rate gain, 1/s.
-    pub ct_kd: V3,
-}
-
-/// Sliding-mode gains.
-#[derive(Debug, Clone, Copy, Deserialize)]
-pub struct SlidingModeCfg {
-    /// Surface slope, 1/s.
-    pub smc_lambda: V3,
-    /// Switching gain.
-    pub smc_k: V3,
-    /// Boundary-layer width.
-    pub smc_phi: V3,
-}
-
-/// Cascade PI gains.
-#[derive(Debug, Clone, Copy, Deserialize)]
-pub struct CascadePiCfg {
-    /// Outer pose gain, 1/s.
-    pub cascade_kp_pose: V3,
-    /// Wheel proportional gain.
-    pub cascade_kp: V3,
-    /// Wheel integral gain.
-    pub cascade_ki: V3,
 }
 
 /// `[reference]`: the keys of both types (`sinusoid`, `spline`).

@@ -8,9 +8,8 @@ mod config;
 mod maths;
 
 use config::{
-    config_error, core_error, from_py, model_section, plant_params, section, BaselineCfg, CascadePiCfg,
-    ComputedTorqueCfg, ConfigError, DisturbanceCfg, InitialCfg, LawCfg, Num, PaperCfg, ReferenceCfg, SimCfg,
-    SlidingModeCfg, Vec3,
+    config_error, core_error, from_py, model_section, plant_params, section, BaselineCfg, ConfigError, DisturbanceCfg,
+    InitialCfg, LawCfg, Num, ReferenceCfg, SimCfg, Vec3,
 };
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use omnictrl_core::baselines::{BaselineCommon, CascadePi, CascadeState, ComputedTorque, SlidingMode};
@@ -20,7 +19,8 @@ use omnictrl_core::reference::{PiecewiseCubic, Reference, SampledDisturbance, Si
 use omnictrl_core::sim::Summary;
 use omnictrl_core::sim::{simulate as run_loop, SampledNoise, SimSpec};
 use omnictrl_core::{
-    AuxState, Controller, Lyapunov, ParamGroup, Plant, RefPoint, State, StepOutput, TrackingController,
+    AuxState, Controller, ControllerParams, Lyapunov, ParamGroup, Plant, RefPoint, State, StepOutput,
+    TrackingController,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -60,10 +60,19 @@ impl Law {
     }
 }
 
-/// The paper's controller of a config (`controller` and `model` or `plant`).
+/// The paper's controller of a config (`controller` and `model` or `plant`):
+/// each block reads its keys of the `[controller]` table.
 fn paper_controller(cfg: &Bound<'_, PyDict>) -> PyResult<Controller<f64>> {
-    let model = plant_params(cfg, model_section(cfg)?)?;
-    let params = section::<PaperCfg>(cfg, "controller")?.params(model)?;
+    let c = "controller";
+    let params = ControllerParams {
+        model: plant_params(cfg, model_section(cfg)?)?,
+        rbf: section(cfg, c)?,
+        backstepping: section(cfg, c)?,
+        aux: section(cfg, c)?,
+        surface: section(cfg, c)?,
+        barrier: section(cfg, c)?,
+        saturation: section(cfg, c)?,
+    };
     Controller::new(params).map_err(core_error)
 }
 
@@ -96,21 +105,11 @@ fn law(cfg: &Bound<'_, PyDict>) -> PyResult<Law> {
     let c: BaselineCfg = section(cfg, "controller")?;
     let common = BaselineCommon::new(plant_params(cfg, model_section(cfg)?)?, c.tau_min.0, c.tau_max.0, c.b1.0, c.b2.0)
         .map_err(core_error)?;
+    let c = "controller";
     Ok(match kind {
-        "computed-torque" => {
-            let g: ComputedTorqueCfg = section(cfg, "controller")?;
-            Law::ComputedTorque(ComputedTorque::new(common, g.ct_kp.0, g.ct_kd.0).map_err(core_error)?)
-        }
-        "sliding-mode" => {
-            let g: SlidingModeCfg = section(cfg, "controller")?;
-            Law::SlidingMode(SlidingMode::new(common, g.smc_lambda.0, g.smc_k.0, g.smc_phi.0).map_err(core_error)?)
-        }
-        _ => {
-            let g: CascadePiCfg = section(cfg, "controller")?;
-            Law::CascadePi(
-                CascadePi::new(common, g.cascade_kp_pose.0, g.cascade_kp.0, g.cascade_ki.0).map_err(core_error)?,
-            )
-        }
+        "computed-torque" => Law::ComputedTorque(ComputedTorque::new(common, section(cfg, c)?).map_err(core_error)?),
+        "sliding-mode" => Law::SlidingMode(SlidingMode::new(common, section(cfg, c)?).map_err(core_error)?),
+        _ => Law::CascadePi(CascadePi::new(common, section(cfg, c)?).map_err(core_error)?),
     })
 }
 

@@ -2,20 +2,17 @@
 //! arrays, each taking the config sections the rest of the binding accepts,
 //! so that Python never recomputes what the core decides.
 
-use crate::config::{config_error, core_error, from_py, PlantCfg, Vec3};
+use crate::config::{config_error, core_error, from_py, to_py, PlantCfg, Vec3, LAW_DEFAULTS};
 use crate::{check_finite3, paper_controller, reference};
 use numpy::ndarray::ArrayD;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use omnictrl_core::barrier::{self, BarrierParams};
-use omnictrl_core::baselines::{CascadePi, ComputedTorque, SlidingMode};
+use omnictrl_core::baselines::{CascadePiGains, ComputedTorqueGains, SlidingModeGains};
 use omnictrl_core::linalg::det;
 use omnictrl_core::plant::{input_matrix as core_input_matrix, invert_input_matrix};
-use omnictrl_core::rbf::PAPER_CENTRE_RANGE;
 use omnictrl_core::reference::{Disturbance, Sinusoid, SinusoidDisturbance, Trajectory};
 use omnictrl_core::sim::{rk4_step, Initial, SimSpec};
-use omnictrl_core::{
-    Compensation, ControllerParams, CrossTerm, Lyapunov, ParamGroup, Plant, PlantParams, RefPoint, Surface,
-};
+use omnictrl_core::{ControllerParams, ParamGroup, Plant, PlantParams, RefPoint};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -316,80 +313,22 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     cfg.set_item("plant", plant_dict(py, &PlantParams::paper())?)?;
     cfg.set_item("model", plant_dict(py, &p.model)?)?;
     let c = PyDict::new(py);
-    let vec3 = |k: &str, v: &Vec3| c.set_item(k, list(py, v)?);
-    vec3("k1", &p.backstepping.k1)?;
-    vec3("k2", &p.backstepping.k2)?;
-    vec3("b1", &p.barrier.b1)?;
-    vec3("b2", &p.barrier.b2)?;
-    vec3("L1", &p.aux.l1)?;
-    vec3("L2", &p.aux.l2)?;
-    if let Surface::Levant(l) = p.surface {
-        c.set_item("r1", l.r1)?;
-        c.set_item("r2", l.r2)?;
+    // Every block's and every law's keys with their defaults, as the core writes them.
+    let blocks = [
+        to_py(py, &p.backstepping)?,
+        to_py(py, &p.barrier)?,
+        to_py(py, &p.surface)?,
+        to_py(py, &p.rbf)?,
+        to_py(py, &p.aux)?,
+        to_py(py, &p.saturation)?,
+        to_py(py, &LAW_DEFAULTS)?,
+        to_py(py, &ComputedTorqueGains::<f64>::default())?,
+        to_py(py, &SlidingModeGains::<f64>::default())?,
+        to_py(py, &CascadePiGains::<f64>::default())?,
+    ];
+    for block in blocks {
+        c.update(block.cast::<PyDict>()?.as_mapping())?;
     }
-    c.set_item("rho", p.rbf.rho)?;
-    c.set_item("rho_w", p.rbf.rho_w)?;
-    c.set_item("rbf_nodes", p.rbf.nodes)?;
-    c.set_item("rbf_centres", py.None())?;
-    c.set_item("rbf_centre_range", list(py, &[PAPER_CENTRE_RANGE.0, PAPER_CENTRE_RANGE.1])?)?;
-    c.set_item("rbf_width", p.rbf.width)?;
-    vec3("tau_min", &p.saturation.min)?;
-    vec3("tau_max", &p.saturation.max)?;
-    let cross_eps = match p.backstepping.cross_term {
-        CrossTerm::NonSingular => {
-            c.set_item("cross_term", "nonsingular")?;
-            CrossTerm::<f64>::DEFAULT_EPS
-        }
-        CrossTerm::Paper { eps } => {
-            c.set_item("cross_term", "paper")?;
-            eps
-        }
-    };
-    c.set_item("cross_eps", cross_eps)?;
-    c.set_item(
-        "compensation",
-        match p.aux.compensation {
-            Compensation::Eq7 => "eq7",
-            Compensation::Eq21 => "eq21",
-            Compensation::Off => "off",
-            Compensation::Limited { .. } => "limited",
-        },
-    )?;
-    c.set_item("barrier_clip", p.barrier.clip)?;
-    c.set_item("law", "blf-dsc")?;
-    c.set_item("precision", "f64")?;
-    c.set_item(
-        "surface",
-        match p.surface {
-            Surface::Levant(_) => "levant",
-            Surface::FirstOrder { .. } => "first-order",
-            Surface::Exact => "exact",
-        },
-    )?;
-    c.set_item("tau_f", Surface::<f64>::DEFAULT_TAU_F)?;
-    c.set_item(
-        "lyapunov",
-        match p.barrier.lyapunov {
-            Lyapunov::Barrier => "barrier",
-            Lyapunov::Quadratic => "quadratic",
-        },
-    )?;
-    c.set_item("rbf", p.rbf.enabled)?;
-    if let Compensation::Limited { dtau_max, beta2_max } = Compensation::<f64>::limited_default() {
-        vec3("dtau_max", &dtau_max)?;
-        vec3("beta2_max", &beta2_max)?;
-    }
-    let (kp, kd) = ComputedTorque::<f64>::default_gains();
-    vec3("ct_kp", &kp)?;
-    vec3("ct_kd", &kd)?;
-    let (lambda, k, phi) = SlidingMode::<f64>::default_gains();
-    vec3("smc_lambda", &lambda)?;
-    vec3("smc_k", &k)?;
-    vec3("smc_phi", &phi)?;
-    let (kp_pose, kp, ki) = CascadePi::<f64>::default_gains();
-    vec3("cascade_kp_pose", &kp_pose)?;
-    vec3("cascade_kp", &kp)?;
-    vec3("cascade_ki", &ki)?;
     cfg.set_item("controller", c)?;
     let s = Sinusoid::<f64>::paper();
     let r = PyDict::new(py);

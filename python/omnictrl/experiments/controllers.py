@@ -21,7 +21,7 @@ from types import MappingProxyType
 from typing import Any
 
 from ..errors import ConfigError
-from ..scenario import Scenario
+from ..scenario import ControllerParams, Scenario
 
 __all__ = [
     "CONTROLLERS",
@@ -75,9 +75,10 @@ class ControllerSpec:
         ``"paper"``, ``"ablation"`` or ``"baseline"``.
     parameters : tuple of str
         Keys of the ``controller`` section this controller reads beyond the
-        paper's controller (its gains); they come from the scenario (its defaults
-        are the schema's) and are shown in the
-        report.
+        paper's controller (a baseline's gains, an ablation's own
+        parameters), as the schema says (:meth:`ControllerParams.own_keys`);
+        they come from the scenario (its defaults are the schema's) and are
+        shown in the report.
     """
 
     name: str
@@ -114,23 +115,25 @@ class ControllerSpec:
         return {key: self.settings.get(key, controller.get(key)) for key in self.parameters}
 
 
-def _ablation(name: str, description: str, *params: str, **change: Any) -> ControllerSpec:
+def _ablation(name: str, description: str, **change: Any) -> ControllerSpec:
+    settings = {**PAPER_OPTIONS, **change}
     return ControllerSpec(
         name=name,
         description=description,
-        settings={**PAPER_OPTIONS, **change},
+        settings=settings,
         kind="ablation",
-        parameters=params,
+        parameters=ControllerParams.own_keys(settings),
     )
 
 
-def _baseline(name: str, description: str, law: str, *params: str) -> ControllerSpec:
+def _baseline(name: str, description: str, law: str) -> ControllerSpec:
+    settings = {"law": law}
     return ControllerSpec(
         name=name,
         description=description,
-        settings={"law": law},
+        settings=settings,
         kind="baseline",
-        parameters=params,
+        parameters=ControllerParams.own_keys(settings),
     )
 
 
@@ -155,14 +158,12 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         _ablation(
             "paper-cross",
             "the paper's literal cross term (lambda1 / lambda2) S e2, nearly unregularised",
-            "cross_eps",
             cross_term="paper",
             cross_eps=PAPER_CROSS_EPS,
         ),
         _ablation(
             "first-order-dsc",
             "first-order (Swaroop) surface filter instead of the Levant differentiator",
-            "tau_f",
             surface="first-order",
         ),
         _ablation(
@@ -179,32 +180,22 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             "limited-aux",
             "magnitude-limited auxiliary system: eq. (7) with |dtau| <= dtau_max, "
             "beta2 projected onto |beta2| <= beta2_max",
-            "dtau_max",
-            "beta2_max",
             compensation="limited",
         ),
         _baseline(
             "computed-torque",
             "computed torque on the nominal model (PD on the pose error)",
             "computed-torque",
-            "ct_kp",
-            "ct_kd",
         ),
         _baseline(
             "sliding-mode",
             "sliding mode with a boundary layer, through the nominal model",
             "sliding-mode",
-            "smc_lambda",
-            "smc_k",
-            "smc_phi",
         ),
         _baseline(
             "cascade-pi",
             "pose P loop over per-wheel PI velocity loops (conditional integration)",
             "cascade-pi",
-            "cascade_kp_pose",
-            "cascade_kp",
-            "cascade_ki",
         ),
     )
 }

@@ -408,7 +408,15 @@ Text = Annotated[str, Strict()]
 Flag = Annotated[bool, Strict()]
 
 
-def spec(default: Any, doc: str, unit: str = "", *, note: str = "", law: str = "") -> Any:
+def spec(
+    default: Any,
+    doc: str,
+    unit: str = "",
+    *,
+    note: str = "",
+    law: str = "",
+    when: tuple[str, str] | None = None,
+) -> Any:
     """A schema field: its default, one-line description and unit.
 
     Parameters
@@ -425,6 +433,9 @@ def spec(default: Any, doc: str, unit: str = "", *, note: str = "", law: str = "
     law : str
         ``[controller]`` only: the control law that reads the key, or
         ``"all"``.
+    when : (str, str), optional
+        ``[controller]`` only: the option setting under which the law reads
+        the key, e.g. ``("surface", "first-order")`` for ``tau_f``.
 
     Returns
     -------
@@ -435,6 +446,8 @@ def spec(default: Any, doc: str, unit: str = "", *, note: str = "", law: str = "
         extra["note"] = note
     if law:
         extra["law"] = law
+    if when is not None:
+        extra["when"] = list(when)
     return Field(default, description=doc, json_schema_extra=extra)
 
 

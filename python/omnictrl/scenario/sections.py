@@ -8,6 +8,7 @@ declaration (see :mod:`.fields`).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Annotated, Literal
 
@@ -286,7 +287,9 @@ class ControllerParams(Section):
     cross_term: Literal["nonsingular", "paper"] = spec(
         "nonsingular", "form of the cross-term cancellation X in (25)", **_PAPER
     )
-    cross_eps: PositiveReal = spec(1e-6, 'regularisation of the "paper" form of X', **_PAPER)
+    cross_eps: PositiveReal = spec(
+        1e-6, 'regularisation of the "paper" form of X', when=("cross_term", "paper"), **_PAPER
+    )
     compensation: Literal["eq7", "eq21", "off", "limited"] = spec(
         "eq7", "saturation compensation fed to the auxiliary system (10)", **_PAPER
     )
@@ -304,19 +307,28 @@ class ControllerParams(Section):
         "levant", "derivative of the virtual control (dynamic surface)", **_PAPER
     )
     tau_f: PositiveReal = spec(
-        0.05, 'time constant of the "first-order" surface filter', "s", **_PAPER
+        0.05,
+        'time constant of the "first-order" surface filter',
+        "s",
+        when=("surface", "first-order"),
+        **_PAPER,
     )
     lyapunov: Literal["barrier", "quadratic"] = spec(
         "barrier", "Lyapunov terms: tan-type barrier or plain quadratic", **_PAPER
     )
     rbf: Flag = spec(True, "use the RBF network (false: its output is zero)", **_PAPER)
     dtau_max: PositiveVec3 = spec(
-        (0.1, 0.1, 0.1), '"limited" compensation: limit of dtau per wheel', "N m", **_PAPER
+        (0.1, 0.1, 0.1),
+        '"limited" compensation: limit of dtau per wheel',
+        "N m",
+        when=("compensation", "limited"),
+        **_PAPER,
     )
     beta2_max: PositiveVec3 = spec(
         (0.05, 0.05, 0.05),
         '"limited" compensation: box of beta2',
         "m/s, m/s, rad/s",
+        when=("compensation", "limited"),
         **_PAPER,
     )
     ct_kp: PositiveVec3 = spec((4.0, 4.0, 4.0), "computed torque: gain on q - q_r", "1/s^2", **_CT)
@@ -358,6 +370,51 @@ class ControllerParams(Section):
         extra = cls.model_fields[key].json_schema_extra
         assert isinstance(extra, dict)
         return str(extra["law"])
+
+    @classmethod
+    def option_of(cls, key: str) -> tuple[str, str] | None:
+        """The option setting under which the paper's law reads a key, if any.
+
+        Parameters
+        ----------
+        key : str
+            A ``[controller]`` key.
+
+        Returns
+        -------
+        (str, str) or None
+            E.g. ``("surface", "first-order")`` for ``tau_f``; ``None`` for a
+            key read whatever the options.
+        """
+        extra = cls.model_fields[key].json_schema_extra
+        assert isinstance(extra, dict)
+        when = extra.get("when")
+        if not isinstance(when, list):
+            return None
+        return (str(when[0]), str(when[1]))
+
+    @classmethod
+    def own_keys(cls, settings: Mapping[str, object]) -> tuple[str, ...]:
+        """The keys a controller reads beyond the paper's law with its options.
+
+        Parameters
+        ----------
+        settings : Mapping
+            ``[controller]`` settings: a baseline's ``law``, or the paper's
+            options (``surface``, ``compensation``, ...).
+
+        Returns
+        -------
+        tuple of str
+            A baseline's gains (its group), or the keys of the paper's law
+            read only under one of the options set (``tau_f`` for
+            ``surface = "first-order"``); in declaration order.
+        """
+        law = settings.get("law", "blf-dsc")
+        if law != "blf-dsc":
+            return tuple(k for k in cls.model_fields if cls.group_of(k) == law)
+        chosen = {(str(k), str(v)) for k, v in settings.items() if isinstance(v, str)}
+        return tuple(k for k in cls.model_fields if cls.option_of(k) in chosen)
 
     @classmethod
     def keys_of(cls, law: str) -> tuple[str, ...]:
