@@ -453,19 +453,19 @@ mod tests {
     #[test]
     fn baselines_reject_bad_gains_and_inputs() {
         assert_eq!(
-            ComputedTorque::new(common(), ComputedTorqueGains { kp: [0.0; 3], kd: [1.0; 3] }).unwrap_err().field(),
+            ComputedTorque::new(common(), ComputedTorqueGains { kp: [0.0; 3], ..ComputedTorqueGains::paper() })
+                .unwrap_err()
+                .field(),
             "controller.ct_kp"
         );
         assert_eq!(
-            SlidingMode::new(common(), SlidingModeGains { lambda: [1.0; 3], k: [1.0; 3], phi: [0.0; 3] })
+            SlidingMode::new(common(), SlidingModeGains { phi: [0.0; 3], ..SlidingModeGains::paper() })
                 .unwrap_err()
                 .field(),
             "controller.smc_phi"
         );
         assert_eq!(
-            CascadePi::new(common(), CascadePiGains { kp_pose: [1.0; 3], kp: [1.0; 3], ki: [-1.0; 3] })
-                .unwrap_err()
-                .field(),
+            CascadePi::new(common(), CascadePiGains { ki: [-1.0; 3], ..CascadePiGains::paper() }).unwrap_err().field(),
             "controller.cascade_ki"
         );
         let ct = ComputedTorque::new(common(), ComputedTorqueGains::paper()).unwrap();

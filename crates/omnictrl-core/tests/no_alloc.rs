@@ -145,11 +145,12 @@ fn the_papers_controller_never_allocates_in_any_configuration() {
 fn the_baselines_never_allocate() {
     let common =
         || BaselineCommon::new(PlantParams::<f64>::paper(), [-300.0; 3], [300.0; 3], [0.5; 3], [0.5; 3]).unwrap();
-    let ct = ComputedTorque::new(common(), ComputedTorqueGains { kp: [4.0; 3], kd: [4.0; 3] }).unwrap();
+    let ct = ComputedTorque::new(common(), ComputedTorqueGains::paper()).unwrap();
     assert_eq!(count(&ct, &mut ()), 0, "computed torque");
-    let smc = SlidingMode::new(common(), SlidingModeGains { lambda: [2.0; 3], k: [1.0; 3], phi: [0.05; 3] }).unwrap();
+    let smc = SlidingMode::new(common(), SlidingModeGains { phi: [0.05; 3], ..SlidingModeGains::paper() }).unwrap();
     assert_eq!(count(&smc, &mut ()), 0, "sliding mode");
-    let pi = CascadePi::new(common(), CascadePiGains { kp_pose: [1.0; 3], kp: [2.0; 3], ki: [5.0; 3] }).unwrap();
+    let pi = CascadePi::new(common(), CascadePiGains { kp_pose: [1.0; 3], ki: [5.0; 3], ..CascadePiGains::paper() })
+        .unwrap();
     assert_eq!(count(&pi, &mut Default::default()), 0, "cascade PI");
 }
 
