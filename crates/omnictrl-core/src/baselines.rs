@@ -26,7 +26,9 @@ use crate::linalg::{all_finite, mat_vec, rotate, rotate_t, Vec3};
 use crate::plant::{ParamGroup, Plant, PlantParams};
 use crate::real::Real;
 use crate::saturation::Saturation;
-use crate::tracking::{LawTerms, RefPoint, Report, StepOutput, TrackingController};
+use crate::tracking::{
+    CascadePiTerms, ComputedTorqueTerms, LawTerms, RefPoint, Report, SlidingModeTerms, StepOutput, TrackingController,
+};
 
 /// What every baseline shares: nominal model, torque limits, report bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -129,37 +131,6 @@ impl<T: Real> BaselineCommon<T> {
         let g = self.model.drift(v); // A1 V + F(V)
         mat_vec(&self.model.B_inv, &[dv[0] - g[0], dv[1] - g[1], dv[2] - g[2]])
     }
-}
-
-/// The computed-torque law's own terms of one step.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ComputedTorqueTerms<T> {
-    /// Reference body velocity `V_r = S^T q_r'` (m/s, m/s, rad/s); `e2 = V - V_r`.
-    pub v_r: Vec3<T>,
-    /// Commanded world-frame pose acceleration `q''` (m/s², m/s², rad/s²).
-    pub qdd: Vec3<T>,
-}
-
-/// The sliding-mode law's own terms of one step.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SlidingModeTerms<T> {
-    /// Reference body velocity `V_r = S^T q_r'`; `e2 = V - V_r`.
-    pub v_r: Vec3<T>,
-    /// Sliding variable `s = (q' - q_r') + Lambda (q - q_r)` (m/s, m/s, rad/s).
-    pub s: Vec3<T>,
-    /// Commanded world-frame pose acceleration `q''`.
-    pub qdd: Vec3<T>,
-}
-
-/// The cascade PI law's own terms of one step.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct CascadePiTerms<T> {
-    /// Body velocity command of the outer loop `V_cmd`; `e2 = V - V_cmd`.
-    pub v_cmd: Vec3<T>,
-    /// Wheel speed commands (rad/s).
-    pub w_cmd: Vec3<T>,
-    /// Wheel speed errors `w_cmd - w` fed to the PI loops (rad/s).
-    pub w_err: Vec3<T>,
 }
 
 /// The computed-torque gains.

@@ -19,7 +19,7 @@ use crate::rbf::{Basis, Rbf, RbfParams, RbfWeights};
 use crate::real::Real;
 use crate::saturation::Saturation;
 use crate::surface::{Surface, SurfaceState};
-pub use crate::tracking::{LawTerms, RefPoint, Report, StepOutput, TrackingController};
+pub use crate::tracking::{LawTerms, PaperTerms, RefPoint, Report, StepOutput, TrackingController};
 
 /// How the cross term `X` that cancels `sum_i lambda1_i (S e2)_i` is formed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -175,30 +175,6 @@ impl<T: Real, const N: usize> State<T, N> {
     pub fn with_aux(aux: AuxState<T>) -> Self {
         State { aux, surface: SurfaceState::default(), weights: RbfWeights::default() }
     }
-}
-
-/// The paper's law's own terms of one step (what plots, metrics and tests read).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PaperTerms<T> {
-    /// Virtual control `alpha` (18).
-    pub alpha: Vec3<T>,
-    /// `xi1'` of (24): the dynamic surface's estimate of `alpha'`.
-    pub alpha_dot: Vec3<T>,
-    /// `lambda1` (16).
-    pub lambda1: Vec3<T>,
-    /// `lambda2` (16).
-    pub lambda2: Vec3<T>,
-    /// RBF network output `W^T phi` (9).
-    pub nn: Vec3<T>,
-    /// `beta1` at the start of the step.
-    pub beta1: Vec3<T>,
-    /// `beta2` at the start of the step.
-    pub beta2: Vec3<T>,
-    /// Saturation error `dtau` fed to (10).
-    pub dtau: Vec3<T>,
-    /// Some barrier term was evaluated at a clipped error (see
-    /// [`BarrierParams::clip`]).
-    pub clipped: bool,
 }
 
 /// `alpha` (18) with what went into it.

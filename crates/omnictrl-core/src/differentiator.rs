@@ -10,7 +10,6 @@
 
 use crate::linalg::Vec3;
 use crate::real::{sign0, Real};
-use crate::surface::SurfaceState;
 
 /// Gains of the differentiator (fixed after construction). Its state is the
 /// dynamic surface's [`SurfaceState`]: `xi1` tracks `alpha`, `xi2` the
@@ -47,6 +46,24 @@ impl<T: Real> Levant<T> {
             s.xi1[i] = s.xi1[i] + dt * d1[i];
             s.xi2[i] = s.xi2[i] + dt * d2[i];
         }
+    }
+}
+
+/// The surface's state: `xi1` follows `alpha` (Levant's `xi1`, the
+/// first-order filter's `alpha_f`), `xi2` is Levant's integral of the
+/// switching term (zero for the other surfaces).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SurfaceState<T> {
+    /// `xi1`, the filtered copy of alpha.
+    pub xi1: Vec3<T>,
+    /// `xi2`, the integral of the switching term of (24).
+    pub xi2: Vec3<T>,
+}
+
+impl<T: Real> SurfaceState<T> {
+    /// Starts at `xi1 = alpha(0)`, `xi2 = 0`, so no transient is injected.
+    pub fn new(alpha0: &Vec3<T>) -> Self {
+        SurfaceState { xi1: *alpha0, xi2: [T::zero(); 3] }
     }
 }
 

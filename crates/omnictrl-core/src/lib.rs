@@ -60,11 +60,14 @@ pub mod tracking;
 
 pub use antiwindup::{AuxState, Auxiliary, Compensation};
 pub use barrier::{BarrierParams, Lyapunov};
-pub use controller::{Backstepping, Controller, ControllerParams, CrossTerm, PaperTerms, State};
+pub use controller::{Backstepping, Controller, ControllerParams, CrossTerm, State};
 pub use error::Error;
 pub use plant::{ParamGroup, Plant, PlantParams};
 pub use rbf::RbfParams;
 pub use real::Real;
 pub use saturation::Saturation;
 pub use surface::{Surface, SurfaceState};
-pub use tracking::{LawTerms, RefPoint, Report, StepOutput, TrackingController};
+pub use tracking::{
+    CascadePiTerms, ComputedTorqueTerms, LawTerms, PaperTerms, RefPoint, Report, SlidingModeTerms, StepOutput,
+    TrackingController,
+};

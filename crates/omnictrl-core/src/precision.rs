@@ -5,8 +5,7 @@
 
 use crate::antiwindup::{AuxState, Auxiliary, Compensation};
 use crate::barrier::BarrierParams;
-use crate::baselines::{CascadePiTerms, ComputedTorqueTerms, SlidingModeTerms};
-use crate::controller::{Backstepping, ControllerParams, CrossTerm, PaperTerms, State};
+use crate::controller::{Backstepping, ControllerParams, CrossTerm, State};
 use crate::differentiator::Levant;
 use crate::linalg::Vec3;
 use crate::plant::PlantParams;
@@ -14,7 +13,10 @@ use crate::rbf::{RbfParams, RbfWeights};
 use crate::real::Real;
 use crate::saturation::Saturation;
 use crate::surface::{Surface, SurfaceState};
-use crate::tracking::{LawTerms, RefPoint, Report, StepOutput, TrackingController};
+use crate::tracking::{
+    CascadePiTerms, ComputedTorqueTerms, LawTerms, PaperTerms, RefPoint, Report, SlidingModeTerms, StepOutput,
+    TrackingController,
+};
 
 /// `x` in another float type (rounded to nearest for `f64` to `f32`).
 #[inline(always)]

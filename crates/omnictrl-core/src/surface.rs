@@ -13,6 +13,7 @@
 //! with the estimate, so a state can move between them.
 
 use crate::differentiator::Levant;
+pub use crate::differentiator::SurfaceState;
 use crate::error::{positive, Error};
 use crate::linalg::Vec3;
 use crate::real::Real;
@@ -135,24 +136,6 @@ impl<T: Real> SurfaceKeys<T> {
             SurfaceKind::FirstOrder => Surface::FirstOrder { tau_f: crate::keys::need(self.tau_f, "tau_f")? },
             SurfaceKind::Exact => Surface::Exact,
         })
-    }
-}
-
-/// The surface's state: `xi1` follows `alpha` (Levant's `xi1`, the
-/// first-order filter's `alpha_f`), `xi2` is Levant's integral of the
-/// switching term (zero for the other surfaces).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SurfaceState<T> {
-    /// `xi1`, the filtered copy of alpha.
-    pub xi1: Vec3<T>,
-    /// `xi2`, the integral of the switching term of (24).
-    pub xi2: Vec3<T>,
-}
-
-impl<T: Real> SurfaceState<T> {
-    /// Starts at `xi1 = alpha(0)`, `xi2 = 0`, so no transient is injected.
-    pub fn new(alpha0: &Vec3<T>) -> Self {
-        SurfaceState { xi1: *alpha0, xi2: [T::zero(); 3] }
     }
 }
 

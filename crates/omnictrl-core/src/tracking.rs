@@ -7,8 +7,6 @@
 //! it as it is, whatever the law.
 
 use crate::antiwindup::AuxState;
-use crate::baselines::{CascadePiTerms, ComputedTorqueTerms, SlidingModeTerms};
-use crate::controller::PaperTerms;
 use crate::linalg::Vec3;
 use crate::real::Real;
 
@@ -131,4 +129,59 @@ impl<T: Real> LawTerms<T> {
             LawTerms::CascadePi(c) => PaperTerms { alpha: c.v_cmd, ..zero },
         }
     }
+}
+
+/// The paper's law's own terms of one step (what plots, metrics and tests read).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PaperTerms<T> {
+    /// Virtual control `alpha` (18).
+    pub alpha: Vec3<T>,
+    /// `xi1'` of (24): the dynamic surface's estimate of `alpha'`.
+    pub alpha_dot: Vec3<T>,
+    /// `lambda1` (16).
+    pub lambda1: Vec3<T>,
+    /// `lambda2` (16).
+    pub lambda2: Vec3<T>,
+    /// RBF network output `W^T phi` (9).
+    pub nn: Vec3<T>,
+    /// `beta1` at the start of the step.
+    pub beta1: Vec3<T>,
+    /// `beta2` at the start of the step.
+    pub beta2: Vec3<T>,
+    /// Saturation error `dtau` fed to (10).
+    pub dtau: Vec3<T>,
+    /// Some barrier term was evaluated at a clipped error (see
+    /// [`crate::barrier::BarrierParams::clip`]).
+    pub clipped: bool,
+}
+
+/// The computed-torque law's own terms of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ComputedTorqueTerms<T> {
+    /// Reference body velocity `V_r = S^T q_r'` (m/s, m/s, rad/s); `e2 = V - V_r`.
+    pub v_r: Vec3<T>,
+    /// Commanded world-frame pose acceleration `q''` (m/s², m/s², rad/s²).
+    pub qdd: Vec3<T>,
+}
+
+/// The sliding-mode law's own terms of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SlidingModeTerms<T> {
+    /// Reference body velocity `V_r = S^T q_r'`; `e2 = V - V_r`.
+    pub v_r: Vec3<T>,
+    /// Sliding variable `s = (q' - q_r') + Lambda (q - q_r)` (m/s, m/s, rad/s).
+    pub s: Vec3<T>,
+    /// Commanded world-frame pose acceleration `q''`.
+    pub qdd: Vec3<T>,
+}
+
+/// The cascade PI law's own terms of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CascadePiTerms<T> {
+    /// Body velocity command of the outer loop `V_cmd`; `e2 = V - V_cmd`.
+    pub v_cmd: Vec3<T>,
+    /// Wheel speed commands (rad/s).
+    pub w_cmd: Vec3<T>,
+    /// Wheel speed errors `w_cmd - w` fed to the PI loops (rad/s).
+    pub w_err: Vec3<T>,
 }
