@@ -22,6 +22,7 @@
 //! (`|beta_i| < eta_i`) made true by construction instead of assumed.
 
 use crate::error::{each3, positive, Error};
+use crate::linalg::cast3;
 use crate::linalg::{mat_vec, rotate, Mat3, Vec3};
 use crate::real::Real;
 
@@ -202,6 +203,21 @@ impl<T: Real> Auxiliary<T> {
                 s.beta2[i] = s.beta2[i].max(-beta2_max[i]).min(beta2_max[i]); // projection onto the box
             }
         }
+    }
+}
+
+impl<T: Real> Auxiliary<T> {
+    /// The same auxiliary system in another float type.
+    pub fn cast<U: Real>(&self) -> Auxiliary<U> {
+        let compensation = match self.compensation {
+            Compensation::Eq7 => Compensation::Eq7,
+            Compensation::Eq21 => Compensation::Eq21,
+            Compensation::Off => Compensation::Off,
+            Compensation::Limited { dtau_max, beta2_max } => {
+                Compensation::Limited { dtau_max: cast3(&dtau_max), beta2_max: cast3(&beta2_max) }
+            }
+        };
+        Auxiliary { l1: cast3(&self.l1), l2: cast3(&self.l2), compensation }
     }
 }
 

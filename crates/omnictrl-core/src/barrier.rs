@@ -6,7 +6,9 @@
 //! stabilising term of (18) and (25) is `h(e, b) = b² sin(π e²/b²) / (2 π e)`.
 
 use crate::error::{each3, positive, Error};
+use crate::linalg::cast3;
 use crate::linalg::Vec3;
+use crate::real::cast;
 use crate::real::Real;
 
 /// The Lyapunov terms of the backstepping design (`"barrier"`, `"quadratic"`).
@@ -222,6 +224,13 @@ pub fn clip<T: Real>(e: T, b: T, clip: T) -> (T, bool) {
         (-lim, true)
     } else {
         (e, false)
+    }
+}
+
+impl<T: Real> BarrierParams<T> {
+    /// The same bounds in another float type.
+    pub fn cast<U: Real>(&self) -> BarrierParams<U> {
+        BarrierParams { b1: cast3(&self.b1), b2: cast3(&self.b2), lyapunov: self.lyapunov, clip: cast(self.clip) }
     }
 }
 

@@ -13,9 +13,11 @@
 use crate::antiwindup::{AuxState, Auxiliary};
 use crate::barrier::{self, Barrier, BarrierParams, BarrierTerms};
 use crate::error::{each3, positive, Error};
+use crate::linalg::cast3;
 use crate::linalg::{all_finite, mat_vec, rotate, rotate_t, Vec3};
 use crate::plant::{ParamGroup, Plant, PlantParams};
 use crate::rbf::{Basis, Rbf, RbfParams, RbfWeights};
+use crate::real::cast;
 use crate::real::Real;
 use crate::saturation::Saturation;
 use crate::surface::{Surface, SurfaceState};
@@ -534,6 +536,17 @@ impl<T: Real, const N: usize> TrackingController<T> for Controller<T, N> {
         dt: T,
     ) -> StepOutput<T> {
         Controller::step(self, state, t, q, v, reference, dt)
+    }
+}
+
+impl<T: Real> Backstepping<T> {
+    /// The same gains in another float type.
+    pub fn cast<U: Real>(&self) -> Backstepping<U> {
+        let cross_term = match self.cross_term {
+            CrossTerm::NonSingular => CrossTerm::NonSingular,
+            CrossTerm::Paper { eps } => CrossTerm::Paper { eps: cast(eps) },
+        };
+        Backstepping { k1: cast3(&self.k1), k2: cast3(&self.k2), cross_term }
     }
 }
 

@@ -1,6 +1,6 @@
 //! Fixed-size 3-vector and 3x3-matrix helpers (stack only, no allocation).
 
-use crate::real::Real;
+use crate::real::{cast, Real};
 
 /// A 3-vector over the axes (x, y, theta), or over the wheels (1, 2, 3).
 pub type Vec3<T> = [T; 3];
@@ -72,6 +72,12 @@ pub fn rotate<T: Real>(sin: T, cos: T, v: &Vec3<T>) -> Vec3<T> {
 #[inline(always)]
 pub fn rotate_t<T: Real>(sin: T, cos: T, v: &Vec3<T>) -> Vec3<T> {
     [cos * v[0] + sin * v[1], -sin * v[0] + cos * v[1], v[2]]
+}
+
+/// A 3-vector in another float type.
+#[inline(always)]
+pub fn cast3<T: Real, U: Real>(v: &Vec3<T>) -> Vec3<U> {
+    [cast(v[0]), cast(v[1]), cast(v[2])]
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 
 use crate::error::{positive, Error};
 use crate::linalg::{inverse, mat_vec, rotate, Mat3, Vec3};
+use crate::real::cast;
 use crate::real::Real;
 
 /// Physical parameters of a three-wheeled omnidirectional robot (SI units).
@@ -244,6 +245,21 @@ impl<T: Real> Plant<T> {
             v[2] = v[2] + p.r * *wi / (T::lit(3.0) * p.l);
         }
         v
+    }
+}
+
+impl<T: Real> PlantParams<T> {
+    /// The same parameters in another float type.
+    pub fn cast<U: Real>(&self) -> PlantParams<U> {
+        PlantParams {
+            m: cast(self.m),
+            l: cast(self.l),
+            r: cast(self.r),
+            iv: cast(self.iv),
+            iw: cast(self.iw),
+            c: cast(self.c),
+            n: cast(self.n),
+        }
     }
 }
 

@@ -1,118 +1,22 @@
-//! Changing the float type: parameters and outputs cast between `f32` and
-//! `f64`, and [`Cast`], which runs a controller in one type inside a loop
-//! in another: the `f32` controller a microcontroller would run, closed on
-//! the `f64` plant of the simulator.
+//! Changing the float type: the whole parameters (each block casts its own,
+//! in its own module), states and outputs cast between `f32` and `f64`, and
+//! [`Cast`], which runs a controller in one type inside a loop in another:
+//! the `f32` controller a microcontroller would run, closed on the `f64`
+//! plant of the simulator.
 
-use crate::antiwindup::{AuxState, Auxiliary, Compensation};
-use crate::barrier::BarrierParams;
-use crate::controller::{Backstepping, ControllerParams, CrossTerm, State};
-use crate::differentiator::Levant;
+use crate::antiwindup::AuxState;
+use crate::controller::{ControllerParams, State};
 use crate::linalg::Vec3;
-use crate::plant::PlantParams;
-use crate::rbf::{RbfParams, RbfWeights};
+use crate::rbf::RbfWeights;
 use crate::real::Real;
-use crate::saturation::Saturation;
-use crate::surface::{Surface, SurfaceState};
+use crate::surface::SurfaceState;
 use crate::tracking::{
     CascadePiTerms, ComputedTorqueTerms, LawTerms, PaperTerms, RefPoint, Report, SlidingModeTerms, StepOutput,
     TrackingController,
 };
 
-/// `x` in another float type (rounded to nearest for `f64` to `f32`).
-#[inline(always)]
-pub fn cast<T: Real, U: Real>(x: T) -> U {
-    U::lit(x.to_f64_lossless())
-}
-
-/// A 3-vector in another float type.
-#[inline(always)]
-pub fn cast3<T: Real, U: Real>(v: &Vec3<T>) -> Vec3<U> {
-    [cast(v[0]), cast(v[1]), cast(v[2])]
-}
-
-impl<T: Real> PlantParams<T> {
-    /// The same parameters in another float type.
-    pub fn cast<U: Real>(&self) -> PlantParams<U> {
-        PlantParams {
-            m: cast(self.m),
-            l: cast(self.l),
-            r: cast(self.r),
-            iv: cast(self.iv),
-            iw: cast(self.iw),
-            c: cast(self.c),
-            n: cast(self.n),
-        }
-    }
-}
-
-impl<T: Real> Backstepping<T> {
-    /// The same gains in another float type.
-    pub fn cast<U: Real>(&self) -> Backstepping<U> {
-        let cross_term = match self.cross_term {
-            CrossTerm::NonSingular => CrossTerm::NonSingular,
-            CrossTerm::Paper { eps } => CrossTerm::Paper { eps: cast(eps) },
-        };
-        Backstepping { k1: cast3(&self.k1), k2: cast3(&self.k2), cross_term }
-    }
-}
-
-impl<T: Real> BarrierParams<T> {
-    /// The same bounds in another float type.
-    pub fn cast<U: Real>(&self) -> BarrierParams<U> {
-        BarrierParams { b1: cast3(&self.b1), b2: cast3(&self.b2), lyapunov: self.lyapunov, clip: cast(self.clip) }
-    }
-}
-
-impl<T: Real> Surface<T> {
-    /// The same surface in another float type.
-    pub fn cast<U: Real>(&self) -> Surface<U> {
-        match *self {
-            Surface::Levant(l) => Surface::Levant(Levant { r1: cast(l.r1), r2: cast(l.r2) }),
-            Surface::FirstOrder { tau_f } => Surface::FirstOrder { tau_f: cast(tau_f) },
-            Surface::Exact => Surface::Exact,
-        }
-    }
-}
-
-impl<T: Real, const N: usize> RbfParams<T, N> {
-    /// The same network in another float type.
-    pub fn cast<U: Real>(&self) -> RbfParams<U, N> {
-        let mut centres = [[U::zero(); 3]; N];
-        for (dst, src) in centres.iter_mut().zip(self.centres.iter()) {
-            *dst = cast3(src);
-        }
-        RbfParams {
-            enabled: self.enabled,
-            nodes: self.nodes,
-            centres,
-            width: cast(self.width),
-            rho: cast(self.rho),
-            rho_w: cast(self.rho_w),
-        }
-    }
-}
-
-impl<T: Real> Auxiliary<T> {
-    /// The same auxiliary system in another float type.
-    pub fn cast<U: Real>(&self) -> Auxiliary<U> {
-        let compensation = match self.compensation {
-            Compensation::Eq7 => Compensation::Eq7,
-            Compensation::Eq21 => Compensation::Eq21,
-            Compensation::Off => Compensation::Off,
-            Compensation::Limited { dtau_max, beta2_max } => {
-                Compensation::Limited { dtau_max: cast3(&dtau_max), beta2_max: cast3(&beta2_max) }
-            }
-        };
-        Auxiliary { l1: cast3(&self.l1), l2: cast3(&self.l2), compensation }
-    }
-}
-
-impl<T: Real> Saturation<T> {
-    /// The same limits in another float type.
-    pub fn cast<U: Real>(&self) -> Saturation<U> {
-        Saturation { min: cast3(&self.min), max: cast3(&self.max) }
-    }
-}
+pub use crate::linalg::cast3;
+pub use crate::real::cast;
 
 impl<T: Real, const N: usize> ControllerParams<T, N> {
     /// The same parameters in another float type (e.g. the `f32` controller
@@ -276,10 +180,12 @@ impl<T: Real, U: Real, C: TrackingController<T>> TrackingController<U> for Cast<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::Controller;
-    use crate::plant::{ParamGroup, Plant};
+    use crate::antiwindup::{Auxiliary, Compensation};
+    use crate::controller::{Backstepping, Controller, CrossTerm};
+    use crate::plant::{ParamGroup, Plant, PlantParams};
     use crate::reference::{Sinusoid, SinusoidDisturbance, Trajectory};
     use crate::sim::{simulate, NoNoise, SimSpec};
+    use crate::surface::Surface;
 
     #[test]
     fn casting_to_f32_and_back_keeps_f32_exact_values() {

@@ -7,7 +7,9 @@
 //! velocity `V`, the signal the drift depends on.
 
 use crate::error::{positive, Error};
+use crate::linalg::cast3;
 use crate::linalg::Vec3;
+use crate::real::cast;
 use crate::real::Real;
 
 /// Centres `c_j = (c0 + j d)(1, 1, 1)` on the diagonal with uniform spacing
@@ -301,6 +303,24 @@ impl<T: Real, const N: usize> Rbf<T, N> {
             for (a, p) in wi.iter_mut().zip(phi.iter()).take(self.params.nodes) {
                 *a = *a + g * (l * *p - self.params.rho_w * *a); // (35)
             }
+        }
+    }
+}
+
+impl<T: Real, const N: usize> RbfParams<T, N> {
+    /// The same network in another float type.
+    pub fn cast<U: Real>(&self) -> RbfParams<U, N> {
+        let mut centres = [[U::zero(); 3]; N];
+        for (dst, src) in centres.iter_mut().zip(self.centres.iter()) {
+            *dst = cast3(src);
+        }
+        RbfParams {
+            enabled: self.enabled,
+            nodes: self.nodes,
+            centres,
+            width: cast(self.width),
+            rho: cast(self.rho),
+            rho_w: cast(self.rho_w),
         }
     }
 }

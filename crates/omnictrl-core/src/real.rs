@@ -104,6 +104,12 @@ pub fn sin_cos_shifted<T: Real>(s0: T, c0: T, delta: T) -> (T, T) {
     (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
 }
 
+/// `x` in another float type (rounded to nearest for `f64` to `f32`).
+#[inline(always)]
+pub fn cast<T: Real, U: Real>(x: T) -> U {
+    U::lit(x.to_f64_lossless())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

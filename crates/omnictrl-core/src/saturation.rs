@@ -1,6 +1,7 @@
 //! Actuator saturation, eq. (6) (lower branch corrected to `tau_min`).
 
 use crate::error::{each3, finite, Error};
+use crate::linalg::cast3;
 use crate::linalg::Vec3;
 use crate::real::Real;
 
@@ -60,6 +61,13 @@ impl<T: Real> Saturation<T> {
             };
         }
         (out, hit)
+    }
+}
+
+impl<T: Real> Saturation<T> {
+    /// The same limits in another float type.
+    pub fn cast<U: Real>(&self) -> Saturation<U> {
+        Saturation { min: cast3(&self.min), max: cast3(&self.max) }
     }
 }
 

@@ -16,6 +16,7 @@ use crate::differentiator::Levant;
 pub use crate::differentiator::SurfaceState;
 use crate::error::{positive, Error};
 use crate::linalg::Vec3;
+use crate::real::cast;
 use crate::real::Real;
 
 /// How `alpha'` is obtained in the torque law (25), with the parameters of
@@ -136,6 +137,17 @@ impl<T: Real> SurfaceKeys<T> {
             SurfaceKind::FirstOrder => Surface::FirstOrder { tau_f: crate::keys::need(self.tau_f, "tau_f")? },
             SurfaceKind::Exact => Surface::Exact,
         })
+    }
+}
+
+impl<T: Real> Surface<T> {
+    /// The same surface in another float type.
+    pub fn cast<U: Real>(&self) -> Surface<U> {
+        match *self {
+            Surface::Levant(l) => Surface::Levant(Levant { r1: cast(l.r1), r2: cast(l.r2) }),
+            Surface::FirstOrder { tau_f } => Surface::FirstOrder { tau_f: cast(tau_f) },
+            Surface::Exact => Surface::Exact,
+        }
     }
 }
 
