@@ -33,7 +33,7 @@ from collections.abc import Callable, Sequence
 from ..errors import ConfigError
 from ..output.files import OutputError
 from . import compare, identify, montecarlo, run, scenarios, sweep
-from .common import EXIT_CONFIG, EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, error
+from .common import EXIT_CONFIG, EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, error, flag_message
 
 __all__ = ["SUBCOMMANDS", "main"]
 
@@ -94,7 +94,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             code = exc.code
             return code if isinstance(code, int) else (EXIT_OK if code is None else EXIT_CONFIG)
         func: Callable[[argparse.Namespace], int] = args.func
-        return func(args)
+        try:
+            return func(args)
+        except ConfigError as exc:  # the library names its parameters; say the user's flags
+            flags = getattr(args, "flags", {})
+            if exc.field in flags:
+                raise ConfigError(flag_message(exc, flags), exc.field) from None
+            raise
     except KeyboardInterrupt:
         print("omnictrl: interrupted; nothing written", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -13,7 +13,6 @@ from .common import (
     EXIT_OK,
     add_output_arguments,
     add_scenario_arguments,
-    flag_message,
     load_scenario_args,
     progress_bar,
 )
@@ -59,17 +58,14 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default="ideal",
         help="run every controller on the ideal model (default) or on the MuJoCo robot",
     )
-    p.set_defaults(func=_compare)
+    p.set_defaults(func=_compare, flags=_FLAGS)
 
 
 def _compare(args: argparse.Namespace) -> int:
-    try:
-        specs = resolve_controllers(args.controllers)
-        scenario = load_scenario_args(args)
-        if args.timing_runs < 1:
-            raise ConfigError(f"timing_runs {args.timing_runs}: allowed range: >= 1", "timing_runs")
-    except ConfigError as exc:
-        raise ConfigError(flag_message(exc, _FLAGS), exc.field) from None
+    specs = resolve_controllers(args.controllers)
+    scenario = load_scenario_args(args)
+    if args.timing_runs < 1:
+        raise ConfigError(f"timing_runs {args.timing_runs}: allowed range: >= 1", "timing_runs")
     out, inputs = prepare(args, scenario, "-compare")
     with progress_bar("controllers", len(specs)) as update:
         result = compare(

@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import ConfigError
 from ..experiments.engine import ThreadExecutor
 from ..experiments.montecarlo import monte_carlo, parse_variation
 from .common import (
     EXIT_OK,
     add_output_arguments,
     add_scenario_arguments,
-    flag_message,
     load_scenario_args,
     progress_bar,
 )
@@ -56,27 +54,24 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="keep the scenario's sim.seed in every sample (default: draw one per sample)",
     )
     add_output_arguments(p, default="out/<scenario name>-montecarlo")
-    p.set_defaults(func=_montecarlo)
+    p.set_defaults(func=_montecarlo, flags=_FLAGS)
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
     scenario = load_scenario_args(args)
     out, inputs = prepare(args, scenario, "-montecarlo")
-    try:
-        variations = [parse_variation(text) for text in args.vary]
-        executor = ThreadExecutor(args.workers)
-        with progress_bar("samples", max(args.samples, 1)) as update:
-            study = monte_carlo(
-                scenario,
-                samples=args.samples,
-                variations=variations,
-                seed=args.seed,
-                executor=executor,
-                vary_noise_seed=not args.fixed_noise_seed,
-                progress=update,
-            )
-    except ConfigError as exc:
-        raise ConfigError(flag_message(exc, _FLAGS), exc.field) from None
+    variations = [parse_variation(text) for text in args.vary]
+    executor = ThreadExecutor(args.workers)
+    with progress_bar("samples", max(args.samples, 1)) as update:
+        study = monte_carlo(
+            scenario,
+            samples=args.samples,
+            variations=variations,
+            seed=args.seed,
+            executor=executor,
+            vary_noise_seed=not args.fixed_noise_seed,
+            progress=update,
+        )
     write(args, out, inputs, study.write, command="omnictrl montecarlo")
     counts = ", ".join(f"{k} {v}" for k, v in study.counts().items() if v)
     frac, low, high = study.held_fraction()

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError
+from ..experiments.engine import PLANTS
 from ..output.files import write_output
 from ..scenario import Scenario, feasibility
 from .common import (
@@ -27,10 +28,7 @@ from .common import (
 if TYPE_CHECKING:
     from ..run.simulate import SimResult
 
-__all__ = ["PLANTS", "add", "run_header"]
-
-#: Plants ``omnictrl run --plant`` accepts.
-PLANTS: tuple[str, ...] = ("ideal", "mujoco")
+__all__ = ["add", "run_header"]
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

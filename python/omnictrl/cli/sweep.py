@@ -5,14 +5,12 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..errors import ConfigError
 from ..experiments.engine import ThreadExecutor
 from ..experiments.sweep import parse_grid_axis, sweep
 from .common import (
     EXIT_OK,
     add_output_arguments,
     add_scenario_arguments,
-    flag_message,
     load_scenario_args,
     progress_bar,
 )
@@ -52,20 +50,17 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     add_workers_argument(p)
     add_output_arguments(p, default="out/<scenario name>-sweep")
-    p.set_defaults(func=_sweep)
+    p.set_defaults(func=_sweep, flags=_FLAGS)
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    try:
-        grid = [parse_grid_axis(text) for text in args.grid]
-        executor = ThreadExecutor(args.workers)
-        scenario = load_scenario_args(args)
-        out, inputs = prepare(args, scenario, "-sweep")
-        total = math.prod(len(axis.values) for axis in grid)
-        with progress_bar("points", max(total, 1)) as update:
-            result = sweep(scenario, grid=grid, executor=executor, progress=update)
-    except ConfigError as exc:
-        raise ConfigError(flag_message(exc, _FLAGS), exc.field) from None
+    grid = [parse_grid_axis(text) for text in args.grid]
+    executor = ThreadExecutor(args.workers)
+    scenario = load_scenario_args(args)
+    out, inputs = prepare(args, scenario, "-sweep")
+    total = math.prod(len(axis.values) for axis in grid)
+    with progress_bar("points", max(total, 1)) as update:
+        result = sweep(scenario, grid=grid, executor=executor, progress=update)
     write(args, out, inputs, result.write, command="omnictrl sweep")
     counts = ", ".join(f"{k} {v}" for k, v in result.counts().items() if v)
     print(f"{len(result.results)} points of {scenario.name}: {counts}")

@@ -281,8 +281,8 @@ class ComparisonResult:
 
     @property
     def config(self) -> dict[str, Any]:
-        """The base scenario's core configuration."""
-        return self.base.to_config()
+        """The base scenario's configuration, noise tables given by their parameters."""
+        return self.base.parameters()
 
     def __getitem__(self, name: str) -> ControllerRun:
         for run in self.runs:
@@ -460,9 +460,9 @@ class ComparisonResult:
         dict of str to Path
             File name -> path, for every file of :data:`OUTPUT_FILES`.
         """
-        frame = self.to_frame()
-        frame.to_csv(folder / "comparison.csv", index=False)
-        frame.to_parquet(folder / "comparison.parquet", index=False)
+        from ..output.files import write_table
+
+        write_table(self.to_frame(), folder, "comparison")
         (folder / "comparison.md").write_text(self.to_markdown(), encoding="utf-8")
         pngs: dict[str, Path] = {}
         for stem, fig in self.figures().items():

@@ -16,7 +16,6 @@ New studies (tuning, faults) are new lists of variants; other executors
 
 from __future__ import annotations
 
-import math
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -280,7 +279,7 @@ def evaluate(
     -------
     Outcome
     """
-    from ..run.simulate import SimResult
+    from ..run.simulate import SimResult, run_in_core
 
     variant = variant or Variant(scenario.name)
     if plant not in PLANTS:
@@ -288,41 +287,33 @@ def evaluate(
     if timing_runs < 1:
         raise ConfigError(f"timing_runs = {timing_runs}: allowed range: >= 1", "timing_runs")
     try:
-        config = scenario.to_config()
         if plant == "mujoco":
-            from ..mujoco.run import simulate_mujoco as simulator
+            from ..mujoco.run import simulate_mujoco
 
-            timing_runs = 1
-        else:
-            from .. import _core
-
-            simulator = _core.simulate
-        best = math.inf
-        out: Any = None
-        for _ in range(timing_runs):
+            config = scenario.to_config()
             start = time.perf_counter()
-            out = simulator(config)
-            best = min(best, time.perf_counter() - start)
-        data, columns, info = out
-        result = SimResult(
-            data=np.asarray(data, dtype=np.float64),
-            columns=tuple(columns),
-            params=config,
-            name=scenario.name,
-            info=dict(info),
-        )
+            data, columns, info = simulate_mujoco(config)  # one run: it includes the physics
+            best = time.perf_counter() - start
+            result = SimResult(
+                data=np.asarray(data, dtype=np.float64),
+                columns=tuple(columns),
+                params=config,
+                name=scenario.name,
+                info=dict(info),
+            )
+        else:
+            result, best = run_in_core(scenario, repeat=timing_runs)
         metrics = compute(result, rms_window=rms_window)
     except ConfigError as exc:
         return Outcome(
             variant, "invalid", note=f"{exc.field}: {exc.message}" if exc.field else str(exc)
         )
     except Exception as exc:  # one failing run is an outcome of the study, not a crash
-        from .. import _core
-        from ..scenario import convert_core_error, core_error_type
+        from .._native import convert_error, core_error_type, load_core
 
-        if isinstance(exc, core_error_type(_core)):
-            err = convert_core_error(exc)
-            return Outcome(variant, "invalid", note=str(err))
+        native = load_core()
+        if native is not None and isinstance(exc, core_error_type(native)):
+            return Outcome(variant, "invalid", note=str(convert_error(exc)))
         return Outcome(variant, "error", note=f"{type(exc).__name__}: {exc}")
     status, note = classify(result, metrics)
     envelope = None
@@ -335,7 +326,7 @@ def evaluate(
         note=note,
         metrics=metrics,
         wall_s=best,
-        n_steps=int(info.get("n_steps", max(len(result) - 1, 1))),
+        n_steps=int(result.info.get("n_steps", max(len(result) - 1, 1))),
         result=result if keep_result else None,
         envelope=envelope,
     )

@@ -43,6 +43,7 @@ from ..format import format_number
 from ..output.page import Card, Figures, Page, Table, Text
 from ..scenario import Scenario, load_scenario
 from .engine import Executor, Outcome, Results, Variant, apply_changes, run_variants
+from .results import flat_metrics
 from .variations import Variation, parse_variation
 
 if TYPE_CHECKING:
@@ -297,15 +298,18 @@ def monte_carlo(
 # ----------------------------------------------------------------------------
 
 
+#: The table columns of :data:`KEPT_METRICS`, one per component.
+_KEPT_COLUMNS: tuple[str, ...] = tuple(
+    f"{name}_{label}" if label else name
+    for name, labels in KEPT_METRICS.items()
+    for label in labels
+)
+
+
 def _kept(outcome: Outcome) -> dict[str, float]:
     """The kept metrics of one outcome, one entry per component (NaN if it did not run)."""
-    row: dict[str, float] = {}
-    for name, labels in KEPT_METRICS.items():
-        value = (outcome.metrics or {}).get(name)
-        values = value if isinstance(value, list) else [value] * len(labels)
-        for label, v in zip(labels, values, strict=True):
-            row[f"{name}_{label}" if label else name] = math.nan if v is None else float(v)
-    return row
+    flat = flat_metrics(outcome.metrics)
+    return {key: float(flat.get(key, math.nan)) for key in _KEPT_COLUMNS}
 
 
 @dataclass(frozen=True)
@@ -400,7 +404,7 @@ class StudyResult:
         ran = [o for o in self.results.outcomes if o.metrics is not None]
         table = [_kept(o) for o in ran]
         rows = {}
-        for key in _kept(Outcome(Variant(""), "error")):
+        for key in _KEPT_COLUMNS:
             values = np.array([r[key] for r in table], dtype=np.float64)
             values = values[np.isfinite(values)]
             if values.size == 0:
@@ -519,12 +523,10 @@ class StudyResult:
         list of str
             The names of the files written.
         """
-        from ..output.files import write_json
+        from ..output.files import write_json, write_table
         from ..output.study_figures import plot_envelope, plot_histograms, plot_scatter
 
-        frame = self.samples()
-        frame.to_csv(folder / "samples.csv", index=False)
-        frame.to_parquet(folder / "samples.parquet", index=False)
+        write_table(self.samples(), folder, "samples")
         self.summary().to_csv(folder / "summary.csv", index_label="metric")
         (folder / "summary.md").write_text(self.to_markdown(), encoding="utf-8")
         write_json(folder / "study.json", self.definition() | {"counts": self.counts()})

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -19,7 +18,7 @@ if TYPE_CHECKING:
 
     from ..run.simulate import SimResult
 
-__all__ = ["Outcome", "Results", "Variant"]
+__all__ = ["Outcome", "Results", "Variant", "flat_metrics"]
 
 FloatArray = NDArray[np.float64]
 
@@ -102,8 +101,11 @@ class Outcome:
 # ----------------------------------------------------------------------------
 
 
-def _flat_metrics(metrics: Mapping[str, Any] | None) -> dict[str, Any]:
-    """Metrics as scalar columns: per-axis lists as ``name_x``, ``name_y``, ``name_theta``."""
+def flat_metrics(metrics: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Metrics as scalar columns: per-axis lists as ``name_x``, ``name_y``, ``name_theta``.
+
+    Per-wheel lists are ``name_1`` .. ``name_3``; ``None`` becomes NaN.
+    """
     from ..analysis.metrics import AXES
 
     row: dict[str, Any] = {}
@@ -185,31 +187,9 @@ class Results:
         for o in self.outcomes:
             row: dict[str, Any] = {"label": o.label, "status": o.status, "note": o.note}
             row.update(o.variant.columns)
-            row.update(_flat_metrics(o.metrics))
+            row.update(flat_metrics(o.metrics))
             if timing:
                 row["wall_s"] = math.nan if o.wall_s is None else o.wall_s
                 row["us_per_step"] = math.nan if o.us_per_step is None else o.us_per_step
             rows.append(row)
         return pd.DataFrame(rows)
-
-    def write_table(self, folder: Path, stem: str, *, timing: bool = True) -> list[str]:
-        """Write :meth:`table` as ``stem.csv`` and ``stem.parquet``.
-
-        Parameters
-        ----------
-        folder : Path
-            Existing folder.
-        stem : str
-            File name without extension.
-        timing : bool, optional
-            See :meth:`table`.
-
-        Returns
-        -------
-        list of str
-            The file names written.
-        """
-        frame = self.table(timing=timing)
-        frame.to_csv(folder / f"{stem}.csv", index=False)
-        frame.to_parquet(folder / f"{stem}.parquet", index=False)
-        return [f"{stem}.csv", f"{stem}.parquet"]

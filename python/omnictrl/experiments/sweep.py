@@ -33,6 +33,7 @@ from ..format import format_number, format_param, format_value
 from ..output.page import Card, Figures, Page, Table, Text
 from ..scenario import Scenario, load_scenario, parse_override
 from .engine import Executor, Results, Variant, run_variants
+from .results import flat_metrics
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -263,10 +264,8 @@ class SweepResult:
         """
         out = {}
         for k, o in enumerate(self.results.outcomes):
-            values = {}
-            for name in names:
-                v = _metric(o.metrics, name)
-                values[name] = math.nan if v is None else float(v)
+            flat = flat_metrics(o.metrics)
+            values = {name: float(flat.get(name, math.nan)) for name in names}
             out[self.index(k)] = (o.status, values)
         return out
 
@@ -292,7 +291,8 @@ class SweepResult:
         rows = []
         for o in self.results.outcomes:
             cells = [a.label(o.variant.columns[a.field]) for a in self.axes] + [o.status]
-            cells += [format_value(_metric(o.metrics, k)) for k in SHOWN_METRICS]
+            flat = flat_metrics(o.metrics)
+            cells += [format_value(flat.get(k)) for k in SHOWN_METRICS]
             rows.append(cells)
         kinds = ["mono"] * len(self.axes) + ["verdict"] + ["num"] * len(SHOWN_METRICS)
         notes = [f"{o.label} ({o.status}): {o.note}" for o in self.results.outcomes if o.note][:50]
@@ -326,12 +326,10 @@ class SweepResult:
             Where to write.
         """
         from .._version import __version__
-        from ..output.files import write_json
+        from ..output.files import write_json, write_table
         from ..output.study_figures import plot_sweep
 
-        frame = self.table()
-        frame.to_csv(folder / "sweep.csv", index=False)
-        frame.to_parquet(folder / "sweep.parquet", index=False)
+        write_table(self.table(), folder, "sweep")
         (folder / "sweep.md").write_text(self.to_markdown(), encoding="utf-8")
         write_json(
             folder / "sweep.json",
@@ -346,16 +344,3 @@ class SweepResult:
         (folder / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
         plot_sweep(self, SHOWN_METRICS).savefig(folder / "sweep.png", dpi=110)
         self.page({"sweep": folder / "sweep.png"}).write(folder)
-
-
-def _metric(metrics: dict[str, Any] | None, key: str) -> Any:
-    """A shown metric (``rms_error_last_x`` is component x of ``rms_error_last``)."""
-    if not metrics:
-        return None
-    if key in metrics:
-        return metrics[key]
-    name, _, axis = key.rpartition("_")
-    value = metrics.get(name)
-    if isinstance(value, list) and axis in ("x", "y", "theta"):
-        return value[("x", "y", "theta").index(axis)]
-    return None

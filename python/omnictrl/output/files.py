@@ -26,7 +26,10 @@ import shutil
 import tempfile
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "MARKER",
@@ -35,6 +38,7 @@ __all__ = [
     "jsonable",
     "write_json",
     "write_output",
+    "write_table",
 ]
 
 #: Name of the marker file in every folder omnictrl writes.
@@ -266,6 +270,22 @@ def jsonable(value: Any) -> Any:
     if isinstance(value, Path):
         return str(value)
     return value
+
+
+def write_table(frame: pd.DataFrame, folder: Path, stem: str) -> None:
+    """Write a results table as ``stem.csv`` and ``stem.parquet`` in ``folder``.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table.
+    folder : Path
+        An existing folder.
+    stem : str
+        The file name without its extension.
+    """
+    frame.to_csv(folder / f"{stem}.csv", index=False)
+    frame.to_parquet(folder / f"{stem}.parquet", index=False)
 
 
 def write_json(path: Path, value: Any) -> None:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import difflib
+import math
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,19 +13,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..scenario import (
-    Scenario,
-    _load_core,
-    convert_core_error,
-    core_error_type,
-    load_scenario,
-)
+from .._native import convert_error, core_error_type, load_core
+from ..scenario import Scenario, load_scenario
 
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
-__all__ = ["SimResult", "simulate"]
+__all__ = ["SimResult", "run_in_core", "simulate"]
 
 _AXES = ("x", "y", "theta")
 _WHEELS = ("1", "2", "3")
@@ -306,24 +303,63 @@ def simulate(
         resolved = scenario.with_overrides(overrides) if overrides else scenario.validate()
     else:
         resolved = load_scenario(scenario, overrides=overrides)
-    core = _load_core()
+    return run_in_core(resolved)[0]
+
+
+def run_in_core(scenario: Scenario, *, repeat: int = 1) -> tuple[SimResult, float]:
+    """Simulate a validated scenario in the native core, timing the core's call.
+
+    The one place that turns a scenario into a core run and its result;
+    :func:`simulate` and the experiment engine both call it.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+    repeat : int, optional
+        Number of core calls (>= 1); the result is the last one's (they are
+        identical, bit for bit).
+
+    Returns
+    -------
+    result : SimResult
+        The trajectory.
+    wall_s : float
+        Wall time of the fastest core call, s (the simulation with its log,
+        without generating the noise signals or converting the result).
+
+    Raises
+    ------
+    ConfigError
+        If the core refuses the configuration.
+    ImportError
+        If the native core ``omnictrl._core`` is not built.
+    """
+    core = load_core()
     if core is None:
         raise ImportError(
             "the native core omnictrl._core is not available; build the package"
             " (e.g. `maturin develop --release`) first"
         )
-    signals = resolved.signals()
-    config = resolved.to_config(signals=signals)
+    signals = scenario.signals()
+    config = scenario.to_config(signals=signals)
+    best = math.inf
+    out: Any = None
     try:
-        data, columns, info = core.simulate(config)
+        for _ in range(max(repeat, 1)):
+            start = time.perf_counter()
+            out = core.simulate(config)
+            best = min(best, time.perf_counter() - start)
     except core_error_type(core) as exc:
-        raise convert_core_error(exc) from None
-    return SimResult(
+        raise convert_error(exc) from None
+    data, columns, info = out
+    result = SimResult(
         data=np.asarray(data, dtype=np.float64),
         columns=tuple(columns),
-        params=resolved.parameters(),
-        name=resolved.name,
+        params=scenario.parameters(),
+        name=scenario.name,
         info=dict(info),
-        scenario=resolved,
+        scenario=scenario,
         inputs=signals,
     )
+    return result, best
