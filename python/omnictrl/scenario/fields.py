@@ -37,6 +37,7 @@ from typing import Annotated, Any, Literal
 
 import annotated_types as at
 import numpy as np
+import tomlkit
 from pydantic import AllowInfNan, BeforeValidator, Field, Strict, ValidationInfo
 from pydantic.fields import FieldInfo
 
@@ -143,52 +144,35 @@ def num(x: float | None) -> str:
     return repr(x)
 
 
-def _toml_string(s: str) -> str:
-    out = ['"']
-    for ch in s:
-        if ch == '"':
-            out.append('\\"')
-        elif ch == "\\":
-            out.append("\\\\")
-        elif ch == "\n":
-            out.append("\\n")
-        elif ch == "\t":
-            out.append("\\t")
-        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-            out.append(f"\\u{ord(ch):04x}")
-        else:
-            out.append(ch)
-    out.append('"')
-    return "".join(out)
+def _plain(value: Any) -> Any:
+    """Tuples as lists, recursively (what tomlkit takes)."""
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    return value
 
 
 def toml_text(value: Any) -> str:
-    """A value in TOML syntax, on one line (for messages and documentation)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
+    """A value in TOML syntax, on one line (for messages and documentation), by tomlkit.
+
+    Parameters
+    ----------
+    value : Any
+        A number, string, bool, date, list or mapping; anything else is shown
+        with ``repr``.
+
+    Returns
+    -------
+    str
+        E.g. ``1e-06``, ``"eq7"``, ``[0.5, 0.5]``, ``{a = 1}``, ``nan``.
+    """
+    try:
+        if isinstance(value, Mapping):
+            table = tomlkit.inline_table()
+            table.update({str(k): _plain(v) for k, v in value.items()})
+            return str(table.as_string())
+        return str(tomlkit.item(_plain(value)).as_string())
+    except (TypeError, ValueError):  # tomlkit's ConvertError is a TypeError and a ValueError
         return repr(value)
-    if isinstance(value, str):
-        return _toml_string(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(toml_text(v) for v in value) + "]"
-    if isinstance(value, Mapping):
-        items = (f"{_toml_key(str(k))} = {toml_text(v)}" for k, v in value.items())
-        return "{" + ", ".join(items) + "}"
-    if hasattr(value, "isoformat"):
-        return str(value.isoformat())
-    return repr(value)
-
-
-def _toml_key(key: str) -> str:
-    bare = key and all(ch.isalnum() or ch in "_-" for ch in key) and key.isascii()
-    return key if bare else _toml_string(key)
 
 
 def shown(value: Any, limit: int = 80) -> str:
