@@ -10,6 +10,8 @@ Subcommands (one module each)::
     omnictrl compare NAME_OR_FILE [--controllers a,b,c] [--out DIR] [--set ...]
     omnictrl montecarlo NAME_OR_FILE --vary FIELD=SPREAD ... [--out DIR]
     omnictrl sweep NAME_OR_FILE --grid FIELD=[V1,V2] ... [--out DIR]
+    omnictrl tune NAME_OR_FILE --param FIELD=LO:HI ... [--objective METRIC ...]
+                  [--robust FIELD=SPREAD ...] [--trials N] [--out DIR] [--resume]
     omnictrl identify --plant mujoco [NAME_OR_FILE] [--duration S] [--set ...]
 
 Exit status: 0 on success; 2 for an invalid scenario or command line (the
@@ -32,7 +34,7 @@ from collections.abc import Callable, Sequence
 
 from ..errors import ConfigError
 from ..output.files import OutputError
-from . import compare, identify, montecarlo, run, scenarios, sweep
+from . import compare, identify, montecarlo, run, scenarios, sweep, tune
 from .common import EXIT_CONFIG, EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, error, flag_message
 
 __all__ = ["SUBCOMMANDS", "main"]
@@ -46,6 +48,7 @@ SUBCOMMANDS: tuple[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]
     compare.add,
     montecarlo.add,
     sweep.add,
+    tune.add,
     identify.add,
 )
 
@@ -62,7 +65,7 @@ def _build_parser() -> argparse.ArgumentParser:
         description=(
             "Constrained trajectory-tracking control of a three-wheeled "
             "omnidirectional robot: run, show and validate scenarios, compare "
-            "controllers, Monte Carlo studies and sweeps."
+            "controllers, Monte Carlo studies, sweeps and robust tuning."
         ),
     )
     parser.add_argument("--version", action="version", version=f"omnictrl {_version()}")

@@ -258,7 +258,7 @@ def flag_message(exc: ConfigError, flags: Mapping[str, str]) -> str:
 
 
 @contextmanager
-def progress_bar(description: str, total: int) -> Iterator[Callable[[int, int], None]]:
+def progress_bar(description: str, total: int) -> Iterator[Callable[..., None]]:
     """A progress bar on stderr (only on a terminal) for ``total`` units of work.
 
     Parameters
@@ -271,7 +271,8 @@ def progress_bar(description: str, total: int) -> Iterator[Callable[[int, int], 
     Yields
     ------
     callable
-        ``update(done, total)``, to pass as a study's ``progress``.
+        ``update(done, total, note="")``, to pass as a study's ``progress``;
+        a note (the best value so far) is shown after the description.
     """
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
@@ -288,7 +289,8 @@ def progress_bar(description: str, total: int) -> Iterator[Callable[[int, int], 
     ) as bar:
         task = bar.add_task(description, total=total)
 
-        def update(done: int, of: int) -> None:
-            bar.update(task, completed=done, total=of)
+        def update(done: int, of: int, note: str = "") -> None:
+            text = f"{description} ({note})" if note else description
+            bar.update(task, completed=done, total=of, description=text)
 
         yield update

@@ -5,15 +5,24 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from ..experiments.engine import Executor, ThreadExecutor
 from ..output.files import check_destination, write_output
 from ..scenario import Scenario, feasibility
 from .common import default_out, scenario_inputs, warn
 
-__all__ = ["add_workers_argument", "prepare", "write"]
+__all__ = [
+    "EXECUTOR_FLAGS",
+    "add_executor_arguments",
+    "add_workers_argument",
+    "executor_from_args",
+    "prepare",
+    "write",
+]
 
 
 def add_workers_argument(parser: argparse.ArgumentParser) -> None:
@@ -59,3 +68,18 @@ def write(
     """Write a study's folder whole (see :func:`omnictrl.output.files.write_output`)."""
     print(f"writing {out} …", file=sys.stderr)
     write_output(out, writer, force=args.force, inputs=inputs, command=command)
+
+
+#: Executor parameters of the library -> the flags that set them.
+EXECUTOR_FLAGS = {"workers": "--workers"}
+
+
+def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options that say where a study's runs go."""
+    add_workers_argument(parser)
+
+
+@contextmanager
+def executor_from_args(args: argparse.Namespace) -> Iterator[Executor]:
+    """The executor the options ask for (threads of this process)."""
+    yield ThreadExecutor(args.workers)

@@ -54,8 +54,10 @@ __all__ = [
     "KEPT_METRICS",
     "StudyResult",
     "Variation",
+    "check_variation",
     "monte_carlo",
     "parse_variation",
+    "pin_model",
     "sample_scenario",
     "sample_variant",
 ]
@@ -83,7 +85,7 @@ KEPT_METRICS: dict[str, tuple[str, ...]] = {
 # ----------------------------------------------------------------------------
 
 
-def _pin_model(base: Scenario) -> Scenario:
+def pin_model(base: Scenario) -> Scenario:
     """The scenario with its nominal model written out (the controller keeps it)."""
     raw = base.to_dict()
     if "model" in raw:
@@ -92,7 +94,7 @@ def _pin_model(base: Scenario) -> Scenario:
     return Scenario.from_dict(raw, name=base.name)
 
 
-def _check_variation(base: Scenario, variation: Variation) -> None:
+def check_variation(base: Scenario, variation: Variation) -> None:
     """Raise ConfigError unless ``variation`` names a numeric field of ``base``."""
     raw = base.to_dict()
     section, _, key = variation.field.partition(".")
@@ -205,7 +207,7 @@ def sample_scenario(
         If the perturbed scenario is invalid (e.g. a negative mass or an
         initial error outside the barrier bounds).
     """
-    pinned = _pin_model(base)
+    pinned = pin_model(base)
     variant = sample_variant(
         pinned, variations, seed=seed, index=index, vary_noise_seed=vary_noise_seed
     )
@@ -270,13 +272,13 @@ def monte_carlo(
         if isinstance(scenario, Scenario)
         else load_scenario(scenario, overrides=overrides)
     )
-    pinned = _pin_model(base)
+    pinned = pin_model(base)
     fields_seen: set[str] = set()
     for variation in variations:
         if variation.field in fields_seen:
             raise ConfigError(f"variation {variation.field}: given twice", "variation")
         fields_seen.add(variation.field)
-        _check_variation(pinned, variation)
+        check_variation(pinned, variation)
     t_grid = np.linspace(0.0, base.sim.duration, ENVELOPE_POINTS)
     variants = [
         sample_variant(pinned, variations, seed=seed, index=i, vary_noise_seed=vary_noise_seed)
