@@ -23,7 +23,7 @@ from .spec import (
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["IMPORTANCE_QUANTILE", "MIN_IMPORTANCE_TRIALS", "TuneResult"]
+__all__ = ["IMPORTANCE_QUANTILE", "MIN_IMPORTANCE_TRIALS", "TuneResult", "pareto_mask"]
 
 #: The share of the best feasible trials the parameters' importance is about.
 IMPORTANCE_QUANTILE = 0.2
@@ -31,8 +31,20 @@ IMPORTANCE_QUANTILE = 0.2
 MIN_IMPORTANCE_TRIALS = 10
 
 
-def _pareto_mask(values: np.ndarray, directions: Sequence[str]) -> np.ndarray:
-    """Which rows of ``values`` (trials x objectives) no other row dominates."""
+def pareto_mask(values: np.ndarray, directions: Sequence[str]) -> np.ndarray:
+    """Which rows of ``values`` no other row dominates (equal rows do not dominate each other).
+
+    Parameters
+    ----------
+    values : ndarray, shape (n_trials, n_objectives)
+        The objectives of each trial.
+    directions : sequence of {"minimize", "maximize"}
+        One per objective.
+
+    Returns
+    -------
+    ndarray of bool, shape (n_trials,)
+    """
     signed = values * np.array([1.0 if d == "minimize" else -1.0 for d in directions])
     n = len(signed)
     keep = np.ones(n, dtype=bool)
@@ -134,7 +146,7 @@ class TuneResult:
         feasible = frame["feasible"].to_numpy(dtype=bool)
         if feasible.any():
             values = frame.loc[feasible, [o.metric for o in self.objectives]].to_numpy(float)
-            mask = _pareto_mask(values, [o.direction for o in self.objectives])
+            mask = pareto_mask(values, [o.direction for o in self.objectives])
             frame.loc[frame.index[feasible][mask], "pareto"] = True
         return frame
 

@@ -85,11 +85,11 @@ from .spec import (
 if TYPE_CHECKING:
     import optuna
 
-__all__ = ["TunePlan", "plan_tune", "tune"]
+__all__ = ["TrialScore", "TunePlan", "plan_tune", "score_trial", "tune"]
 
 
 @dataclass(frozen=True)
-class _Score:
+class TrialScore:
     """What a trial's runs give: objectives, feasibility, summary."""
 
     objectives: tuple[float, ...]
@@ -116,15 +116,35 @@ def _reduce(values: Sequence[float], how: str) -> float:
     return float(np.mean(finite))
 
 
-def _score(
+def score_trial(
     nominal: Outcome,
     samples: Sequence[Outcome],
     *,
     objectives: Sequence[Objective],
     aggregate: str,
-    hold_rate: float | None,
-) -> _Score:
-    """Score one trial from its nominal run and its robust samples."""
+    hold_rate: float | None = None,
+) -> TrialScore:
+    """Score one trial from its nominal run and its robust samples.
+
+    Parameters
+    ----------
+    nominal : Outcome
+        The trial's run on the nominal scenario.
+    samples : sequence of Outcome
+        Its runs on the robust samples (may be empty: the nominal run is then scored).
+    objectives : sequence of Objective
+        What is scored.
+    aggregate : {"mean", "max"}
+        How each objective is reduced over the samples (``max``: the worst).
+    hold_rate : float, optional
+        Feasible when the Wilson lower bound of the hold rate over the samples
+        is at least this; default: every run, the nominal one included, held.
+
+    Returns
+    -------
+    TrialScore
+        An objective over samples none of which ran is +inf (-inf when maximised).
+    """
     scored = list(samples) if samples else [nominal]
     flats = [flat_metrics(o.metrics) for o in scored]
     values = []
@@ -155,7 +175,7 @@ def _score(
         statuses[o.status] = statuses.get(o.status, 0) + 1
     first = next((o for o in [nominal, *samples] if not o.held), None)
     note = "" if first is None else f"{first.label} ({first.status}): {first.note}"
-    return _Score(
+    return TrialScore(
         objectives=tuple(values),
         feasible=feasible,
         violation=violation,
@@ -540,8 +560,8 @@ class TunePlan:
         per = 1 + len(self.samples)
         return [list(outcomes[i * per : (i + 1) * per]) for i in range(len(changes_of))]
 
-    def _score(self, outcomes: Sequence[Outcome]) -> _Score:
-        return _score(
+    def _score(self, outcomes: Sequence[Outcome]) -> TrialScore:
+        return score_trial(
             outcomes[0],
             outcomes[1:],
             objectives=self.definition.objectives,
@@ -651,9 +671,10 @@ def _where(executor: Executor | None) -> str:
     return type(executor).__name__
 
 
-def _tell(study: optuna.Study, trial: optuna.Trial, score: _Score, *, cmaes: bool) -> None:
+def _tell(study: optuna.Study, trial: optuna.Trial, score: TrialScore, *, cmaes: bool) -> None:
     """Record a trial's score (its attributes, then its values)."""
-    trial.set_constraint("hold", score.violation)
+    if not cmaes:  # CMA-ES reads no constraint: it is told a penalised value below
+        trial.set_constraint("hold", score.violation)
     trial.set_user_attr("feasible", score.feasible)
     trial.set_user_attr("held", score.held)
     trial.set_user_attr("n", score.n)
@@ -693,7 +714,7 @@ def _best_text(study: optuna.Study, objectives: Sequence[Objective]) -> str:
 
 
 def _reference_row(
-    label: str, kind: str, score: _Score, objectives: Sequence[Objective]
+    label: str, kind: str, score: TrialScore, objectives: Sequence[Objective]
 ) -> dict[str, Any]:
     row: dict[str, Any] = {"label": label, "kind": kind}
     row.update({o.metric: v for o, v in zip(objectives, score.objectives, strict=True)})
