@@ -238,3 +238,34 @@ def test_cli_bad_input_exits_2_and_writes_nothing(
     assert code == 2
     assert needle in capsys.readouterr().err
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_an_absolute_spread_as_large_as_the_nominal_value_is_warned_of(tmp_path, capsys) -> None:
+    from omnictrl.experiments.montecarlo import spread_warnings
+
+    base = load_scenario("paper")
+    (message,) = spread_warnings(base, [parse_variation("plant.m=30")])
+    assert "plant.m" in message and "absolute" in message and "plant.m=30%" in message
+    assert "= 9" in message
+    for fine in ("plant.m=30%", "plant.m=2", "initial.q=0.05", "plant.Iv=normal:10%"):
+        assert spread_warnings(base, [parse_variation(fine)]) == [], fine
+    (vector,) = spread_warnings(base, [parse_variation("initial.q=[0.01,0.01,0.5]")])
+    assert "initial.q[2] = 0.3" in vector
+    out = tmp_path / "mc"
+    code = main(
+        [
+            "montecarlo",
+            "paper",
+            "--samples",
+            "1",
+            "--vary",
+            "plant.m=30",
+            "--set",
+            "sim.duration=0.2",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "warning: --vary plant.m=uniform:30: the spread 30 is absolute" in err

@@ -5,13 +5,14 @@ from __future__ import annotations
 import argparse
 
 from ..experiments.engine import ThreadExecutor
-from ..experiments.montecarlo import monte_carlo, parse_variation
+from ..experiments.montecarlo import monte_carlo, parse_variation, spread_warnings
 from .common import (
     EXIT_OK,
     add_output_arguments,
     add_scenario_arguments,
     load_scenario_args,
     progress_bar,
+    warn,
 )
 from .studies import add_workers_argument, prepare, write
 
@@ -61,6 +62,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
     scenario = load_scenario_args(args)
     out, inputs = prepare(args, scenario, "-montecarlo")
     variations = [parse_variation(text) for text in args.vary]
+    warn([m.replace("variation ", "--vary ", 1) for m in spread_warnings(scenario, variations)])
     executor = ThreadExecutor(args.workers)
     with progress_bar("samples", max(args.samples, 1)) as update:
         study = monte_carlo(

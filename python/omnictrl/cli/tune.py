@@ -8,10 +8,11 @@ import sys
 from pathlib import Path
 
 from ..errors import ConfigError
+from ..experiments.montecarlo import spread_warnings
 from ..experiments.tuning import parse_objective, parse_param, plan_tune
 from ..experiments.tuning.spec import AGGREGATES, SAMPLERS
 from ..experiments.variations import parse_variation
-from ..output.files import MARKER, OutputError, check_destination, write_output
+from ..output.files import MARKER, check_destination, write_output
 from ..scenario import feasibility
 from .common import (
     EXIT_INTERRUPTED,
@@ -195,6 +196,7 @@ def _tune(args: argparse.Namespace) -> int:
     else:
         check_destination(out, force=args.force, inputs=inputs)
     warn(feasibility(scenario))
+    warn([m.replace("variation ", "--robust ", 1) for m in spread_warnings(scenario, robust)])
     with executor_from_args(args) as executor:
         if not args.resume:
             _start(out, force=args.force, inputs=inputs)
@@ -216,10 +218,7 @@ def _tune(args: argparse.Namespace) -> int:
         result.write(folder)
 
     print(f"writing {out} …", file=sys.stderr)
-    try:
-        write_output(out, write, force=True, inputs=inputs, command="omnictrl tune")
-    except OutputError:
-        raise
+    write_output(out, write, force=True, inputs=inputs, command="omnictrl tune")
     frame = result.to_pandas()
     first = result.objectives[0].metric
     best = ""

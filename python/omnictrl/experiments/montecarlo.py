@@ -60,6 +60,7 @@ __all__ = [
     "pin_model",
     "sample_scenario",
     "sample_variant",
+    "spread_warnings",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -118,6 +119,49 @@ def check_variation(base: Scenario, variation: Variation) -> None:
         )
     if numeric and len(variation.spread) != 1:
         raise ConfigError(f"{name}: a scalar field takes one spread", "variation")
+
+
+def spread_warnings(base: Scenario, variations: Sequence[Variation]) -> list[str]:
+    """Warnings for absolute spreads as large as the nominal value (a missing ``%``?).
+
+    ``plant.m=30`` on a 9 kg robot moves the mass by up to ±30 kg: almost
+    always meant as ``plant.m=30%``. Such a spread is allowed (it may be
+    meant), but worth a word.
+
+    Parameters
+    ----------
+    base : Scenario
+        The nominal scenario.
+    variations : sequence of Variation
+        The perturbations, checked to name numeric fields.
+
+    Returns
+    -------
+    list of str
+        One message per such variation (naming the field, the spread and the
+        nominal value), empty when none.
+    """
+    raw = pin_model(base).to_dict()
+    messages = []
+    for variation in variations:
+        if variation.relative:
+            continue
+        section, _, key = variation.field.partition(".")
+        nominal = np.atleast_1d(np.asarray(raw.get(section, {}).get(key, []), dtype=np.float64))
+        if nominal.size == 0:
+            continue
+        spread = np.broadcast_to(np.asarray(variation.spread, dtype=np.float64), nominal.shape)
+        large = (spread >= np.abs(nominal)) & (np.abs(nominal) > 0.0)
+        if np.any(large):
+            i = int(np.flatnonzero(large)[0])
+            where = "" if nominal.size == 1 else f"[{i}]"
+            messages.append(
+                f"variation {variation.describe()}: the spread {spread[i]:g} is absolute (in the "
+                f"field's unit) and at least the nominal value {variation.field}{where} = "
+                f"{nominal[i]:g}; for a fraction of it write a percentage "
+                f"({variation.field}={spread[i]:g}%)"
+            )
+    return messages
 
 
 def sample_variant(
