@@ -51,6 +51,7 @@ SUMMARY_METRICS: dict[str, tuple[str, str]] = {
     "control_energy": ("mean", "control energy, N²m²s"),
     "chattering": ("mean", "torque variation, N·m/s"),
     "tau_peak": ("max", "peak torque, N·m"),
+    "sat_fraction": ("mean", "share of the time a wheel saturates"),
     "margin_min": ("min", "smallest barrier margin"),
 }
 #: The labels a component of a 3-vector field may be given by, besides its index.
