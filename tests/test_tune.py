@@ -426,3 +426,14 @@ def test_cli_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, extra, flag)
     assert flag in err, err
     assert not out.exists()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_api_is_omnictrl_tune_and_importing_omnictrl_does_not_import_optuna() -> None:
+    import subprocess
+    import sys
+
+    import omnictrl
+
+    assert omnictrl.tune is tune
+    code = "import sys, omnictrl; assert 'optuna' not in sys.modules; omnictrl.tune; assert 'optuna' not in sys.modules"
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -7,6 +7,9 @@ The public API:
 * :func:`simulate` and :class:`SimResult`: running a scenario in the native
   core and reading its trajectory;
 * :class:`Controller`: the controller of a scenario, for a loop of your own;
+* :func:`tune`: robust tuning of a scenario's settings (needs the
+  ``studies`` extra: Optuna), returning a :class:`~omnictrl.experiments.tuning.TuneResult`
+  with the Pareto front, ``best(objective)`` and ``to_pandas()``;
 * :class:`ConfigError`: every invalid configuration value.
 
 Importing the package needs numpy only; plotting imports matplotlib on use.
@@ -29,4 +32,14 @@ __all__ = [
     "list_scenarios",
     "load_scenario",
     "simulate",
+    "tune",
 ]
+
+
+def __getattr__(name: str) -> object:
+    """:func:`tune` is imported on first use (it brings the studies' modules)."""
+    if name == "tune":
+        from .experiments.tuning import tune
+
+        return tune
+    raise AttributeError(f"module 'omnictrl' has no attribute {name!r}")
