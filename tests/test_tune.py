@@ -435,5 +435,8 @@ def test_the_api_is_omnictrl_tune_and_importing_omnictrl_does_not_import_optuna(
     import omnictrl
 
     assert omnictrl.tune is tune
-    code = "import sys, omnictrl; assert 'optuna' not in sys.modules; omnictrl.tune; assert 'optuna' not in sys.modules"
+    code = (
+        "import sys, omnictrl; assert 'optuna' not in sys.modules; "
+        "omnictrl.tune; assert 'optuna' not in sys.modules"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
