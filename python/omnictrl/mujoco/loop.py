@@ -52,7 +52,9 @@ def _report_keys(names: Sequence[str]) -> tuple[str, ...]:
 
 def columns() -> list[str]:
     """The trajectory columns of the native core, in order."""
-    from .. import _core
+    from .._native import core
+
+    _core = core()
 
     names: list[str] = list(_core.columns())
     return names
@@ -185,7 +187,9 @@ def closed_loop(
         If the configuration sets initial RBF weights (``initial.W``), which
         the step-by-step controller cannot take.
     """
-    from .. import _core
+    from .._native import core
+
+    _core = core()
 
     init = config["initial"]
     if init.get("W") is not None:

@@ -68,7 +68,9 @@ class Controller:
     def __init__(
         self, scenario: Scenario | str | Path = "paper", *, overrides: Sequence[str] = ()
     ) -> None:
-        from .. import _core
+        from .._native import core
+
+        _core = core()
 
         if isinstance(scenario, Scenario):
             resolved = (
