@@ -18,8 +18,10 @@ differ only by their settings. A trial's objectives are the mean (or the
 maximum) of each metric over its robust samples, or the nominal run's when
 there are none.
 
-The search is Optuna's: NSGA-II with a constraint function for several
-objectives, TPE (with the same constraint function) or CMA-ES for one.
+The search is Optuna's: NSGA-II for several objectives, TPE for one or
+several, CMA-ES for one. Each trial tells Optuna its constraint (the number
+of runs that did not hold, or the hold rate's shortfall), which NSGA-II and
+TPE steer by; CMA-ES, which reads no constraint, is told a penalised value.
 Trials run in batches on an :class:`~omnictrl.experiments.engine.Executor`
 (threads or a Dask cluster): the study's outcome depends on its
 definition and seed, not on where the runs go. A study kept in a journal
@@ -90,7 +92,32 @@ __all__ = ["TrialScore", "TunePlan", "plan_tune", "score_trial", "tune"]
 
 @dataclass(frozen=True)
 class TrialScore:
-    """What a trial's runs give: objectives, feasibility, summary."""
+    """What a trial's runs give.
+
+    Attributes
+    ----------
+    objectives : tuple of float
+        Each objective over the robust samples (±inf when none ran).
+    feasible : bool
+        Whether the trial meets the study's hold rule.
+    violation : float
+        The constraint told to Optuna, <= 0 when feasible: the number of
+        runs that did not hold, or the shortfall of the Wilson lower bound.
+    held, n : int
+        Scored runs that held, and scored runs.
+    hold_low : float
+        95 % Wilson lower bound of ``held / n``.
+    nominal_status : str
+        The nominal run's status.
+    nominal_metrics : dict of str to float
+        The nominal run's scalar metrics (what its Pareto scenario reproduces).
+    summary : dict of str to float
+        :data:`~omnictrl.experiments.tuning.spec.SUMMARY_METRICS` over the samples.
+    statuses : dict of str to int
+        Scored runs per status.
+    note : str
+        The first run that did not hold, with its note; ``""`` if all held.
+    """
 
     objectives: tuple[float, ...]
     feasible: bool
