@@ -440,3 +440,66 @@ def test_the_api_is_omnictrl_tune_and_importing_omnictrl_does_not_import_optuna(
         "omnictrl.tune; assert 'optuna' not in sys.modules"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_start_points_are_tried_first_and_checked(tmp_path, capsys) -> None:
+    points = [
+        {"controller.k1": 1.5, "controller.k2": 20.0},
+        {"controller.k1": 0.3, "controller.k2": 0.1},
+    ]
+    study = tune(
+        "paper-tight",
+        params=GAINS,
+        trials=4,
+        seed=1,
+        start=points,
+        references=False,
+        overrides=["sim.duration=2"],
+    )
+    frame = study.to_pandas()
+    assert frame.loc[0, "controller.k1"] == 1.5 and frame.loc[0, "controller.k2"] == 20.0
+    assert frame.loc[1, "controller.k1"] == 0.3
+    for bad, needle in (
+        ([{"controller.k1": 1.0}], "no value of controller.k2"),
+        ([{"controller.k1": 9.0, "controller.k2": 1.0}], "allowed range: 0.2..4"),
+        ([{"controller.k1": "x", "controller.k2": 1.0}], "not a number"),
+    ):
+        with pytest.raises(ConfigError, match=needle) as info:
+            plan_tune("paper-tight", params=GAINS, start=bad, overrides=SHORT)
+        assert info.value.field == "start"
+    # from the command line: a CSV file, e.g. an earlier study's table
+    csv = tmp_path / "start.csv"
+    frame.iloc[:2].to_csv(csv, index=False)
+    out = tmp_path / "t"
+    code = main(
+        [
+            "tune",
+            "paper-tight",
+            "--set",
+            "sim.duration=2",
+            *(arg for g in GAINS for arg in ("--param", g)),
+            "--start",
+            str(csv),
+            "--trials",
+            "3",
+            "--no-references",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 0
+    again = pd.read_csv(out / "trials.csv")
+    assert again.loc[0, "controller.k1"] == 1.5
+    code = main(
+        [
+            "tune",
+            "paper-tight",
+            "--param",
+            GAINS[0],
+            "--start",
+            str(tmp_path / "nope.csv"),
+            "--out",
+            str(tmp_path / "u"),
+        ]
+    )
+    assert code == 2 and "--start" in capsys.readouterr().err

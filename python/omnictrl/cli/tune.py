@@ -43,6 +43,7 @@ _FLAGS = {
     "sampler": "--sampler",
     "aggregate": "--aggregate",
     "batch": "--batch",
+    "start": "--start",
     "resume": "--resume",
     **EXECUTOR_FLAGS,
 }
@@ -132,6 +133,16 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="trials run at once (default: about 16 runs per batch)",
     )
     p.add_argument(
+        "--start",
+        type=Path,
+        default=None,
+        metavar="CSV",
+        help=(
+            "try these points first: every row of a CSV file with one column per "
+            "parameter (e.g. an earlier study's pareto.csv)"
+        ),
+    )
+    p.add_argument(
         "--no-references",
         action="store_true",
         help="do not run the scenario as given and the baselines on the samples",
@@ -144,6 +155,20 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_executor_arguments(p)
     add_output_arguments(p, default="out/<scenario name>-tune")
     p.set_defaults(func=_tune, flags=_FLAGS)
+
+
+def _read_start(path: Path | None) -> list[dict[str, object]]:
+    """The rows of a ``--start`` CSV file, as dicts (none without the option)."""
+    if path is None:
+        return []
+    import pandas as pd
+
+    try:
+        frame = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ConfigError(f"start {path}: cannot be read as CSV ({reason})", "start") from None
+    return frame.to_dict(orient="records")
 
 
 def _check_resume(out: Path) -> None:
@@ -187,6 +212,7 @@ def _tune(args: argparse.Namespace) -> int:
         sampler=args.sampler,
         aggregate=args.aggregate,
         batch=args.batch,
+        start=_read_start(args.start),
         references=not args.no_references,
     )
     out = args.out if args.out is not None else default_out(scenario, "-tune")

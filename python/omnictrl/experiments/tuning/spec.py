@@ -25,6 +25,7 @@ __all__ = [
     "TuneDefinition",
     "TuneParam",
     "check_int",
+    "check_start",
     "hold_columns",
     "parse_objective",
     "parse_param",
@@ -301,6 +302,9 @@ class TuneDefinition:
     aggregate : str
     batch : int
         Trials asked of the sampler at once.
+    start : tuple of dict
+        Points tried first (parameter name -> value), e.g. the best trials
+        of a cheaper study; the sampler takes over after them.
     """
 
     scenario: str
@@ -314,6 +318,7 @@ class TuneDefinition:
     sampler: str
     aggregate: str
     batch: int
+    start: tuple[dict[str, float], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready form (what a resumed study must match)."""
@@ -329,6 +334,7 @@ class TuneDefinition:
             "sampler": self.sampler,
             "aggregate": self.aggregate,
             "batch": self.batch,
+            "start": [dict(point) for point in self.start],
         }
 
     def command(self, trials: int) -> str:
@@ -345,11 +351,59 @@ class TuneDefinition:
             f"--sampler {self.sampler}",
             f"--aggregate {self.aggregate}",
             f"--batch {self.batch}",
+            *(["--start START.csv"] if self.start else []),
             f"--trials {trials}",
             f"--seed {self.seed}",
             "--out DIR",
         ]
         return " ".join(parts)
+
+
+def check_start(
+    points: Sequence[Mapping[str, Any]], params: Sequence[TuneParam]
+) -> tuple[dict[str, float], ...]:
+    """Warm-start points checked against the searched ranges.
+
+    Parameters
+    ----------
+    points : sequence of Mapping
+        Each maps every parameter name (:attr:`TuneParam.name`) to a value;
+        other keys (a trials table's objectives, say) are ignored.
+    params : sequence of TuneParam
+        What is searched.
+
+    Returns
+    -------
+    tuple of dict
+        One ``{name: float}`` per point, in order.
+
+    Raises
+    ------
+    ConfigError
+        With field ``"start"`` for a point that misses a parameter or lies
+        outside its range.
+    """
+    checked = []
+    for i, point in enumerate(points):
+        values: dict[str, float] = {}
+        for p in params:
+            if p.name not in point:
+                raise ConfigError(f"start point {i}: no value of {p.name}", "start")
+            try:
+                value = float(point[p.name])
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    f"start point {i}: {p.name} = {point[p.name]!r} is not a number", "start"
+                ) from None
+            if not p.low <= value <= p.high:
+                raise ConfigError(
+                    f"start point {i}: {p.name} = {value:g}: allowed range: "
+                    f"{p.low:g}..{p.high:g} (the --param range)",
+                    "start",
+                )
+            values[p.name] = value
+        checked.append(values)
+    return tuple(checked)
 
 
 def summary_columns(summary: Mapping[str, float]) -> dict[str, float]:

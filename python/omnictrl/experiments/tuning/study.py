@@ -77,6 +77,7 @@ from .spec import (
     TuneDefinition,
     TuneParam,
     check_int,
+    check_start,
     hold_columns,
     parse_objective,
     parse_param,
@@ -377,6 +378,7 @@ def plan_tune(
     sampler: str = "auto",
     aggregate: str = "mean",
     batch: int | None = None,
+    start: Sequence[Mapping[str, Any]] = (),
     references: bool = True,
     overrides: Sequence[str] = (),
 ) -> TunePlan:
@@ -418,6 +420,10 @@ def plan_tune(
     batch : int, optional
         Trials asked of the sampler and run at once, 1..1024 (default
         enough for about 16 runs per batch); part of the study's definition.
+    start : sequence of Mapping, optional
+        Points tried first, each mapping every parameter name to a value in
+        its range (a row of an earlier study's ``trials.csv`` will do): a
+        warm start from a cheaper study; part of the study's definition.
     references : bool, optional
         Also run the base scenario as given and the baselines of
         :data:`~omnictrl.experiments.controllers.CONTROLLERS` on the same
@@ -490,6 +496,7 @@ def plan_tune(
         sampler=sampler,
         aggregate=aggregate,
         batch=batch,
+        start=check_start(start, params),
     )
     samples = tuple(
         sample_variant(pinned, robust, seed=seed, index=i) for i in range(robust_samples)
@@ -535,7 +542,7 @@ def tune(
     **options
         The other arguments of :func:`plan_tune` (``objectives``, ``robust``,
         ``robust_samples``, ``trials``, ``seed``, ``hold_rate``, ``sampler``,
-        ``aggregate``, ``batch``, ``references``, ``overrides``).
+        ``aggregate``, ``batch``, ``start``, ``references``, ``overrides``).
 
     Returns
     -------
@@ -649,6 +656,8 @@ class TunePlan:
                 study.tell(stale.number, state=optuna.trial.TrialState.FAIL)
         else:
             study.set_user_attr("definition", definition.to_dict())
+            for point in definition.start:
+                study.enqueue_trial(point)
         distributions = {p.name: _distribution(p) for p in definition.params}
         done = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
         cmaes = definition.sampler == "cmaes"
