@@ -1,23 +1,26 @@
 """Regenerate the tuning study: ``docs/tuning.md`` and ``docs/img/tuning_*.png``.
 
 Tunes the paper's controller on the built-in scenarios ``paper-tight`` and
-``mismatch`` for two objectives, the RMS tracking error of the last 10 s and
-the torque variation, on 64 robust samples (the true robot's mass and yaw
-inertia ±30 %, the initial pose ±0.05), every run required to hold its
-bounds, then compares the tuned gains with the paper's and with the three
-baselines on the same samples, and writes the document: the setup, one
-table and one front per scenario, the time it took, whether the aim (the
-tuned RMS within twice the best baseline's) was reached, and what limits the
+``mismatch`` on 64 robust samples (the true robot's mass and yaw inertia
+±30 %, the initial pose ±0.05), every run required to hold its bounds, in
+two steps: a screen for the RMS tracking error of the last 10 s alone on the
+first 8 samples, then the study proper for two objectives (that RMS error
+and the torque variation) on all 64, started from the screen's best
+trials. It compares the tuned gains with the paper's and with the three
+baselines on the same samples and writes the document: the setup, one table
+and one front per scenario, the time it took, whether the aim (the tuned
+RMS within twice the best baseline's) was reached, and what limits the
 tuning (read from the trials that were refused).
 
 Usage::
 
     python benchmarks/tuning.py                    # rewrite docs/tuning.md and its figures
-    python benchmarks/tuning.py --trials 20 --samples 8 --out /tmp/tun   # a quick look
+    python benchmarks/tuning.py --trials 10 --screen-trials 20 --samples 8 --out /tmp/tun
     python benchmarks/tuning.py --dask-workers 2   # the runs on a local Dask cluster
 
 Each study's full output folder (trials, front, report) is written to
-``out/tuning/<scenario>``. About 30 minutes on two cores with the defaults.
+``out/tuning/<scenario>-screen`` and ``out/tuning/<scenario>-study``. About
+15 minutes on two cores with the defaults.
 """
 
 from __future__ import annotations
@@ -61,6 +64,8 @@ PARAMS: tuple[str, ...] = (
 OBJECTIVES: tuple[str, ...] = ("rms_error_last_total", "chattering")
 #: The robust samples' perturbations.
 ROBUST: tuple[str, ...] = ("plant.m=30%", "plant.Iv=30%", "initial.q=0.05")
+#: Best feasible screening trials that start the study proper.
+START_POINTS = 8
 #: The aim: the tuned RMS within this factor of the best baseline's.
 AIM = 2.0
 #: Columns of the comparison table: (column, header, how it is shown).
@@ -75,44 +80,80 @@ COLUMNS: tuple[tuple[str, str], ...] = (
 
 @dataclass(frozen=True)
 class Study:
-    """One scenario's tuning study and where its figures went."""
+    """One scenario's two tuning studies and where its figure went."""
 
     scenario: str
+    screen: TuneResult
     result: TuneResult
     front_png: str
 
 
+def _progress(done: int, total: int, best: str) -> None:
+    if done % 10 == 0 or done == total:
+        print(f"  {done}/{total}: {best}", file=sys.stderr, flush=True)
+
+
 def run_studies(
-    *, trials: int, samples: int, seed: int, executor: Executor, out: Path
+    *,
+    trials: int,
+    screen_trials: int,
+    samples: int,
+    screen_samples: int,
+    seed: int,
+    executor: Executor,
+    out: Path,
 ) -> list[Study]:
-    """Tune every scenario and write its output folder and front figure."""
+    """Screen and tune every scenario; write its output folders and front figure.
+
+    The screen searches for the RMS error alone on the first
+    ``screen_samples`` robust samples (the same seed draws the same
+    samples, so they are the first of the study's); its best feasible
+    trials start the study proper, which has both objectives and every
+    sample.
+    """
     studies = []
     for name in SCENARIOS:
-        print(f"tuning {name}: {trials} trials on {samples} samples …", file=sys.stderr)
-
-        def progress(done: int, total: int, best: str) -> None:
-            if done % 10 == 0 or done == total:
-                print(f"  {done}/{total}: {best}", file=sys.stderr, flush=True)
-
+        common = {"params": PARAMS, "robust": ROBUST, "seed": seed, "executor": executor}
+        print(
+            f"screening {name}: {screen_trials} trials on {screen_samples} samples", file=sys.stderr
+        )
+        screen = tune(
+            name,
+            objectives=OBJECTIVES[:1],
+            robust_samples=screen_samples,
+            trials=screen_trials,
+            sampler="tpe",
+            references=False,
+            progress=_progress,
+            **common,
+        )
+        ranked = screen.to_pandas()
+        ranked = ranked[ranked["feasible"]].sort_values(OBJECTIVES[0]).head(START_POINTS)
+        start = [
+            {p.name: row[p.name] for p in screen.definition.params} for _, row in ranked.iterrows()
+        ]
+        print(f"tuning {name}: {trials} trials on {samples} samples", file=sys.stderr)
         result = tune(
             name,
-            params=PARAMS,
             objectives=OBJECTIVES,
-            robust=ROBUST,
             robust_samples=samples,
             trials=trials,
-            seed=seed,
             sampler="tpe",
-            executor=executor,
-            progress=progress,
+            start=start,
+            progress=_progress,
+            **common,
         )
-        write_output(
-            ROOT / "out" / "tuning" / name, result.write, force=True, command="benchmarks/tuning.py"
-        )
+        for stem, study in (("screen", screen), ("study", result)):
+            write_output(
+                ROOT / "out" / "tuning" / f"{name}-{stem}",
+                study.write,
+                force=True,
+                command="benchmarks/tuning.py",
+            )
         (out / "img").mkdir(parents=True, exist_ok=True)
         png = f"img/tuning_{name}_front.png"
         plot_front(result).savefig(out / png, dpi=110)
-        studies.append(Study(name, result, png))
+        studies.append(Study(name, screen, result, png))
     return studies
 
 
@@ -201,7 +242,8 @@ def _verdict(study: Study) -> tuple[str, float]:
     reached = "reached" if ratio <= AIM else "not reached"
     return (
         f"The tuned controller (trial {int(tuned['trial'])}) tracks {gain:.3g} times more "
-        f"tightly than the paper's gains on the same 64 samples, and its RMS error is "
+        f"tightly than the paper's gains on the same {int(tuned['n'])} samples, and its RMS "
+        f"error is "
         f"{ratio:.3g} times that of the best baseline ({best_ref['label']}): the aim "
         f"(within {AIM:g} times) is **{reached}**. It held its bounds on "
         f"{int(tuned['held'])} of {int(tuned['n'])} samples.",
@@ -209,7 +251,15 @@ def _verdict(study: Study) -> tuple[str, float]:
     )
 
 
-def document(studies: Sequence[Study], *, trials: int, samples: int, seed: int) -> str:
+def document(
+    studies: Sequence[Study],
+    *,
+    trials: int,
+    screen_trials: int,
+    samples: int,
+    screen_samples: int,
+    seed: int,
+) -> str:
     """The text of docs/tuning.md."""
     first = studies[0].result
     lines = [
@@ -235,17 +285,22 @@ def document(studies: Sequence[Study], *, trials: int, samples: int, seed: int) 
         "- **Feasible**: on the nominal run and on every sample, the initial state lies inside "
         "the barrier set and every bound holds, the true errors |q − q_r| < b1, |V − V_r| < b2 "
         "and the controller's own (status `held`).",
-        f"- **Search**: Optuna's multi-objective TPE, {trials} trials, seed {seed}.",
+        f"- **Search**, in two steps. A screen: Optuna's TPE on the RMS error alone, "
+        f"{screen_trials} trials on the first {screen_samples} robust samples. Then the "
+        f"study: multi-objective TPE, {trials} trials on all {samples} samples, the first "
+        f"{START_POINTS} of them the screen's best feasible trials (`--start`). Seed {seed}.",
         f"- **Machine**: {os.cpu_count()} CPUs, {platform.python_implementation()} "
         f"{platform.python_version()}, omnictrl {omnictrl.__version__}.",
         "",
-        "The commands: `omnictrl tune SCENARIO "
+        "The study's command, with the screen's best trials in `start.csv`: `omnictrl tune "
+        "SCENARIO "
         + " ".join(f"--param '{p}'" for p in PARAMS)
         + " "
         + " ".join(f"--objective {o}" for o in OBJECTIVES)
         + " "
         + " ".join(f"--robust {v}" for v in ROBUST)
-        + f" --robust-samples {samples} --sampler tpe --trials {trials} --seed {seed}`.",
+        + f" --robust-samples {samples} --sampler tpe --trials {trials} --seed {seed}"
+        " --start start.csv`.",
         "",
     ]
     for study in studies:
@@ -256,9 +311,11 @@ def document(studies: Sequence[Study], *, trials: int, samples: int, seed: int) 
         lines += [
             f"## `{study.scenario}`",
             "",
-            f"{len(frame)} trials, {result.n_feasible()} feasible, {len(result.front())} on the "
-            f"Pareto front; {result.elapsed_s / 60:.1f} min on {result.executor} "
-            f"({len(frame) * (1 + samples) + 4 * (1 + samples)} runs of 60 s).",
+            f"Screen: {len(study.screen.to_pandas())} trials, {study.screen.n_feasible()} "
+            f"feasible, {study.screen.elapsed_s / 60:.1f} min. Study: {len(frame)} trials, "
+            f"{result.n_feasible()} feasible, {len(result.front())} on the Pareto front; "
+            f"{result.elapsed_s / 60:.1f} min on {result.executor} "
+            f"({(len(frame) + 4) * (1 + samples)} runs of 60 s, the references included).",
             "",
             verdict,
             "",
@@ -309,7 +366,8 @@ def document(studies: Sequence[Study], *, trials: int, samples: int, seed: int) 
         "column is its price.",
         "",
         "Each study's full output (every trial, the front as runnable scenarios, the "
-        "report) is in `out/tuning/<scenario>` after `python benchmarks/tuning.py`.",
+        "report) is in `out/tuning/<scenario>-screen` and `-study` after "
+        "`python benchmarks/tuning.py`.",
         "",
     ]
     return "\n".join(lines)
@@ -330,8 +388,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=ROOT / "docs", help="where tuning.md goes")
-    parser.add_argument("--trials", type=int, default=80, metavar="N")
+    parser.add_argument("--trials", type=int, default=60, metavar="N")
     parser.add_argument("--samples", type=int, default=64, metavar="N")
+    parser.add_argument("--screen-trials", type=int, default=100, metavar="N")
+    parser.add_argument("--screen-samples", type=int, default=8, metavar="N")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument(
         "--dask-workers", type=int, default=None, metavar="N", help="run on a local Dask cluster"
@@ -345,12 +405,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         executor = ThreadExecutor()
     studies = run_studies(
-        trials=args.trials, samples=args.samples, seed=args.seed, executor=executor, out=args.out
+        trials=args.trials,
+        screen_trials=args.screen_trials,
+        samples=args.samples,
+        screen_samples=args.screen_samples,
+        seed=args.seed,
+        executor=executor,
+        out=args.out,
     )
     close = getattr(executor, "close", None)
     if callable(close):
         close()
-    text = document(studies, trials=args.trials, samples=args.samples, seed=args.seed)
+    text = document(
+        studies,
+        trials=args.trials,
+        screen_trials=args.screen_trials,
+        samples=args.samples,
+        screen_samples=args.screen_samples,
+        seed=args.seed,
+    )
     (args.out / "tuning.md").write_text(text, encoding="utf-8")
     print(f"wrote {args.out / 'tuning.md'}", file=sys.stderr)
     return 0

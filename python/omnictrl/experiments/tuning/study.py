@@ -317,10 +317,21 @@ def _check_objectives(objectives: Sequence[Objective], names: Sequence[str]) -> 
 
 
 def _sampler(definition: TuneDefinition, n_done: int) -> optuna.samplers.BaseSampler:
-    """The study's sampler, seeded by its seed and the number of trials already done."""
+    """The study's sampler, seeded by its seed, its definition and the trials already done.
+
+    The definition enters the seed so that two studies of one seed that
+    differ otherwise (a screen and the study it starts) do not draw the same
+    first points; the robust samples depend on the seed alone, so such
+    studies share them.
+    """
+    import hashlib
+    import json
+
     import optuna
 
-    seed = int(np.random.SeedSequence([definition.seed, n_done]).generate_state(1)[0])
+    text = json.dumps(definition.to_dict(), sort_keys=True)
+    key = int.from_bytes(hashlib.sha256(text.encode()).digest()[:8], "little")
+    seed = int(np.random.SeedSequence([definition.seed, n_done, key]).generate_state(1)[0])
 
     if definition.sampler == "nsga2":
         return optuna.samplers.NSGAIISampler(population_size=NSGA2_POPULATION, seed=seed)
