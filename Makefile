@@ -26,9 +26,9 @@ $(VENV)/.deps: pyproject.toml
 	$(PIP) install -q "maturin>=1.5,<2"
 	touch $@
 
-## develop: build the extension (release) and install omnictrl editable, with the dev tools and MuJoCo
+## develop: build the extension (release) and install omnictrl editable, with the dev tools, MuJoCo and the study extras (Dask, Optuna)
 develop: $(VENV)/.deps
-	RUSTFLAGS="$(NATIVE)" CARGO_TARGET_DIR=$(NATIVE_DIR) $(VENV)/bin/maturin develop --release --extras dev,mujoco -q
+	RUSTFLAGS="$(NATIVE)" CARGO_TARGET_DIR=$(NATIVE_DIR) $(VENV)/bin/maturin develop --release --extras dev,mujoco,studies -q
 
 ## demo: reproduce the paper's simulation: figures, metrics and report in out/paper
 demo: develop

@@ -8,7 +8,7 @@ import sys
 from ..errors import ConfigError
 from ..experiments.compare import compare
 from ..experiments.controllers import CONTROLLERS, resolve_controllers
-from ..experiments.engine import PLANTS, ThreadExecutor
+from ..experiments.engine import PLANTS
 from .common import (
     EXIT_OK,
     add_output_arguments,
@@ -16,11 +16,16 @@ from .common import (
     load_scenario_args,
     progress_bar,
 )
-from .studies import prepare, write
+from .studies import EXECUTOR_FLAGS, add_executor_arguments, executor_from_args, prepare, write
 
 __all__ = ["add"]
 
-_FLAGS = {"timing_runs": "--timing-runs", "controllers": "--controllers", "plant": "--plant"}
+_FLAGS = {
+    "timing_runs": "--timing-runs",
+    "controllers": "--controllers",
+    "plant": "--plant",
+    **EXECUTOR_FLAGS,
+}
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -58,6 +63,8 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default="ideal",
         help="run every controller on the ideal model (default) or on the MuJoCo robot",
     )
+    # one thread by default, so that the controllers' timings do not disturb each other
+    add_executor_arguments(p, default_workers=1)
     p.set_defaults(func=_compare, flags=_FLAGS)
 
 
@@ -67,13 +74,13 @@ def _compare(args: argparse.Namespace) -> int:
     if args.timing_runs < 1:
         raise ConfigError(f"timing_runs {args.timing_runs}: allowed range: >= 1", "timing_runs")
     out, inputs = prepare(args, scenario, "-compare")
-    with progress_bar("controllers", len(specs)) as update:
+    with executor_from_args(args) as executor, progress_bar("controllers", len(specs)) as update:
         result = compare(
             scenario,
             controllers=specs,
             timing_runs=args.timing_runs,
             plant=args.plant,
-            executor=ThreadExecutor(1),
+            executor=executor,
             progress=update,
         )
     write(args, out, inputs, result.write, command="omnictrl compare")

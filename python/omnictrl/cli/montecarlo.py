@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from ..experiments.engine import ThreadExecutor
 from ..experiments.montecarlo import monte_carlo, parse_variation
 from .common import (
     EXIT_OK,
@@ -13,11 +12,11 @@ from .common import (
     load_scenario_args,
     progress_bar,
 )
-from .studies import add_workers_argument, prepare, write
+from .studies import EXECUTOR_FLAGS, add_executor_arguments, executor_from_args, prepare, write
 
 __all__ = ["add"]
 
-_FLAGS = {"samples": "--samples", "seed": "--seed", "workers": "--workers", "variation": "--vary"}
+_FLAGS = {"samples": "--samples", "seed": "--seed", "variation": "--vary", **EXECUTOR_FLAGS}
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -47,13 +46,13 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         ),
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the study (0)")
-    add_workers_argument(p)
     p.add_argument(
         "--fixed-noise-seed",
         action="store_true",
         help="keep the scenario's sim.seed in every sample (default: draw one per sample)",
     )
     add_output_arguments(p, default="out/<scenario name>-montecarlo")
+    add_executor_arguments(p)
     p.set_defaults(func=_montecarlo, flags=_FLAGS)
 
 
@@ -61,8 +60,10 @@ def _montecarlo(args: argparse.Namespace) -> int:
     scenario = load_scenario_args(args)
     out, inputs = prepare(args, scenario, "-montecarlo")
     variations = [parse_variation(text) for text in args.vary]
-    executor = ThreadExecutor(args.workers)
-    with progress_bar("samples", max(args.samples, 1)) as update:
+    with (
+        executor_from_args(args) as executor,
+        progress_bar("samples", max(args.samples, 1)) as update,
+    ):
         study = monte_carlo(
             scenario,
             samples=args.samples,

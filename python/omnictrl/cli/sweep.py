@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..experiments.engine import ThreadExecutor
 from ..experiments.sweep import parse_grid_axis, sweep
 from .common import (
     EXIT_OK,
@@ -14,11 +13,11 @@ from .common import (
     load_scenario_args,
     progress_bar,
 )
-from .studies import add_workers_argument, prepare, write
+from .studies import EXECUTOR_FLAGS, add_executor_arguments, executor_from_args, prepare, write
 
 __all__ = ["add"]
 
-_FLAGS = {"grid": "--grid", "workers": "--workers"}
+_FLAGS = {"grid": "--grid", **EXECUTOR_FLAGS}
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -48,18 +47,17 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "repeatable (the sweep runs every combination)"
         ),
     )
-    add_workers_argument(p)
     add_output_arguments(p, default="out/<scenario name>-sweep")
+    add_executor_arguments(p)
     p.set_defaults(func=_sweep, flags=_FLAGS)
 
 
 def _sweep(args: argparse.Namespace) -> int:
     grid = [parse_grid_axis(text) for text in args.grid]
-    executor = ThreadExecutor(args.workers)
     scenario = load_scenario_args(args)
     out, inputs = prepare(args, scenario, "-sweep")
     total = math.prod(len(axis.values) for axis in grid)
-    with progress_bar("points", max(total, 1)) as update:
+    with executor_from_args(args) as executor, progress_bar("points", max(total, 1)) as update:
         result = sweep(scenario, grid=grid, executor=executor, progress=update)
     write(args, out, inputs, result.write, command="omnictrl sweep")
     counts = ", ".join(f"{k} {v}" for k, v in result.counts().items() if v)

@@ -10,18 +10,18 @@ that is refused or fails is an :class:`Outcome` with a status and a note,
 never an exception. :class:`Results` is the one results table (pandas; CSV
 and Parquet).
 
-New studies (tuning, faults) are new lists of variants; other executors
-(a cluster) implement :class:`Executor`.
+New studies (tuning, faults) are new lists of variants. The executors
+(threads of this process, a Dask cluster) live in
+:mod:`omnictrl.experiments.executors`; :class:`Executor` and
+:class:`ThreadExecutor` are re-exported here.
 """
 
 from __future__ import annotations
 
-import os
 import time
-from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,6 +30,7 @@ from ..analysis.claims import STATUSES, outcome
 from ..analysis.metrics import DEFAULT_RMS_WINDOW, compute, violation_mask
 from ..errors import ConfigError
 from ..scenario import Scenario
+from .executors import Executor, Progress, ThreadExecutor
 from .results import Outcome, Results, Variant
 
 if TYPE_CHECKING:
@@ -50,91 +51,9 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-T = TypeVar("T")
-R = TypeVar("R")
 
 #: Where a run can close its loop.
 PLANTS: tuple[str, ...] = ("ideal", "mujoco")
-
-#: Progress callback: ``progress(done, total)``.
-Progress = Callable[[int, int], None]
-
-
-# ----------------------------------------------------------------------------
-# executors
-# ----------------------------------------------------------------------------
-
-
-class Executor(Protocol):
-    """Runs a function over items, in any order, and returns results in item order."""
-
-    def map(
-        self, fn: Callable[[T], R], items: Sequence[T], *, progress: Progress | None = None
-    ) -> list[R]:
-        """``[fn(item) for item in items]``, computed however the executor likes."""
-        ...
-
-
-@dataclass(frozen=True)
-class ThreadExecutor:
-    """Threads of this process (the native core releases the GIL while it simulates).
-
-    Attributes
-    ----------
-    workers : int or None
-        Threads at once; ``None``: the number of CPUs.
-    """
-
-    workers: int | None = None
-
-    def __post_init__(self) -> None:
-        if self.workers is not None and (
-            isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1
-        ):
-            raise ConfigError(f"workers = {self.workers!r}: allowed range: >= 1", "workers")
-
-    def map(
-        self, fn: Callable[[T], R], items: Sequence[T], *, progress: Progress | None = None
-    ) -> list[R]:
-        """Run ``fn`` on every item; on Ctrl-C, cancel what has not started and re-raise.
-
-        Parameters
-        ----------
-        fn : callable
-            Applied to each item.
-        items : sequence
-            The work.
-        progress : callable, optional
-            ``progress(done, total)`` after each finished item.
-
-        Returns
-        -------
-        list
-            ``fn(item)`` in item order.
-        """
-        n = len(items)
-        results: list[Any] = [None] * n
-        pool = ThreadPoolExecutor(max_workers=self.workers or os.cpu_count() or 1)
-        try:
-            futures: dict[Future[R], int] = {
-                pool.submit(fn, item): i for i, item in enumerate(items)
-            }
-            pending = set(futures)
-            done_count = 0
-            while pending:
-                # a timeout keeps the main thread responsive to Ctrl-C
-                finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                for future in finished:
-                    results[futures[future]] = future.result()
-                    done_count += 1
-                    if progress is not None:
-                        progress(done_count, n)
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown(wait=True)
-        return results
-
 
 # ----------------------------------------------------------------------------
 # one run
