@@ -343,6 +343,9 @@ class DaskExecutor:
             processes=True,
             host="127.0.0.1",
             dashboard_address=None,
+            # no dashboard; the scheduler's remaining HTTP routes (health, metrics)
+            # on a free loopback port rather than on 8787, which may be taken
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
         )
         try:
             client = distributed.Client(cluster, set_as_default=False)
