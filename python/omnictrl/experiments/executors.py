@@ -74,6 +74,9 @@ MAX_DASK_WORKERS = 256
 
 _INSTALL_HINT = "the Dask executor needs dask[distributed]: pip install 'omnictrl[studies]'"
 
+#: The Dask setting that makes a nanny start its worker with glibc's trim threshold set.
+_TRIM_KEY = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+
 #: A scheduler address: protocol, host (name, IPv4 or [IPv6]) and port.
 _ADDRESS = re.compile(r"^(tcp|tls|ws|wss)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
 
@@ -337,16 +340,22 @@ class DaskExecutor:
             )
         _check_chunk_size(chunk_size)
         distributed = _import_distributed()
-        cluster = distributed.LocalCluster(
-            n_workers=n_workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            # no dashboard; the scheduler's remaining HTTP routes (health, metrics)
-            # on a free loopback port rather than on 8787, which may be taken
-            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-        )
+        import dask
+
+        # Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_ set, which turns off
+        # glibc's adaptive mmap threshold: every large array of a run is then mapped and
+        # faulted in afresh, and a run takes about twice as long. Start these without it.
+        with dask.config.set({_TRIM_KEY: None}):
+            cluster = distributed.LocalCluster(
+                n_workers=n_workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                # no dashboard; the scheduler's remaining HTTP routes (health, metrics)
+                # on a free loopback port rather than on 8787, which may be taken
+                scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+            )
         try:
             client = distributed.Client(cluster, set_as_default=False)
         except BaseException:
