@@ -7,7 +7,8 @@ processes (one thread each), checks that every executor gives the same
 table, and prints for each the wall time and the runs per second, the
 scaling from one to two Dask workers, the Dask overhead per run (its wall
 time against the threads' on as many CPUs, per run) and the round trip of a
-chunk of the same tasks through an empty function.
+chunk of the same tasks through an empty function (and of one task per
+run, without chunks).
 
 Usage::
 
@@ -99,6 +100,7 @@ def main() -> None:
     rows: list[tuple[str, float, str]] = [(f"threads ({cpus})", wall_threads, "")]
     walls: dict[int, float] = {}
     trips: dict[int, float] = {}
+    sizes: dict[int, int] = {}
     for n in (1, 2):
         start = time.perf_counter()
         with DaskExecutor.local(n) as executor:
@@ -106,7 +108,10 @@ def main() -> None:
             _study(executor, 2 * n, ["sim.duration=1"])  # warm-up: the workers import omnictrl
             study, walls[n] = _study(executor, args.samples, overrides)
             trips[n] = _round_trip(executor, args.samples, overrides)
-            chunk = executor.chunk_size_for(args.samples)
+            chunk = sizes[n] = executor.chunk_size_for(args.samples)
+            if n == 2:  # what chunking saves: one task per run
+                single = DaskExecutor(executor.client, chunk_size=1)
+                trip_single = _round_trip(single, args.samples, overrides)
         pd.testing.assert_frame_equal(study.results.table(timing=False), table)
         chunks = math.ceil(args.samples / chunk)
         rows.append(
@@ -131,7 +136,11 @@ def main() -> None:
         f"{overhead:+.2f} ms ({100 * (walls[same] / wall_threads - 1):+.1f} %)"
     )
     for n in (1, 2):
-        print(f"empty-function round trip per chunk, {n} worker(s): {1e3 * trips[n]:.1f} ms")
+        print(
+            f"empty-function round trip per chunk of {sizes[n]}, {n} worker(s): "
+            f"{1e3 * trips[n]:.1f} ms ({1e3 * trips[n] / sizes[n]:.3f} ms per run)"
+        )
+    print(f"empty-function round trip, one run per task, 2 workers: {1e3 * trip_single:.2f} ms")
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+dask = pytest.importorskip("dask")
 distributed = pytest.importorskip("distributed")
 
 from omnictrl.cli import main  # noqa: E402
@@ -264,6 +265,13 @@ def test_a_bad_scheduler_is_a_config_error(address: str, needle: str) -> None:
     assert needle in err.value.message
 
 
+@pytest.mark.parametrize("timeout", [0, -1.0, math.nan])
+def test_connect_timeout_is_checked(timeout: float) -> None:
+    with pytest.raises(ConfigError, match=r"^timeout_s = ") as err:
+        DaskExecutor.connect("tcp://127.0.0.1:8786", timeout_s=timeout)
+    assert err.value.field == "timeout_s"
+
+
 @pytest.mark.parametrize("n", [0, 257, -1])
 def test_local_worker_count_is_checked(n: int) -> None:
     with pytest.raises(ConfigError, match=r"^dask_workers = ") as err:
@@ -302,6 +310,12 @@ def test_local_cluster_starts_and_closes() -> None:
         assert ex.threads() == 1
         cluster = ex._cluster
         assert ex.map(operator.neg, [1, 2, 3]) == [-1, -2, -3]
+        # its workers run without the nanny's malloc trim threshold (see DaskExecutor.local)
+        trim = ex.client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+        assert list(trim.values()) == [None]
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+    # the setting is back for everyone else
+    assert dask.config.get("distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_")
     assert ex.client.status == "closed" and cluster.status.name == "closed"
 
 

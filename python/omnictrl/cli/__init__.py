@@ -8,13 +8,26 @@ Subcommands (one module each)::
     omnictrl show NAME_OR_FILE [--set ...]
     omnictrl validate NAME_OR_FILE [--set ...] [--verbose]
     omnictrl compare NAME_OR_FILE [--controllers a,b,c] [--out DIR] [--set ...]
-    omnictrl montecarlo NAME_OR_FILE --vary FIELD=SPREAD ... [--out DIR]
-    omnictrl sweep NAME_OR_FILE --grid FIELD=[V1,V2] ... [--out DIR]
+                     [--timing-runs N] [--plant {ideal,mujoco}] [EXECUTOR]
+    omnictrl montecarlo NAME_OR_FILE --vary FIELD=SPREAD ... [--samples N] [--seed S]
+                        [--fixed-noise-seed] [--out DIR] [--set ...] [EXECUTOR]
+    omnictrl sweep NAME_OR_FILE --grid FIELD=[V1,V2] ... [--out DIR] [--set ...] [EXECUTOR]
     omnictrl identify --plant mujoco [NAME_OR_FILE] [--duration S] [--set ...]
 
-Exit status: 0 on success; 2 for an invalid scenario or command line (the
-message goes to stderr and nothing is written); 1 for any other failure (an
-output folder that may not be replaced, an operating-system error, and
+where EXECUTOR, where a study's runs go, is one of::
+
+    --workers N                    threads of this process (default: every CPU;
+                                   compare: 1)
+    --scheduler tcp://HOST:PORT    the workers of a running Dask scheduler
+    --dask-workers N               N local Dask worker processes, started for the study
+
+with ``--chunk-size N`` (runs per task). The Dask options need the
+``studies`` extra; the scheduler is reached before anything runs.
+
+Exit status: 0 on success; 2 for an invalid scenario or command line,
+including an unreachable Dask scheduler (the message goes to stderr and
+nothing is written); 1 for any other failure (an output folder that may not
+be replaced, an operating-system error, a missing optional dependency, and
 ``run --check`` when a claim fails); 130 when interrupted (Ctrl-C), with
 nothing written. Feasibility warnings go to stderr and do not change the
 status.

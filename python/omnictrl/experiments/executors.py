@@ -286,11 +286,15 @@ class DaskExecutor:
         ------
         ConfigError
             ``scheduler ...``: a malformed address, or no scheduler reached
-            within ``timeout_s``.
+            within ``timeout_s``; or ``timeout_s`` not a positive number.
         ImportError
             If Dask is not installed.
         """
         _check_chunk_size(chunk_size)
+        if isinstance(timeout_s, bool) or not (
+            isinstance(timeout_s, int | float) and 0 < timeout_s < math.inf
+        ):
+            raise ConfigError(f"timeout_s = {timeout_s!r}: allowed range: > 0", "timeout_s")
         _check_address(address)
         address = address.strip()
         distributed = _import_distributed()
