@@ -125,7 +125,9 @@ def main() -> None:
     print("-" * 76)
     for name, wall, note in rows:
         per_run = 1e3 * wall / args.samples
-        print(f"{name:<18}{wall:>10.2f}{args.samples / wall:>10.1f}{per_run:>9.2f}  {note}")
+        print(
+            f"{name:<18}{wall:>10.2f}{args.samples / wall:>10.1f}{per_run:>9.2f}  {note}".rstrip()
+        )
     print("-" * 76)
     print("every executor gave the same table (timing columns aside)")
     print(f"scaling, 1 -> 2 Dask workers: {walls[1] / walls[2]:.2f}x")

@@ -8,10 +8,12 @@ equal bit for bit.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import operator
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -427,3 +429,49 @@ def test_cli_compare_on_local_dask_workers(tmp_path: Path) -> None:
     threads = pd.read_csv(tmp_path / "threads" / "comparison.csv")
     dask = pd.read_csv(tmp_path / "d" / "comparison.csv")
     pd.testing.assert_frame_equal(dask[columns], threads[columns])
+
+
+def test_cli_ctrl_c_on_local_dask_workers(tmp_path: Path) -> None:
+    """Ctrl-C during a study on --dask-workers: one line, status 130, no process left."""
+    proc = subprocess.Popen(
+        [
+            sys.executable, "-m", "omnictrl.cli", "montecarlo", "paper", "--samples", "2000",
+            "--vary", "plant.m=10%", "--dask-workers", "2", "--out", str(tmp_path / "mc"),
+        ],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + STARTUP_S
+    while time.monotonic() < deadline and proc.poll() is None:
+        if len(_children(proc.pid)) >= N_WORKERS:  # the worker processes are started
+            break
+        time.sleep(0.1)
+    time.sleep(8.0)  # the workers import omnictrl and start their chunks
+    assert proc.poll() is None, proc.communicate()
+    workers = _children(proc.pid)
+    assert len(workers) >= N_WORKERS
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert stderr.strip().splitlines() == ["omnictrl: interrupted; nothing written"]
+    assert list(tmp_path.iterdir()) == []
+    for pid in workers:  # the cluster went with it
+        assert not Path(f"/proc/{pid}").exists() or "Z" in _state(pid)
+
+
+def _children(pid: int) -> list[int]:
+    """The child processes of ``pid``, whichever of its threads started them."""
+    found = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        with contextlib.suppress(OSError):  # a thread that ended meanwhile
+            found += [int(c) for c in (task / "children").read_text().split()]
+    return found
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split()[2]
+    except OSError:
+        return "Z"

@@ -30,6 +30,7 @@ Example
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import re
@@ -359,6 +360,10 @@ class DaskExecutor:
                 # no dashboard; the scheduler's remaining HTTP routes (health, metrics)
                 # on a free loopback port rather than on 8787, which may be taken
                 scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                # the cluster's own log (a cancelled task, a busy worker killed on
+                # close, a heartbeat lost while closing) is not the study's: a task's
+                # error comes back to the caller as the exception it raised
+                silence_logs=logging.CRITICAL,
             )
         try:
             client = distributed.Client(cluster, set_as_default=False)
