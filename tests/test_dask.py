@@ -457,8 +457,19 @@ def test_cli_ctrl_c_on_local_dask_workers(tmp_path: Path) -> None:
     assert proc.returncode == 130, stderr
     assert stderr.strip().splitlines() == ["omnictrl: interrupted; nothing written"]
     assert list(tmp_path.iterdir()) == []
-    for pid in workers:  # the cluster went with it
-        assert not Path(f"/proc/{pid}").exists() or "Z" in _state(pid)
+    # the cluster went with it (a busy worker is killed on close; give it a moment)
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and any(_alive(pid) for pid in workers):
+        time.sleep(0.2)
+    left = {pid: _cmdline(pid) for pid in workers if _alive(pid)}
+    assert not left
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
 
 
 def _children(pid: int) -> list[int]:
@@ -470,8 +481,9 @@ def _children(pid: int) -> list[int]:
     return found
 
 
-def _state(pid: int) -> str:
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists and is not a zombie."""
     try:
-        return Path(f"/proc/{pid}/stat").read_text().split()[2]
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
     except OSError:
-        return "Z"
+        return False
