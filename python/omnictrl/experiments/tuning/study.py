@@ -47,7 +47,6 @@ from __future__ import annotations
 
 import difflib
 import math
-import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -708,14 +707,10 @@ class TunePlan:
 
 
 def _where(executor: Executor | None) -> str:
-    """Where the runs went, in a few words (``"2 threads"``, ``"Dask, 4 workers"``)."""
-    describe = getattr(executor, "describe", None)
-    if callable(describe):
-        return str(describe())
-    workers = getattr(executor, "workers", None) if executor is not None else None
-    if executor is None or isinstance(executor, ThreadExecutor):
-        return f"{workers or os.cpu_count() or 1} threads"
-    return type(executor).__name__
+    """Where the runs went, in a few words (``"2 threads"``, ``"Dask, 4 workers ..."``)."""
+    chosen = executor if executor is not None else ThreadExecutor()
+    describe = getattr(chosen, "describe", None)
+    return str(describe()) if callable(describe) else type(chosen).__name__
 
 
 def _tell(study: optuna.Study, trial: optuna.Trial, score: TrialScore, *, cmaes: bool) -> None:
