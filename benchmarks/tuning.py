@@ -17,6 +17,7 @@ Usage::
     python benchmarks/tuning.py                    # rewrite docs/tuning.md and its figures
     python benchmarks/tuning.py --trials 10 --screen-trials 20 --samples 8 --out /tmp/tun
     python benchmarks/tuning.py --dask-workers 2   # the runs on a local Dask cluster
+    python benchmarks/tuning.py --reuse            # the document again from out/tuning
 
 Each study's full output folder (trials, front, report) is written to
 ``out/tuning/<scenario>-screen`` and ``out/tuning/<scenario>-study``. About
@@ -28,6 +29,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import shutil
 import sys
 from collections import Counter
 from collections.abc import Sequence
@@ -40,7 +42,7 @@ import math
 
 import omnictrl
 from omnictrl.experiments.engine import Executor, ThreadExecutor
-from omnictrl.experiments.tuning import TuneResult, tune
+from omnictrl.experiments.tuning import TuneResult, load_tune, tune
 from omnictrl.format import format_number
 from omnictrl.output.files import write_output
 from omnictrl.output.tune_figures import plot_front
@@ -112,11 +114,16 @@ def run_studies(
     sample.
     """
     studies = []
+    work = ROOT / "out" / "tuning" / ".journals"
+    work.mkdir(parents=True, exist_ok=True)
     for name in SCENARIOS:
         common = {"params": PARAMS, "robust": ROBUST, "seed": seed, "executor": executor}
         print(
             f"screening {name}: {screen_trials} trials on {screen_samples} samples", file=sys.stderr
         )
+        journals = {stem: work / f"{name}-{stem}.journal" for stem in ("screen", "study")}
+        for journal in journals.values():
+            journal.unlink(missing_ok=True)
         screen = tune(
             name,
             objectives=OBJECTIVES[:1],
@@ -124,6 +131,7 @@ def run_studies(
             trials=screen_trials,
             sampler="tpe",
             references=False,
+            journal=journals["screen"],
             progress=_progress,
             **common,
         )
@@ -140,21 +148,46 @@ def run_studies(
             trials=trials,
             sampler="tpe",
             start=start,
+            journal=journals["study"],
             progress=_progress,
             **common,
         )
         for stem, study in (("screen", screen), ("study", result)):
+
+            def write(
+                folder: Path, study: TuneResult = study, journal: Path = journals[stem]
+            ) -> None:
+                shutil.copy2(journal, folder / "study.journal")
+                study.write(folder)
+
             write_output(
                 ROOT / "out" / "tuning" / f"{name}-{stem}",
-                study.write,
+                write,
                 force=True,
                 command="benchmarks/tuning.py",
             )
-        (out / "img").mkdir(parents=True, exist_ok=True)
-        png = f"img/tuning_{name}_front.png"
-        plot_front(result).savefig(out / png, dpi=110)
-        studies.append(Study(name, screen, result, png))
+        studies.append(_figure(name, screen, result, out))
     return studies
+
+
+def _figure(name: str, screen: TuneResult, result: TuneResult, out: Path) -> Study:
+    (out / "img").mkdir(parents=True, exist_ok=True)
+    png = f"img/tuning_{name}_front.png"
+    plot_front(result).savefig(out / png, dpi=110)
+    return Study(name, screen, result, png)
+
+
+def reuse_studies(out: Path) -> list[Study]:
+    """The studies of an earlier run, from their output folders (nothing is run again)."""
+    return [
+        _figure(
+            name,
+            load_tune(ROOT / "out" / "tuning" / f"{name}-screen"),
+            load_tune(ROOT / "out" / "tuning" / f"{name}-study"),
+            out,
+        )
+        for name in SCENARIOS
+    ]
 
 
 def _cell(value: float, column: str) -> str:
@@ -246,7 +279,12 @@ def _verdict(study: Study) -> tuple[str, float]:
         f"error is "
         f"{ratio:.3g} times that of the best baseline ({best_ref['label']}): the aim "
         f"(within {AIM:g} times) is **{reached}**. It held its bounds on "
-        f"{int(tuned['held'])} of {int(tuned['n'])} samples.",
+        f"{int(tuned['held'])} of {int(tuned['n'])} samples. Its price: a torque variation "
+        f"{tuned['mean_chattering'] / best_ref['mean_chattering']:.3g} times, a control energy "
+        f"{tuned['mean_control_energy'] / best_ref['mean_control_energy']:.3g} times and a peak "
+        f"torque of {tuned['max_tau_peak']:.3g} N·m against {best_ref['max_tau_peak']:.3g} N·m "
+        f"for {best_ref['label']} (the wheels' limit in this scenario: "
+        f"{max(result.base.controller.tau_max):.3g} N·m).",
         ratio,
     )
 
@@ -396,7 +434,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--dask-workers", type=int, default=None, metavar="N", help="run on a local Dask cluster"
     )
+    parser.add_argument(
+        "--reuse",
+        action="store_true",
+        help="rewrite the document from the studies in out/tuning (nothing is run again)",
+    )
     args = parser.parse_args(argv)
+    if args.reuse:
+        studies = reuse_studies(args.out)
+        text = document(
+            studies,
+            trials=len(studies[0].result.to_pandas()),
+            screen_trials=len(studies[0].screen.to_pandas()),
+            samples=studies[0].result.definition.robust_samples,
+            screen_samples=studies[0].screen.definition.robust_samples,
+            seed=studies[0].result.definition.seed,
+        )
+        (args.out / "tuning.md").write_text(text, encoding="utf-8")
+        print(f"wrote {args.out / 'tuning.md'}", file=sys.stderr)
+        return 0
     executor: Executor
     if args.dask_workers:
         from omnictrl.experiments.executors import DaskExecutor

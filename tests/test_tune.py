@@ -503,3 +503,24 @@ def test_start_points_are_tried_first_and_checked(tmp_path, capsys) -> None:
         ]
     )
     assert code == 2 and "--start" in capsys.readouterr().err
+
+
+def test_a_finished_study_reopens_from_its_folder(tmp_path) -> None:
+    from omnictrl.experiments.tuning import load_tune
+
+    out = tmp_path / "t"
+    args = ["tune", "paper-tight", "--set", "sim.duration=2", "--param", GAINS[0]]
+    assert main([*args, "--param", GAINS[1], "--trials", "4", "--out", str(out)]) == 0
+    again = load_tune(out)
+    written = pd.read_csv(out / "trials.csv")
+    pd.testing.assert_frame_equal(
+        again.to_pandas().drop(columns="note"), written.drop(columns="note"), check_dtype=False
+    )
+    assert again.to_pandas()["note"].tolist() == ["" if pd.isna(n) else n for n in written["note"]]
+    labels = pd.read_csv(out / "references.csv")["label"].tolist()
+    assert [r["label"] for r in again.references] == labels
+    assert again.best()["trial"] == pd.read_csv(out / "pareto.csv")["trial"].iloc[0]
+    with pytest.raises(ConfigError) as info:
+        load_tune(tmp_path / "nothing")
+    assert info.value.field == "folder"
+    assert not (tmp_path / "nothing").exists()

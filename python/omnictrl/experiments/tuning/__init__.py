@@ -2,7 +2,7 @@
 
 from .result import TuneResult
 from .spec import Objective, TuneDefinition, TuneParam, parse_objective, parse_param
-from .study import TunePlan, plan_tune, tune
+from .study import TunePlan, load_tune, plan_tune, tune
 
 __all__ = [
     "Objective",
@@ -10,6 +10,7 @@ __all__ = [
     "TuneParam",
     "TunePlan",
     "TuneResult",
+    "load_tune",
     "parse_objective",
     "parse_param",
     "plan_tune",

@@ -87,7 +87,10 @@ from .spec import (
 if TYPE_CHECKING:
     import optuna
 
-__all__ = ["TrialScore", "TunePlan", "plan_tune", "score_trial", "tune"]
+__all__ = ["STUDY_NAME", "TrialScore", "TunePlan", "load_tune", "plan_tune", "score_trial", "tune"]
+
+#: The name of the study in its Optuna journal.
+STUDY_NAME = "omnictrl-tune"
 
 
 @dataclass(frozen=True)
@@ -357,7 +360,7 @@ def _open_study(definition: TuneDefinition, journal: Path | None, *, resume: boo
         from optuna.storages.journal import JournalFileBackend
 
         storage = optuna.storages.JournalStorage(JournalFileBackend(str(journal)))
-    name = "omnictrl-tune"
+    name = STUDY_NAME
     directions = [o.direction for o in definition.objectives]
     if resume:
         try:
@@ -765,3 +768,79 @@ def _reference_row(
     row["nominal_status"] = score.nominal_status
     row["note"] = score.note
     return row
+
+
+def load_tune(folder: Path) -> TuneResult:
+    """Reopen a finished study from its output folder (``omnictrl tune --out DIR``).
+
+    Reads ``tune.json`` (the definition), ``study.journal`` (every trial)
+    and ``references.csv``; nothing is run again except a check of the
+    definition (a few steps of the base scenario).
+
+    Parameters
+    ----------
+    folder : Path
+        The study's output folder.
+
+    Returns
+    -------
+    TuneResult
+        As :func:`tune` returned it (its ``elapsed_s`` and ``executor`` as
+        recorded).
+
+    Raises
+    ------
+    ConfigError
+        With field ``"folder"`` when the folder does not hold a finished study.
+    """
+    import json
+
+    import optuna
+    from optuna.storages.journal import JournalFileBackend
+
+    folder = Path(folder)
+    try:
+        recorded = json.loads((folder / "tune.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ConfigError(
+            f"folder {folder}: holds no finished tuning study ({exc})", "folder"
+        ) from None
+    journal = folder / "study.journal"
+    if not journal.is_file():
+        raise ConfigError(f"folder {folder}: holds no study.journal", "folder")
+    base = Scenario.from_toml(recorded["scenario_toml"], source=str(folder / "tune.json"))
+    plan = plan_tune(
+        base,
+        params=recorded["params"],
+        objectives=recorded["objectives"],
+        robust=recorded["robust"],
+        robust_samples=recorded["robust_samples"],
+        trials=recorded["trials"],
+        seed=recorded["seed"],
+        hold_rate=recorded["hold_rate"],
+        sampler=recorded["sampler"],
+        aggregate=recorded["aggregate"],
+        batch=recorded["batch"],
+        start=recorded["start"],
+    )
+    storage = optuna.storages.JournalStorage(JournalFileBackend(str(journal)))
+    study = optuna.load_study(study_name=STUDY_NAME, storage=storage)
+    references: tuple[dict[str, Any], ...] = ()
+    if (folder / "references.csv").is_file():
+        import pandas as pd
+
+        try:
+            frame = pd.read_csv(folder / "references.csv", keep_default_na=False, na_values=[""])
+        except pd.errors.EmptyDataError:  # a study run without references
+            frame = pd.DataFrame()
+        references = tuple(frame.to_dict(orient="records"))
+    return TuneResult(
+        definition=plan.definition,
+        base=plan.base,
+        pinned=plan.pinned,
+        trials_requested=recorded["trials"],
+        study=study,
+        references=references,
+        elapsed_s=float(recorded["elapsed_s"]),
+        executor=str(recorded["executor"]),
+    )
