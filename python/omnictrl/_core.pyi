@@ -33,6 +33,27 @@ def simulate(
         ``B_model``, ``first_violation_t`` and ``first_invalid_t`` (nan if none).
     """
 
+def simulate_metrics(config: Mapping[str, Any], rms_window: float = 10.0) -> dict[str, Any]:
+    """Run the closed loop without a log; return its metrics.
+
+    The dictionary ``omnictrl.analysis.metrics.compute`` returns for the
+    logged run (same keys and types), streamed in the core row by row.
+    """
+
+def simulate_metrics_envelope(
+    config: Mapping[str, Any],
+    t_grid: npt.NDArray[np.float64],
+    rms_window: float = 10.0,
+) -> tuple[dict[str, Any], npt.NDArray[np.float64]]:
+    """``simulate_metrics`` and ``|q - q_r|`` at the times ``t_grid``.
+
+    Returns
+    -------
+    metrics : dict
+    envelope : ndarray, shape (len(t_grid), 3)
+        ``numpy.interp(t_grid, t, |q_i - q_r,i|)`` of the logged rows, per axis.
+    """
+
 class ControllerState:
     """The controller's evolving state (auxiliary system, differentiator, weights)."""
 

@@ -48,6 +48,7 @@ pub mod error;
 mod keys;
 pub mod linalg;
 pub mod log;
+pub mod metrics;
 pub mod plant;
 pub mod precision;
 pub mod rbf;

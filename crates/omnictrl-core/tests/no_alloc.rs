@@ -155,6 +155,46 @@ fn the_baselines_never_allocate() {
 }
 
 #[test]
+fn a_run_streamed_to_its_metrics_never_allocates() {
+    use omnictrl_core::metrics::{ErrorSampler, MetricsSpec};
+    use omnictrl_core::reference::SinusoidDisturbance;
+    use omnictrl_core::sim::{simulate_metrics, NoNoise, SimSpec};
+    use omnictrl_core::{ParamGroup, Plant};
+
+    let plant = Plant::new(PlantParams::paper(), ParamGroup::Plant).unwrap();
+    let ctrl = Controller::<f64>::new(ControllerParams::paper()).unwrap();
+    let reference = Sinusoid::<f64>::paper();
+    let (q0, v0) = ([0.4, -0.4, 0.3], [0.1; 3]);
+    let mut state = ctrl.init_state(&q0, &v0, &reference.eval(0.0), &Default::default());
+    let spec = SimSpec { dt: 1e-3, substeps: 1, n_steps: 2_000 };
+    let bounds = MetricsSpec { b1: [0.5; 3], b2: [0.5; 3], t_end: 0.0, rms_window: 1.0 };
+    let times = [0.0, 0.5, 1.0, 2.0];
+    let mut envelope = [[0.0; 3]; 4];
+    let mut held = false;
+    let n = allocations_in(|| {
+        let mut sampler = ErrorSampler::new(&times, &mut envelope).unwrap();
+        let d = SinusoidDisturbance::paper();
+        let (_, m) = simulate_metrics(
+            &plant,
+            &ctrl,
+            &reference,
+            &d,
+            &NoNoise,
+            &spec,
+            &q0,
+            &v0,
+            &mut state,
+            &bounds,
+            Some(&mut sampler),
+        )
+        .unwrap();
+        held = m.constraint_held && m.finite;
+    });
+    assert!(held);
+    assert_eq!(n, 0);
+}
+
+#[test]
 fn the_counter_sees_an_allocation() {
     // The instrument works: a heap allocation inside the window is counted.
     let n = allocations_in(|| {

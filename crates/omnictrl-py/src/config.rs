@@ -547,6 +547,16 @@ pub struct BaselineCfg {
     pub b2: V3,
 }
 
+/// The bounds of `[controller]` every law reports against (the true-bound
+/// test of the streamed metrics reads them too).
+#[derive(Debug, Clone, Copy, Deserialize)]
+pub struct BoundsCfg {
+    /// Bounds on `e1` and on the true pose error, m, m, rad.
+    pub b1: V3,
+    /// Bounds on `e2` and on the true velocity error, m/s, m/s, rad/s.
+    pub b2: V3,
+}
+
 /// `[reference]`: the keys of both types (`sinusoid`, `spline`).
 #[derive(Debug, Clone, Deserialize)]
 pub struct ReferenceCfg {

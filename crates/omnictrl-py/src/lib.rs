@@ -8,16 +8,17 @@ mod config;
 mod maths;
 
 use config::{
-    config_error, core_error, from_py, model_section, plant_params, section, BaselineCfg, ConfigError, DisturbanceCfg,
-    InitialCfg, LawCfg, Num, ReferenceCfg, SimCfg, Vec3,
+    config_error, core_error, from_py, model_section, plant_params, section, BaselineCfg, BoundsCfg, ConfigError,
+    DisturbanceCfg, InitialCfg, LawCfg, Num, ReferenceCfg, SimCfg, Vec3,
 };
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use omnictrl_core::baselines::{BaselineCommon, CascadePi, CascadeState, ComputedTorque, SlidingMode};
 use omnictrl_core::log::{write_row, COLUMNS, N_COLUMNS};
+use omnictrl_core::metrics::{ErrorSampler, MetricsSpec, RunMetrics, DEFAULT_RMS_WINDOW};
 use omnictrl_core::precision::Cast;
 use omnictrl_core::reference::{PiecewiseCubic, Reference, SampledDisturbance, Sinusoid, SinusoidSum, Sum, Trajectory};
 use omnictrl_core::sim::Summary;
-use omnictrl_core::sim::{simulate as run_loop, SampledNoise, SimSpec};
+use omnictrl_core::sim::{simulate as run_loop, simulate_metrics as run_streamed, SampledNoise, SimSpec};
 use omnictrl_core::{
     AuxState, Controller, ControllerParams, Lyapunov, ParamGroup, Plant, RefPoint, State, StepOutput,
     TrackingController,
@@ -450,6 +451,144 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
     Ok((array, COLUMNS.to_vec(), info))
 }
 
+/// Runs one law through the core's simulator, streaming its rows into the metrics.
+#[allow(clippy::too_many_arguments)]
+fn run_metrics<C, R, D>(
+    s: &Setup,
+    law: &C,
+    reference: &R,
+    disturbance: &D,
+    noise: &SampledNoise<'_, f64>,
+    state: &mut C::State,
+    metrics: &MetricsSpec,
+    sampler: Option<&mut ErrorSampler<'_>>,
+) -> Result<RunMetrics, omnictrl_core::Error>
+where
+    C: TrackingController<f64>,
+    R: Trajectory<f64>,
+    D: omnictrl_core::reference::Disturbance<f64>,
+{
+    run_streamed(&s.plant, law, reference, disturbance, noise, &s.spec, &s.q0, &s.v0, state, metrics, sampler)
+        .map(|(_, m)| m)
+}
+
+/// Runs a config without a log: its metrics, and `|q - q_r|` at `t_grid` if given.
+fn streamed(
+    py: Python<'_>,
+    config: &Bound<'_, PyDict>,
+    rms_window: f64,
+    t_grid: Option<&[f64]>,
+) -> PyResult<(RunMetrics, Vec<[f64; 3]>)> {
+    if rms_window.is_nan() || rms_window <= 0.0 {
+        return Err(PyValueError::new_err(format!("rms_window must be > 0 s, got {rms_window}")));
+    }
+    let s = setup(config)?;
+    let bounds: BoundsCfg = section(config, "controller")?;
+    let spec = MetricsSpec::for_run(&s.spec, bounds.b1.0, bounds.b2.0, rms_window);
+    let reference = s.reference.get()?;
+    let disturbance = s.disturbance.get()?;
+    let noise = SampledNoise { q: &s.noise.0, v: &s.noise.1 };
+    let times = t_grid.unwrap_or(&[]);
+    let mut envelope = vec![[f64::NAN; 3]; times.len()];
+    let mut sampler = ErrorSampler::new(times, &mut envelope).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let metrics = py.detach(|| {
+        let sampler = t_grid.map(|_| &mut sampler);
+        match &s.law {
+            Law::Paper(c) => run_metrics(&s, c, &reference, &disturbance, &noise, &mut s.state.clone(), &spec, sampler),
+            Law::PaperF32 { ctrl, .. } => {
+                run_metrics(&s, ctrl, &reference, &disturbance, &noise, &mut s.state.cast(), &spec, sampler)
+            }
+            Law::ComputedTorque(c) => run_metrics(&s, c, &reference, &disturbance, &noise, &mut (), &spec, sampler),
+            Law::SlidingMode(c) => run_metrics(&s, c, &reference, &disturbance, &noise, &mut (), &spec, sampler),
+            Law::CascadePi(c) => {
+                run_metrics(&s, c, &reference, &disturbance, &noise, &mut CascadeState::default(), &spec, sampler)
+            }
+        }
+    });
+    Ok((metrics.map_err(core_error)?, envelope))
+}
+
+/// A float of the metrics dict: `None` when it is not finite.
+fn clean(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// The metrics as the dict `omnictrl.analysis.metrics.compute` returns: the
+/// same keys in the same order, lists per axis or wheel, `None` for a
+/// non-finite value.
+fn metrics_dict<'py>(py: Python<'py>, m: &RunMetrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let list = |v: &[f64; 3]| v.map(clean).to_vec();
+    d.set_item("duration_s", clean(m.duration_s))?;
+    d.set_item("e1_max_abs", list(&m.e1_max_abs))?;
+    d.set_item("e2_max_abs", list(&m.e2_max_abs))?;
+    d.set_item("margin1_min", list(&m.margin1_min))?;
+    d.set_item("margin2_min", list(&m.margin2_min))?;
+    d.set_item("margin_min", clean(m.margin_min))?;
+    d.set_item("constraint_held", m.constraint_held)?;
+    d.set_item("first_violation_t", m.first_violation_t)?;
+    d.set_item("first_invalid_t", m.first_invalid_t)?;
+    d.set_item("own_constraint_held", m.own_constraint_held)?;
+    d.set_item("own_violation_rows", m.own_violation_rows)?;
+    d.set_item("true_bounds_held", m.true_bounds_held)?;
+    d.set_item("true_violation_rows", m.true_violation_rows)?;
+    d.set_item("true_violation_time_s", clean(m.true_violation_time_s))?;
+    d.set_item("first_true_violation_t", m.first_true_violation_t)?;
+    d.set_item("finite", m.finite)?;
+    d.set_item("tracking_error_max_abs", list(&m.tracking_error_max_abs))?;
+    d.set_item("velocity_error_max_abs", list(&m.velocity_error_max_abs))?;
+    d.set_item("rms_error_last", list(&m.rms_error_last))?;
+    d.set_item("rms_error_last_total", clean(m.rms_error_last_total))?;
+    d.set_item("rms_window_s", clean(m.rms_window_s))?;
+    d.set_item("iae", list(&m.iae))?;
+    d.set_item("iae_total", clean(m.iae_total))?;
+    d.set_item("ise", list(&m.ise))?;
+    d.set_item("ise_total", clean(m.ise_total))?;
+    d.set_item("itae", list(&m.itae))?;
+    d.set_item("itae_total", clean(m.itae_total))?;
+    d.set_item("tau_max_abs", list(&m.tau_max_abs))?;
+    d.set_item("tau_peak", clean(m.tau_peak))?;
+    d.set_item("tau_min_observed", list(&m.tau_min_observed))?;
+    d.set_item("tau_max_observed", list(&m.tau_max_observed))?;
+    d.set_item("sat_fraction", clean(m.sat_fraction))?;
+    d.set_item("sat_fraction_wheel", list(&m.sat_fraction_wheel))?;
+    d.set_item("control_energy", clean(m.control_energy))?;
+    d.set_item("chattering", clean(m.chattering))?;
+    Ok(d)
+}
+
+/// Runs a closed-loop simulation without a log; returns its metrics, the
+/// dict `omnictrl.analysis.metrics.compute` returns for the logged run.
+#[pyfunction]
+#[pyo3(signature = (config, rms_window=DEFAULT_RMS_WINDOW))]
+fn simulate_metrics<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    rms_window: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (m, _) = streamed(py, config, rms_window, None)?;
+    metrics_dict(py, &m)
+}
+
+/// `(metrics, envelope)` of a run without a log: its metrics as
+/// [`simulate_metrics`] and `|q - q_r|` at the times `t_grid` (finite,
+/// non-decreasing), shape `(len(t_grid), 3)`, as `numpy.interp` gives it
+/// from the logged rows.
+#[pyfunction]
+#[pyo3(signature = (config, t_grid, rms_window=DEFAULT_RMS_WINDOW))]
+fn simulate_metrics_envelope<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    t_grid: PyReadonlyArray1<'py, f64>,
+    rms_window: f64,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray2<f64>>)> {
+    let times: Vec<f64> = t_grid.as_array().iter().copied().collect();
+    let (m, envelope) = streamed(py, config, rms_window, Some(&times))?;
+    let flat: Vec<f64> = envelope.iter().flatten().copied().collect();
+    let array = flat.into_pyarray(py).reshape([times.len(), 3])?;
+    Ok((metrics_dict(py, &m)?, array))
+}
+
 /// The controller's state between steps (opaque; create with `Controller.init_state`).
 #[pyclass(module = "omnictrl._core")]
 struct ControllerState {
@@ -612,6 +751,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
     m.add_function(wrap_pyfunction!(validate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_metrics, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_metrics_envelope, m)?)?;
     m.add_function(wrap_pyfunction!(columns, m)?)?;
     maths::register(m)?;
     m.add_class::<PyController>()?;

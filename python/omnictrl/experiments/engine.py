@@ -4,7 +4,8 @@ A study is a base :class:`~omnictrl.Scenario` and a list of
 :class:`Variant` (typed changes of scenario fields: ``{"plant.m": 9.5}``,
 never TOML text). The engine applies each variant, validates it, runs it on
 an :class:`Executor`, scores it with the one metrics module
-(:func:`omnictrl.analysis.metrics.compute`) and classifies it with the one
+(:func:`omnictrl.analysis.metrics.compute`, or the same metrics streamed in
+the core when the study keeps no trajectory) and classifies it with the one
 status vocabulary (:data:`omnictrl.analysis.claims.STATUSES`). A variant
 that is refused or fails is an :class:`Outcome` with a status and a note,
 never an exception. :class:`Results` is the one results table (pandas; CSV
@@ -197,15 +198,43 @@ def evaluate(
     Returns
     -------
     Outcome
+
+    Notes
+    -----
+    On the ideal plant, without ``keep_result``, the run writes no log: the
+    core streams the metrics (and the envelope at a finite, non-decreasing
+    ``t_grid``) while it runs (:func:`omnictrl.run.simulate.metrics_in_core`);
+    ``wall_s`` is then the time of that run. A run that does not hold is run
+    again with its log for the note, which names the row and the values.
+    The metrics, statuses and notes equal those of the logged path.
     """
-    from ..run.simulate import SimResult, run_in_core
+    from ..run.simulate import SimResult, metrics_in_core, run_in_core
 
     variant = variant or Variant(scenario.name)
     if plant not in PLANTS:
         raise ConfigError(f'plant = {plant!r}: allowed values: "ideal", "mujoco"', "plant")
     if timing_runs < 1:
         raise ConfigError(f"timing_runs = {timing_runs}: allowed range: >= 1", "timing_runs")
+    envelope: FloatArray | None = None
     try:
+        if plant == "ideal" and not keep_result and _streamable(t_grid):
+            # No log: the core streams the metrics (and the envelope).
+            metrics, envelope, best = metrics_in_core(
+                scenario, repeat=timing_runs, rms_window=rms_window, t_grid=t_grid
+            )
+            status, note = outcome(metrics), ""
+            if status != "held":
+                # The note names the row and the values: run it again with its log.
+                status, note = classify(run_in_core(scenario)[0], metrics)
+            return Outcome(
+                variant,
+                status,
+                note=note,
+                metrics=metrics,
+                wall_s=best,
+                n_steps=scenario.n_steps,
+                envelope=envelope,
+            )
         if plant == "mujoco":
             from ..mujoco.run import simulate_mujoco
 
@@ -235,7 +264,6 @@ def evaluate(
             return Outcome(variant, "invalid", note=str(convert_error(exc)))
         return Outcome(variant, "error", note=f"{type(exc).__name__}: {exc}")
     status, note = classify(result, metrics)
-    envelope = None
     if t_grid is not None:
         err = np.abs(result.vec("q") - result.vec("q_ref"))
         envelope = np.stack([np.interp(t_grid, result.t, err[:, i]) for i in range(3)], axis=1)
@@ -249,6 +277,18 @@ def evaluate(
         result=result if keep_result else None,
         envelope=envelope,
     )
+
+
+def _streamable(t_grid: FloatArray | None) -> bool:
+    """Whether the core can sample the envelope at ``t_grid`` while it runs.
+
+    It samples finite, non-decreasing times of a 1-D grid (a Monte Carlo
+    study's ``linspace``); any other grid is interpolated from the log.
+    """
+    if t_grid is None:
+        return True
+    grid = np.asarray(t_grid, dtype=np.float64)
+    return bool(grid.ndim == 1 and np.all(np.isfinite(grid)) and np.all(np.diff(grid) >= 0.0))
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
-__all__ = ["SimResult", "run_in_core", "simulate"]
+__all__ = ["SimResult", "metrics_in_core", "run_in_core", "simulate"]
 
 _AXES = ("x", "y", "theta")
 _WHEELS = ("1", "2", "3")
@@ -363,3 +363,76 @@ def run_in_core(scenario: Scenario, *, repeat: int = 1) -> tuple[SimResult, floa
         inputs=signals,
     )
     return result, best
+
+
+def metrics_in_core(
+    scenario: Scenario,
+    *,
+    repeat: int = 1,
+    rms_window: float = 10.0,
+    t_grid: NDArray[np.float64] | None = None,
+) -> tuple[dict[str, Any], NDArray[np.float64] | None, float]:
+    """Run a validated scenario in the native core without a log: its metrics only.
+
+    The core streams each row into its metrics accumulator instead of a log;
+    the metrics equal :func:`omnictrl.analysis.metrics.compute` of the logged
+    run of :func:`run_in_core` (to rounding, about 1e-15 relative).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+    repeat : int, optional
+        Number of core calls (>= 1); the result is the last one's.
+    rms_window : float, optional
+        Trailing window of ``rms_error_last``, s (> 0).
+    t_grid : ndarray, shape (m,), optional
+        Finite, non-decreasing times, s, at which to sample ``|q - q_r|``
+        (as ``numpy.interp`` does from the logged rows).
+
+    Returns
+    -------
+    metrics : dict
+        The dictionary :func:`omnictrl.analysis.metrics.compute` returns.
+    envelope : ndarray, shape (m, 3), or None
+        ``|q - q_r|`` at ``t_grid`` per axis (m, m, rad); ``None`` without a grid.
+    wall_s : float
+        Wall time of the fastest core call, s.
+
+    Raises
+    ------
+    ValueError
+        If ``rms_window`` is not positive or ``t_grid`` is not finite and
+        non-decreasing.
+    ConfigError
+        If the core refuses the configuration.
+    ImportError
+        If the native core ``omnictrl._core`` is not built.
+    """
+    if not rms_window > 0.0:
+        msg = f"rms_window must be > 0 s, got {rms_window!r}"
+        raise ValueError(msg)
+    core = load_core()
+    if core is None:
+        raise ImportError(
+            "the native core omnictrl._core is not available; build the package"
+            " (e.g. `maturin develop --release`) first"
+        )
+    grid = None if t_grid is None else np.ascontiguousarray(t_grid, dtype=np.float64)
+    config = scenario.to_config(signals=scenario.signals())
+    best = math.inf
+    metrics: dict[str, Any] = {}
+    envelope: NDArray[np.float64] | None = None
+    try:
+        for _ in range(max(repeat, 1)):
+            start = time.perf_counter()
+            if grid is None:
+                metrics = core.simulate_metrics(config, rms_window=rms_window)
+            else:
+                metrics, envelope = core.simulate_metrics_envelope(
+                    config, grid, rms_window=rms_window
+                )
+            best = min(best, time.perf_counter() - start)
+    except core_error_type(core) as exc:
+        raise convert_error(exc) from None
+    return metrics, envelope, best

@@ -1,0 +1,939 @@
+//! Streamed metrics of a run: the scalar performance figures of a closed-loop
+//! simulation, accumulated row by row while it runs, so that a study's run
+//! needs no log.
+//!
+//! [`Accumulator`] is fed each row of a run exactly as the log records it
+//! (the `f64` row of [`crate::log::write_row`], in the order of
+//! [`crate::log::COLUMNS`]) and [`Accumulator::finish`] returns the
+//! [`RunMetrics`] the Python reference (`omnictrl.analysis.metrics.compute`)
+//! computes from the whole log. The row conventions are that reference's:
+//!
+//! * row `k` holds the state at `t_k` and the torque applied over
+//!   `[t_k, t_{k+1})`; the last row's torque is never applied;
+//! * **torque integrals** (control energy) and **time fractions** (time
+//!   saturated, time beyond the bounds) use the rectangle rule over the
+//!   intervals, `sum_{k=0}^{n-2} f_k (t_{k+1} - t_k)`;
+//! * **state-error integrals** (IAE, ISE, ITAE, the trailing RMS) use the
+//!   trapezoid rule, `sum_k (f_k + f_{k+1}) / 2 (t_{k+1} - t_k)`;
+//! * maxima and minima are over every row and ignore non-finite samples;
+//!   integrals propagate them (a non-finite figure is reported as such).
+//!
+//! Every term of a sum is formed with the same operations, in the same
+//! order, as the reference forms it, so each term is bit for bit the same;
+//! the sums themselves are compensated (Neumaier), which makes them as close
+//! to the exact sum as the reference's pairwise or sequential sums are, i.e.
+//! within a few units in the last place of each other.
+//!
+//! [`ErrorSampler`] samples `|q - q_r|` at given times during the run (the
+//! linear interpolation of `numpy.interp`), for error envelopes.
+//!
+//! Nothing here allocates or panics.
+
+use crate::error::Error;
+use crate::log::{COLUMNS, N_COLUMNS};
+use crate::real::Real;
+use crate::sim::SimSpec;
+
+/// Default length of the trailing window of the RMS error, s.
+pub const DEFAULT_RMS_WINDOW: f64 = 10.0;
+
+const fn same(a: &[u8], b: &[u8]) -> bool {
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// Index of a column of [`COLUMNS`] (`N_COLUMNS` if there is none, which the
+/// constants below turn into a compile error).
+const fn column(name: &str) -> usize {
+    let mut i = 0;
+    while i < N_COLUMNS {
+        if same(COLUMNS[i].as_bytes(), name.as_bytes()) {
+            return i;
+        }
+        i += 1;
+    }
+    N_COLUMNS
+}
+
+const T: usize = column("t");
+const Q: usize = column("x");
+const V: usize = column("vx");
+const Q_REF: usize = column("x_ref");
+const VR: usize = column("vr_x");
+const E1: usize = column("e1_x");
+const E2: usize = column("e2_x");
+const MARGIN1: usize = column("margin1_x");
+const MARGIN2: usize = column("margin2_x");
+const TAU: usize = column("tau_1");
+const SAT: usize = column("sat_1");
+const CONSTRAINT_OK: usize = column("constraint_ok");
+const INPUT_OK: usize = column("input_ok");
+// Every name exists and every vector's three columns are in the row (an
+// out-of-range index fails to compile).
+const _: [&str; 13] = [
+    COLUMNS[T],
+    COLUMNS[Q + 2],
+    COLUMNS[V + 2],
+    COLUMNS[Q_REF + 2],
+    COLUMNS[VR + 2],
+    COLUMNS[E1 + 2],
+    COLUMNS[E2 + 2],
+    COLUMNS[MARGIN1 + 2],
+    COLUMNS[MARGIN2 + 2],
+    COLUMNS[TAU + 2],
+    COLUMNS[SAT + 2],
+    COLUMNS[CONSTRAINT_OK],
+    COLUMNS[INPUT_OK],
+];
+
+#[inline(always)]
+fn abs(x: f64) -> f64 {
+    libm::fabs(x)
+}
+
+#[inline(always)]
+fn vec3(row: &[f64; N_COLUMNS], at: usize) -> [f64; 3] {
+    [row[at], row[at + 1], row[at + 2]]
+}
+
+#[inline(always)]
+fn diff3(row: &[f64; N_COLUMNS], a: usize, b: usize) -> [f64; 3] {
+    [row[a] - row[b], row[a + 1] - row[b + 1], row[a + 2] - row[b + 2]]
+}
+
+/// A compensated (Neumaier) sum: `s + c` is the sum of the terms added to
+/// within about one unit in the last place, independent of their number and
+/// order. A non-finite term makes the sum non-finite, as a plain sum does.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Sum {
+    s: f64,
+    c: f64,
+}
+
+impl Sum {
+    /// Adds `x`.
+    #[inline(always)]
+    pub fn add(&mut self, x: f64) {
+        let t = self.s + x;
+        if abs(self.s) >= abs(x) {
+            self.c += (self.s - t) + x;
+        } else {
+            self.c += (x - t) + self.s;
+        }
+        self.s = t;
+    }
+
+    /// The sum of the terms added so far (`0` for none).
+    pub fn value(&self) -> f64 {
+        if self.s.is_finite() {
+            self.s + self.c
+        } else {
+            self.s
+        }
+    }
+}
+
+/// Running maximum or minimum of the finite samples of a signal (NaN while
+/// there is none), as `nan_reduce` of the reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremum {
+    value: f64,
+    found: bool,
+}
+
+impl Extremum {
+    const NONE: Extremum = Extremum { value: f64::NAN, found: false };
+
+    /// Takes `x` into the maximum if it is finite.
+    #[inline(always)]
+    pub fn max(&mut self, x: f64) {
+        if x.is_finite() && (!self.found || x > self.value) {
+            self.value = x;
+            self.found = true;
+        }
+    }
+
+    /// Takes `x` into the minimum if it is finite.
+    #[inline(always)]
+    pub fn min(&mut self, x: f64) {
+        if x.is_finite() && (!self.found || x < self.value) {
+            self.value = x;
+            self.found = true;
+        }
+    }
+
+    /// The extremum, NaN if no finite sample was seen.
+    pub fn get(&self) -> f64 {
+        if self.found {
+            self.value
+        } else {
+            f64::NAN
+        }
+    }
+}
+
+fn get3(e: &[Extremum; 3]) -> [f64; 3] {
+    [e[0].get(), e[1].get(), e[2].get()]
+}
+
+fn sum3(s: &[Sum; 3]) -> [f64; 3] {
+    [s[0].value(), s[1].value(), s[2].value()]
+}
+
+/// What the metrics of a run need to know before it starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MetricsSpec {
+    /// Pose-error bounds `b1` (m, m, rad) of the true-bound test `|q - q_r| < b1`.
+    pub b1: [f64; 3],
+    /// Velocity-error bounds `b2` (m/s, m/s, rad/s) of the test `|V - V_r| < b2`.
+    pub b2: [f64; 3],
+    /// Time of the run's last row, s: where the RMS window ends.
+    pub t_end: f64,
+    /// Length of the trailing window of the RMS error, s (> 0).
+    pub rms_window: f64,
+}
+
+impl MetricsSpec {
+    /// The spec of a run of [`crate::sim::simulate`] with timing `sim`: its
+    /// last row is at `t = n_steps dt`, computed as the simulator computes it.
+    pub fn for_run<T: Real>(sim: &SimSpec<T>, b1: [f64; 3], b2: [f64; 3], rms_window: f64) -> Self {
+        let t_end = (T::lit(sim.n_steps as f64) * sim.dt).to_f64_lossless();
+        MetricsSpec { b1, b2, t_end, rms_window }
+    }
+
+    /// Checks `rms_window > 0` (infinity takes the whole run).
+    pub fn validate(&self) -> Result<(), Error> {
+        if !(self.rms_window > 0.0) {
+            return Err(Error::OutOfRange { field: "rms_window", index: None, value: self.rms_window, allowed: "> 0" });
+        }
+        Ok(())
+    }
+
+    /// First time inside the RMS window: a row at `t >= t_end - window - tol`
+    /// with `tol = 1e-9 max(1, |t_end|)` is inside (the reference's
+    /// `searchsorted(t, t_end - window - tol, side="left")`), so that a row
+    /// at the window's nominal start counts despite rounding.
+    fn window_start(&self) -> f64 {
+        let tol = 1e-9 * f64::max(1.0, abs(self.t_end));
+        self.t_end - self.rms_window - tol
+    }
+}
+
+/// The metrics of a run. Per-axis arrays are in axis order `(x, y, theta)`,
+/// per-wheel arrays in wheel order `(1, 2, 3)`. A figure that is not finite
+/// (NaN when a reduction saw no finite sample, or an integral of a
+/// non-finite sample) is reported as is; front ends turn it into "none".
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunMetrics {
+    /// Rows seen.
+    pub rows: usize,
+    /// `t_end - t_0`, s.
+    pub duration_s: f64,
+    /// Peak `|e1_i|` (constrained position error), per axis.
+    pub e1_max_abs: [f64; 3],
+    /// Peak `|e2_i|` (constrained velocity error), per axis.
+    pub e2_max_abs: [f64; 3],
+    /// Smallest margin `b1_i - |e1_i|` the controller reported, per axis.
+    pub margin1_min: [f64; 3],
+    /// Smallest margin `b2_i - |e2_i|` the controller reported, per axis.
+    pub margin2_min: [f64; 3],
+    /// Smallest of the six margins above (NaN if none is finite).
+    pub margin_min: f64,
+    /// Every row has `constraint_ok` and `input_ok` set.
+    pub constraint_held: bool,
+    /// Time of the first row with `constraint_ok = 0`.
+    pub first_violation_t: Option<f64>,
+    /// Time of the first row with `input_ok = 0`.
+    pub first_invalid_t: Option<f64>,
+    /// Every row has `constraint_ok` set.
+    pub own_constraint_held: bool,
+    /// Rows with `constraint_ok = 0`.
+    pub own_violation_rows: usize,
+    /// `|q - q_r| < b1` and `|V - V_r| < b2` on every axis of every row.
+    pub true_bounds_held: bool,
+    /// Rows where a true error reaches its bound (or is not finite).
+    pub true_violation_rows: usize,
+    /// Time of those rows, each weighted by its interval `[t_k, t_{k+1})`, s.
+    pub true_violation_time_s: f64,
+    /// Time of the first such row.
+    pub first_true_violation_t: Option<f64>,
+    /// Every value of every row is finite.
+    pub finite: bool,
+    /// Peak `|q_i - q_r,i|` (not wrapped), per axis.
+    pub tracking_error_max_abs: [f64; 3],
+    /// Peak `|V_i - V_r,i|`, per axis.
+    pub velocity_error_max_abs: [f64; 3],
+    /// RMS of `q_i - q_r,i` over the trailing window, per axis:
+    /// `sqrt(∫ e² dt / T)` (trapezoid rule), or `|e|` of the last row if
+    /// the window holds a single sample.
+    pub rms_error_last: [f64; 3],
+    /// `sqrt(sum_i rms_error_last_i²)`.
+    pub rms_error_last_total: f64,
+    /// The window length `T` used, s (0 for a single sample).
+    pub rms_window_s: f64,
+    /// `∫ |q_i - q_r,i| dt`, per axis.
+    pub iae: [f64; 3],
+    /// Sum of `iae` over the axes.
+    pub iae_total: f64,
+    /// `∫ (q_i - q_r,i)² dt`, per axis.
+    pub ise: [f64; 3],
+    /// Sum of `ise` over the axes.
+    pub ise_total: f64,
+    /// `∫ t |q_i - q_r,i| dt`, per axis.
+    pub itae: [f64; 3],
+    /// Sum of `itae` over the axes.
+    pub itae_total: f64,
+    /// Peak `|sat(tau_i)|` over the finite samples, per wheel.
+    pub tau_max_abs: [f64; 3],
+    /// Peak `|sat(tau_i)|` over every row and wheel (NaN if any is NaN).
+    pub tau_peak: f64,
+    /// Smallest applied torque, per wheel.
+    pub tau_min_observed: [f64; 3],
+    /// Largest applied torque, per wheel.
+    pub tau_max_observed: [f64; 3],
+    /// Fraction of the time at least one wheel saturated.
+    pub sat_fraction: f64,
+    /// Fraction of the time wheel i saturated.
+    pub sat_fraction_wheel: [f64; 3],
+    /// `∫ |sat(tau)|² dt` (rectangle rule over the applied rows).
+    pub control_energy: f64,
+    /// `sum_i sum_{k=0}^{n-3} |tau_i,k+1 - tau_i,k| / (t_{n-1} - t_0)`: the
+    /// total variation of the applied torque per second.
+    pub chattering: f64,
+}
+
+/// What is kept of the previous row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Previous {
+    t: f64,
+    abs_err: [f64; 3],
+    sq_err: [f64; 3],
+    t_abs_err: [f64; 3],
+    tau: [f64; 3],
+    tau_sq: f64,
+    sat: [bool; 3],
+    true_bad: bool,
+    in_window: bool,
+}
+
+/// The streaming accumulator of [`RunMetrics`]: [`push`](Self::push) every
+/// row in order, then [`finish`](Self::finish). A few hundred bytes, no
+/// allocation; each row costs a few dozen floating-point operations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accumulator {
+    spec: MetricsSpec,
+    window_start: f64,
+    rows: usize,
+    t0: f64,
+    prev: Option<Previous>,
+    tau_before_prev: [f64; 3],
+    e1: [Extremum; 3],
+    e2: [Extremum; 3],
+    margin1: [Extremum; 3],
+    margin2: [Extremum; 3],
+    err: [Extremum; 3],
+    verr: [Extremum; 3],
+    tau_abs: [Extremum; 3],
+    tau_min: [Extremum; 3],
+    tau_max: [Extremum; 3],
+    tau_peak: f64,
+    tau_nan: bool,
+    own_bad_rows: usize,
+    first_violation_t: Option<f64>,
+    first_invalid_t: Option<f64>,
+    true_bad_rows: usize,
+    first_true_violation_t: Option<f64>,
+    true_bad_time: Sum,
+    finite: bool,
+    iae: [Sum; 3],
+    ise: [Sum; 3],
+    itae: [Sum; 3],
+    window: [Sum; 3],
+    window_rows: usize,
+    window_t0: f64,
+    sat_any: Sum,
+    sat_wheel: [Sum; 3],
+    energy: Sum,
+    variation: Sum,
+    last_abs_err: [f64; 3],
+    last_t: f64,
+    last_sat: [bool; 3],
+}
+
+impl Accumulator {
+    /// An accumulator for a run described by `spec` (checked).
+    pub fn new(spec: MetricsSpec) -> Result<Self, Error> {
+        spec.validate()?;
+        let none = [Extremum::NONE; 3];
+        Ok(Accumulator {
+            window_start: spec.window_start(),
+            spec,
+            rows: 0,
+            t0: f64::NAN,
+            prev: None,
+            tau_before_prev: [0.0; 3],
+            e1: none,
+            e2: none,
+            margin1: none,
+            margin2: none,
+            err: none,
+            verr: none,
+            tau_abs: none,
+            tau_min: none,
+            tau_max: none,
+            tau_peak: f64::NEG_INFINITY,
+            tau_nan: false,
+            own_bad_rows: 0,
+            first_violation_t: None,
+            first_invalid_t: None,
+            true_bad_rows: 0,
+            first_true_violation_t: None,
+            true_bad_time: Sum::default(),
+            finite: true,
+            iae: [Sum::default(); 3],
+            ise: [Sum::default(); 3],
+            itae: [Sum::default(); 3],
+            window: [Sum::default(); 3],
+            window_rows: 0,
+            window_t0: f64::NAN,
+            sat_any: Sum::default(),
+            sat_wheel: [Sum::default(); 3],
+            energy: Sum::default(),
+            variation: Sum::default(),
+            last_abs_err: [f64::NAN; 3],
+            last_t: f64::NAN,
+            last_sat: [false; 3],
+        })
+    }
+
+    /// Rows pushed so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Takes the next row of the run (times strictly increasing), laid out
+    /// as [`crate::log::COLUMNS`].
+    pub fn push(&mut self, row: &[f64; N_COLUMNS]) {
+        let t = row[T];
+        let err = diff3(row, Q, Q_REF);
+        let verr = diff3(row, V, VR);
+        let tau = vec3(row, TAU);
+        let abs_err = [abs(err[0]), abs(err[1]), abs(err[2])];
+        let sq_err = [err[0] * err[0], err[1] * err[1], err[2] * err[2]];
+        let t_abs_err = [t * abs_err[0], t * abs_err[1], t * abs_err[2]];
+        // (tau_1² + tau_2²) + tau_3², the reference's row sum.
+        let tau_sq = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2];
+        let sat = [row[SAT] >= 0.5, row[SAT + 1] >= 0.5, row[SAT + 2] >= 0.5];
+        let (b1, b2) = (&self.spec.b1, &self.spec.b2);
+        let inside = (0..3).all(|i| abs(err[i]) < b1[i]) && (0..3).all(|i| abs(verr[i]) < b2[i]);
+        let true_bad = !inside;
+        let in_window = t >= self.window_start;
+
+        // Peaks and smallest margins (finite samples only).
+        for i in 0..3 {
+            self.e1[i].max(abs(row[E1 + i]));
+            self.e2[i].max(abs(row[E2 + i]));
+            self.margin1[i].min(row[MARGIN1 + i]);
+            self.margin2[i].min(row[MARGIN2 + i]);
+            self.err[i].max(abs_err[i]);
+            self.verr[i].max(abs(verr[i]));
+            self.tau_abs[i].max(abs(tau[i]));
+            self.tau_min[i].min(tau[i]);
+            self.tau_max[i].max(tau[i]);
+            let a = abs(tau[i]);
+            if a.is_nan() {
+                self.tau_nan = true;
+            } else if a > self.tau_peak {
+                self.tau_peak = a;
+            }
+        }
+
+        // Flags.
+        if !(row[CONSTRAINT_OK] >= 0.5) {
+            self.own_bad_rows += 1;
+            self.first_violation_t.get_or_insert(t);
+        }
+        if !(row[INPUT_OK] >= 0.5) {
+            self.first_invalid_t.get_or_insert(t);
+        }
+        if true_bad {
+            self.true_bad_rows += 1;
+            self.first_true_violation_t.get_or_insert(t);
+        }
+        if self.finite && !row.iter().all(|x| x.is_finite()) {
+            self.finite = false;
+        }
+
+        // Integrals over the interval [t_prev, t] that this row closes.
+        if let Some(p) = self.prev {
+            let dt = t - p.t;
+            for i in 0..3 {
+                self.iae[i].add(0.5 * (abs_err[i] + p.abs_err[i]) * dt);
+                self.ise[i].add(0.5 * (sq_err[i] + p.sq_err[i]) * dt);
+                self.itae[i].add(0.5 * (t_abs_err[i] + p.t_abs_err[i]) * dt);
+                if p.in_window {
+                    self.window[i].add(0.5 * (sq_err[i] + p.sq_err[i]) * dt);
+                }
+                if p.sat[i] {
+                    self.sat_wheel[i].add(dt);
+                }
+            }
+            if p.sat.iter().any(|&s| s) {
+                self.sat_any.add(dt);
+            }
+            if p.true_bad {
+                self.true_bad_time.add(dt);
+            }
+            self.energy.add(p.tau_sq * dt);
+            // The previous row's torque was applied: its step from the one
+            // before counts (the last row's torque never does).
+            if self.rows >= 2 {
+                for i in 0..3 {
+                    self.variation.add(abs(p.tau[i] - self.tau_before_prev[i]));
+                }
+            }
+            self.tau_before_prev = p.tau;
+        } else {
+            self.t0 = t;
+        }
+        if in_window {
+            if self.window_rows == 0 {
+                self.window_t0 = t;
+            }
+            self.window_rows += 1;
+        }
+        self.prev = Some(Previous { t, abs_err, sq_err, t_abs_err, tau, tau_sq, sat, true_bad, in_window });
+        self.last_abs_err = abs_err;
+        self.last_t = t;
+        self.last_sat = sat;
+        self.rows += 1;
+    }
+
+    /// The metrics of the rows pushed. With no row every figure is NaN (and
+    /// the flags are those of an empty run). If the last row is not at the
+    /// spec's `t_end`, the trailing window was not the one the run's end
+    /// defines and the RMS figures are NaN.
+    pub fn finish(&self) -> RunMetrics {
+        let n = self.rows;
+        let span = self.last_t - self.t0;
+        let fraction = |s: &Sum, last: bool| {
+            if n < 2 || !(self.last_t > self.t0) {
+                if last {
+                    1.0
+                } else {
+                    0.0
+                }
+            } else {
+                s.value() / span
+            }
+        };
+        let (rms_error_last, rms_window_s) = self.rms();
+        let margin1_min = get3(&self.margin1);
+        let margin2_min = get3(&self.margin2);
+        let mut margin = Extremum::NONE;
+        for &m in margin1_min.iter().chain(&margin2_min) {
+            margin.min(m);
+        }
+        let iae = sum3(&self.iae);
+        let ise = sum3(&self.ise);
+        let itae = sum3(&self.itae);
+        let total = |v: &[f64; 3]| v[0] + v[1] + v[2];
+        let r = &rms_error_last;
+        let chattering = if n < 3 || !(self.last_t > self.t0) { 0.0 } else { self.variation.value() / span };
+        let any_last = self.last_sat.iter().any(|&s| s);
+        RunMetrics {
+            rows: n,
+            duration_s: span,
+            e1_max_abs: get3(&self.e1),
+            e2_max_abs: get3(&self.e2),
+            margin1_min,
+            margin2_min,
+            margin_min: margin.get(),
+            constraint_held: self.own_bad_rows == 0 && self.first_invalid_t.is_none(),
+            first_violation_t: self.first_violation_t,
+            first_invalid_t: self.first_invalid_t,
+            own_constraint_held: self.own_bad_rows == 0,
+            own_violation_rows: self.own_bad_rows,
+            true_bounds_held: self.true_bad_rows == 0,
+            true_violation_rows: self.true_bad_rows,
+            true_violation_time_s: self.true_bad_time.value(),
+            first_true_violation_t: self.first_true_violation_t,
+            finite: self.finite,
+            tracking_error_max_abs: get3(&self.err),
+            velocity_error_max_abs: get3(&self.verr),
+            rms_error_last,
+            rms_error_last_total: libm::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]),
+            rms_window_s,
+            iae,
+            iae_total: total(&iae),
+            ise,
+            ise_total: total(&ise),
+            itae,
+            itae_total: total(&itae),
+            tau_max_abs: get3(&self.tau_abs),
+            tau_peak: if self.tau_nan || n == 0 { f64::NAN } else { self.tau_peak },
+            tau_min_observed: get3(&self.tau_min),
+            tau_max_observed: get3(&self.tau_max),
+            sat_fraction: fraction(&self.sat_any, any_last),
+            sat_fraction_wheel: [
+                fraction(&self.sat_wheel[0], self.last_sat[0]),
+                fraction(&self.sat_wheel[1], self.last_sat[1]),
+                fraction(&self.sat_wheel[2], self.last_sat[2]),
+            ],
+            control_energy: if n == 0 { f64::NAN } else { self.energy.value() },
+            chattering: if n == 0 { f64::NAN } else { chattering },
+        }
+    }
+
+    /// `(rms per axis, window length)` of the trailing window.
+    fn rms(&self) -> ([f64; 3], f64) {
+        if self.rows == 0 || self.last_t != self.spec.t_end || self.window_rows == 0 {
+            return ([f64::NAN; 3], f64::NAN);
+        }
+        let span = self.last_t - self.window_t0;
+        if self.window_rows < 2 || !(span > 0.0) {
+            return (self.last_abs_err, 0.0);
+        }
+        let s = sum3(&self.window);
+        ([libm::sqrt(s[0] / span), libm::sqrt(s[1] / span), libm::sqrt(s[2] / span)], span)
+    }
+}
+
+/// Samples `|q_i - q_r,i|` of a run at given times while it runs, by the
+/// linear interpolation of `numpy.interp(times, t, |q_i - q_r,i|)`: the
+/// first row's value before the first row, the last row's at and after the
+/// last row, the value of row `j` at `t_j`, and in between
+/// `slope (x - t_j) + y_j` with `slope = (y_{j+1} - y_j) / (t_{j+1} - t_j)`
+/// (from the right end if that is NaN).
+#[derive(Debug)]
+pub struct ErrorSampler<'a> {
+    times: &'a [f64],
+    out: &'a mut [[f64; 3]],
+    next: usize,
+    prev: Option<(f64, [f64; 3])>,
+}
+
+impl<'a> ErrorSampler<'a> {
+    /// A sampler writing the samples at `times` (finite, non-decreasing)
+    /// into `out` (as many rows as times).
+    pub fn new(times: &'a [f64], out: &'a mut [[f64; 3]]) -> Result<Self, Error> {
+        if out.len() != times.len() {
+            return Err(Error::WrongCount {
+                field: "t_grid",
+                given: out.len(),
+                items: "output rows",
+                per: "times",
+                expected: times.len(),
+            });
+        }
+        let mut last = f64::NEG_INFINITY;
+        for (i, &x) in times.iter().enumerate() {
+            if !x.is_finite() || x < last {
+                return Err(Error::OutOfRange {
+                    field: "t_grid",
+                    index: Some(i),
+                    value: x,
+                    allowed: "finite and non-decreasing",
+                });
+            }
+            last = x;
+        }
+        Ok(ErrorSampler { times, out, next: 0, prev: None })
+    }
+
+    /// Takes the next row of the run (times strictly increasing).
+    pub fn push(&mut self, row: &[f64; N_COLUMNS]) {
+        let t = row[T];
+        let e = diff3(row, Q, Q_REF);
+        let y = [abs(e[0]), abs(e[1]), abs(e[2])];
+        match self.prev {
+            None => {
+                // Before the first row: its value.
+                while self.next < self.times.len() && self.times[self.next] < t {
+                    self.out[self.next] = y;
+                    self.next += 1;
+                }
+            }
+            Some((tp, yp)) => {
+                while self.next < self.times.len() && self.times[self.next] < t {
+                    let x = self.times[self.next];
+                    self.out[self.next] = if x == tp { yp } else { interpolate(x, tp, &yp, t, &y) };
+                    self.next += 1;
+                }
+            }
+        }
+        self.prev = Some((t, y));
+    }
+
+    /// Fills the times at or after the last row with its value; returns how
+    /// many samples were written (all of them once a row was pushed).
+    pub fn finish(&mut self) -> usize {
+        if let Some((_, y)) = self.prev {
+            while self.next < self.times.len() {
+                self.out[self.next] = y;
+                self.next += 1;
+            }
+        }
+        self.next
+    }
+}
+
+/// `numpy.interp`'s value at `x` in `[x0, x1)`, per axis.
+fn interpolate(x: f64, x0: f64, y0: &[f64; 3], x1: f64, y1: &[f64; 3]) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for i in 0..3 {
+        let slope = (y1[i] - y0[i]) / (x1 - x0);
+        let mut v = slope * (x - x0) + y0[i];
+        if v.is_nan() {
+            v = slope * (x - x1) + y1[i];
+            if v.is_nan() && y0[i] == y1[i] {
+                v = y0[i];
+            }
+        }
+        out[i] = v;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row with the given time, true error `q - q_r = err`, velocity error
+    /// `verr`, torques, saturation and flags; `e1 = err`, `e2 = verr`, the
+    /// margins `0.5 - |e|`.
+    fn row(t: f64, err: [f64; 3], verr: [f64; 3], tau: [f64; 3], sat: [bool; 3], ok: bool) -> [f64; N_COLUMNS] {
+        let mut r = [0.0; N_COLUMNS];
+        r[T] = t;
+        for i in 0..3 {
+            r[Q + i] = err[i];
+            r[Q_REF + i] = 0.0;
+            r[V + i] = verr[i];
+            r[VR + i] = 0.0;
+            r[E1 + i] = err[i];
+            r[E2 + i] = verr[i];
+            r[MARGIN1 + i] = 0.5 - err[i].abs();
+            r[MARGIN2 + i] = 0.5 - verr[i].abs();
+            r[TAU + i] = tau[i];
+            r[SAT + i] = if sat[i] { 1.0 } else { 0.0 };
+        }
+        r[CONSTRAINT_OK] = if ok { 1.0 } else { 0.0 };
+        r[INPUT_OK] = 1.0;
+        r
+    }
+
+    fn spec(t_end: f64, window: f64) -> MetricsSpec {
+        MetricsSpec { b1: [0.5; 3], b2: [0.5; 3], t_end, rms_window: window }
+    }
+
+    fn run(rows: &[[f64; N_COLUMNS]], window: f64) -> RunMetrics {
+        let t_end = rows.last().map_or(0.0, |r| r[T]);
+        let mut acc = Accumulator::new(spec(t_end, window)).unwrap();
+        for r in rows {
+            acc.push(r);
+        }
+        acc.finish()
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * b.abs().max(1.0)
+    }
+
+    #[test]
+    fn column_indices_name_their_columns() {
+        let names = [
+            (T, "t"),
+            (Q, "x"),
+            (V, "vx"),
+            (Q_REF, "x_ref"),
+            (VR, "vr_x"),
+            (E1, "e1_x"),
+            (E2, "e2_x"),
+            (MARGIN1, "margin1_x"),
+            (MARGIN2, "margin2_theta"),
+            (TAU, "tau_1"),
+            (SAT, "sat_1"),
+            (CONSTRAINT_OK, "constraint_ok"),
+            (INPUT_OK, "input_ok"),
+        ];
+        for (i, name) in names {
+            if name == "margin2_theta" {
+                assert_eq!(COLUMNS[i + 2], name);
+            } else {
+                assert_eq!(COLUMNS[i], name);
+            }
+        }
+        assert_eq!(COLUMNS[Q + 2], "theta");
+        assert_eq!(COLUMNS[V + 2], "omega");
+        assert_eq!(COLUMNS[Q_REF + 2], "theta_ref");
+        assert_eq!(COLUMNS[VR + 2], "vr_theta");
+        assert_eq!(COLUMNS[TAU + 2], "tau_3");
+        assert_eq!(COLUMNS[SAT + 2], "sat_3");
+    }
+
+    #[test]
+    fn compensated_sum_is_exact_where_a_plain_one_is_not() {
+        let mut s = Sum::default();
+        for x in [1e16, 1.0, 1.0, -1e16] {
+            s.add(x);
+        }
+        assert_eq!(s.value(), 2.0);
+        let mut s = Sum::default();
+        for _ in 0..1_000_000 {
+            s.add(0.1);
+        }
+        assert_eq!(s.value(), 100_000.0);
+        let mut s = Sum::default();
+        s.add(f64::INFINITY);
+        s.add(1.0);
+        assert_eq!(s.value(), f64::INFINITY);
+        s.add(f64::NAN);
+        assert!(s.value().is_nan());
+    }
+
+    #[test]
+    fn extrema_ignore_non_finite_samples() {
+        let mut e = Extremum::NONE;
+        assert!(e.get().is_nan());
+        e.max(f64::NAN);
+        e.max(f64::INFINITY);
+        assert!(e.get().is_nan());
+        e.max(-3.0);
+        e.max(2.0);
+        e.max(f64::NAN);
+        assert_eq!(e.get(), 2.0);
+        let mut m = Extremum::NONE;
+        m.min(1.0);
+        m.min(f64::NEG_INFINITY);
+        m.min(-1.0);
+        assert_eq!(m.get(), -1.0);
+    }
+
+    #[test]
+    fn integrals_by_hand() {
+        // err_x = 0, 1, 2 at t = 0, 1, 3: IAE = 0.5 + 3, ISE = 0.5 + 5, ITAE = 0.5 + 7.
+        let z = [0.0; 3];
+        let rows = [
+            row(0.0, [0.0, 0.0, 0.0], z, [1.0, 0.0, 0.0], [false; 3], true),
+            row(1.0, [1.0, 0.0, 0.0], z, [2.0, 0.0, 0.0], [true, false, false], true),
+            row(3.0, [2.0, 0.0, 0.0], z, [-1.0, 0.0, 0.0], [false; 3], true),
+        ];
+        let m = run(&rows, 100.0);
+        assert_eq!(m.iae, [3.5, 0.0, 0.0]);
+        assert_eq!(m.ise, [5.5, 0.0, 0.0]);
+        assert_eq!(m.itae, [7.5, 0.0, 0.0]);
+        assert_eq!(m.iae_total, 3.5);
+        assert_eq!(m.duration_s, 3.0);
+        // Rectangle rule: tau_0 over [0, 1), tau_1 over [1, 3); the last row is never applied.
+        assert_eq!(m.control_energy, 1.0 + 4.0 * 2.0);
+        // Row 1 saturated for 2 s of 3.
+        assert!(close(m.sat_fraction, 2.0 / 3.0));
+        assert_eq!(m.sat_fraction_wheel[1], 0.0);
+        // One applied step |2 - 1| over 3 s (the last row's -1 is not applied).
+        assert!(close(m.chattering, 1.0 / 3.0));
+        assert_eq!(m.tau_peak, 2.0);
+        assert_eq!(m.tau_min_observed[0], -1.0);
+        // Errors beyond b1 = 0.5 on rows 1 and 2: 2 s (row 2 has no interval).
+        assert_eq!(m.true_violation_rows, 2);
+        assert_eq!(m.true_violation_time_s, 2.0);
+        assert_eq!(m.first_true_violation_t, Some(1.0));
+        assert!(m.own_constraint_held && m.constraint_held && !m.true_bounds_held);
+        // The window is longer than the run: the whole run, sqrt(ISE / 3).
+        assert_eq!(m.rms_window_s, 3.0);
+        assert!(close(m.rms_error_last[0], (5.5f64 / 3.0).sqrt()));
+    }
+
+    #[test]
+    fn trailing_window_starts_at_the_row_on_its_edge() {
+        // Rows at t = 0..=10; a window of 4 s starts at the row t = 6 despite
+        // rounding of t_end - window.
+        let rows: [[f64; N_COLUMNS]; 11] =
+            core::array::from_fn(|k| row(k as f64, [k as f64 * 0.01, 0.0, 0.0], [0.0; 3], [0.0; 3], [false; 3], true));
+        let m = run(&rows, 4.0);
+        assert_eq!(m.rms_window_s, 4.0);
+        let ise: f64 =
+            (6..10).map(|k| 0.5 * (f64::powi(k as f64 * 0.01, 2) + f64::powi((k + 1) as f64 * 0.01, 2))).sum();
+        assert!(close(m.rms_error_last[0], (ise / 4.0).sqrt()));
+        // A window shorter than one interval holds one row: |e| of the last row.
+        let m = run(&rows, 0.5);
+        assert_eq!(m.rms_window_s, 0.0);
+        assert_eq!(m.rms_error_last[0], 0.1);
+    }
+
+    #[test]
+    fn a_single_row_and_the_flags() {
+        let r = row(0.0, [0.1, 0.0, 0.0], [0.0; 3], [3.0, 0.0, 0.0], [true, false, false], false);
+        let m = run(&[r], 10.0);
+        assert_eq!(m.sat_fraction, 1.0);
+        assert_eq!(m.sat_fraction_wheel, [1.0, 0.0, 0.0]);
+        assert_eq!(m.chattering, 0.0);
+        assert_eq!(m.control_energy, 0.0);
+        assert_eq!(m.iae, [0.0; 3]);
+        assert_eq!(m.rms_window_s, 0.0);
+        assert_eq!(m.rms_error_last, [0.1, 0.0, 0.0]);
+        assert!(!m.own_constraint_held && !m.constraint_held);
+        assert_eq!(m.first_violation_t, Some(0.0));
+        assert_eq!(m.own_violation_rows, 1);
+    }
+
+    #[test]
+    fn non_finite_rows() {
+        let z = [0.0; 3];
+        let mut bad = row(1.0, [f64::NAN, 0.0, 0.0], z, [f64::NAN, 0.0, 0.0], [false; 3], false);
+        bad[INPUT_OK] = 0.0;
+        let mut later = bad;
+        later[T] = 2.0;
+        let m = run(&[row(0.0, [0.1, 0.0, 0.0], z, [1.0, 0.0, 0.0], [false; 3], true), bad, later], 10.0);
+        assert!(!m.finite);
+        assert_eq!(m.first_invalid_t, Some(1.0));
+        assert_eq!(m.tracking_error_max_abs[0], 0.1);
+        assert!(m.iae[0].is_nan() && m.iae_total.is_nan());
+        assert_eq!(m.iae[1], 0.0);
+        assert!(m.tau_peak.is_nan());
+        assert_eq!(m.tau_max_abs[0], 1.0);
+        assert!(m.control_energy.is_nan());
+        assert_eq!(m.true_violation_rows, 2);
+        assert!(!m.constraint_held);
+    }
+
+    #[test]
+    fn window_must_be_positive_and_end_at_the_last_row() {
+        assert!(Accumulator::new(spec(1.0, 0.0)).is_err());
+        assert!(Accumulator::new(spec(1.0, f64::NAN)).is_err());
+        let mut acc = Accumulator::new(spec(5.0, 1.0)).unwrap();
+        acc.push(&row(0.0, [0.1; 3], [0.0; 3], [0.0; 3], [false; 3], true));
+        acc.push(&row(1.0, [0.1; 3], [0.0; 3], [0.0; 3], [false; 3], true));
+        let m = acc.finish();
+        assert!(m.rms_window_s.is_nan() && m.rms_error_last[0].is_nan());
+        assert!(close(m.iae[0], 0.1));
+    }
+
+    #[test]
+    fn sampler_interpolates_as_numpy() {
+        let times = [-1.0, 0.0, 0.25, 1.0, 1.5, 2.0, 2.0, 9.0];
+        let mut out = [[0.0; 3]; 8];
+        let mut s = ErrorSampler::new(&times, &mut out).unwrap();
+        for (t, e) in [(0.0, 1.0), (1.0, -3.0), (2.0, 5.0)] {
+            s.push(&row(t, [e, 0.0, f64::INFINITY], [0.0; 3], [0.0; 3], [false; 3], true));
+        }
+        assert_eq!(s.finish(), 8);
+        let x: [f64; 8] = core::array::from_fn(|i| out[i][0]);
+        assert_eq!(x, [1.0, 1.0, 1.5, 3.0, 4.0, 5.0, 5.0, 5.0]);
+        // inf everywhere: the slope is NaN, the right end gives NaN, equal ends give inf.
+        assert!(out.iter().all(|r| r[2] == f64::INFINITY));
+        assert!(out.iter().all(|r| r[1] == 0.0));
+        let mut short = [[0.0; 3]; 2];
+        assert!(ErrorSampler::new(&times, &mut short).is_err());
+        let mut two = [[0.0; 3]; 2];
+        assert!(ErrorSampler::new(&[1.0, 0.0], &mut two).is_err());
+    }
+}
