@@ -6,29 +6,45 @@ with one worker thread and with every CPU, and prints the wall time, the runs
 per second and the speed-up. The native core releases the GIL while it
 simulates, so threads run samples in parallel.
 
+Then it times one run of the study both ways, side by side: on the logged
+path (the core writes the 60,001-row log, numpy copies it and
+``analysis.metrics.compute`` reduces it, ``numpy.interp`` samples the
+envelope) and on the streamed path (the core accumulates the metrics and
+samples the envelope while it runs, no log), alternating the two on the same
+samples, and prints the per-run times and their ratio. It checks that both
+paths give the same statuses and notes and metrics within 1e-12.
+
 Usage::
 
     python benchmarks/montecarlo.py              # 16 samples
     python benchmarks/montecarlo.py --samples 64
+    python benchmarks/montecarlo.py --paths-only --repeat 5
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import time
 
-from omnictrl.experiments.engine import ThreadExecutor
-from omnictrl.experiments.montecarlo import monte_carlo, parse_variation
+import numpy as np
+from omnictrl.experiments.engine import ThreadExecutor, apply_changes, evaluate
+from omnictrl.experiments.montecarlo import (
+    ENVELOPE_POINTS,
+    monte_carlo,
+    parse_variation,
+    pin_model,
+    sample_variant,
+)
+from omnictrl.experiments.results import Outcome
+from omnictrl.scenario import load_scenario
 
 VARIATIONS = ["plant.m=30%", "plant.Iv=30%", "initial.q=0.05"]
 
 
-def main() -> None:
-    """Time the study with one worker and with every CPU."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=16)
-    args = parser.parse_args()
+def _study_throughput(samples: int) -> None:
+    """Time the whole study with one worker and with every CPU."""
     variations = [parse_variation(v) for v in VARIATIONS]
     cpus = os.cpu_count() or 1
     monte_carlo("paper", samples=2, variations=variations, overrides=["sim.duration=1"])
@@ -36,18 +52,95 @@ def main() -> None:
     for workers in sorted({1, cpus}):
         start = time.perf_counter()
         study = monte_carlo(
-            "paper", samples=args.samples, variations=variations, executor=ThreadExecutor(workers)
+            "paper", samples=samples, variations=variations, executor=ThreadExecutor(workers)
         )
         times[workers] = time.perf_counter() - start
         held = study.counts()["held"]
-        per_run = 1e3 * times[workers] / args.samples
+        per_run = 1e3 * times[workers] / samples
         print(
-            f"workers {workers}: {args.samples} runs of 60 s in {times[workers]:.2f} s "
-            f"({args.samples / times[workers]:.1f} runs/s, {per_run:.1f} ms per run), "
+            f"workers {workers}: {samples} runs of 60 s in {times[workers]:.2f} s "
+            f"({samples / times[workers]:.1f} runs/s, {per_run:.1f} ms per run), "
             f"{held} held their bounds"
         )
     if cpus > 1:
         print(f"speed-up with {cpus} workers: {times[1] / times[cpus]:.2f}x")
+
+
+def _worst_difference(a: Outcome, b: Outcome) -> float:
+    """Largest relative difference between the float metrics of two outcomes."""
+    assert (a.status, a.note) == (b.status, b.note), (a.status, a.note, b.status, b.note)
+    assert a.metrics is not None and b.metrics is not None
+    worst = 0.0
+    for key, x in a.metrics.items():
+        y = b.metrics[key]
+        xs, ys = (x, y) if isinstance(x, list) else ([x], [y])
+        for u, v in zip(xs, ys, strict=True):
+            if isinstance(u, float) and isinstance(v, float) and u != v:
+                worst = max(worst, abs(u - v) / max(abs(u), 1e-300))
+            else:
+                assert u == v, (key, u, v)
+    return worst
+
+
+def _paths(samples: int, repeat: int) -> None:
+    """Per-run time of the logged and the streamed path, alternated on the same samples."""
+    variations = [parse_variation(v) for v in VARIATIONS]
+    base = pin_model(load_scenario("paper"))
+    grid = np.linspace(0.0, base.sim.duration, ENVELOPE_POINTS)
+    scenarios = []
+    for i in range(samples):
+        variant = sample_variant(base, variations, seed=0, index=i)
+        scenarios.append(apply_changes(base, variant.changes))
+    evaluate(scenarios[0], t_grid=grid)  # warm-up of both paths
+    evaluate(scenarios[0], t_grid=grid, stream=False)
+    logged: list[float] = []
+    streamed: list[float] = []
+    worst = 0.0
+    for _ in range(repeat):
+        for scenario in scenarios:
+            start = time.perf_counter()
+            a = evaluate(scenario, t_grid=grid, stream=False)
+            logged.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            b = evaluate(scenario, t_grid=grid)
+            streamed.append(time.perf_counter() - start)
+            worst = max(worst, _worst_difference(a, b))
+            assert a.envelope is not None and b.envelope is not None
+            np.testing.assert_allclose(b.envelope, a.envelope, rtol=1e-12, atol=0.0)
+    runs = len(logged)
+    print(
+        f"one run of the study ({runs} runs per path, 60 s each, envelope of "
+        f"{ENVELOPE_POINTS} points, one thread, alternated):"
+    )
+    print(f"{'path':<34}{'median ms':>10}{'min ms':>10}{'mean ms':>10}")
+    for name, times in (
+        ("logged (log + numpy metrics)", logged),
+        ("streamed (metrics in the core)", streamed),
+    ):
+        print(
+            f"{name:<34}{1e3 * statistics.median(times):>10.1f}{1e3 * min(times):>10.1f}"
+            f"{1e3 * statistics.fmean(times):>10.1f}"
+        )
+    ratio = statistics.median(logged) / statistics.median(streamed)
+    print(f"speed-up streamed / logged: {ratio:.2f}x (medians), ", end="")
+    print(f"{min(logged) / min(streamed):.2f}x (minima)")
+    same = "identical" if worst == 0.0 else f"within {worst:.1e} relative"
+    print(f"same statuses and notes; metrics {same}")
+
+
+def main() -> None:
+    """Time the study with one worker and with every CPU, then the two paths of a run."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=16)
+    parser.add_argument("--repeat", type=int, default=1, help="passes over the samples (paths)")
+    parser.add_argument(
+        "--paths-only", action="store_true", help="only the logged / streamed comparison"
+    )
+    args = parser.parse_args()
+    if not args.paths_only:
+        _study_throughput(args.samples)
+        print()
+    _paths(args.samples, args.repeat)
 
 
 if __name__ == "__main__":

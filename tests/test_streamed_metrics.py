@@ -250,8 +250,7 @@ def test_a_variant_the_core_refuses_is_the_same_invalid_outcome(
     config["initial"]["V"] = [5.0, 0.0, 0.0]
     monkeypatch.setattr(Scenario, "to_config", lambda self, signals=None: config)
     streamed = evaluate(scenario)
-    monkeypatch.setattr(engine, "_streamable", lambda t_grid: False)
-    logged = evaluate(scenario)
+    logged = evaluate(scenario, stream=False)
     assert (streamed.status, streamed.note) == (logged.status, logged.note)
     assert streamed.status == "invalid" and "initial.V" in streamed.note
     with pytest.raises(ConfigError):

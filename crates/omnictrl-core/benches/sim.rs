@@ -1,13 +1,15 @@
 //! The paper's 60 s scenario (60,000 controller periods) through the
-//! sampled-data simulator: without logging, and logging every row into a
-//! caller-owned buffer as the Python front end does.
+//! sampled-data simulator: without logging, logging every row into a
+//! caller-owned buffer as the Python front end does, and streaming every row
+//! into the run's metrics instead (`simulate_metrics`, no log).
 
 #![allow(clippy::expect_used)] // benchmark set-up, not library code
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use omnictrl_core::log::{write_row, N_COLUMNS};
+use omnictrl_core::metrics::MetricsSpec;
 use omnictrl_core::reference::{Sinusoid, SinusoidDisturbance, Trajectory};
-use omnictrl_core::sim::{simulate, NoNoise, SimSpec};
+use omnictrl_core::sim::{simulate, simulate_metrics, NoNoise, SimSpec};
 use omnictrl_core::{Controller, ControllerParams, ParamGroup, Plant, PlantParams};
 use std::hint::black_box;
 
@@ -38,6 +40,27 @@ fn paper_run(c: &mut Criterion) {
                 data.extend_from_slice(&row);
             });
             black_box(data.len())
+        })
+    });
+    group.bench_function("streamed_metrics", |b| {
+        let bounds = MetricsSpec { b1: [0.5; 3], b2: [0.5; 3], t_end: 60.0, rms_window: 10.0 };
+        b.iter(|| {
+            let mut state = ctrl.init_state(&q0, &v0, &reference.eval(0.0), &Default::default());
+            let (_, m) = simulate_metrics(
+                &plant,
+                &ctrl,
+                &reference,
+                &disturbance,
+                &NoNoise,
+                &spec,
+                &q0,
+                &v0,
+                &mut state,
+                &bounds,
+                None,
+            )
+            .expect("valid window");
+            black_box(m.iae_total)
         })
     });
     group.finish();

@@ -175,6 +175,7 @@ def evaluate(
     rms_window: float = DEFAULT_RMS_WINDOW,
     keep_result: bool = False,
     t_grid: FloatArray | None = None,
+    stream: bool = True,
 ) -> Outcome:
     """Run one scenario and classify it; never raises for the run's failure.
 
@@ -194,6 +195,10 @@ def evaluate(
         Keep the trajectory in the outcome.
     t_grid : ndarray, shape (m,), optional
         Times, s, at which to sample ``|q - q_r|`` for an error envelope.
+    stream : bool, optional
+        Stream the metrics in the core when the run's log is not needed
+        (default); ``False`` always runs with the log and computes the
+        metrics from it (the reference path).
 
     Returns
     -------
@@ -217,7 +222,7 @@ def evaluate(
         raise ConfigError(f"timing_runs = {timing_runs}: allowed range: >= 1", "timing_runs")
     envelope: FloatArray | None = None
     try:
-        if plant == "ideal" and not keep_result and _streamable(t_grid):
+        if stream and plant == "ideal" and not keep_result and _streamable(t_grid):
             # No log: the core streams the metrics (and the envelope).
             metrics, envelope, best = metrics_in_core(
                 scenario, repeat=timing_runs, rms_window=rms_window, t_grid=t_grid
@@ -341,7 +346,7 @@ def run_variants(
         ``progress(done, total)``.
     **options
         Passed to :func:`evaluate` (``plant``, ``timing_runs``,
-        ``rms_window``, ``keep_result``, ``t_grid``).
+        ``rms_window``, ``keep_result``, ``t_grid``, ``stream``).
 
     Returns
     -------
