@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._native import convert_error, core_error_type, load_core
+from ..analysis.integrals import DEFAULT_RMS_WINDOW
 from ..scenario import Scenario, load_scenario
 
 if TYPE_CHECKING:
@@ -369,7 +370,7 @@ def metrics_in_core(
     scenario: Scenario,
     *,
     repeat: int = 1,
-    rms_window: float = 10.0,
+    rms_window: float = DEFAULT_RMS_WINDOW,
     t_grid: NDArray[np.float64] | None = None,
 ) -> tuple[dict[str, Any], NDArray[np.float64] | None, float]:
     """Run a validated scenario in the native core without a log: its metrics only.
