@@ -306,12 +306,20 @@ def test_a_pareto_scenario_reproduces_its_trial_bit_for_bit(small_study, tmp_pat
     small_study.write(tmp_path)
     pareto = pd.read_csv(tmp_path / "pareto.csv")
     assert len(pareto) >= 1 and pareto["feasible"].all()
-    for _, row in pareto.iterrows():
+    for k, row in pareto.iterrows():
         trial = small_study.study.trials[int(row["trial"])]
+        nominal = trial.user_attrs["nominal"]
         scenario = load_scenario(tmp_path / row["file"])
-        got = flat_metrics(evaluate(scenario).metrics)
-        for key, value in trial.user_attrs["nominal"].items():
+        got = flat_metrics(evaluate(scenario, stream=False).metrics)
+        for key, value in nominal.items():
             assert got[key] == value or (math.isnan(got[key]) and math.isnan(value)), key
+        # and `omnictrl run` on the file, as a user would
+        out = tmp_path / f"run{k}"
+        assert main(["run", str(tmp_path / row["file"]), "--log", "none", "--out", str(out)]) == 0
+        written = flat_metrics(json.loads((out / "metrics.json").read_text()))
+        for key, value in nominal.items():
+            same = written[key] == value or (math.isnan(written[key]) and math.isnan(value))
+            assert same, (key, written[key], value)
 
 
 def test_resume_adds_trials_without_repeating_any(tmp_path) -> None:

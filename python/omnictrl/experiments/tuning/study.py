@@ -595,17 +595,22 @@ class TunePlan:
     def _run(
         self, changes_of: Sequence[tuple[str, Mapping[str, Any]]], executor: Executor | None
     ) -> list[list[Outcome]]:
-        """Nominal run and robust samples of each (label, changes), on the executor."""
-        variants: list[Variant] = []
-        for label, changes in changes_of:
-            variants.append(Variant(f"{label} nominal", changes=changes))
-            variants += [
-                Variant(f"{label} sample {s.label}", changes={**s.changes, **changes})
-                for s in self.samples
-            ]
-        outcomes = run_variants(self.pinned, variants, executor=executor).outcomes
-        per = 1 + len(self.samples)
-        return [list(outcomes[i * per : (i + 1) * per]) for i in range(len(changes_of))]
+        """Nominal run and robust samples of each (label, changes), on the executor.
+
+        The nominal runs take the logged path, as ``omnictrl run`` does, so
+        that a Pareto scenario reproduces its trial's nominal metrics bit for
+        bit; the samples stream their metrics in the core (equal to 1e-15).
+        """
+        nominal = [Variant(f"{label} nominal", changes=changes) for label, changes in changes_of]
+        samples = [
+            Variant(f"{label} sample {s.label}", changes={**s.changes, **changes})
+            for label, changes in changes_of
+            for s in self.samples
+        ]
+        first = run_variants(self.pinned, nominal, executor=executor, stream=False).outcomes
+        rest = run_variants(self.pinned, samples, executor=executor).outcomes if samples else ()
+        per = len(self.samples)
+        return [[first[i], *rest[i * per : (i + 1) * per]] for i in range(len(changes_of))]
 
     def _score(self, outcomes: Sequence[Outcome]) -> TrialScore:
         return score_trial(
