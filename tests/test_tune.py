@@ -532,3 +532,52 @@ def test_a_finished_study_reopens_from_its_folder(tmp_path) -> None:
         load_tune(tmp_path / "nothing")
     assert info.value.field == "folder"
     assert not (tmp_path / "nothing").exists()
+
+
+def test_ctrl_c_keeps_the_trials_so_far_and_resume_goes_on(tmp_path, capsys, monkeypatch) -> None:
+    import contextlib
+
+    import omnictrl.cli.tune as tune_cli
+
+    @contextlib.contextmanager
+    def interrupting_bar(description: str, total: int):
+        def update(done: int, of: int, note: str = "") -> None:
+            if done >= 2:
+                raise KeyboardInterrupt
+
+        yield update
+
+    out = tmp_path / "t"
+    args = ["tune", "paper-tight", "--set", "sim.duration=1", "--param", GAINS[0]]
+    args += ["--batch", "1", "--no-references", "--out", str(out)]
+    monkeypatch.setattr(tune_cli, "progress_bar", interrupting_bar)
+    assert main([*args, "--trials", "5"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted; the trials so far are kept in" in err and "--resume" in err
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "study.journal"]
+    monkeypatch.undo()
+    assert main([*args, "--trials", "5", "--resume"]) == 0
+    trials = pd.read_csv(out / "trials.csv")
+    assert list(trials["trial"]) == [0, 1, 2, 3, 4]
+    assert trials["controller.k1"].nunique() == 5
+
+
+def test_hold_rate_feasibility_end_to_end() -> None:
+    study = tune(
+        "paper-tight",
+        params=["controller.k1=0.2:12", "controller.k2=0.05:40"],
+        robust=ROBUST,
+        robust_samples=4,
+        hold_rate=0.3,
+        trials=8,
+        seed=6,
+        sampler="random",
+        references=False,
+        overrides=["sim.duration=2"],
+    )
+    frame = study.to_pandas()
+    assert (frame["feasible"] == (frame["hold_rate_low"] >= 0.3)).all()
+    for _, row in frame.iterrows():
+        assert row["hold_rate_low"] == pytest.approx(wilson_interval(int(row["held"]), 4)[0])
+    assert study.definition.hold_rate == 0.3
+    assert "--hold-rate 0.3" in study.definition.command(8)
