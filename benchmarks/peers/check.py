@@ -1,0 +1,108 @@
+"""Agreement of the peers with the native core on the first seconds of ``paper``.
+
+Runs the first ``--duration`` seconds (default 2 s) of the ``paper``
+scenario through ``omnictrl.simulate`` and through each peer (the Numba loop
+with its full log, the JAX batch of one nominal robot in float64 and float32
+with the pose and torque traced), and prints the largest difference of the
+pose and of the torque against the core, and for the Numba loop of the whole
+log. The peers are baselines, not oracles: the check only shows that they
+run the same loop, so that timing them against the core is a fair
+comparison.
+
+Usage::
+
+    python benchmarks/peers/check.py
+    python benchmarks/peers/check.py --duration 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import omnictrl
+
+if __package__ in (None, ""):  # run as a script: make ``peers`` importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from peers import jax_loop, numba_loop
+
+POSE = ("x", "y", "theta")
+TAU = ("tau_1", "tau_2", "tau_3")
+
+
+def _core_log(duration: float) -> tuple[np.ndarray, tuple[str, ...], dict[str, Any]]:
+    result = omnictrl.simulate("paper", overrides=[f"sim.duration={duration:g}"])
+    config = omnictrl.load_scenario("paper").to_config()
+    return np.asarray(result.data), tuple(result.columns), config
+
+
+def check(duration: float = 2.0) -> dict[str, float]:
+    """Largest differences of each peer against the core over ``duration`` s.
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time (s) from the start of ``paper``.
+
+    Returns
+    -------
+    dict of str to float
+        ``numba_pose``, ``numba_tau``, ``numba_log`` and ``jax_f64_pose``,
+        ``jax_f64_tau``, ``jax_f32_pose``, ``jax_f32_tau``: max absolute
+        differences (m or rad for the pose, N m for the torque).
+    """
+    data, columns, config = _core_log(duration)
+    if tuple(columns) != numba_loop.COLUMNS:
+        msg = "the Numba loop's columns differ from the core's"
+        raise RuntimeError(msg)
+    index = {name: i for i, name in enumerate(columns)}
+    pose = data[:, [index[c] for c in POSE]]
+    tau = data[:, [index[c] for c in TAU]]
+
+    log = numba_loop.simulate(config, duration=duration)
+    out = {
+        "numba_pose": float(np.max(np.abs(log[:, [index[c] for c in POSE]] - pose))),
+        "numba_tau": float(np.max(np.abs(log[:, [index[c] for c in TAU]] - tau))),
+        "numba_log": float(np.max(np.abs(log - data))),
+    }
+    nominal = jax_loop.Batch(
+        configs=[config],
+        a=np.array([jax_loop.plant_terms(config["plant"])[:3]]),
+        B=jax_loop.plant_terms(config["plant"])[3][None],
+        q0=np.asarray(config["initial"]["q"], dtype=np.float64)[None],
+    )
+    for dtype in ("float64", "float32"):
+        res = jax_loop.Study(config, dtype, duration=duration, trace=True)(nominal)
+        tag = "f64" if dtype == "float64" else "f32"
+        out[f"jax_{tag}_pose"] = float(np.max(np.abs(res["q"][0].astype(np.float64) - pose)))
+        out[f"jax_{tag}_tau"] = float(np.max(np.abs(res["tau"][0].astype(np.float64) - tau)))
+    return out
+
+
+def report(duration: float) -> dict[str, float]:
+    """Run :func:`check` and print its figures."""
+    out = check(duration)
+    print(f"agreement with omnictrl.simulate on the first {duration:g} s of 'paper' (max |diff|):")
+    print(f"  {'peer':<22}{'pose':>12}{'torque N m':>14}{'whole log':>12}")
+    print(f"  {'numba (f64)':<22}{out['numba_pose']:>12.2e}{out['numba_tau']:>14.2e}", end="")
+    print(f"{out['numba_log']:>12.2e}")
+    for tag in ("f64", "f32"):
+        print(f"  {'jax scan (' + tag + ')':<22}{out[f'jax_{tag}_pose']:>12.2e}", end="")
+        print(f"{out[f'jax_{tag}_tau']:>14.2e}{'-':>12}")
+    return out
+
+
+def main() -> None:
+    """Print the agreement of every peer with the core."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=2.0, help="simulated s (default 2)")
+    args = parser.parse_args()
+    report(args.duration)
+
+
+if __name__ == "__main__":
+    main()
