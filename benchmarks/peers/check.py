@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 import omnictrl
+from omnictrl import _core
 
 if __package__ in (None, ""):  # run as a script: make ``peers`` importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -40,20 +41,24 @@ def _core_log(duration: float) -> tuple[np.ndarray, tuple[str, ...], dict[str, A
     return np.asarray(result.data), tuple(result.columns), config
 
 
-def check(duration: float = 2.0) -> dict[str, float]:
+def check(duration: float = 2.0, k: int = 16) -> dict[str, float]:
     """Largest differences of each peer against the core over ``duration`` s.
 
     Parameters
     ----------
     duration : float
         Simulated time (s) from the start of ``paper``.
+    k : int
+        Lanes of the drawn batch checked lane by lane (0: none).
 
     Returns
     -------
     dict of str to float
         ``numba_pose``, ``numba_tau``, ``numba_log`` and ``jax_f64_pose``,
-        ``jax_f64_tau``, ``jax_f32_pose``, ``jax_f32_tau``: max absolute
-        differences (m or rad for the pose, N m for the torque).
+        ``jax_f64_tau``, ``jax_f32_pose``, ``jax_f32_tau`` (the nominal robot
+        alone) and ``batch_f64_pose``, ``batch_f64_tau`` (every lane of a
+        drawn batch of ``k`` robots against the core on its config): max
+        absolute differences (m or rad for the pose, N m for the torque).
     """
     data, columns, config = _core_log(duration)
     if tuple(columns) != numba_loop.COLUMNS:
@@ -80,12 +85,23 @@ def check(duration: float = 2.0) -> dict[str, float]:
         tag = "f64" if dtype == "float64" else "f32"
         out[f"jax_{tag}_pose"] = float(np.max(np.abs(res["q"][0].astype(np.float64) - pose)))
         out[f"jax_{tag}_tau"] = float(np.max(np.abs(res["tau"][0].astype(np.float64) - tau)))
+    if k > 0:
+        batch = jax_loop.draw_batch(config, k, seed=0)
+        res = jax_loop.Study(config, "float64", duration=duration, trace=True)(batch)
+        out["batch_f64_pose"] = out["batch_f64_tau"] = 0.0
+        for lane, cfg in enumerate(batch.configs):
+            cfg = {**cfg, "sim": {**cfg["sim"], "duration": duration}}
+            lane_data = np.asarray(_core.simulate(cfg)[0])
+            dq = np.max(np.abs(res["q"][lane] - lane_data[:, [index[c] for c in POSE]]))
+            dtau = np.max(np.abs(res["tau"][lane] - lane_data[:, [index[c] for c in TAU]]))
+            out["batch_f64_pose"] = max(out["batch_f64_pose"], float(dq))
+            out["batch_f64_tau"] = max(out["batch_f64_tau"], float(dtau))
     return out
 
 
-def report(duration: float) -> dict[str, float]:
+def report(duration: float, k: int = 16) -> dict[str, float]:
     """Run :func:`check` and print its figures."""
-    out = check(duration)
+    out = check(duration, k)
     print(f"agreement with omnictrl.simulate on the first {duration:g} s of 'paper' (max |diff|):")
     print(f"  {'peer':<22}{'pose':>12}{'torque N m':>14}{'whole log':>12}")
     print(f"  {'numba (f64)':<22}{out['numba_pose']:>12.2e}{out['numba_tau']:>14.2e}", end="")
@@ -93,6 +109,9 @@ def report(duration: float) -> dict[str, float]:
     for tag in ("f64", "f32"):
         print(f"  {'jax scan (' + tag + ')':<22}{out[f'jax_{tag}_pose']:>12.2e}", end="")
         print(f"{out[f'jax_{tag}_tau']:>14.2e}{'-':>12}")
+    if k > 0:
+        name = f"jax f64, {k} lanes"
+        print(f"  {name:<22}{out['batch_f64_pose']:>12.2e}{out['batch_f64_tau']:>14.2e}{'-':>12}")
     return out
 
 
@@ -100,8 +119,9 @@ def main() -> None:
     """Print the agreement of every peer with the core."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=2.0, help="simulated s (default 2)")
+    parser.add_argument("--k", type=int, default=16, help="lanes of the batch check (default 16)")
     args = parser.parse_args()
-    report(args.duration)
+    report(args.duration, args.k)
 
 
 if __name__ == "__main__":

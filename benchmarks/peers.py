@@ -1,0 +1,271 @@
+"""The native core against its peers: a Numba loop and a JAX batch, on one core.
+
+Prints, measured side by side in one run pinned to one CPU:
+
+1. the agreement of each peer with ``omnictrl.simulate`` on the first 2 s of
+   ``paper`` (``benchmarks/peers/check.py``);
+2. one run of ``paper`` with its full log: ``omnictrl.simulate("paper")``
+   (and ``omnictrl._core.simulate`` on a prepared config) against the Numba
+   loop writing the same 63 columns, median of ``--runs`` after a warm-up,
+   the Numba compile time apart, and the ratio;
+3. a Monte Carlo study of ``paper`` (true mass and yaw inertia +-30 %,
+   initial pose +-0.05): closed-loop steps per second of the JAX batch of
+   ``--k`` robots (``lax.scan`` over the periods, ``vmap`` over the lanes) in
+   float64 and float32, against the native core on the same number of
+   samples, one thread: ``_core.simulate_metrics`` in a loop over the same
+   draw, and ``monte_carlo(..., executor=ThreadExecutor(1))`` (its own draw
+   of the same distribution, with the study's bookkeeping). The paths are
+   alternated over ``--repeat`` rounds; the JAX compile time is apart. The
+   per-lane metrics of the JAX batch are checked against the core's.
+
+Needs numba and jax (``pip install "numba>=0.60" "jax[cpu]>=0.4.30"``), which
+are not dependencies of omnictrl.
+
+Usage::
+
+    python benchmarks/peers.py                 # 60 s runs, K = 128
+    python benchmarks/peers.py --quick         # 10 s single runs, 5 s study runs
+    python benchmarks/peers.py --k 32 --repeat 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+PIN_ENV = {
+    "XLA_FLAGS": "--xla_force_host_platform_device_count=1 --xla_cpu_multi_thread_eigen=false",
+    "OMP_NUM_THREADS": "1",
+    "NUMBA_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+}
+
+
+def _pin(cpu: int) -> None:
+    """Run on one CPU; one thread for XLA, Numba and BLAS (before they are imported)."""
+    for key, value in PIN_ENV.items():
+        os.environ.setdefault(key, value)
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {cpu})
+
+
+def _machine() -> str:
+    """CPU model, CPU count and platform, one line."""
+    model = platform.processor() or platform.machine()
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.exists():
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    return f"{model}, {os.cpu_count()} CPUs, {platform.system()} {platform.release()}"
+
+
+def _median_runs(functions: list[Callable[[], Any]], runs: int) -> list[list[float]]:
+    """Wall times of ``runs`` rounds, each calling every function once, in order."""
+    times: list[list[float]] = [[] for _ in functions]
+    for _ in range(runs):
+        for i, function in enumerate(functions):
+            start = time.perf_counter()
+            function()
+            times[i].append(time.perf_counter() - start)
+    return times
+
+
+def _single_run(duration: float, runs: int, compile_s: float) -> None:
+    """One run of ``paper`` with its full log: the core against the Numba loop."""
+    import numpy as np
+    import omnictrl
+    from omnictrl import _core
+    from peers import numba_loop
+
+    overrides = [f"sim.duration={duration:g}"]
+    config = omnictrl.load_scenario("paper", overrides=overrides).to_config()
+    n_steps = round(duration / float(config["sim"]["dt"]))
+
+    def core_full() -> Any:
+        return omnictrl.simulate("paper", overrides=overrides)
+
+    def core_only() -> Any:
+        return _core.simulate(config)
+
+    def numba_full() -> Any:
+        return numba_loop.simulate(config)
+
+    functions = [core_full, core_only, numba_full]
+    for function in functions:  # warm-up
+        function()
+    times = _median_runs(functions, runs)
+    result = core_full()
+    log = numba_full()
+    index = {name: i for i, name in enumerate(result.columns)}
+    pose = [index[c] for c in ("x", "y", "theta")]
+    tau = [index[c] for c in ("tau_1", "tau_2", "tau_3")]
+    data = np.asarray(result.data)
+    print(
+        f"(a) one run of 'paper' with its full log: {duration:g} s, {n_steps} steps, "
+        f"{data.shape[0]} rows x {data.shape[1]} columns, median of {runs}"
+    )
+    print(f"    {'path':<40}{'median ms':>10}{'min ms':>10}{'us/step':>9}")
+    names = [
+        "omnictrl.simulate('paper') (full log)",
+        "_core.simulate(config)",
+        "numba loop (full log)",
+    ]
+    for name, ts in zip(names, times, strict=True):
+        med = statistics.median(ts)
+        print(f"    {name:<40}{1e3 * med:>10.2f}{1e3 * min(ts):>10.2f}{1e6 * med / n_steps:>9.3f}")
+    print(f"    numba compile (first call, apart): {compile_s:.2f} s")
+    core_med, raw_med, numba_med = (statistics.median(ts) for ts in times)
+    print(f"    ratio simulate / numba: {core_med / numba_med:.2f}  ", end="")
+    print(f"(_core.simulate / numba: {raw_med / numba_med:.2f})")
+    print(
+        f"    max |numba - core| over the {duration:g} s: pose "
+        f"{np.max(np.abs(log[:, pose] - data[:, pose])):.2e}, torque "
+        f"{np.max(np.abs(log[:, tau] - data[:, tau])):.2e} N m"
+    )
+
+
+def _rel(a: Any, b: Any) -> float:
+    import numpy as np
+
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)))
+
+
+def _study(duration: float, k: int, repeat: int) -> None:
+    """Monte Carlo of ``paper``: JAX batch (f64, f32) against the core's study path."""
+    import numpy as np
+    import omnictrl
+    from omnictrl import _core
+    from omnictrl.experiments.engine import ThreadExecutor
+    from omnictrl.experiments.montecarlo import monte_carlo, parse_variation
+    from peers import jax_loop
+
+    overrides = [f"sim.duration={duration:g}"]
+    config = omnictrl.load_scenario("paper", overrides=overrides).to_config()
+    n_steps = round(duration / float(config["sim"]["dt"]))
+    batch = jax_loop.draw_batch(config, k, seed=0)
+    variations = [parse_variation(v) for v in ("plant.m=30%", "plant.Iv=30%", "initial.q=0.05")]
+
+    studies = {}
+    compile_s = {}
+    for dtype in ("float64", "float32"):
+        start = time.perf_counter()
+        studies[dtype] = jax_loop.Study(config, dtype)
+        studies[dtype](batch)  # traces, compiles and runs once
+        first = time.perf_counter() - start
+        start = time.perf_counter()
+        studies[dtype](batch)
+        compile_s[dtype] = first - (time.perf_counter() - start)
+
+    results: dict[str, Any] = {}
+    native: list[dict[str, Any]] = []
+
+    def jax64() -> None:
+        results["float64"] = studies["float64"](batch)
+
+    def jax32() -> None:
+        results["float32"] = studies["float32"](batch)
+
+    def core_loop() -> None:
+        native[:] = [_core.simulate_metrics(cfg) for cfg in batch.configs]
+
+    def core_study() -> None:
+        monte_carlo(
+            "paper",
+            samples=k,
+            variations=variations,
+            overrides=overrides,
+            executor=ThreadExecutor(1),
+        )
+
+    names = [
+        "jax vmap+scan, float64",
+        "jax vmap+scan, float32",
+        "core: _core.simulate_metrics loop",
+        "core: monte_carlo, ThreadExecutor(1)",
+    ]
+    functions = [jax64, jax32, core_loop, core_study]
+    core_loop()  # warm-up of the core paths (the JAX ones ran above)
+    monte_carlo("paper", samples=2, variations=variations, overrides=["sim.duration=1"])
+    times = _median_runs(functions, repeat)
+    total = k * n_steps
+    print(
+        f"(b) Monte Carlo of 'paper': K = {k} robots x {duration:g} s ({n_steps} steps each, "
+        f"{total:,} closed-loop steps), one thread, median of {repeat} alternated rounds"
+    )
+    print(f"    {'path':<40}{'median s':>10}{'min s':>10}{'steps/s':>14}{'ms/run':>9}")
+    rates = []
+    for name, ts in zip(names, times, strict=True):
+        med = statistics.median(ts)
+        rates.append(total / med)
+        print(
+            f"    {name:<40}{med:>10.3f}{min(ts):>10.3f}{total / med:>14,.0f}{1e3 * med / k:>9.2f}"
+        )
+    print(
+        f"    jax compile (first call, apart): float64 {compile_s['float64']:.2f} s, "
+        f"float32 {compile_s['float32']:.2f} s"
+    )
+    r64, r32, loop, study = rates
+    print(
+        f"    ratio core loop / jax f64: {loop / r64:.2f}, core loop / jax f32: {loop / r32:.2f}; "
+        f"core study / jax f64: {study / r64:.2f}, core study / jax f32: {study / r32:.2f}"
+    )
+    core_rms = np.array([m["rms_error_last"] for m in native])
+    core_err = np.array([m["tracking_error_max_abs"] for m in native])
+    core_tau = np.array([m["tau_max_abs"] for m in native])
+    core_held = np.array([m["constraint_held"] for m in native])
+    for dtype in ("float64", "float32"):
+        res = results[dtype]
+        same_held = bool(np.array_equal(res["constraint_held"], core_held))
+        print(
+            f"    jax {dtype} vs core, per lane (max relative): trailing-10 s RMS "
+            f"{_rel(res['rms_error_last'], core_rms):.1e}, max |q - q_r| "
+            f"{_rel(res['tracking_error_max_abs'], core_err):.1e}, max |tau| "
+            f"{_rel(res['tau_max_abs'], core_tau):.1e}; constraint held "
+            f"{'same' if same_held else 'DIFFERENT'} ({int(core_held.sum())}/{k})"
+        )
+
+
+def main() -> None:
+    """Pin to one CPU, check the peers, then time the single run and the study."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="10 s single runs, 5 s study runs")
+    parser.add_argument("--k", type=int, default=128, help="robots in the study (default 128)")
+    parser.add_argument("--runs", type=int, default=5, help="runs of the single run (default 5)")
+    parser.add_argument("--repeat", type=int, default=2, help="rounds of the study (default 2)")
+    parser.add_argument("--cpu", type=int, default=0, help="the CPU to run on (default 0)")
+    args = parser.parse_args()
+    _pin(args.cpu)
+
+    import jax
+    import numba
+    import numpy as np
+    import omnictrl
+    from peers import check, numba_loop
+
+    # compiled first, so that the check does not hide the compile time
+    compile_s = numba_loop.compile_seconds(omnictrl.load_scenario("paper").to_config())
+    print(f"machine: {_machine()}; pinned to CPU {args.cpu}")
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
+        f"jax {jax.__version__}, omnictrl {omnictrl.__version__}"
+    )
+    print()
+    check.report(2.0)
+    print()
+    _single_run(10.0 if args.quick else 60.0, args.runs, compile_s)
+    print()
+    _study(5.0 if args.quick else 60.0, args.k, args.repeat)
+
+
+if __name__ == "__main__":
+    main()
