@@ -26,6 +26,7 @@ Usage::
     python benchmarks/peers.py                 # 60 s runs, K = 128
     python benchmarks/peers.py --quick         # 10 s single runs, 5 s study runs
     python benchmarks/peers.py --k 32 --repeat 3
+    python benchmarks/peers.py --xla-max-isa AVX   # XLA without FMA
 """
 
 from __future__ import annotations
@@ -48,10 +49,12 @@ PIN_ENV = {
 }
 
 
-def _pin(cpu: int) -> None:
+def _pin(cpu: int, xla_max_isa: str | None) -> None:
     """Run on one CPU; one thread for XLA, Numba and BLAS (before they are imported)."""
     for key, value in PIN_ENV.items():
         os.environ.setdefault(key, value)
+    if xla_max_isa:
+        os.environ["XLA_FLAGS"] += f" --xla_cpu_max_isa={xla_max_isa}"
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {cpu})
 
@@ -158,13 +161,9 @@ def _study(duration: float, k: int, repeat: int) -> None:
     studies = {}
     compile_s = {}
     for dtype in ("float64", "float32"):
-        start = time.perf_counter()
         studies[dtype] = jax_loop.Study(config, dtype)
-        studies[dtype](batch)  # traces, compiles and runs once
-        first = time.perf_counter() - start
-        start = time.perf_counter()
-        studies[dtype](batch)
-        compile_s[dtype] = first - (time.perf_counter() - start)
+        compile_s[dtype] = studies[dtype].compile(batch)
+        studies[dtype](batch)  # warm-up
 
     results: dict[str, Any] = {}
     native: list[dict[str, Any]] = []
@@ -194,7 +193,7 @@ def _study(duration: float, k: int, repeat: int) -> None:
         "core: monte_carlo, ThreadExecutor(1)",
     ]
     functions = [jax64, jax32, core_loop, core_study]
-    core_loop()  # warm-up of the core paths (the JAX ones ran above)
+    core_loop()  # warm-up of the core paths
     monte_carlo("paper", samples=2, variations=variations, overrides=["sim.duration=1"])
     times = _median_runs(functions, repeat)
     total = k * n_steps
@@ -211,7 +210,7 @@ def _study(duration: float, k: int, repeat: int) -> None:
             f"    {name:<40}{med:>10.3f}{min(ts):>10.3f}{total / med:>14,.0f}{1e3 * med / k:>9.2f}"
         )
     print(
-        f"    jax compile (first call, apart): float64 {compile_s['float64']:.2f} s, "
+        f"    jax trace + compile (ahead of time, apart): float64 {compile_s['float64']:.2f} s, "
         f"float32 {compile_s['float32']:.2f} s"
     )
     r64, r32, loop, study = rates
@@ -243,8 +242,13 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5, help="runs of the single run (default 5)")
     parser.add_argument("--repeat", type=int, default=2, help="rounds of the study (default 2)")
     parser.add_argument("--cpu", type=int, default=0, help="the CPU to run on (default 0)")
+    parser.add_argument(
+        "--xla-max-isa",
+        metavar="ISA",
+        help="limit XLA's instruction set (e.g. AVX: no FMA, the lanes then round as the core)",
+    )
     args = parser.parse_args()
-    _pin(args.cpu)
+    _pin(args.cpu, args.xla_max_isa)
 
     import jax
     import numba
@@ -254,7 +258,7 @@ def main() -> None:
 
     # compiled first, so that the check does not hide the compile time
     compile_s = numba_loop.compile_seconds(omnictrl.load_scenario("paper").to_config())
-    print(f"machine: {_machine()}; pinned to CPU {args.cpu}")
+    print(f"machine: {_machine()}; pinned to CPU {args.cpu}; XLA_FLAGS={os.environ['XLA_FLAGS']}")
     print(
         f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
         f"jax {jax.__version__}, omnictrl {omnictrl.__version__}"

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import copy
 import math
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -289,12 +290,25 @@ class Study:
         self.dtype = jax.numpy.dtype(dtype)
         self.params = loop_params(config, duration=duration)
         self._run = _make_run(self.params, self.dtype, rms_window, trace)
+        self._compiled: Any = None
+
+    def _args(self, batch: Batch) -> tuple[Any, ...]:
+        jnp = _jax().numpy
+        return (
+            jnp.asarray(batch.a, self.dtype),
+            jnp.asarray(batch.B, self.dtype),
+            jnp.asarray(batch.q0, self.dtype),
+        )
+
+    def compile(self, batch: Batch) -> float:
+        """Trace and compile for the shape of ``batch``; return the wall time, s."""
+        start = time.perf_counter()
+        self._compiled = self._run.lower(*self._args(batch)).compile()
+        return time.perf_counter() - start
 
     def __call__(self, batch: Batch) -> dict[str, NDArray[Any]]:
         """Run every lane of ``batch``; return the per-lane results as numpy arrays."""
         jax = _jax()
-        jnp = jax.numpy
-        args = (jnp.asarray(batch.a, self.dtype), jnp.asarray(batch.B, self.dtype))
-        out = self._run(*args, jnp.asarray(batch.q0, self.dtype))
-        out = jax.block_until_ready(out)
+        run = self._compiled if self._compiled is not None else self._run
+        out = jax.block_until_ready(run(*self._args(batch)))
         return {key: np.asarray(value) for key, value in out.items()}
