@@ -581,3 +581,16 @@ def test_hold_rate_feasibility_end_to_end() -> None:
         assert row["hold_rate_low"] == pytest.approx(wilson_interval(int(row["held"]), 4)[0])
     assert study.definition.hold_rate == 0.3
     assert "--hold-rate 0.3" in study.definition.command(8)
+
+
+def test_without_optuna_the_command_says_what_to_install_and_writes_nothing(
+    tmp_path, capsys, monkeypatch
+) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "optuna", None)  # an import of it now fails
+    out = tmp_path / "t"
+    code = main(["tune", "paper-tight", "--param", GAINS[0], "--out", str(out)])
+    assert code == 1
+    assert "tuning needs Optuna: pip install 'omnictrl[studies]'" in capsys.readouterr().err
+    assert not out.exists()

@@ -87,7 +87,16 @@ from .spec import (
 if TYPE_CHECKING:
     import optuna
 
-__all__ = ["STUDY_NAME", "TrialScore", "TunePlan", "load_tune", "plan_tune", "score_trial", "tune"]
+__all__ = [
+    "STUDY_NAME",
+    "TrialScore",
+    "TunePlan",
+    "load_tune",
+    "plan_tune",
+    "require_optuna",
+    "score_trial",
+    "tune",
+]
 
 #: The name of the study in its Optuna journal.
 STUDY_NAME = "omnictrl-tune"
@@ -451,7 +460,10 @@ def plan_tune(
         For an invalid scenario, parameter, objective, perturbation or
         argument (field ``param``, ``objective``, ``robust``, ``trials``,
         ...).
+    ImportError
+        If Optuna is not installed (before anything is checked or run).
     """
+    require_optuna()
     base = (
         scenario.with_overrides(overrides)
         if isinstance(scenario, Scenario)
@@ -522,6 +534,16 @@ def plan_tune(
         trials=trials,
         references=references,
     )
+
+
+def require_optuna() -> None:
+    """Raise an ImportError saying how to install Optuna, if it is missing."""
+    try:
+        import optuna  # noqa: F401
+    except ImportError as exc:
+        raise ImportError(
+            "tuning needs Optuna: pip install 'omnictrl[studies]' (or optuna>=5)"
+        ) from exc
 
 
 def tune(
