@@ -7,9 +7,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use omnictrl_core::log::{write_row, N_COLUMNS};
+use omnictrl_core::metrics::simulate_metrics;
 use omnictrl_core::metrics::MetricsSpec;
 use omnictrl_core::reference::{Sinusoid, SinusoidDisturbance, Trajectory};
-use omnictrl_core::sim::{simulate, simulate_metrics, NoNoise, SimSpec};
+use omnictrl_core::sim::{simulate, NoNoise, SimSpec};
 use omnictrl_core::{Controller, ControllerParams, ParamGroup, Plant, PlantParams};
 use std::hint::black_box;
 

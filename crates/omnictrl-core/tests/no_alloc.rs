@@ -156,9 +156,10 @@ fn the_baselines_never_allocate() {
 
 #[test]
 fn a_run_streamed_to_its_metrics_never_allocates() {
+    use omnictrl_core::metrics::simulate_metrics;
     use omnictrl_core::metrics::{ErrorSampler, MetricsSpec};
     use omnictrl_core::reference::SinusoidDisturbance;
-    use omnictrl_core::sim::{simulate_metrics, NoNoise, SimSpec};
+    use omnictrl_core::sim::{NoNoise, SimSpec};
     use omnictrl_core::{ParamGroup, Plant};
 
     let plant = Plant::new(PlantParams::paper(), ParamGroup::Plant).unwrap();

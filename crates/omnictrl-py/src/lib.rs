@@ -14,11 +14,12 @@ use config::{
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use omnictrl_core::baselines::{BaselineCommon, CascadePi, CascadeState, ComputedTorque, SlidingMode};
 use omnictrl_core::log::{write_row, COLUMNS, N_COLUMNS};
+use omnictrl_core::metrics::simulate_metrics as run_streamed;
 use omnictrl_core::metrics::{ErrorSampler, MetricsSpec, RunMetrics, DEFAULT_RMS_WINDOW};
 use omnictrl_core::precision::Cast;
 use omnictrl_core::reference::{PiecewiseCubic, Reference, SampledDisturbance, Sinusoid, SinusoidSum, Sum, Trajectory};
 use omnictrl_core::sim::Summary;
-use omnictrl_core::sim::{simulate as run_loop, simulate_metrics as run_streamed, SampledNoise, SimSpec};
+use omnictrl_core::sim::{simulate as run_loop, SampledNoise, SimSpec};
 use omnictrl_core::{
     AuxState, Controller, ControllerParams, Lyapunov, ParamGroup, Plant, RefPoint, State, StepOutput,
     TrackingController,
