@@ -23,8 +23,8 @@ from omnictrl.experiments.tuning import (
     tune,
 )
 from omnictrl.experiments.tuning.result import pareto_mask
+from omnictrl.experiments.tuning.scoring import score_trial
 from omnictrl.experiments.tuning.spec import CMAES_PENALTY, trial_changes
-from omnictrl.experiments.tuning.study import score_trial
 from omnictrl.output.files import MARKER
 
 pytest.importorskip("optuna")

@@ -569,7 +569,7 @@ class StudyResult:
         list of str
             The names of the files written.
         """
-        from ..output.files import write_json, write_table
+        from ..output.files import save_figures, write_json, write_table
         from ..output.study_figures import plot_envelope, plot_histograms, plot_scatter
 
         write_table(self.samples(), folder, "samples")
@@ -577,13 +577,13 @@ class StudyResult:
         (folder / "summary.md").write_text(self.to_markdown(), encoding="utf-8")
         write_json(folder / "study.json", self.definition() | {"counts": self.counts()})
         (folder / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
-        figures = {}
-        for stem, make in (
-            ("envelope", plot_envelope),
-            ("histograms", plot_histograms),
-            ("scatter", plot_scatter),
-        ):
-            figures[stem] = folder / f"{stem}.png"
-            make(self).savefig(figures[stem], dpi=110)
+        figures = save_figures(
+            folder,
+            {
+                "envelope": lambda: plot_envelope(self),
+                "histograms": lambda: plot_histograms(self),
+                "scatter": lambda: plot_scatter(self),
+            },
+        )
         self.page(figures).write(folder)
         return sorted(p.name for p in folder.iterdir())

@@ -326,7 +326,7 @@ class SweepResult:
             Where to write.
         """
         from .._version import __version__
-        from ..output.files import write_json, write_table
+        from ..output.files import save_figures, write_json, write_table
         from ..output.study_figures import plot_sweep
 
         write_table(self.table(), folder, "sweep")
@@ -342,5 +342,5 @@ class SweepResult:
             },
         )
         (folder / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
-        plot_sweep(self, SHOWN_METRICS).savefig(folder / "sweep.png", dpi=110)
-        self.page({"sweep": folder / "sweep.png"}).write(folder)
+        figures = save_figures(folder, {"sweep": lambda: plot_sweep(self, SHOWN_METRICS)})
+        self.page(figures).write(folder)

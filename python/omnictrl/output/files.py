@@ -32,10 +32,12 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = [
+    "FIGURE_DPI",
     "MARKER",
     "OutputError",
     "check_destination",
     "jsonable",
+    "save_figures",
     "write_json",
     "write_output",
     "write_table",
@@ -300,3 +302,29 @@ def write_json(path: Path, value: Any) -> None:
     """
     text = json.dumps(jsonable(value), indent=2, allow_nan=False)
     path.write_text(text + "\n", encoding="utf-8")
+
+
+#: Resolution of the figures a study writes, dots per inch.
+FIGURE_DPI = 110
+
+
+def save_figures(folder: Path, makers: Mapping[str, Callable[[], Any]]) -> dict[str, Path]:
+    """Draw each figure and save it as ``folder/<stem>.png``.
+
+    Parameters
+    ----------
+    folder : Path
+        Where to write.
+    makers : Mapping of str to callable
+        Stem -> a function returning a matplotlib figure.
+
+    Returns
+    -------
+    dict of str to Path
+        Stem -> the file written, in the order given (what a report page shows).
+    """
+    files = {}
+    for stem, make in makers.items():
+        files[stem] = folder / f"{stem}.png"
+        make().savefig(files[stem], dpi=FIGURE_DPI)
+    return files

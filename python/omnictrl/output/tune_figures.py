@@ -154,7 +154,8 @@ def plot_convergence(result: TuneLike) -> Figure:
     """
     from matplotlib.figure import Figure
 
-    frame = result.to_pandas().sort_values("trial") if not result.to_pandas().empty else None
+    trials = result.to_pandas()
+    frame = None if trials.empty else trials.sort_values("trial")
     objectives = result.objectives
     fig = Figure(figsize=(8.0, 2.8 * len(objectives)), layout="constrained")
     axes = np.atleast_1d(fig.subplots(len(objectives), 1, sharex=True))

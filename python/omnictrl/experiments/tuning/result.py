@@ -439,7 +439,7 @@ class TuneResult:
         list of str
             The names of the files written.
         """
-        from ...output.files import write_json, write_table
+        from ...output.files import save_figures, write_json, write_table
         from ...output.tune_figures import plot_convergence, plot_front, plot_importance
 
         frame = self.to_pandas()
@@ -460,13 +460,13 @@ class TuneResult:
         (folder / "summary.md").write_text(self.to_markdown(), encoding="utf-8")
         write_json(folder / "tune.json", self.definition_dict())
         (folder / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
-        figures = {}
-        for stem, make in (
-            ("front", plot_front),
-            ("convergence", plot_convergence),
-            ("importance", plot_importance),
-        ):
-            figures[stem] = folder / f"{stem}.png"
-            make(self).savefig(figures[stem], dpi=110)
+        figures = save_figures(
+            folder,
+            {
+                "front": lambda: plot_front(self),
+                "convergence": lambda: plot_convergence(self),
+                "importance": lambda: plot_importance(self),
+            },
+        )
         self.page(figures).write(folder)
         return sorted(p.name for p in folder.iterdir())
