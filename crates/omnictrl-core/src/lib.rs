@@ -46,6 +46,7 @@ pub mod differentiator;
 pub mod error;
 #[cfg(feature = "serde")]
 mod keys;
+pub mod lanes;
 pub mod linalg;
 pub mod log;
 pub mod metrics;
