@@ -90,6 +90,11 @@ impl<T: Real> Barrier<T> {
         &self.params
     }
 
+    /// The scales `pi / b1²` and `pi / b2²` per axis, as the terms use them.
+    pub fn scales(&self) -> (Vec3<T>, Vec3<T>) {
+        (self.k_b1, self.k_b2)
+    }
+
     /// Terms of `h(e1, b1)` on axis `i` (16), at the clipped error; whether
     /// clipping was active.
     #[inline(always)]

@@ -274,6 +274,11 @@ impl<T: Real, const N: usize> Controller<T, N> {
         &self.barrier
     }
 
+    /// The RBF network (centres, width, gains, the grid it detected).
+    pub fn rbf(&self) -> &Rbf<T, N> {
+        &self.rbf
+    }
+
     /// The initial state: the given `beta`, `W = 0`, `xi1 = alpha(0)`, `xi2 = 0`.
     ///
     /// Non-finite inputs give `xi1 = 0` (the first valid step then starts the

@@ -51,6 +51,14 @@ pub enum Error {
         /// Its bound.
         bound: f64,
     },
+    /// A batch of closed loops whose runs differ in an option the lanes
+    /// must share (a law's variant, the network's layout, the timing).
+    MixedBatch {
+        /// The option, e.g. `"controller.surface"`.
+        field: &'static str,
+        /// The first run that differs from run 0.
+        run: usize,
+    },
 }
 
 impl Error {
@@ -60,7 +68,8 @@ impl Error {
             Error::OutOfRange { field, .. }
             | Error::WrongCount { field, .. }
             | Error::SingularInputMatrix { field, .. }
-            | Error::InitialOutsideConstraint { field, .. } => field,
+            | Error::InitialOutsideConstraint { field, .. }
+            | Error::MixedBatch { field, .. } => field,
         }
     }
 }
@@ -89,6 +98,9 @@ impl fmt::Display for Error {
                     "{field}[{axis}]: initial {which}[{axis}] = {error} lies outside the barrier bound \
                      (allowed range: |{which}| < {bound}); the barrier function is undefined there"
                 )
+            }
+            Error::MixedBatch { field, run } => {
+                write!(f, "{field}: run {run} of the batch differs from run 0; the runs of one batch share it")
             }
         }
     }

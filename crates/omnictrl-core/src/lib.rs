@@ -41,6 +41,7 @@
 pub mod antiwindup;
 pub mod barrier;
 pub mod baselines;
+pub mod batch;
 pub mod controller;
 pub mod differentiator;
 pub mod error;

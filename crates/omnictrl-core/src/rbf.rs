@@ -21,16 +21,19 @@ use crate::real::Real;
 /// `r_{j+1} = r_j g` with the constant `g = exp(-6 κ d²)`: two `exp` per
 /// evaluation instead of one per node.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct DiagonalGrid<T> {
-    c0: T,
-    d: T,
-    g: T,
+pub struct DiagonalGrid<T> {
+    /// First centre (on every axis).
+    pub c0: T,
+    /// Spacing of the centres.
+    pub d: T,
+    /// `exp(-6 κ d²)`, the ratio of successive `r_j`.
+    pub g: T,
 }
 
 /// Largest exponent magnitude for which the recurrence is used; beyond it
 /// (an input far outside the centres) the basis is evaluated node by node,
 /// so nothing underflows or overflows.
-const RECURRENCE_EXPONENT_LIMIT: f64 = 30.0;
+pub const RECURRENCE_EXPONENT_LIMIT: f64 = 30.0;
 
 /// The network's parameters (the block owns them; the controller stores
 /// them once, inside its [`Rbf`]).
@@ -210,6 +213,17 @@ impl<T: Real, const N: usize> Rbf<T, N> {
     /// The parameters the network was built from.
     pub fn params(&self) -> &RbfParams<T, N> {
         &self.params
+    }
+
+    /// The diagonal grid the centres lie on, if they do (the basis then
+    /// follows the recurrence).
+    pub fn grid(&self) -> Option<DiagonalGrid<T>> {
+        self.grid
+    }
+
+    /// `1 / sigma²`, 1/(m/s)².
+    pub fn inv_width2(&self) -> T {
+        self.inv_width2
     }
 
     /// Whether the network is used (see [`RbfParams::enabled`]).

@@ -1,0 +1,190 @@
+//! The sampled-data closed loop of [`crate::sim::simulate`] for a chunk of
+//! runs, one per lane, in lockstep: the same times, reference and
+//! disturbance (evaluated once per step, in the scalar type), each lane its
+//! own plant, controller, initial state and measurement noise.
+
+use super::law::{gather, gather3, gather33, mat_vec, rotate, rotate_t, LaneLaw, LaneOutput, M3};
+use super::{Run, MAX_WIDTH};
+use crate::controller::RefPoint;
+use crate::lanes::{Lane, LaneMask, V3};
+use crate::real::{Real, SMALL_ANGLE};
+use crate::reference::{Disturbance, Trajectory};
+use crate::sim::SimSpec;
+use num_traits::{Float, Zero};
+
+/// The plant of each lane (plant::Plant: (1), (5)).
+#[derive(Debug, Clone, Copy)]
+#[allow(non_snake_case)]
+struct LanePlant<L> {
+    a1: L,
+    a2: L,
+    a3: L,
+    B: M3<L>,
+}
+
+impl<L: Lane> LanePlant<L> {
+    /// `(q', V')` at heading `(sin, cos)` (Plant::derivative_at).
+    #[inline(always)]
+    fn derivative_at(&self, sin: L, cos: L, v: &V3<L>, tau: &V3<L>, d: &V3<L>) -> (V3<L>, V3<L>) {
+        let g = [
+            self.a1 * v[0] + self.a2 * v[2] * v[1], // (5) a1 vx + a2 w vy
+            self.a1 * v[1] - self.a2 * v[2] * v[0], // (5) a1 vy - a2 w vx
+            self.a3 * v[2],                         // (5) a3 w
+        ];
+        let bt = mat_vec(&self.B, tau);
+        (rotate(sin, cos, v), [g[0] + bt[0] + d[0], g[1] + bt[1] + d[1], g[2] + bt[2] + d[2]])
+        // (1), (5)/(8)
+    }
+}
+
+/// `(sin, cos)(theta + delta)` from those of `theta` (real::sin_cos_shifted).
+#[inline(always)]
+fn sin_cos_shifted<L: Lane>(s0: L, c0: L, delta: L) -> (L, L) {
+    let small = delta.abs().le(delta.lit(SMALL_ANGLE));
+    let series = || {
+        let d2 = delta * delta;
+        let one = delta.lit(1.0);
+        let sd = delta * (one - d2 / delta.lit(6.0) * (one - d2 / delta.lit(20.0) * (one - d2 / delta.lit(42.0))));
+        let cd = one
+            - d2 / delta.lit(2.0)
+                * (one - d2 / delta.lit(12.0) * (one - d2 / delta.lit(30.0) * (one - d2 / delta.lit(56.0))));
+        (sd, cd)
+    };
+    let (sd, cd) = if small.all() {
+        series()
+    } else if !small.any() {
+        delta.sin_cos()
+    } else {
+        let (a, b) = (series(), delta.sin_cos());
+        (L::select(small, a.0, b.0), L::select(small, a.1, b.1))
+    };
+    (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
+}
+
+/// One RK4 step of every lane over `h` with `tau` held (sim::rk4_step_at);
+/// the disturbance at the midpoint and the end is shared.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn rk4_step_at<L: Lane>(
+    plant: &LanePlant<L>,
+    h: L,
+    q: &mut V3<L>,
+    v: &mut V3<L>,
+    tau: &V3<L>,
+    d: [&V3<L>; 3],
+    s0: L,
+    c0: L,
+) {
+    let half = h.lit(0.5) * h;
+    let add = |x: &V3<L>, k: &V3<L>, s: L| [x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2]];
+    let (kq1, kv1) = plant.derivative_at(s0, c0, v, tau, d[0]);
+    let (s2, c2) = sin_cos_shifted(s0, c0, half * kq1[2]);
+    let (kq2, kv2) = plant.derivative_at(s2, c2, &add(v, &kv1, half), tau, d[1]);
+    let (s3, c3) = sin_cos_shifted(s0, c0, half * kq2[2]);
+    let (kq3, kv3) = plant.derivative_at(s3, c3, &add(v, &kv2, half), tau, d[1]);
+    let (s4, c4) = sin_cos_shifted(s0, c0, h * kq3[2]);
+    let (kq4, kv4) = plant.derivative_at(s4, c4, &add(v, &kv3, h), tau, d[2]);
+    let sixth = h / h.lit(6.0);
+    let two = h.lit(2.0);
+    for i in 0..3 {
+        q[i] = q[i] + sixth * (kq1[i] + two * kq2[i] + two * kq3[i] + kq4[i]);
+        v[i] = v[i] + sixth * (kv1[i] + two * kv2[i] + two * kv3[i] + kv4[i]);
+    }
+}
+
+/// What one row records of every lane of a chunk.
+#[derive(Debug, Clone, Copy)]
+#[allow(dead_code)] // read by the streamed metrics
+pub(crate) struct LaneRecord<L: Lane> {
+    /// Row index k.
+    pub k: usize,
+    /// `t_k`, s.
+    pub t: L::Scalar,
+    /// True pose and body velocity at `t_k`.
+    pub q: V3<L>,
+    pub v: V3<L>,
+    /// The shared reference at `t_k` and its velocity in each body frame.
+    pub reference: RefPoint<L::Scalar>,
+    pub vr: V3<L>,
+    /// The shared disturbance at `t_k`.
+    pub d: V3<L::Scalar>,
+    /// The controller's output at `t_k`.
+    pub out: LaneOutput<L>,
+}
+
+fn splat3<L: Lane>(like: L, x: &V3<L::Scalar>) -> V3<L> {
+    [like.splat(x[0]), like.splat(x[1]), like.splat(x[2])]
+}
+
+/// Runs `runs` (at most the lane width) in the lanes of `like`, calling
+/// `sink` once per row.
+pub(crate) fn run_chunk<L, R, D, const N: usize>(
+    like: L,
+    runs: &[Run<'_, L::Scalar, N>],
+    reference: &R,
+    disturbance: &D,
+    spec: &SimSpec<L::Scalar>,
+    mut sink: impl FnMut(&LaneRecord<L>),
+) where
+    L: Lane,
+    L::Scalar: Real,
+    R: Trajectory<L::Scalar>,
+    D: Disturbance<L::Scalar>,
+{
+    type S<L> = <L as Lane>::Scalar;
+    let n = runs.len();
+    let controllers: [&crate::Controller<S<L>, N>; MAX_WIDTH] = core::array::from_fn(|i| runs[i.min(n - 1)].controller);
+    let law = LaneLaw::<L, N>::new(like, &controllers[..n.min(MAX_WIDTH)]);
+    let mut state = LaneLaw::<L, N>::state(like, n, |r| &runs[r].state);
+    let plant = LanePlant {
+        a1: gather(like, n, |r| runs[r].plant.a1),
+        a2: gather(like, n, |r| runs[r].plant.a2),
+        a3: gather(like, n, |r| runs[r].plant.a3),
+        B: gather33(like, n, |r| runs[r].plant.B),
+    };
+    let mut q = gather3(like, n, |r| runs[r].q0);
+    let mut v = gather3(like, n, |r| runs[r].v0);
+    let noisy = runs.iter().any(|r| r.noise.is_some());
+    let zero3 = [like.lit(0.0); 3];
+    let noise_at = |k: usize, which: usize| -> V3<L> {
+        if !noisy {
+            return zero3;
+        }
+        let at = |r: usize, i: usize| -> S<L> {
+            runs[r]
+                .noise
+                .and_then(|nz| if which == 0 { nz.q.get(k) } else { nz.v.get(k) })
+                .map_or(S::<L>::zero(), |x| x[i])
+        };
+        [gather(like, n, |r| at(r, 0)), gather(like, n, |r| at(r, 1)), gather(like, n, |r| at(r, 2))]
+    };
+    let subs = spec.substeps.max(1);
+    let dt_s = spec.dt;
+    let h_s = dt_s / S::<L>::lit(f64::from(subs));
+    let (dt, h) = (like.splat(dt_s), like.splat(h_s));
+    let mut d_now = disturbance.eval(S::<L>::zero());
+    for k in 0..=spec.n_steps {
+        let t = S::<L>::lit(k as f64) * dt_s;
+        let r = reference.eval(t);
+        let r_ok = r.q.iter().chain(r.dq.iter()).all(|x| x.is_finite());
+        let rl = RefPoint { q: splat3(like, &r.q), dq: splat3(like, &r.dq), ddq: splat3(like, &r.ddq) };
+        let (nq, nv) = (noise_at(k, 0), noise_at(k, 1));
+        let qm = [q[0] + nq[0], q[1] + nq[1], q[2] + nq[2]];
+        let vm = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
+        let out = law.step(&mut state, &qm, &vm, &rl, dt, r_ok);
+        let (s, c) = if noisy { q[2].sin_cos() } else { (out.sin, out.cos) };
+        sink(&LaneRecord { k, t, q, v, reference: r, vr: rotate_t(s, c, &rl.dq), d: d_now, out });
+        if k == spec.n_steps {
+            break;
+        }
+        for j in 0..subs {
+            let tj = t + S::<L>::lit(f64::from(j)) * h_s;
+            let d_mid = disturbance.eval(tj + S::<L>::lit(0.5) * h_s);
+            let d_end = disturbance.eval(tj + h_s);
+            let (s0, c0) = if j == 0 { (s, c) } else { q[2].sin_cos() };
+            let ds = [splat3(like, &d_now), splat3(like, &d_mid), splat3(like, &d_end)];
+            rk4_step_at(&plant, h, &mut q, &mut v, &out.tau, [&ds[0], &ds[1], &ds[2]], s0, c0);
+            d_now = d_end;
+        }
+    }
+}

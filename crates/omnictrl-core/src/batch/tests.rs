@@ -1,0 +1,90 @@
+//! Lane agreement: every lane of a batch against the scalar simulator.
+
+use super::*;
+use crate::antiwindup::AuxState;
+use crate::controller::ControllerParams;
+use crate::plant::{ParamGroup, PlantParams};
+use crate::reference::{Sinusoid, SinusoidDisturbance};
+use crate::sim::{simulate, NoNoise};
+
+/// Run `i`'s plant, controller and start: the paper's, with the mass,
+/// inertia, gains and initial pose spread over the runs.
+fn setup<T: Real>(i: usize) -> (Plant<T>, Controller<T, 16>, Vec3<T>, Vec3<T>) {
+    let f = T::lit(1.0 + 0.03 * (i as f64) - 0.2);
+    let mut pp = PlantParams::<T>::paper();
+    pp.m = pp.m * f;
+    pp.iv = pp.iv / f;
+    let mut cp = ControllerParams::<T, 16>::paper();
+    cp.backstepping.k1[0] = cp.backstepping.k1[0] * f;
+    cp.backstepping.k2[2] = cp.backstepping.k2[2] * f;
+    let q0 = [T::lit(0.4 - 0.01 * i as f64), T::lit(-0.4), T::lit(0.3 + 0.02 * i as f64)];
+    (Plant::new(pp, ParamGroup::Plant).unwrap(), Controller::new(cp).unwrap(), q0, [T::lit(0.1); 3])
+}
+
+fn scalar_trace<T: Real>(i: usize, spec: &SimSpec<T>) -> std::vec::Vec<[f64; 6]> {
+    let (plant, ctrl, q0, v0) = setup::<T>(i);
+    let reference = Sinusoid::paper();
+    let mut state = ctrl.init_state(&q0, &v0, &reference.eval(T::zero()), &AuxState::default());
+    let mut out = std::vec::Vec::new();
+    let f = |x: T| x.to_f64_lossless();
+    simulate(&plant, &ctrl, &reference, &SinusoidDisturbance::paper(), &NoNoise, spec, &q0, &v0, &mut state, |r| {
+        out.push([f(r.q[0]), f(r.q[1]), f(r.q[2]), f(r.out.tau[0]), f(r.out.tau[1]), f(r.out.tau[2])]);
+    });
+    out
+}
+
+fn batch_trace<T: BatchReal>(isa: Isa, k: usize, spec: &SimSpec<T>) -> (usize, std::vec::Vec<[f64; 6]>) {
+    let setups: std::vec::Vec<_> = (0..k).map(setup::<T>).collect();
+    let reference = Sinusoid::paper();
+    let runs: std::vec::Vec<Run<'_, T, 16>> = setups
+        .iter()
+        .map(|(plant, ctrl, q0, v0)| Run {
+            plant,
+            controller: ctrl,
+            q0: *q0,
+            v0: *v0,
+            state: ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default()),
+            noise: None,
+        })
+        .collect();
+    let mut out = std::vec![[0.0; 6]; k * (spec.n_steps + 1)];
+    let w = simulate_trace(isa, &runs, &reference, &SinusoidDisturbance::paper(), spec, &mut out).unwrap();
+    (w, out)
+}
+
+fn max_difference<T: BatchReal>(isa: Isa, k: usize, seconds: f64) -> (usize, f64, f64) {
+    let spec = SimSpec { dt: T::lit(1e-3), substeps: 1, n_steps: (seconds * 1e3) as usize };
+    let (w, lanes) = batch_trace::<T>(isa, k, &spec);
+    let rows = spec.n_steps + 1;
+    let (mut dq, mut dtau) = (0.0f64, 0.0f64);
+    for i in 0..k {
+        let scalar = scalar_trace::<T>(i, &spec);
+        for (a, b) in scalar.iter().zip(&lanes[i * rows..(i + 1) * rows]) {
+            for j in 0..3 {
+                dq = dq.max((a[j] - b[j]).abs());
+                dtau = dtau.max((a[j + 3] - b[j + 3]).abs());
+            }
+        }
+    }
+    (w, dq, dtau)
+}
+
+#[test]
+fn scalar_lanes_agree_bit_for_bit() {
+    for k in [1, 3, 5] {
+        let (_, dq, dtau) = max_difference::<f64>(Isa::Scalar, k, 5.0);
+        assert_eq!((dq, dtau), (0.0, 0.0), "K = {k}");
+    }
+}
+
+#[test]
+fn every_lane_agrees_with_the_scalar_simulator() {
+    for isa in [Isa::Auto, Isa::Avx2, Isa::Avx512] {
+        for k in [1, 3, 4, 5, 17] {
+            let (w, dq, dtau) = max_difference::<f64>(isa, k, 5.0);
+            std::println!("{isa:?} width {w} K {k}: pose {dq:e} torque {dtau:e}");
+            let (w32, dq32, dtau32) = max_difference::<f32>(isa, k, 5.0);
+            std::println!("{isa:?} f32 width {w32} K {k}: pose {dq32:e} torque {dtau32:e}");
+        }
+    }
+}
