@@ -69,6 +69,10 @@ pub enum Isa {
 
 /// A scalar type the batch runs: `f32` or `f64`, with its lane vectors.
 pub trait BatchReal: Real {
+    /// This type as a lane vector one lane wide (itself).
+    type One: Lane<Scalar = Self>;
+    /// Zero, one lane wide.
+    fn one_lane() -> Self::One;
     /// The lane vector of this type on instruction set `S`.
     #[cfg(feature = "simd")]
     type Lanes<S: pulp::Simd>: Lane<Scalar = Self>;
@@ -79,6 +83,10 @@ pub trait BatchReal: Real {
 
 #[cfg(feature = "simd")]
 impl BatchReal for f64 {
+    type One = f64;
+    fn one_lane() -> f64 {
+        0.0
+    }
     type Lanes<S: pulp::Simd> = crate::lanes::simd::F64s<S>;
     fn lanes<S: pulp::Simd>(simd: S) -> Self::Lanes<S> {
         crate::lanes::simd::F64s::splat_in(simd, 0.0)
@@ -87,6 +95,10 @@ impl BatchReal for f64 {
 
 #[cfg(feature = "simd")]
 impl BatchReal for f32 {
+    type One = f32;
+    fn one_lane() -> f32 {
+        0.0
+    }
     type Lanes<S: pulp::Simd> = crate::lanes::simd::F32s<S>;
     fn lanes<S: pulp::Simd>(simd: S) -> Self::Lanes<S> {
         crate::lanes::simd::F32s::splat_in(simd, 0.0)
@@ -94,9 +106,19 @@ impl BatchReal for f32 {
 }
 
 #[cfg(not(feature = "simd"))]
-impl BatchReal for f64 {}
+impl BatchReal for f64 {
+    type One = f64;
+    fn one_lane() -> f64 {
+        0.0
+    }
+}
 #[cfg(not(feature = "simd"))]
-impl BatchReal for f32 {}
+impl BatchReal for f32 {
+    type One = f32;
+    fn one_lane() -> f32 {
+        0.0
+    }
+}
 
 /// What the batch does with every row of a chunk.
 trait ChunkSink<T> {
@@ -201,7 +223,7 @@ where
     {
         match isa {
             Isa::Auto | Isa::Scalar => {
-                run_all(T::zero(), runs, reference, disturbance, spec, sink);
+                run_all(T::one_lane(), runs, reference, disturbance, spec, sink);
                 1
             }
             Isa::Avx2 | Isa::Avx512 => 0,
