@@ -23,19 +23,19 @@ pub(crate) type M3<L> = [[L; 3]; 3];
 
 /// Lane `i` of every run in a chunk: `f(run)` for the chunk's runs, the
 /// last run repeated in the lanes past them.
-#[inline]
+#[inline(always)]
 pub(crate) fn gather<L: Lane>(like: L, n: usize, f: impl Fn(usize) -> L::Scalar) -> L {
     like.from_fn(|i| f(i.min(n.saturating_sub(1))))
 }
 
 /// [`gather`] of a 3-vector.
-#[inline]
+#[inline(always)]
 pub(crate) fn gather3<L: Lane>(like: L, n: usize, f: impl Fn(usize) -> [L::Scalar; 3]) -> V3<L> {
     [gather(like, n, |r| f(r)[0]), gather(like, n, |r| f(r)[1]), gather(like, n, |r| f(r)[2])]
 }
 
 /// [`gather`] of a 3 x 3 matrix.
-#[inline]
+#[inline(always)]
 pub(crate) fn gather33<L: Lane>(like: L, n: usize, f: impl Fn(usize) -> [[L::Scalar; 3]; 3]) -> M3<L> {
     [gather3(like, n, |r| f(r)[0]), gather3(like, n, |r| f(r)[1]), gather3(like, n, |r| f(r)[2])]
 }
@@ -226,6 +226,7 @@ pub(crate) fn check<T: Real, const N: usize>(controllers: &[&Controller<T, N>]) 
 
 impl<L: Lane, const N: usize> LaneLaw<L, N> {
     /// The law of the runs `controllers` (at most the lane width, at least one).
+    #[inline(always)]
     pub fn new(like: L, controllers: &[&Controller<L::Scalar, N>]) -> Self {
         let n = controllers.len();
         let p = |r: usize| controllers[r].params();
@@ -290,6 +291,7 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
     }
 
     /// The initial states of the `n` runs, `state(r)` of run `r`.
+    #[inline(always)]
     pub fn state<'s>(
         like: L,
         n: usize,

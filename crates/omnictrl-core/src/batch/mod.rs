@@ -142,6 +142,7 @@ fn check<T: Real, const N: usize>(runs: &[Run<'_, T, N>], spec: &SimSpec<T>) -> 
 }
 
 /// Runs every chunk of `runs` on the lanes of `like`.
+#[inline(always)]
 fn run_all<L, R, D, K, const N: usize>(
     like: L,
     runs: &[Run<'_, L::Scalar, N>],

@@ -112,12 +112,14 @@ pub(crate) struct LaneRecord<L: Lane> {
     pub out: LaneOutput<L>,
 }
 
+#[inline(always)]
 fn splat3<L: Lane>(like: L, x: &V3<L::Scalar>) -> V3<L> {
     [like.splat(x[0]), like.splat(x[1]), like.splat(x[2])]
 }
 
 /// Runs `runs` (at most the lane width) in the lanes of `like`, calling
 /// `sink` once per row.
+#[inline(always)]
 pub(crate) fn run_chunk<L, R, D, const N: usize>(
     like: L,
     runs: &[Run<'_, L::Scalar, N>],

@@ -88,3 +88,20 @@ fn every_lane_agrees_with_the_scalar_simulator() {
         }
     }
 }
+
+#[test]
+#[ignore]
+fn speed_probe() {
+    for isa in [Isa::Scalar, Isa::Avx2, Isa::Avx512] {
+        let spec = SimSpec { dt: 1e-3, substeps: 1, n_steps: 60_000 };
+        let t0 = std::time::Instant::now();
+        let (w, _) = batch_trace::<f64>(isa, 16, &spec);
+        let s = t0.elapsed().as_secs_f64();
+        std::println!("{isa:?} f64 width {w}: {:.2} M steps/s", 16.0 * 60_000.0 / s / 1e6);
+        let spec32 = SimSpec { dt: 1e-3f32, substeps: 1, n_steps: 60_000 };
+        let t0 = std::time::Instant::now();
+        let (w, _) = batch_trace::<f32>(isa, 16, &spec32);
+        let s = t0.elapsed().as_secs_f64();
+        std::println!("{isa:?} f32 width {w}: {:.2} M steps/s", 16.0 * 60_000.0 / s / 1e6);
+    }
+}
