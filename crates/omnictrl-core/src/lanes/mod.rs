@@ -72,6 +72,7 @@ pub trait Lane:
         self.splat(Self::Scalar::lit(x))
     }
     /// Lane `i` is `f(i)`, for `i` below the width.
+    #[allow(clippy::wrong_self_convention)] // `self` is the instruction set, as for `splat`.
     fn from_fn(self, f: impl FnMut(usize) -> Self::Scalar) -> Self;
     /// Lane `i` (NaN past the width).
     fn lane(self, i: usize) -> Self::Scalar;
@@ -119,6 +120,7 @@ pub trait Lane:
 
     /// Whether the lane is finite (not NaN, not infinite).
     #[inline(always)]
+    #[allow(clippy::eq_op)] // `x - x` is 0 exactly when `x` is finite.
     fn is_finite(self) -> Self::Mask {
         let z = self - self;
         z.le(z.lit(0.0)) & z.ge(z.lit(0.0))
