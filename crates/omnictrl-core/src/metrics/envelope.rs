@@ -31,18 +31,7 @@ impl<'a> ErrorSampler<'a> {
                 expected: times.len(),
             });
         }
-        let mut last = f64::NEG_INFINITY;
-        for (i, &x) in times.iter().enumerate() {
-            if !x.is_finite() || x < last {
-                return Err(Error::OutOfRange {
-                    field: "t_grid",
-                    index: Some(i),
-                    value: x,
-                    allowed: "finite and non-decreasing",
-                });
-            }
-            last = x;
-        }
+        check_times(times)?;
         Ok(ErrorSampler { times, out, next: 0, prev: None })
     }
 
@@ -83,8 +72,25 @@ impl<'a> ErrorSampler<'a> {
     }
 }
 
+/// Checks that the sample times are finite and non-decreasing.
+pub(super) fn check_times(times: &[f64]) -> Result<(), Error> {
+    let mut last = f64::NEG_INFINITY;
+    for (i, &x) in times.iter().enumerate() {
+        if !x.is_finite() || x < last {
+            return Err(Error::OutOfRange {
+                field: "t_grid",
+                index: Some(i),
+                value: x,
+                allowed: "finite and non-decreasing",
+            });
+        }
+        last = x;
+    }
+    Ok(())
+}
+
 /// `numpy.interp`'s value at `x` in `[x0, x1)`, per axis.
-fn interpolate(x: f64, x0: f64, y0: &[f64; 3], x1: f64, y1: &[f64; 3]) -> [f64; 3] {
+pub(super) fn interpolate(x: f64, x0: f64, y0: &[f64; 3], x1: f64, y1: &[f64; 3]) -> [f64; 3] {
     let mut out = [0.0; 3];
     for i in 0..3 {
         let slope = (y1[i] - y0[i]) / (x1 - x0);

@@ -27,6 +27,10 @@
 //! [`ErrorSampler`] samples `|q - q_r|` at given times during the run (the
 //! linear interpolation of `numpy.interp`), for error envelopes.
 //!
+//! [`LaneAccumulator`] and [`LaneErrorSampler`] do the same for a group of
+//! runs in lockstep, one per lane of a [`crate::lanes::Lane`], with the
+//! scalar results lane by lane, bit for bit.
+//!
 //! Nothing here allocates or panics.
 
 use crate::error::Error;
@@ -35,9 +39,11 @@ use crate::real::Real;
 use crate::sim::SimSpec;
 
 mod envelope;
+mod lanes;
 mod run;
 
 pub use envelope::ErrorSampler;
+pub use lanes::{LaneAccumulator, LaneErrorSampler, LaneRow};
 pub use run::simulate_metrics;
 
 /// Default length of the trailing window of the RMS error, s.
