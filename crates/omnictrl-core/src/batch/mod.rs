@@ -24,11 +24,15 @@ mod run;
 
 use crate::controller::{Controller, State};
 use crate::error::Error;
-use crate::lanes::Lane;
+#[cfg(feature = "simd")]
+use crate::lanes::simd::{F64s, M64s};
+use crate::lanes::{Lane, LaneMask, V3};
 use crate::linalg::Vec3;
+use crate::metrics::{LaneAccumulator, LaneRow, MetricsSpec, RunMetrics};
 use crate::plant::Plant;
 use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
+use crate::sim::Summary;
 use crate::sim::{SampledNoise, SimSpec};
 
 use run::{run_chunk, LaneRecord};
@@ -67,10 +71,38 @@ pub enum Isa {
     Avx512,
 }
 
+impl Isa {
+    /// Every choice, the best first.
+    pub const ALL: [Isa; 4] = [Isa::Auto, Isa::Avx512, Isa::Avx2, Isa::Scalar];
+
+    /// Whether this build on this CPU can run `self`.
+    pub fn available(self) -> bool {
+        match self {
+            Isa::Auto | Isa::Scalar => true,
+            #[cfg(all(feature = "simd", target_arch = "x86_64"))]
+            Isa::Avx2 => pulp::x86::V3::try_new().is_some(),
+            #[cfg(all(feature = "simd", target_arch = "x86_64"))]
+            Isa::Avx512 => pulp::x86::V4::try_new().is_some(),
+            #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
+            Isa::Avx2 | Isa::Avx512 => false,
+        }
+    }
+
+    /// Its name: `"auto"`, `"avx512"`, `"avx2"` or `"scalar"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Auto => "auto",
+            Isa::Avx512 => "avx512",
+            Isa::Avx2 => "avx2",
+            Isa::Scalar => "scalar",
+        }
+    }
+}
+
 /// A scalar type the batch runs: `f32` or `f64`, with its lane vectors.
 pub trait BatchReal: Real {
     /// This type as a lane vector one lane wide (itself).
-    type One: Lane<Scalar = Self>;
+    type One: Lane<Scalar = Self, Mask = bool>;
     /// Zero, one lane wide.
     fn one_lane() -> Self::One;
     /// The lane vector of this type on instruction set `S`.
@@ -79,6 +111,16 @@ pub trait BatchReal: Real {
     /// A lane vector of zeros on `simd`.
     #[cfg(feature = "simd")]
     fn lanes<S: pulp::Simd>(simd: S) -> Self::Lanes<S>;
+    /// Group `g` of the lanes as `f64` lanes (the metrics are kept in `f64`).
+    #[cfg(feature = "simd")]
+    fn wide<S: pulp::Simd>(x: Self::Lanes<S>, g: usize) -> F64s<S>;
+    /// [`BatchReal::wide`] of a mask.
+    #[cfg(feature = "simd")]
+    fn wide_mask<S: pulp::Simd>(m: <Self::Lanes<S> as Lane>::Mask, g: usize) -> M64s<S>;
+    /// One lane as `f64`.
+    fn wide_one(x: Self::One) -> f64 {
+        x.lane(0).to_f64_lossless()
+    }
 }
 
 #[cfg(feature = "simd")]
@@ -89,7 +131,15 @@ impl BatchReal for f64 {
     }
     type Lanes<S: pulp::Simd> = crate::lanes::simd::F64s<S>;
     fn lanes<S: pulp::Simd>(simd: S) -> Self::Lanes<S> {
-        crate::lanes::simd::F64s::splat_in(simd, 0.0)
+        F64s::splat_in(simd, 0.0)
+    }
+    #[inline(always)]
+    fn wide<S: pulp::Simd>(x: F64s<S>, _g: usize) -> F64s<S> {
+        x
+    }
+    #[inline(always)]
+    fn wide_mask<S: pulp::Simd>(m: M64s<S>, _g: usize) -> M64s<S> {
+        m
     }
 }
 
@@ -102,6 +152,17 @@ impl BatchReal for f32 {
     type Lanes<S: pulp::Simd> = crate::lanes::simd::F32s<S>;
     fn lanes<S: pulp::Simd>(simd: S) -> Self::Lanes<S> {
         crate::lanes::simd::F32s::splat_in(simd, 0.0)
+    }
+    #[inline(always)]
+    fn wide<S: pulp::Simd>(x: Self::Lanes<S>, g: usize) -> F64s<S> {
+        let at = g * S::F64_LANES;
+        F64s::splat_in(x.simd, 0.0).from_fn(|i| f64::from(x.lane(at + i)))
+    }
+    #[inline(always)]
+    fn wide_mask<S: pulp::Simd>(m: <Self::Lanes<S> as Lane>::Mask, g: usize) -> M64s<S> {
+        let at = g * S::F64_LANES;
+        let zero = F64s::splat_in(m.simd(), 0.0);
+        zero.from_fn(|i| if m.lane(at + i) { 1.0 } else { 0.0 }).gt(zero)
     }
 }
 
@@ -121,9 +182,22 @@ impl BatchReal for f32 {
 }
 
 /// What the batch does with every row of a chunk.
-trait ChunkSink<T> {
-    /// Row `rec` of the runs `first .. first + rec`'s lanes (`count` of them).
-    fn row<L: Lane<Scalar = T>>(&mut self, first: usize, count: usize, rec: &LaneRecord<L>);
+trait ChunkSink<L: Lane> {
+    /// Row `rec` of the runs `first .. first + count`, lanes `0 .. count`.
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>);
+}
+
+/// A use of the batch: given the lane types of an instruction set (`L` for
+/// the runs, `A` for `f64` metrics) and how to widen `L` into groups of `A`,
+/// runs the batch.
+trait Use<T: BatchReal> {
+    fn run<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
+        self,
+        like: L,
+        wide_like: A,
+        wide: impl Fn(L, usize) -> A,
+        wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
+    );
 }
 
 /// Checks the runs can share lanes and their timing.
@@ -152,10 +226,9 @@ fn run_all<L, R, D, K, const N: usize>(
     sink: &mut K,
 ) where
     L: Lane,
-    L::Scalar: Real,
     R: Trajectory<L::Scalar>,
     D: Disturbance<L::Scalar>,
-    K: ChunkSink<L::Scalar>,
+    K: ChunkSink<L>,
 {
     let width = L::WIDTH.min(MAX_WIDTH);
     for (c, chunk) in runs.chunks(width).enumerate() {
@@ -165,50 +238,25 @@ fn run_all<L, R, D, K, const N: usize>(
 }
 
 #[cfg(feature = "simd")]
-struct Job<'a, 'r, T: Real, R, D, K, const N: usize> {
-    runs: &'a [Run<'r, T, N>],
-    reference: &'a R,
-    disturbance: &'a D,
-    spec: &'a SimSpec<T>,
-    sink: &'a mut K,
-}
+struct Job<U, T>(U, core::marker::PhantomData<T>);
 
 #[cfg(feature = "simd")]
-impl<T, R, D, K, const N: usize> pulp::WithSimd for Job<'_, '_, T, R, D, K, N>
-where
-    T: BatchReal,
-    R: Trajectory<T>,
-    D: Disturbance<T>,
-    K: ChunkSink<T>,
-{
+impl<U: Use<T>, T: BatchReal> pulp::WithSimd for Job<U, T> {
     type Output = usize;
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) -> usize {
         let like = T::lanes(simd);
-        run_all(like, self.runs, self.reference, self.disturbance, self.spec, self.sink);
+        self.0.run(like, F64s::splat_in(simd, 0.0), |x, g| T::wide::<S>(x, g), |m, g| T::wide_mask::<S>(m, g));
         <T::Lanes<S> as Lane>::WIDTH
     }
 }
 
-/// Runs the batch on `isa`, returning the lane width used (0 when `isa`
-/// is not available on this CPU).
-fn dispatch<T, R, D, K, const N: usize>(
-    isa: Isa,
-    runs: &[Run<'_, T, N>],
-    reference: &R,
-    disturbance: &D,
-    spec: &SimSpec<T>,
-    sink: &mut K,
-) -> usize
-where
-    T: BatchReal,
-    R: Trajectory<T>,
-    D: Disturbance<T>,
-    K: ChunkSink<T>,
-{
+/// Runs `u` on `isa`, returning the lane width used (0 when `isa` is not
+/// available on this CPU).
+fn dispatch<T: BatchReal, U: Use<T>>(isa: Isa, u: U) -> usize {
     #[cfg(feature = "simd")]
     {
-        let job = Job { runs, reference, disturbance, spec, sink };
+        let job = Job(u, core::marker::PhantomData::<T>);
         match isa {
             Isa::Auto => pulp::Arch::new().dispatch(job),
             Isa::Scalar => pulp::Simd::vectorize(pulp::Scalar::new(), job),
@@ -224,7 +272,7 @@ where
     {
         match isa {
             Isa::Auto | Isa::Scalar => {
-                run_all(T::one_lane(), runs, reference, disturbance, spec, sink);
+                u.run(T::one_lane(), 0.0f64, |x, _| T::wide_one(x), |m, _| m);
                 1
             }
             Isa::Avx2 | Isa::Avx512 => 0,
@@ -232,15 +280,60 @@ where
     }
 }
 
+fn unavailable(isa: Isa, width: usize) -> Result<usize, Error> {
+    if width == 0 {
+        let code = if isa == Isa::Avx512 { 512.0 } else { 2.0 };
+        return Err(Error::OutOfRange {
+            field: "isa",
+            index: None,
+            value: code,
+            allowed: "an instruction set this CPU has",
+        });
+    }
+    Ok(width)
+}
+
+/// The shared inputs of a batch.
+#[derive(Debug, Clone, Copy)]
+pub struct Shared<'a, T, R, D> {
+    /// The reference every run tracks.
+    pub reference: &'a R,
+    /// The disturbance every run meets.
+    pub disturbance: &'a D,
+    /// The timing.
+    pub spec: &'a SimSpec<T>,
+}
+
 /// Writes pose and applied torque of each run's rows: `(q, tau)` in `f64`.
+struct Trace<'a, 'r, T: Real, R, D, const N: usize> {
+    runs: &'a [Run<'r, T, N>],
+    shared: Shared<'a, T, R, D>,
+    out: &'a mut [[f64; 6]],
+}
+
+impl<T: BatchReal, R: Trajectory<T>, D: Disturbance<T>, const N: usize> Use<T> for Trace<'_, '_, T, R, D, N> {
+    #[inline(always)]
+    fn run<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
+        self,
+        like: L,
+        _wide_like: A,
+        _wide: impl Fn(L, usize) -> A,
+        _wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
+    ) {
+        let rows = self.shared.spec.n_steps + 1;
+        let mut sink = TraceSink { rows, out: self.out };
+        run_all(like, self.runs, self.shared.reference, self.shared.disturbance, self.shared.spec, &mut sink);
+    }
+}
+
 struct TraceSink<'a> {
     rows: usize,
     out: &'a mut [[f64; 6]],
 }
 
-impl<T: Real> ChunkSink<T> for TraceSink<'_> {
+impl<L: Lane> ChunkSink<L> for TraceSink<'_> {
     #[inline(always)]
-    fn row<L: Lane<Scalar = T>>(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
         for i in 0..count {
             let at = (first + i) * self.rows + rec.k;
             let f = |x: L| x.lane(i).to_f64_lossless();
@@ -263,9 +356,7 @@ impl<T: Real> ChunkSink<T> for TraceSink<'_> {
 pub fn simulate_trace<T, R, D, const N: usize>(
     isa: Isa,
     runs: &[Run<'_, T, N>],
-    reference: &R,
-    disturbance: &D,
-    spec: &SimSpec<T>,
+    shared: Shared<'_, T, R, D>,
     out: &mut [[f64; 6]],
 ) -> Result<usize, Error>
 where
@@ -273,8 +364,8 @@ where
     R: Trajectory<T>,
     D: Disturbance<T>,
 {
-    check(runs, spec)?;
-    let rows = spec.n_steps + 1;
+    check(runs, shared.spec)?;
+    let rows = shared.spec.n_steps + 1;
     if out.len() != runs.len() * rows {
         return Err(Error::WrongCount {
             field: "out",
@@ -284,21 +375,200 @@ where
             expected: runs.len() * rows,
         });
     }
-    let width = dispatch(isa, runs, reference, disturbance, spec, &mut TraceSink { rows, out });
-    unavailable(isa, width)
+    unavailable(isa, dispatch(isa, Trace { runs, shared, out }))
 }
 
-fn unavailable(isa: Isa, width: usize) -> Result<usize, Error> {
-    if width == 0 {
-        let code = if isa == Isa::Avx512 { 512.0 } else { 2.0 };
-        return Err(Error::OutOfRange {
-            field: "isa",
-            index: None,
-            value: code,
-            allowed: "an instruction set this CPU has",
-        });
+/// What a batch run found: [`crate::sim::Summary`] and its metrics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BatchRun {
+    /// First rows outside the constraint set and with an unusable input.
+    pub summary: Summary,
+    /// The metrics of [`crate::metrics::simulate_metrics`].
+    pub metrics: RunMetrics,
+}
+
+/// What the metrics of a batch are measured against.
+#[derive(Debug, Clone, Copy)]
+pub struct BatchMetrics<'a> {
+    /// The true bounds `(b1, b2)` of each run.
+    pub bounds: &'a [([f64; 3], [f64; 3])],
+    /// Length of the trailing RMS window, s.
+    pub rms_window: f64,
+    /// Times at which to sample `|q - q_r|` (the error envelope), if any.
+    pub envelope_times: &'a [f64],
+}
+
+struct Metrics<'a, 'r, T: Real, R, D, const N: usize> {
+    runs: &'a [Run<'r, T, N>],
+    shared: Shared<'a, T, R, D>,
+    metrics: BatchMetrics<'a>,
+    out: &'a mut [BatchRun],
+    envelope: &'a mut [[f64; 3]],
+}
+
+impl<T: BatchReal, R: Trajectory<T>, D: Disturbance<T>, const N: usize> Use<T> for Metrics<'_, '_, T, R, D, N> {
+    #[inline(always)]
+    fn run<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
+        self,
+        like: L,
+        wide_like: A,
+        wide: impl Fn(L, usize) -> A,
+        wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
+    ) {
+        let spec = MetricsSpec::for_run(self.shared.spec, [0.0; 3], [0.0; 3], self.metrics.rms_window);
+        let mut sink = MetricsSink {
+            spec,
+            like: wide_like,
+            wide,
+            wide_mask,
+            groups: L::WIDTH.div_ceil(A::WIDTH).clamp(1, GROUPS),
+            bounds: self.metrics.bounds,
+            times: self.metrics.envelope_times,
+            n_steps: self.shared.spec.n_steps,
+            acc: [None, None],
+            summary: [Summary::default(); MAX_WIDTH],
+            out: self.out,
+            envelope: self.envelope,
+            _lane: core::marker::PhantomData,
+        };
+        run_all(like, self.runs, self.shared.reference, self.shared.disturbance, self.shared.spec, &mut sink);
     }
-    Ok(width)
+}
+
+/// Groups of `f64` lanes per lane vector: 2 for `f32`, whose vectors hold
+/// twice as many lanes.
+const GROUPS: usize = 2;
+
+struct MetricsSink<'a, L, A: Lane<Scalar = f64>, W, M> {
+    spec: MetricsSpec,
+    like: A,
+    wide: W,
+    wide_mask: M,
+    groups: usize,
+    bounds: &'a [([f64; 3], [f64; 3])],
+    times: &'a [f64],
+    n_steps: usize,
+    acc: [Option<LaneAccumulator<A>>; GROUPS],
+    summary: [Summary; MAX_WIDTH],
+    out: &'a mut [BatchRun],
+    envelope: &'a mut [[f64; 3]],
+    _lane: core::marker::PhantomData<L>,
+}
+
+impl<L, A, W, M> ChunkSink<L> for MetricsSink<'_, L, A, W, M>
+where
+    L: Lane,
+    A: Lane<Scalar = f64>,
+    W: Fn(L, usize) -> A,
+    M: Fn(L::Mask, usize) -> A::Mask,
+{
+    #[inline(always)]
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+        let aw = A::WIDTH;
+        if rec.k == 0 {
+            self.summary = [Summary::default(); MAX_WIDTH];
+            for g in 0..self.groups {
+                let lane_run = |i: usize| first + (g * aw + i).min(count.saturating_sub(1));
+                let b1 = crate::batch::law::gather3(self.like, aw, |i| {
+                    self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.0)
+                });
+                let b2 = crate::batch::law::gather3(self.like, aw, |i| {
+                    self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.1)
+                });
+                self.acc[g] = LaneAccumulator::with_bounds(self.spec, b1, b2).ok();
+            }
+        }
+        let out = &rec.out;
+        let bad = !out.constraint_ok | !out.input_ok;
+        if bad.any() {
+            for i in 0..count {
+                let s = &mut self.summary[i];
+                if !out.constraint_ok.lane(i) && s.first_violation.is_none() {
+                    s.first_violation = Some(rec.k);
+                }
+                if !out.input_ok.lane(i) && s.first_invalid.is_none() {
+                    s.first_invalid = Some(rec.k);
+                }
+            }
+        }
+        // Every value of the row finite (the log's check): 0 * x summed.
+        let zero = rec.q[0].lit(0.0);
+        let mut probe = out.nonfinite_probe + zero.splat(rec.t) * zero;
+        let shared = rec.reference.q.iter().chain(&rec.reference.dq).chain(&rec.d);
+        for &x in shared {
+            probe = probe + zero.splat(x) * zero;
+        }
+        for v in [&rec.q, &rec.v, &rec.vr, &out.tau_cmd, &out.tau] {
+            for &x in v.iter() {
+                probe = probe + x * zero;
+            }
+        }
+        let finite = probe.le(zero) & probe.ge(zero);
+        let input_ok = out.input_ok & out.finite_ok;
+        let (w, wm) = (&self.wide, &self.wide_mask);
+        let w3 = |x: &V3<L>, g: usize| [w(x[0], g), w(x[1], g), w(x[2], g)];
+        let q_ref = rec.reference.q.map(|x| zero.splat(x));
+        for g in 0..self.groups {
+            let row = LaneRow {
+                t: rec.t.to_f64_lossless(),
+                q: w3(&rec.q, g),
+                v: w3(&rec.v, g),
+                q_ref: w3(&q_ref, g),
+                vr: w3(&rec.vr, g),
+                e1: w3(&out.e1, g),
+                e2: w3(&out.e2, g),
+                margin1: w3(&out.margin1, g),
+                margin2: w3(&out.margin2, g),
+                tau: w3(&out.tau, g),
+                sat: [wm(out.saturated[0], g), wm(out.saturated[1], g), wm(out.saturated[2], g)],
+                constraint_ok: wm(out.constraint_ok, g),
+                input_ok: wm(input_ok, g),
+                finite: wm(finite, g),
+            };
+            if let Some(acc) = self.acc[g].as_mut() {
+                acc.push(&row);
+            }
+        }
+        if rec.k == self.n_steps {
+            for i in 0..count {
+                let (g, l) = (i / aw, i % aw);
+                if let (Some(acc), Some(dst)) = (self.acc[g.min(GROUPS - 1)].as_ref(), self.out.get_mut(first + i)) {
+                    *dst = BatchRun { summary: self.summary[i], metrics: acc.finish(l) };
+                }
+            }
+        }
+        let _ = (&self.times, &self.envelope);
+    }
+}
+
+/// Runs the batch without a log and writes each run's summary and metrics
+/// to `out[run]` (the figures [`crate::metrics::simulate_metrics`] gives
+/// for the run alone). Returns the lane width used.
+///
+/// # Errors
+/// As [`simulate_trace`], and a bounds list or `out` of another length than
+/// `runs`, or an RMS window that is not positive.
+pub fn simulate_metrics<T, R, D, const N: usize>(
+    isa: Isa,
+    runs: &[Run<'_, T, N>],
+    shared: Shared<'_, T, R, D>,
+    metrics: BatchMetrics<'_>,
+    out: &mut [BatchRun],
+) -> Result<usize, Error>
+where
+    T: BatchReal,
+    R: Trajectory<T>,
+    D: Disturbance<T>,
+{
+    check(runs, shared.spec)?;
+    MetricsSpec::for_run(shared.spec, [0.0; 3], [0.0; 3], metrics.rms_window).validate()?;
+    for (field, given) in [("bounds", metrics.bounds.len()), ("out", out.len())] {
+        if given != runs.len() {
+            return Err(Error::WrongCount { field, given, items: "entries", per: "runs", expected: runs.len() });
+        }
+    }
+    let envelope: &mut [[f64; 3]] = &mut [];
+    unavailable(isa, dispatch(isa, Metrics { runs, shared, metrics, out, envelope }))
 }
 
 #[cfg(test)]

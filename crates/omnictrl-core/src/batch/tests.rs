@@ -48,7 +48,8 @@ fn batch_trace<T: BatchReal>(isa: Isa, k: usize, spec: &SimSpec<T>) -> (usize, s
         })
         .collect();
     let mut out = std::vec![[0.0; 6]; k * (spec.n_steps + 1)];
-    let w = simulate_trace(isa, &runs, &reference, &SinusoidDisturbance::paper(), spec, &mut out).unwrap();
+    let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), spec };
+    let w = simulate_trace(isa, &runs, shared, &mut out).unwrap();
     (w, out)
 }
 
@@ -79,7 +80,7 @@ fn scalar_lanes_agree_bit_for_bit() {
 
 #[test]
 fn every_lane_agrees_with_the_scalar_simulator() {
-    for isa in [Isa::Auto, Isa::Avx2, Isa::Avx512] {
+    for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
         for k in [1, 3, 4, 5, 17] {
             let (w, dq, dtau) = max_difference::<f64>(isa, k, 5.0);
             std::println!("{isa:?} width {w} K {k}: pose {dq:e} torque {dtau:e}");
@@ -92,7 +93,7 @@ fn every_lane_agrees_with_the_scalar_simulator() {
 #[test]
 #[ignore]
 fn speed_probe() {
-    for isa in [Isa::Scalar, Isa::Avx2, Isa::Avx512] {
+    for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
         let spec = SimSpec { dt: 1e-3, substeps: 1, n_steps: 60_000 };
         let t0 = std::time::Instant::now();
         let (w, _) = batch_trace::<f64>(isa, 16, &spec);
@@ -103,5 +104,79 @@ fn speed_probe() {
         let (w, _) = batch_trace::<f32>(isa, 16, &spec32);
         let s = t0.elapsed().as_secs_f64();
         std::println!("{isa:?} f32 width {w}: {:.2} M steps/s", 16.0 * 60_000.0 / s / 1e6);
+    }
+}
+
+/// Each run's streamed metrics alone (`metrics::simulate_metrics`).
+fn scalar_metrics<T: Real>(
+    i: usize,
+    spec: &SimSpec<T>,
+    bounds: ([f64; 3], [f64; 3]),
+) -> (crate::sim::Summary, crate::metrics::RunMetrics) {
+    let (plant, ctrl, q0, v0) = setup::<T>(i);
+    let reference = Sinusoid::paper();
+    let mut state = ctrl.init_state(&q0, &v0, &reference.eval(T::zero()), &AuxState::default());
+    let m = crate::metrics::MetricsSpec::for_run(spec, bounds.0, bounds.1, 2.0);
+    crate::metrics::simulate_metrics(
+        &plant,
+        &ctrl,
+        &reference,
+        &SinusoidDisturbance::paper(),
+        &NoNoise,
+        spec,
+        &q0,
+        &v0,
+        &mut state,
+        &m,
+        None,
+    )
+    .unwrap()
+}
+
+fn batch_metrics<T: BatchReal>(
+    isa: Isa,
+    k: usize,
+    spec: &SimSpec<T>,
+    bounds: &[([f64; 3], [f64; 3])],
+) -> std::vec::Vec<BatchRun> {
+    let setups: std::vec::Vec<_> = (0..k).map(setup::<T>).collect();
+    let reference = Sinusoid::paper();
+    let runs: std::vec::Vec<Run<'_, T, 16>> = setups
+        .iter()
+        .map(|(plant, ctrl, q0, v0)| Run {
+            plant,
+            controller: ctrl,
+            q0: *q0,
+            v0: *v0,
+            state: ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default()),
+            noise: None,
+        })
+        .collect();
+    let empty = crate::metrics::RunMetrics { ..scalar_metrics::<T>(0, &SimSpec { n_steps: 1, ..*spec }, bounds[0]).1 };
+    let mut out = std::vec![BatchRun { summary: Default::default(), metrics: empty }; k];
+    let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), spec };
+    let metrics = BatchMetrics { bounds, rms_window: 2.0, envelope_times: &[] };
+    simulate_metrics(isa, &runs, shared, metrics, &mut out).unwrap();
+    out
+}
+
+#[test]
+fn batch_metrics_are_each_runs_streamed_metrics() {
+    // Tight true bounds on some runs, so that they are left at different times.
+    let bounds: std::vec::Vec<_> = (0..7).map(|i| ([0.5 - 0.06 * i as f64; 3], [0.5; 3])).collect();
+    for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+        let spec = SimSpec { dt: 1e-3, substeps: 1, n_steps: 4_000 };
+        let got = batch_metrics::<f64>(isa, 7, &spec, &bounds);
+        let spec32 = SimSpec { dt: 1e-3f32, substeps: 2, n_steps: 3_000 };
+        let got32 = batch_metrics::<f32>(isa, 7, &spec32, &bounds);
+        for i in 0..7 {
+            let (summary, m) = scalar_metrics::<f64>(i, &spec, bounds[i]);
+            assert_eq!(got[i].summary, summary, "{isa:?} run {i}");
+            assert_eq!(std::format!("{:?}", got[i].metrics), std::format!("{m:?}"), "{isa:?} run {i}");
+            let (summary, m) = scalar_metrics::<f32>(i, &spec32, bounds[i]);
+            assert_eq!(got32[i].summary, summary, "{isa:?} f32 run {i}");
+            assert_eq!(std::format!("{:?}", got32[i].metrics), std::format!("{m:?}"), "{isa:?} f32 run {i}");
+        }
+        assert!(!got[6].metrics.true_bounds_held && got[0].metrics.true_bounds_held);
     }
 }

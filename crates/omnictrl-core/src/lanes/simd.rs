@@ -58,6 +58,14 @@ macro_rules! simd_lane {
             }
         }
 
+        impl<S: Simd> $mask<S> {
+            /// The instruction set.
+            #[inline(always)]
+            pub fn simd(&self) -> S {
+                self.simd
+            }
+        }
+
         impl<S: Simd> fmt::Debug for $mask<S> {
             fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
                 f.debug_list().entries((0..S::$lanes).map(|i| self.lane(i))).finish()
