@@ -13,6 +13,9 @@ use config::{
 };
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use omnictrl_core::baselines::{BaselineCommon, CascadePi, CascadeState, ComputedTorque, SlidingMode};
+use omnictrl_core::batch::{
+    shareable, simulate_metrics as batch_metrics, BatchMetrics, BatchRun, Isa, Run as BatchInput, Shared,
+};
 use omnictrl_core::log::{write_row, COLUMNS, N_COLUMNS};
 use omnictrl_core::metrics::simulate_metrics as run_streamed;
 use omnictrl_core::metrics::{ErrorSampler, MetricsSpec, RunMetrics, DEFAULT_RMS_WINDOW};
@@ -116,6 +119,7 @@ fn law(cfg: &Bound<'_, PyDict>) -> PyResult<Law> {
 }
 
 /// The reference's tables, owned here and borrowed by the core's types.
+#[derive(PartialEq)]
 enum RefData {
     Sinusoid(Sinusoid<f64>),
     Spline { breaks: Vec<f64>, coeffs: Vec<[[f64; 4]; 3]> },
@@ -226,6 +230,7 @@ fn check_table(field: &str, t: &[Vec3]) -> PyResult<()> {
 }
 
 /// The disturbance: a sum of sinusoids plus bias, and an optional sampled table.
+#[derive(PartialEq)]
 struct DistData {
     sinusoid: SinusoidSum<f64>,
     table: Option<(f64, Vec<Vec3>)>,
@@ -590,6 +595,139 @@ fn simulate_metrics_envelope<'py>(
     Ok((metrics_dict(py, &m)?, array))
 }
 
+/// Indices of `setups` in batches whose runs can share lanes: the paper's
+/// law in f64 with the same variants, reference, disturbance and timing.
+/// Every other run is a batch of its own.
+fn batches(setups: &[Setup]) -> Vec<Vec<usize>> {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, s) in setups.iter().enumerate() {
+        let Law::Paper(c) = &s.law else {
+            groups.push(vec![i]);
+            continue;
+        };
+        let joins = |g: &Vec<usize>| {
+            let r = &setups[g[0]];
+            matches!(&r.law, Law::Paper(rc) if shareable(rc, c))
+                && r.reference == s.reference
+                && r.disturbance == s.disturbance
+                && r.spec == s.spec
+        };
+        match groups.iter_mut().find(|g| joins(g)) {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    groups
+}
+
+/// Runs one batch of [`batches`] into `out` (metrics) and `envelope`.
+fn run_batch(
+    setups: &[Setup],
+    batch: &[usize],
+    metrics: BatchMetrics<'_>,
+    isa: Isa,
+    out: &mut [BatchRun],
+    envelope: &mut [[f64; 3]],
+) -> Result<usize, omnictrl_core::Error> {
+    let s0 = &setups[batch[0]];
+    let reference = s0.reference.get().map_err(|_| omnictrl_core::Error::MixedBatch { field: "reference", run: 0 })?;
+    let disturbance =
+        s0.disturbance.get().map_err(|_| omnictrl_core::Error::MixedBatch { field: "disturbance", run: 0 })?;
+    let runs: Vec<BatchInput<'_, f64>> = batch
+        .iter()
+        .filter_map(|&i| {
+            let s = &setups[i];
+            let Law::Paper(c) = &s.law else { return None };
+            let noise = (!s.noise.0.is_empty() || !s.noise.1.is_empty())
+                .then_some(SampledNoise { q: &s.noise.0, v: &s.noise.1 });
+            Some(BatchInput { plant: &s.plant, controller: c, q0: s.q0, v0: s.v0, state: s.state, noise })
+        })
+        .collect();
+    let shared = Shared { reference: &reference, disturbance: &disturbance, spec: &s0.spec };
+    batch_metrics(isa, &runs, shared, metrics, out, envelope)
+}
+
+/// `(metrics, envelope, width)` of many runs without their logs: the
+/// metrics dict of [`simulate_metrics`] for each config, `|q - q_r|` at the
+/// times `t_grid` for each (shape `(len(configs), len(t_grid), 3)`, `None`
+/// without `t_grid`), and the widest lane vector used (1 when every run
+/// went alone). Runs of the paper's law in f64 that share their law's
+/// variants, reference, disturbance and timing go in lockstep on SIMD
+/// lanes (`isa`: `"auto"`, `"avx512"`, `"avx2"` or `"scalar"`); the others
+/// one by one. Each run's figures are those it has alone.
+#[pyfunction]
+#[pyo3(signature = (configs, rms_window=DEFAULT_RMS_WINDOW, t_grid=None, isa="auto"))]
+#[allow(clippy::type_complexity)]
+fn simulate_batch<'py>(
+    py: Python<'py>,
+    configs: Vec<Bound<'py, PyDict>>,
+    rms_window: f64,
+    t_grid: Option<PyReadonlyArray1<'py, f64>>,
+    isa: &str,
+) -> PyResult<(Vec<Bound<'py, PyDict>>, Option<Bound<'py, numpy::PyArray3<f64>>>, usize)> {
+    let isa = Isa::ALL.into_iter().find(|i| i.name() == isa).ok_or_else(|| {
+        PyValueError::new_err(format!("isa = {isa:?}: allowed: \"auto\", \"avx512\", \"avx2\", \"scalar\""))
+    })?;
+    if !isa.available() {
+        return Err(PyValueError::new_err(format!("isa = {:?}: this CPU or build does not have it", isa.name())));
+    }
+    if rms_window.is_nan() || rms_window <= 0.0 {
+        return Err(PyValueError::new_err(format!("rms_window must be > 0 s, got {rms_window}")));
+    }
+    let times: Option<Vec<f64>> = t_grid.map(|t| t.as_array().iter().copied().collect());
+    let n_times = times.as_ref().map_or(0, Vec::len);
+    let setups = configs.iter().map(|c| setup(c)).collect::<PyResult<Vec<_>>>()?;
+    let bounds = configs
+        .iter()
+        .map(|c| section::<BoundsCfg>(c, "controller").map(|b| (b.b1.0, b.b2.0)))
+        .collect::<PyResult<Vec<_>>>()?;
+    let mut results: Vec<Option<RunMetrics>> = vec![None; setups.len()];
+    let mut envelope = vec![[f64::NAN; 3]; setups.len() * n_times];
+    let mut width = 1;
+    for batch in batches(&setups) {
+        if batch.len() == 1 && !matches!(setups[batch[0]].law, Law::Paper(_)) {
+            let i = batch[0];
+            let (m, env) = streamed(py, &configs[i], rms_window, times.as_deref())?;
+            results[i] = Some(m);
+            envelope[i * n_times..(i + 1) * n_times].copy_from_slice(&env[..n_times.min(env.len())]);
+            continue;
+        }
+        let b: Vec<_> = batch.iter().map(|&i| bounds[i]).collect();
+        let blank = BatchRun { summary: Summary::default(), metrics: empty_metrics()? };
+        let mut out = vec![blank; batch.len()];
+        let mut env = vec![[f64::NAN; 3]; batch.len() * n_times];
+        let used = py
+            .detach(|| {
+                let metrics = BatchMetrics { bounds: &b, rms_window, envelope_times: times.as_deref().unwrap_or(&[]) };
+                run_batch(&setups, &batch, metrics, isa, &mut out, &mut env)
+            })
+            .map_err(core_error)?;
+        width = width.max(used);
+        for (j, &i) in batch.iter().enumerate() {
+            results[i] = Some(out[j].metrics);
+            envelope[i * n_times..(i + 1) * n_times].copy_from_slice(&env[j * n_times..(j + 1) * n_times]);
+        }
+    }
+    let dicts = results
+        .iter()
+        .map(|m| m.as_ref().map_or_else(|| Ok(PyDict::new(py)), |m| metrics_dict(py, m)))
+        .collect::<PyResult<Vec<_>>>()?;
+    let envelope = match times {
+        Some(_) => {
+            let flat: Vec<f64> = envelope.iter().flatten().copied().collect();
+            Some(flat.into_pyarray(py).reshape([setups.len(), n_times, 3])?)
+        }
+        None => None,
+    };
+    Ok((dicts, envelope, width))
+}
+
+/// Metrics of no rows (a placeholder the batch overwrites).
+fn empty_metrics() -> PyResult<RunMetrics> {
+    let spec = MetricsSpec { b1: [0.0; 3], b2: [0.0; 3], t_end: 0.0, rms_window: 1.0 };
+    omnictrl_core::metrics::Accumulator::new(spec).map(|a| a.finish()).map_err(core_error)
+}
+
 /// The controller's state between steps (opaque; create with `Controller.init_state`).
 #[pyclass(module = "omnictrl._core")]
 struct ControllerState {
@@ -754,6 +892,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_metrics_envelope, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(columns, m)?)?;
     maths::register(m)?;
     m.add_class::<PyController>()?;

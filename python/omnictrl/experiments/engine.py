@@ -227,19 +227,7 @@ def evaluate(
             metrics, envelope, best = metrics_in_core(
                 scenario, repeat=timing_runs, rms_window=rms_window, t_grid=t_grid
             )
-            status, note = outcome(metrics), ""
-            if status != "held":
-                # The note names the row and the values: run it again with its log.
-                status, note = classify(run_in_core(scenario)[0], metrics)
-            return Outcome(
-                variant,
-                status,
-                note=note,
-                metrics=metrics,
-                wall_s=best,
-                n_steps=scenario.n_steps,
-                envelope=envelope,
-            )
+            return _streamed_outcome(scenario, variant, metrics, envelope, best)
         if plant == "mujoco":
             from ..mujoco.run import simulate_mujoco
 
@@ -284,6 +272,42 @@ def evaluate(
     )
 
 
+def _streamed_outcome(
+    scenario: Scenario,
+    variant: Variant,
+    metrics: dict[str, Any],
+    envelope: FloatArray | None,
+    wall_s: float,
+) -> Outcome:
+    """The outcome of a run whose metrics the core streamed (no log)."""
+    from ..run.simulate import run_in_core
+
+    status, note = outcome(metrics), ""
+    if status != "held":
+        # The note names the row and the values: run it again with its log.
+        status, note = classify(run_in_core(scenario)[0], metrics)
+    return Outcome(
+        variant,
+        status,
+        note=note,
+        metrics=metrics,
+        wall_s=wall_s,
+        n_steps=scenario.n_steps,
+        envelope=envelope,
+    )
+
+
+def _lanes_apply(options: Mapping[str, Any]) -> bool:
+    """Whether runs with these :func:`evaluate` options can share the core's lanes."""
+    return (
+        bool(options.get("stream", True))
+        and options.get("plant", "ideal") == "ideal"
+        and not options.get("keep_result", False)
+        and int(options.get("timing_runs", 1)) == 1
+        and _streamable(options.get("t_grid"))
+    )
+
+
 def _streamable(t_grid: FloatArray | None) -> bool:
     """Whether the core can sample the envelope at ``t_grid`` while it runs.
 
@@ -304,13 +328,13 @@ class _Task:
     variant: Variant
     options: Mapping[str, Any]
 
+    def scenario(self) -> Scenario:
+        """The base with the variant's changes (raises :class:`ConfigError`)."""
+        return apply_changes(self.base, self.variant.changes) if self.variant.changes else self.base
+
     def __call__(self) -> Outcome:
         try:
-            scenario = (
-                apply_changes(self.base, self.variant.changes)
-                if self.variant.changes
-                else self.base
-            )
+            scenario = self.scenario()
         except ConfigError as exc:
             return Outcome(
                 self.variant,
@@ -322,6 +346,52 @@ class _Task:
 
 def _run_task(task: _Task) -> Outcome:
     return task()
+
+
+def _run_tasks(tasks: Sequence[_Task]) -> list[Outcome]:
+    """A chunk of tasks at once: ``[task() for task in tasks]``.
+
+    The tasks whose runs can stream (:func:`_lanes_apply`) go to the core in
+    one call, which runs them in lockstep on its SIMD lanes
+    (:func:`omnictrl.run.simulate.metrics_in_lanes`); each outcome equals
+    the one :func:`evaluate` gives alone, and ``wall_s`` is the call's time
+    shared out over its runs. Should the call fail (a configuration the
+    core refuses), every task runs alone, so each gets its own outcome.
+    """
+    from ..run.simulate import metrics_in_lanes
+
+    outcomes: list[Outcome | None] = [None] * len(tasks)
+    lanes: list[tuple[int, Scenario]] = []
+    for i, task in enumerate(tasks):
+        if not _lanes_apply(task.options):
+            outcomes[i] = task()
+            continue
+        try:
+            scenario = task.scenario()
+        except ConfigError as exc:
+            note = f"{exc.field}: {exc.message}" if exc.field else str(exc)
+            outcomes[i] = Outcome(task.variant, "invalid", note=note)
+            continue
+        lanes.append((i, scenario))
+    if lanes:
+        options = tasks[lanes[0][0]].options
+        try:
+            metrics, envelopes, wall, _ = metrics_in_lanes(
+                [s for _, s in lanes],
+                rms_window=options.get("rms_window", DEFAULT_RMS_WINDOW),
+                t_grid=options.get("t_grid"),
+            )
+        except Exception:  # one bad configuration: each task alone says which
+            for i, _ in lanes:
+                outcomes[i] = tasks[i]()
+        else:
+            share = wall / len(lanes)
+            for j, (i, scenario) in enumerate(lanes):
+                envelope = None if envelopes is None else envelopes[j]
+                outcomes[i] = _streamed_outcome(
+                    scenario, tasks[i].variant, metrics[j], envelope, share
+                )
+    return [o for o in outcomes if o is not None]
 
 
 def run_variants(
@@ -354,5 +424,5 @@ def run_variants(
     """
     executor = executor or ThreadExecutor()
     tasks = [_Task(base, v, options) for v in variants]
-    outcomes = executor.map(_run_task, tasks, progress=progress)
+    outcomes = executor.map(_run_task, tasks, progress=progress, batch=_run_tasks)
     return Results(base=base, outcomes=tuple(outcomes))

@@ -64,6 +64,13 @@ R = TypeVar("R")
 #: Progress callback: ``progress(done, total)``, counting items.
 Progress = Callable[[int, int], None]
 
+#: Computes a chunk of items at once, ``[fn(item) for item in chunk]``.
+Batch = Callable[[Sequence[T]], list[R]]
+
+#: Most items in one batch of closed loops (lanes are 4 to 16 wide; larger
+#: batches only coarsen the progress and the load balance).
+MAX_BATCH = 256
+
 #: Chunks per worker thread when :class:`DaskExecutor` chooses the chunk size.
 CHUNKS_PER_THREAD = 4
 
@@ -86,9 +93,20 @@ class Executor(Protocol):
     """Runs a function over items, in any order, and returns results in item order."""
 
     def map(
-        self, fn: Callable[[T], R], items: Sequence[T], *, progress: Progress | None = None
+        self,
+        fn: Callable[[T], R],
+        items: Sequence[T],
+        *,
+        progress: Progress | None = None,
+        batch: Batch[T, R] | None = None,
     ) -> list[R]:
-        """``[fn(item) for item in items]``, computed however the executor likes."""
+        """``[fn(item) for item in items]``, computed however the executor likes.
+
+        With ``batch``, a chunk of items is computed at once as
+        ``batch(chunk)`` (which must equal ``[fn(item) for item in chunk]``):
+        the engine runs a chunk's closed loops in lockstep on the core's
+        SIMD lanes.
+        """
         ...
 
 
@@ -103,9 +121,20 @@ def _chunks(items: Sequence[T], size: int) -> list[list[T]]:
     return [list(items[i : i + size]) for i in range(0, len(items), size)]
 
 
-def _run_chunk(fn: Callable[[T], R], chunk: Sequence[T]) -> list[R]:
+def _run_chunk(
+    fn: Callable[[T], R], chunk: Sequence[T], batch: Batch[T, R] | None = None
+) -> list[R]:
     """``fn`` over one chunk of items, in order (one task on a worker)."""
+    if batch is not None:
+        return batch(chunk)
     return [fn(item) for item in chunk]
+
+
+def _batch_chunk_size(n: int, threads: int) -> int:
+    """Items per chunk when chunks run as batches: about
+    :data:`CHUNKS_PER_THREAD` chunks per thread, at most
+    :data:`MAX_BATCH`, so the lanes are full and the load still balances."""
+    return max(1, min(MAX_BATCH, math.ceil(n / (CHUNKS_PER_THREAD * max(threads, 1)))))
 
 
 # ----------------------------------------------------------------------------
@@ -141,7 +170,12 @@ class ThreadExecutor:
         return f"{self.workers or os.cpu_count() or 1} threads"
 
     def map(
-        self, fn: Callable[[T], R], items: Sequence[T], *, progress: Progress | None = None
+        self,
+        fn: Callable[[T], R],
+        items: Sequence[T],
+        *,
+        progress: Progress | None = None,
+        batch: Batch[T, R] | None = None,
     ) -> list[R]:
         """Run ``fn`` on every item; on Ctrl-C, cancel what has not started and re-raise.
 
@@ -153,6 +187,9 @@ class ThreadExecutor:
             The work.
         progress : callable, optional
             ``progress(done, total)`` after each finished chunk, counting items.
+        batch : callable, optional
+            Computes a chunk at once (see :meth:`Executor.map`); chunks are
+            then at least :func:`_batch_chunk_size` items.
 
         Returns
         -------
@@ -160,12 +197,18 @@ class ThreadExecutor:
             ``fn(item)`` in item order.
         """
         n = len(items)
-        chunks = _chunks(items, self.chunk_size)
+        threads = self.workers or os.cpu_count() or 1
+        size = (
+            self.chunk_size
+            if batch is None
+            else max(self.chunk_size, _batch_chunk_size(n, threads))
+        )
+        chunks = _chunks(items, size)
         results: list[list[R] | None] = [None] * len(chunks)
         pool = ThreadPoolExecutor(max_workers=self.workers or os.cpu_count() or 1)
         try:
             futures: dict[Future[list[R]], int] = {
-                pool.submit(_run_chunk, fn, chunk): k for k, chunk in enumerate(chunks)
+                pool.submit(_run_chunk, fn, chunk, batch): k for k, chunk in enumerate(chunks)
             }
             pending = set(futures)
             done_count = 0
@@ -428,7 +471,12 @@ class DaskExecutor:
         return max(1, math.ceil(n / (CHUNKS_PER_THREAD * self.threads())))
 
     def map(
-        self, fn: Callable[[T], R], items: Sequence[T], *, progress: Progress | None = None
+        self,
+        fn: Callable[[T], R],
+        items: Sequence[T],
+        *,
+        progress: Progress | None = None,
+        batch: Batch[T, R] | None = None,
     ) -> list[R]:
         """Run ``fn`` on every item on the cluster, one Dask task per chunk of items.
 
@@ -445,6 +493,8 @@ class DaskExecutor:
             The work.
         progress : callable, optional
             ``progress(done, total)`` as chunks finish, counting items.
+        batch : callable, optional
+            Computes a chunk at once on a worker (see :meth:`Executor.map`).
 
         Returns
         -------
@@ -458,7 +508,7 @@ class DaskExecutor:
         chunks = _chunks(items, self.chunk_size_for(n))
         token = uuid.uuid4().hex[:12]
         futures = [
-            self.client.submit(_run_chunk, fn, chunk, key=f"omnictrl-chunk-{token}-{k}")
+            self.client.submit(_run_chunk, fn, chunk, batch, key=f"omnictrl-chunk-{token}-{k}")
             for k, chunk in enumerate(chunks)
         ]
         where = {future.key: k for k, future in enumerate(futures)}

@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
-__all__ = ["SimResult", "metrics_in_core", "run_in_core", "simulate"]
+__all__ = ["SimResult", "metrics_in_core", "metrics_in_lanes", "run_in_core", "simulate"]
 
 _AXES = ("x", "y", "theta")
 _WHEELS = ("1", "2", "3")
@@ -437,3 +437,66 @@ def metrics_in_core(
     except core_error_type(core) as exc:
         raise convert_error(exc) from None
     return metrics, envelope, best
+
+
+def metrics_in_lanes(
+    scenarios: Sequence[Scenario],
+    *,
+    rms_window: float = DEFAULT_RMS_WINDOW,
+    t_grid: NDArray[np.float64] | None = None,
+    isa: str = "auto",
+) -> tuple[list[dict[str, Any]], NDArray[np.float64] | None, float, int]:
+    """Run many validated scenarios in the native core at once, without logs.
+
+    Runs of the paper's law in f64 that share the law's variants, the
+    reference, the disturbance and the timing advance in lockstep on the
+    core's SIMD lanes; any other run goes alone. Each run's metrics (and
+    envelope) are those :func:`metrics_in_core` gives it alone.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        Validated scenarios.
+    rms_window : float, optional
+        Trailing window of ``rms_error_last``, s (> 0).
+    t_grid : ndarray, shape (m,), optional
+        Finite, non-decreasing times, s, at which to sample ``|q - q_r|``.
+    isa : {"auto", "avx512", "avx2", "scalar"}, optional
+        The instruction set of the lanes.
+
+    Returns
+    -------
+    metrics : list of dict
+        One dictionary per scenario, as :func:`omnictrl.analysis.metrics.compute`.
+    envelope : ndarray, shape (n, m, 3), or None
+        ``|q - q_r|`` at ``t_grid`` per scenario and axis (m, m, rad).
+    wall_s : float
+        Wall time of the whole call, s.
+    width : int
+        Widest lane vector used (1 when every run went alone).
+
+    Raises
+    ------
+    ValueError
+        If ``rms_window``, ``t_grid`` or ``isa`` is out of range.
+    ConfigError
+        If the core refuses a configuration.
+    ImportError
+        If the native core ``omnictrl._core`` is not built.
+    """
+    core = load_core()
+    if core is None:
+        raise ImportError(
+            "the native core omnictrl._core is not available; build the package"
+            " (e.g. `maturin develop --release`) first"
+        )
+    grid = None if t_grid is None else np.ascontiguousarray(t_grid, dtype=np.float64)
+    configs = [s.to_config(signals=s.signals()) for s in scenarios]
+    start = time.perf_counter()
+    try:
+        metrics, envelope, width = core.simulate_batch(
+            configs, rms_window=rms_window, t_grid=grid, isa=isa
+        )
+    except core_error_type(core) as exc:
+        raise convert_error(exc) from None
+    return list(metrics), envelope, time.perf_counter() - start, int(width)

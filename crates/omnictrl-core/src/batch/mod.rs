@@ -28,7 +28,7 @@ use crate::error::Error;
 use crate::lanes::simd::{F64s, M64s};
 use crate::lanes::{Lane, LaneMask, V3};
 use crate::linalg::Vec3;
-use crate::metrics::{LaneAccumulator, LaneRow, MetricsSpec, RunMetrics};
+use crate::metrics::{LaneAccumulator, LaneErrorSampler, LaneRow, MetricsSpec, RunMetrics};
 use crate::plant::Plant;
 use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
@@ -215,6 +215,13 @@ fn check<T: Real, const N: usize>(runs: &[Run<'_, T, N>], spec: &SimSpec<T>) -> 
     Ok(())
 }
 
+/// Whether runs of the controllers `a` and `b` can share a batch: the same
+/// law variants (surface, compensation, cross term, Lyapunov function,
+/// network layout).
+pub fn shareable<T: Real, const N: usize>(a: &Controller<T, N>, b: &Controller<T, N>) -> bool {
+    law::check(&[a, b]).is_ok()
+}
+
 /// Runs every chunk of `runs` on the lanes of `like`.
 #[inline(always)]
 fn run_all<L, R, D, K, const N: usize>(
@@ -394,7 +401,8 @@ pub struct BatchMetrics<'a> {
     pub bounds: &'a [([f64; 3], [f64; 3])],
     /// Length of the trailing RMS window, s.
     pub rms_window: f64,
-    /// Times at which to sample `|q - q_r|` (the error envelope), if any.
+    /// Times at which to sample `|q - q_r|` (the error envelope), if any:
+    /// finite and non-decreasing.
     pub envelope_times: &'a [f64],
 }
 
@@ -426,6 +434,7 @@ impl<T: BatchReal, R: Trajectory<T>, D: Disturbance<T>, const N: usize> Use<T> f
             times: self.metrics.envelope_times,
             n_steps: self.shared.spec.n_steps,
             acc: [None, None],
+            samplers: [None, None],
             summary: [Summary::default(); MAX_WIDTH],
             out: self.out,
             envelope: self.envelope,
@@ -449,6 +458,7 @@ struct MetricsSink<'a, L, A: Lane<Scalar = f64>, W, M> {
     times: &'a [f64],
     n_steps: usize,
     acc: [Option<LaneAccumulator<A>>; GROUPS],
+    samplers: [Option<LaneErrorSampler<'a, A>>; GROUPS],
     summary: [Summary; MAX_WIDTH],
     out: &'a mut [BatchRun],
     envelope: &'a mut [[f64; 3]],
@@ -476,6 +486,15 @@ where
                     self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.1)
                 });
                 self.acc[g] = LaneAccumulator::with_bounds(self.spec, b1, b2).ok();
+                // This group's runs' envelope rows, split off the rest.
+                let lanes = count.saturating_sub(g * aw).min(aw);
+                self.samplers[g] = None;
+                if !self.times.is_empty() && lanes > 0 {
+                    let rest = core::mem::take(&mut self.envelope);
+                    let (mine, rest) = rest.split_at_mut((lanes * self.times.len()).min(rest.len()));
+                    self.envelope = rest;
+                    self.samplers[g] = LaneErrorSampler::new(self.times, mine, lanes).ok();
+                }
             }
         }
         let out = &rec.out;
@@ -528,8 +547,14 @@ where
             if let Some(acc) = self.acc[g].as_mut() {
                 acc.push(&row);
             }
+            if let Some(sampler) = self.samplers[g].as_mut() {
+                sampler.push(&row);
+            }
         }
         if rec.k == self.n_steps {
+            for sampler in self.samplers.iter_mut().flatten() {
+                sampler.finish();
+            }
             for i in 0..count {
                 let (g, l) = (i / aw, i % aw);
                 if let (Some(acc), Some(dst)) = (self.acc[g.min(GROUPS - 1)].as_ref(), self.out.get_mut(first + i)) {
@@ -537,13 +562,13 @@ where
                 }
             }
         }
-        let _ = (&self.times, &self.envelope);
     }
 }
 
 /// Runs the batch without a log and writes each run's summary and metrics
 /// to `out[run]` (the figures [`crate::metrics::simulate_metrics`] gives
-/// for the run alone). Returns the lane width used.
+/// for the run alone) and its error envelope at `metrics.envelope_times`
+/// to `envelope[run * times.len() ..]`. Returns the lane width used.
 ///
 /// # Errors
 /// As [`simulate_trace`], and a bounds list or `out` of another length than
@@ -554,6 +579,7 @@ pub fn simulate_metrics<T, R, D, const N: usize>(
     shared: Shared<'_, T, R, D>,
     metrics: BatchMetrics<'_>,
     out: &mut [BatchRun],
+    envelope: &mut [[f64; 3]],
 ) -> Result<usize, Error>
 where
     T: BatchReal,
@@ -567,7 +593,18 @@ where
             return Err(Error::WrongCount { field, given, items: "entries", per: "runs", expected: runs.len() });
         }
     }
-    let envelope: &mut [[f64; 3]] = &mut [];
+    let rows = metrics.envelope_times.len() * runs.len();
+    if envelope.len() != rows {
+        return Err(Error::WrongCount {
+            field: "t_grid",
+            given: envelope.len(),
+            items: "rows",
+            per: "time and run",
+            expected: rows,
+        });
+    }
+    // Checks the times (the sampler of each group would refuse them silently).
+    LaneErrorSampler::<f64>::new(metrics.envelope_times, &mut [], 0)?;
     unavailable(isa, dispatch(isa, Metrics { runs, shared, metrics, out, envelope }))
 }
 

@@ -156,7 +156,7 @@ fn batch_metrics<T: BatchReal>(
     let mut out = std::vec![BatchRun { summary: Default::default(), metrics: empty }; k];
     let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), spec };
     let metrics = BatchMetrics { bounds, rms_window: 2.0, envelope_times: &[] };
-    simulate_metrics(isa, &runs, shared, metrics, &mut out).unwrap();
+    simulate_metrics(isa, &runs, shared, metrics, &mut out, &mut []).unwrap();
     out
 }
 

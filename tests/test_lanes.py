@@ -1,0 +1,95 @@
+"""Many runs in lockstep on the core's SIMD lanes give each run's own figures.
+
+``omnictrl._core.simulate_batch`` runs the paper's law for many
+configurations at once (one per lane); every run's metrics and error
+envelope must equal what the run streams alone, and what
+:func:`omnictrl.analysis.metrics.compute` gives of its log. The studies use
+it through the executors' batches; their tables must not change.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from omnictrl._native import load_core
+from omnictrl.analysis.metrics import compute
+from omnictrl.experiments.engine import ThreadExecutor, Variant, apply_changes, run_variants
+from omnictrl.experiments.montecarlo import monte_carlo
+from omnictrl.experiments.variations import parse_variation
+from omnictrl.run.simulate import metrics_in_core, metrics_in_lanes, run_in_core
+from omnictrl.scenario import load_scenario
+from test_streamed_metrics import _assert_same
+
+
+def _variants(name: str, n: int) -> list:
+    base = load_scenario(name)
+    base = apply_changes(base, {"sim.duration": 3.0})
+    changes = [
+        {
+            "plant.m": 9.0 * (0.8 + 0.05 * i),
+            "plant.Iv": 11.0 * (1.2 - 0.04 * i),
+            "initial.q": [0.4 - 0.02 * i, -0.4, 0.3],
+        }
+        for i in range(n)
+    ]
+    return [apply_changes(base, c) for c in changes]
+
+
+@pytest.mark.parametrize("name", ["paper", "mismatch", "noisy", "paper-tight"])
+@pytest.mark.parametrize("isa", ["auto", "avx2", "scalar"])
+def test_every_lane_has_the_figures_of_its_run_alone(name: str, isa: str) -> None:
+    scenarios = _variants(name, 5)
+    grid = np.linspace(0.0, 3.0, 31)
+    try:
+        metrics, envelope, _, width = metrics_in_lanes(scenarios, t_grid=grid, isa=isa)
+    except ValueError as exc:  # a CPU without AVX2
+        pytest.skip(str(exc))
+    assert width >= 1 and envelope is not None and envelope.shape == (5, 31, 3)
+    for i, scenario in enumerate(scenarios):
+        alone, env_alone, _ = metrics_in_core(scenario, t_grid=grid)
+        _assert_same(alone, metrics[i])
+        np.testing.assert_allclose(envelope[i], env_alone, rtol=1e-12, atol=1e-15)
+        _assert_same(compute(run_in_core(scenario)[0]), metrics[i])
+
+
+def test_runs_that_cannot_share_lanes_run_alone() -> None:
+    scenarios = _variants("paper", 3)
+    other = apply_changes(
+        scenarios[0], {"controller.surface": "first-order", "controller.tau_f": 0.05}
+    )
+    base = apply_changes(scenarios[0], {"controller.law": "computed-torque"})
+    mixed = [scenarios[0], other, base, scenarios[1]]
+    metrics, _, _, width = metrics_in_lanes(mixed)
+    for scenario, m in zip(mixed, metrics, strict=True):
+        _assert_same(metrics_in_core(scenario)[0], m)
+    assert width >= 1
+
+
+def test_a_bad_instruction_set_is_refused_by_name() -> None:
+    core = load_core()
+    assert core is not None
+    with pytest.raises(ValueError, match="isa"):
+        metrics_in_lanes(_variants("paper", 1), isa="sse9")
+
+
+class _OneByOne:
+    """An executor that ignores batches: each run alone, in order."""
+
+    def map(self, fn, items, *, progress=None, batch=None):
+        return [fn(item) for item in items]
+
+
+def test_a_monte_carlo_gives_the_same_table_in_batches_and_alone() -> None:
+    base = apply_changes(load_scenario("paper"), {"sim.duration": 2.0})
+    spread = [parse_variation("plant.m=20%"), parse_variation("plant.Iv=20%")]
+    batched = monte_carlo(
+        base, samples=12, variations=spread, seed=3, executor=ThreadExecutor(workers=2)
+    )
+    alone = monte_carlo(base, samples=12, variations=spread, seed=3, executor=_OneByOne())
+    a = batched.samples().drop(columns=["wall_s"], errors="ignore")
+    b = alone.samples().drop(columns=["wall_s"], errors="ignore")
+    assert a.equals(b)
+    np.testing.assert_array_equal(batched.envelope(), alone.envelope())
+    variants = [Variant("v", {"plant.m": m}) for m in (8.0, 9.5)]
+    out = run_variants(base, variants, executor=ThreadExecutor(workers=1))
+    assert [o.status for o in out.outcomes] == ["held", "held"]
