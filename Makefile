@@ -43,11 +43,13 @@ rust-lint: $(VENV)/.deps
 	cargo clippy --workspace --all-targets -- -D warnings
 	cargo clippy -p omnictrl-core --no-default-features -- -D warnings
 	cargo clippy -p omnictrl-core --no-default-features --features serde -- -D warnings
+	cargo clippy -p omnictrl-core --no-default-features --features simd -- -D warnings
 
 rust-test: $(VENV)/.deps
 	cargo test -p omnictrl-core
 	cargo test -p omnictrl-core --no-default-features --lib
 	cargo test -p omnictrl-core --features serde --lib
+	cargo test --release -p omnictrl-core --features simd --lib
 
 embedded:
 	rustup target add thumbv7em-none-eabihf
