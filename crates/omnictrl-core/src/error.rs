@@ -59,6 +59,13 @@ pub enum Error {
         /// The first run that differs from run 0.
         run: usize,
     },
+    /// A choice this build or this CPU cannot run.
+    Unavailable {
+        /// The option, e.g. `"isa"`.
+        field: &'static str,
+        /// The choice made, e.g. `"avx512"`.
+        choice: &'static str,
+    },
 }
 
 impl Error {
@@ -69,7 +76,8 @@ impl Error {
             | Error::WrongCount { field, .. }
             | Error::SingularInputMatrix { field, .. }
             | Error::InitialOutsideConstraint { field, .. }
-            | Error::MixedBatch { field, .. } => field,
+            | Error::MixedBatch { field, .. }
+            | Error::Unavailable { field, .. } => field,
         }
     }
 }
@@ -98,6 +106,9 @@ impl fmt::Display for Error {
                     "{field}[{axis}]: initial {which}[{axis}] = {error} lies outside the barrier bound \
                      (allowed range: |{which}| < {bound}); the barrier function is undefined there"
                 )
+            }
+            Error::Unavailable { field, choice } => {
+                write!(f, "{field} = \"{choice}\": this build or this CPU does not have it")
             }
             Error::MixedBatch { field, run } => {
                 write!(f, "{field}: run {run} of the batch differs from run 0; the runs of one batch share it")

@@ -71,27 +71,6 @@ pub(crate) struct LaneState<L, const N: usize> {
     pub w: [[L; N]; 3],
 }
 
-impl<L: Lane, const N: usize> LaneState<L, N> {
-    /// Per lane `if m { a } else { b }`.
-    #[inline(always)]
-    fn select(m: L::Mask, a: &Self, b: &Self) -> Self {
-        let s3 = |x: &V3<L>, y: &V3<L>| [L::select(m, x[0], y[0]), L::select(m, x[1], y[1]), L::select(m, x[2], y[2])];
-        let mut w = b.w;
-        for (wi, ai) in w.iter_mut().zip(a.w.iter()) {
-            for (x, &y) in wi.iter_mut().zip(ai.iter()) {
-                *x = L::select(m, y, *x);
-            }
-        }
-        LaneState {
-            beta1: s3(&a.beta1, &b.beta1),
-            beta2: s3(&a.beta2, &b.beta2),
-            xi1: s3(&a.xi1, &b.xi1),
-            xi2: s3(&a.xi2, &b.xi2),
-            w,
-        }
-    }
-}
-
 /// Barrier terms of one axis (barrier::BarrierTerms).
 #[derive(Debug, Clone, Copy)]
 struct Terms<L> {
@@ -120,7 +99,7 @@ enum CompKind {
 /// The paper's controller for a chunk of runs, one lane each.
 #[derive(Debug, Clone, Copy)]
 #[allow(non_snake_case)]
-pub(crate) struct LaneLaw<L, const N: usize> {
+pub(crate) struct LaneLaw<L: Lane, const N: usize> {
     B: M3<L>,
     B_inv: M3<L>,
     k1: V3<L>,
@@ -154,6 +133,10 @@ pub(crate) struct LaneLaw<L, const N: usize> {
     beta2_max: V3<L>,
     tau_min: V3<L>,
     tau_max: V3<L>,
+    /// What a lane that cannot use its step applies: zero clamped into the limits.
+    safe_tau: V3<L>,
+    /// Which wheels that clamp saturates.
+    safe_saturated: [L::Mask; 3],
 }
 
 /// One step's output and what the metrics and the log read of it.
@@ -247,7 +230,7 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
         for (j, c) in centres.iter_mut().enumerate() {
             *c = g3(&|r| p(r).rbf.centres[j]);
         }
-        LaneLaw {
+        let mut law = LaneLaw {
             B: gather33(like, n, |r| controllers[r].model().B),
             B_inv: gather33(like, n, |r| controllers[r].model().B_inv),
             k1: g3(&|r| p(r).backstepping.k1),
@@ -287,7 +270,11 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
             beta2_max: g3(&|r| limits(r).1),
             tau_min: g3(&|r| p(r).saturation.min),
             tau_max: g3(&|r| p(r).saturation.max),
-        }
+            safe_tau: [like; 3],
+            safe_saturated: [like.mask(false); 3],
+        };
+        (law.safe_tau, law.safe_saturated) = law.saturate(&[like.lit(0.0); 3]);
+        law
     }
 
     /// The initial states of the `n` runs, `state(r)` of run `r`.
@@ -512,34 +499,9 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
         let finite_ok = fin(&tau_cmd);
         let ok = valid & finite_ok;
         // The state advances where the step was usable (Controller::step).
-        let mut next = *s;
-        let sb2 = rotate(sin, cos, &s.beta2);
-        let bd = mat_vec(&self.B, &dtau);
-        for i in 0..3 {
-            let d1 = -self.l1[i] * s.beta1[i] + sb2[i]; // (10) beta1'
-            let d2 = -self.l2[i] * s.beta2[i] + bd[i]; // (10) beta2'
-            next.beta1[i] = s.beta1[i] + dt * d1;
-            next.beta2[i] = s.beta2[i] + dt * d2;
-            if self.comp == CompKind::Limited {
-                next.beta2[i] = next.beta2[i].max(-self.beta2_max[i]).min(self.beta2_max[i]);
-                // projection onto the box
-            }
-            next.xi1[i] = s.xi1[i] + dt * xi1_dot[i]; // (24), forward Euler
-            next.xi2[i] = s.xi2[i] + dt * xi2_dot[i];
-        }
-        if self.rbf {
-            let g = dt * self.rho;
-            for (wi, &l) in next.w.iter_mut().zip(lambda2.iter()) {
-                for (a, p) in wi.iter_mut().zip(phi.iter()).take(self.nodes) {
-                    *a = *a + g * (l * *p - self.rho_w * *a); // (35)
-                }
-            }
-        }
-        *s = LaneState::select(ok, &next, s);
         // What a bad lane reports (Controller::safe_output): zero torque
         // clamped into the limits; a lane whose input was unusable reports
         // zero terms, one whose law was not finite its terms.
-        let (tau0, sat0) = self.saturate(&[zero; 3]);
         let pick = |m: L::Mask, a: &V3<L>, b: &V3<L>| {
             [L::select(m, a[0], b[0]), L::select(m, a[1], b[1]), L::select(m, a[2], b[2])]
         };
@@ -551,6 +513,35 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
                 probe = probe + L::select(valid, xi * zero, zero);
             }
         }
+        // The state advances where the step was usable, and stays elsewhere.
+        let all_ok = ok.all();
+        let put = |x: &mut L, new: L| *x = if all_ok { new } else { L::select(ok, new, *x) };
+        let sb2 = rotate(sin, cos, &s.beta2);
+        let bd = mat_vec(&self.B, &dtau);
+        for i in 0..3 {
+            let d1 = -self.l1[i] * s.beta1[i] + sb2[i]; // (10) beta1'
+            let d2 = -self.l2[i] * s.beta2[i] + bd[i]; // (10) beta2'
+            let mut beta2 = s.beta2[i] + dt * d2;
+            if self.comp == CompKind::Limited {
+                beta2 = beta2.max(-self.beta2_max[i]).min(self.beta2_max[i]); // projection onto the box
+            }
+            let beta1 = s.beta1[i] + dt * d1;
+            let (xi1, xi2) = (s.xi1[i] + dt * xi1_dot[i], s.xi2[i] + dt * xi2_dot[i]); // (24), forward Euler
+            put(&mut s.beta1[i], beta1);
+            put(&mut s.beta2[i], beta2);
+            put(&mut s.xi1[i], xi1);
+            put(&mut s.xi2[i], xi2);
+        }
+        if self.rbf {
+            let g = dt * self.rho;
+            for (wi, &l) in s.w.iter_mut().zip(lambda2.iter()) {
+                for (a, p) in wi.iter_mut().zip(phi.iter()).take(self.nodes) {
+                    let w = *a + g * (l * *p - self.rho_w * *a); // (35)
+                    put(a, w);
+                }
+            }
+        }
+        let (tau0, sat0) = (self.safe_tau, self.safe_saturated);
         LaneOutput {
             tau_cmd: pick(ok, &tau_cmd, &z3),
             tau: pick(ok, &tau, &tau0),

@@ -187,17 +187,16 @@ trait ChunkSink<L: Lane> {
     fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>);
 }
 
-/// A use of the batch: given the lane types of an instruction set (`L` for
-/// the runs, `A` for `f64` metrics) and how to widen `L` into groups of `A`,
-/// runs the batch.
+/// A use of the batch: what happens to the rows.
 trait Use<T: BatchReal> {
-    fn run<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
+    /// The sink for runs on lanes `L`, keeping `f64` figures on lanes `A`
+    /// (`wide` and `wide_mask` give group `g` of `L`'s lanes as `A`).
+    fn sink<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
         self,
-        like: L,
         wide_like: A,
         wide: impl Fn(L, usize) -> A,
         wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
-    );
+    ) -> impl ChunkSink<L>;
 }
 
 /// Checks the runs can share lanes and their timing.
@@ -227,9 +226,7 @@ pub fn shareable<T: Real, const N: usize>(a: &Controller<T, N>, b: &Controller<T
 fn run_all<L, R, D, K, const N: usize>(
     like: L,
     runs: &[Run<'_, L::Scalar, N>],
-    reference: &R,
-    disturbance: &D,
-    spec: &SimSpec<L::Scalar>,
+    shared: &Shared<'_, L::Scalar, R, D>,
     sink: &mut K,
 ) where
     L: Lane,
@@ -240,64 +237,81 @@ fn run_all<L, R, D, K, const N: usize>(
     let width = L::WIDTH.min(MAX_WIDTH);
     for (c, chunk) in runs.chunks(width).enumerate() {
         let first = c * width;
-        run_chunk(like, chunk, reference, disturbance, spec, |rec| sink.row(first, chunk.len(), rec));
+        run_chunk(like, chunk, shared, |rec| sink.row(first, chunk.len(), rec));
+    }
+}
+
+/// A batch ready to run on any instruction set.
+struct Job<'a, 'r, T: Real, R, D, U, const N: usize> {
+    runs: &'a [Run<'r, T, N>],
+    shared: Shared<'a, T, R, D>,
+    uses: U,
+}
+
+impl<T, R, D, U, const N: usize> Job<'_, '_, T, R, D, U, N>
+where
+    T: BatchReal,
+    R: Trajectory<T>,
+    D: Disturbance<T>,
+    U: Use<T>,
+{
+    /// Runs on the lanes of `like`, with `f64` lanes like `wide_like`; returns the width.
+    #[inline(always)]
+    fn run<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
+        self,
+        like: L,
+        wide_like: A,
+        wide: impl Fn(L, usize) -> A,
+        wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
+    ) -> usize {
+        let mut sink = self.uses.sink(wide_like, wide, wide_mask);
+        run_all(like, self.runs, &self.shared, &mut sink);
+        L::WIDTH
     }
 }
 
 #[cfg(feature = "simd")]
-struct Job<U, T>(U, core::marker::PhantomData<T>);
-
-#[cfg(feature = "simd")]
-impl<U: Use<T>, T: BatchReal> pulp::WithSimd for Job<U, T> {
+impl<T, R, D, U, const N: usize> pulp::WithSimd for Job<'_, '_, T, R, D, U, N>
+where
+    T: BatchReal,
+    R: Trajectory<T>,
+    D: Disturbance<T>,
+    U: Use<T>,
+{
     type Output = usize;
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) -> usize {
-        let like = T::lanes(simd);
-        self.0.run(like, F64s::splat_in(simd, 0.0), |x, g| T::wide::<S>(x, g), |m, g| T::wide_mask::<S>(m, g));
-        <T::Lanes<S> as Lane>::WIDTH
+        self.run(T::lanes(simd), F64s::splat_in(simd, 0.0), |x, g| T::wide::<S>(x, g), |m, g| T::wide_mask::<S>(m, g))
     }
 }
 
-/// Runs `u` on `isa`, returning the lane width used (0 when `isa` is not
-/// available on this CPU).
-fn dispatch<T: BatchReal, U: Use<T>>(isa: Isa, u: U) -> usize {
+/// Checks the batch and runs it on `isa`; returns the lane width used.
+fn dispatch<T, R, D, U, const N: usize>(isa: Isa, job: Job<'_, '_, T, R, D, U, N>) -> Result<usize, Error>
+where
+    T: BatchReal,
+    R: Trajectory<T>,
+    D: Disturbance<T>,
+    U: Use<T>,
+{
+    check(job.runs, job.shared.spec)?;
+    if !isa.available() {
+        return Err(Error::Unavailable { field: "isa", choice: isa.name() });
+    }
     #[cfg(feature = "simd")]
     {
-        let job = Job(u, core::marker::PhantomData::<T>);
-        match isa {
+        Ok(match isa {
             Isa::Auto => pulp::Arch::new().dispatch(job),
-            Isa::Scalar => pulp::Simd::vectorize(pulp::Scalar::new(), job),
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => pulp::x86::V3::try_new().map_or(0, |s| pulp::Simd::vectorize(s, job)),
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => pulp::x86::V4::try_new().map_or(0, |s| pulp::Simd::vectorize(s, job)),
-            #[cfg(not(target_arch = "x86_64"))]
-            Isa::Avx2 | Isa::Avx512 => 0,
-        }
+            _ => pulp::Simd::vectorize(pulp::Scalar::new(), job),
+        })
     }
     #[cfg(not(feature = "simd"))]
     {
-        match isa {
-            Isa::Auto | Isa::Scalar => {
-                u.run(T::one_lane(), 0.0f64, |x, _| T::wide_one(x), |m, _| m);
-                1
-            }
-            Isa::Avx2 | Isa::Avx512 => 0,
-        }
+        Ok(job.run(T::one_lane(), 0.0f64, |x, _| T::wide_one(x), |m, _| m))
     }
-}
-
-fn unavailable(isa: Isa, width: usize) -> Result<usize, Error> {
-    if width == 0 {
-        let code = if isa == Isa::Avx512 { 512.0 } else { 2.0 };
-        return Err(Error::OutOfRange {
-            field: "isa",
-            index: None,
-            value: code,
-            allowed: "an instruction set this CPU has",
-        });
-    }
-    Ok(width)
 }
 
 /// The shared inputs of a batch.
@@ -312,30 +326,20 @@ pub struct Shared<'a, T, R, D> {
 }
 
 /// Writes pose and applied torque of each run's rows: `(q, tau)` in `f64`.
-struct Trace<'a, 'r, T: Real, R, D, const N: usize> {
-    runs: &'a [Run<'r, T, N>],
-    shared: Shared<'a, T, R, D>,
-    out: &'a mut [[f64; 6]],
-}
-
-impl<T: BatchReal, R: Trajectory<T>, D: Disturbance<T>, const N: usize> Use<T> for Trace<'_, '_, T, R, D, N> {
-    #[inline(always)]
-    fn run<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
-        self,
-        like: L,
-        _wide_like: A,
-        _wide: impl Fn(L, usize) -> A,
-        _wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
-    ) {
-        let rows = self.shared.spec.n_steps + 1;
-        let mut sink = TraceSink { rows, out: self.out };
-        run_all(like, self.runs, self.shared.reference, self.shared.disturbance, self.shared.spec, &mut sink);
-    }
-}
-
 struct TraceSink<'a> {
     rows: usize,
     out: &'a mut [[f64; 6]],
+}
+
+impl<T: BatchReal> Use<T> for TraceSink<'_> {
+    fn sink<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
+        self,
+        _wide_like: A,
+        _wide: impl Fn(L, usize) -> A,
+        _wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
+    ) -> impl ChunkSink<L> {
+        self
+    }
 }
 
 impl<L: Lane> ChunkSink<L> for TraceSink<'_> {
@@ -371,7 +375,6 @@ where
     R: Trajectory<T>,
     D: Disturbance<T>,
 {
-    check(runs, shared.spec)?;
     let rows = shared.spec.n_steps + 1;
     if out.len() != runs.len() * rows {
         return Err(Error::WrongCount {
@@ -382,7 +385,7 @@ where
             expected: runs.len() * rows,
         });
     }
-    unavailable(isa, dispatch(isa, Trace { runs, shared, out }))
+    dispatch(isa, Job { runs, shared, uses: TraceSink { rows, out } })
 }
 
 /// What a batch run found: [`crate::sim::Summary`] and its metrics.
@@ -406,41 +409,39 @@ pub struct BatchMetrics<'a> {
     pub envelope_times: &'a [f64],
 }
 
-struct Metrics<'a, 'r, T: Real, R, D, const N: usize> {
-    runs: &'a [Run<'r, T, N>],
-    shared: Shared<'a, T, R, D>,
+/// The metrics of each run, and its envelope.
+struct MetricsUse<'a> {
+    spec: MetricsSpec,
+    n_steps: usize,
     metrics: BatchMetrics<'a>,
     out: &'a mut [BatchRun],
     envelope: &'a mut [[f64; 3]],
 }
 
-impl<T: BatchReal, R: Trajectory<T>, D: Disturbance<T>, const N: usize> Use<T> for Metrics<'_, '_, T, R, D, N> {
+impl<'a, T: BatchReal> Use<T> for MetricsUse<'a> {
     #[inline(always)]
-    fn run<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
+    fn sink<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
         self,
-        like: L,
         wide_like: A,
         wide: impl Fn(L, usize) -> A,
         wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
-    ) {
-        let spec = MetricsSpec::for_run(self.shared.spec, [0.0; 3], [0.0; 3], self.metrics.rms_window);
-        let mut sink = MetricsSink {
-            spec,
+    ) -> impl ChunkSink<L> {
+        MetricsSink {
+            spec: self.spec,
             like: wide_like,
             wide,
             wide_mask,
             groups: L::WIDTH.div_ceil(A::WIDTH).clamp(1, GROUPS),
             bounds: self.metrics.bounds,
             times: self.metrics.envelope_times,
-            n_steps: self.shared.spec.n_steps,
+            n_steps: self.n_steps,
             acc: [None, None],
             samplers: [None, None],
             summary: [Summary::default(); MAX_WIDTH],
             out: self.out,
             envelope: self.envelope,
             _lane: core::marker::PhantomData,
-        };
-        run_all(like, self.runs, self.shared.reference, self.shared.disturbance, self.shared.spec, &mut sink);
+        }
     }
 }
 
@@ -513,11 +514,10 @@ where
         // Every value of the row finite (the log's check): 0 * x summed.
         let zero = rec.q[0].lit(0.0);
         let mut probe = out.nonfinite_probe + zero.splat(rec.t) * zero;
-        let shared = rec.reference.q.iter().chain(&rec.reference.dq).chain(&rec.d);
-        for &x in shared {
+        for &x in &rec.d {
             probe = probe + zero.splat(x) * zero;
         }
-        for v in [&rec.q, &rec.v, &rec.vr, &out.tau_cmd, &out.tau] {
+        for v in [&rec.q, &rec.v, &rec.reference.q, &rec.reference.dq, &rec.vr, &out.tau_cmd, &out.tau] {
             for &x in v.iter() {
                 probe = probe + x * zero;
             }
@@ -526,13 +526,12 @@ where
         let input_ok = out.input_ok & out.finite_ok;
         let (w, wm) = (&self.wide, &self.wide_mask);
         let w3 = |x: &V3<L>, g: usize| [w(x[0], g), w(x[1], g), w(x[2], g)];
-        let q_ref = rec.reference.q.map(|x| zero.splat(x));
         for g in 0..self.groups {
             let row = LaneRow {
                 t: rec.t.to_f64_lossless(),
                 q: w3(&rec.q, g),
                 v: w3(&rec.v, g),
-                q_ref: w3(&q_ref, g),
+                q_ref: w3(&rec.reference.q, g),
                 vr: w3(&rec.vr, g),
                 e1: w3(&out.e1, g),
                 e2: w3(&out.e2, g),
@@ -586,8 +585,8 @@ where
     R: Trajectory<T>,
     D: Disturbance<T>,
 {
-    check(runs, shared.spec)?;
-    MetricsSpec::for_run(shared.spec, [0.0; 3], [0.0; 3], metrics.rms_window).validate()?;
+    let spec = MetricsSpec::for_run(shared.spec, [0.0; 3], [0.0; 3], metrics.rms_window);
+    spec.validate()?;
     for (field, given) in [("bounds", metrics.bounds.len()), ("out", out.len())] {
         if given != runs.len() {
             return Err(Error::WrongCount { field, given, items: "entries", per: "runs", expected: runs.len() });
@@ -605,7 +604,8 @@ where
     }
     // Checks the times (the sampler of each group would refuse them silently).
     LaneErrorSampler::<f64>::new(metrics.envelope_times, &mut [], 0)?;
-    unavailable(isa, dispatch(isa, Metrics { runs, shared, metrics, out, envelope }))
+    let uses = MetricsUse { spec, n_steps: shared.spec.n_steps, metrics, out, envelope };
+    dispatch(isa, Job { runs, shared, uses })
 }
 
 #[cfg(test)]

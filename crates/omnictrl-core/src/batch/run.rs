@@ -4,12 +4,11 @@
 //! own plant, controller, initial state and measurement noise.
 
 use super::law::{gather, gather3, gather33, mat_vec, rotate, rotate_t, LaneLaw, LaneOutput, M3};
-use super::{Run, MAX_WIDTH};
+use super::{Run, Shared, MAX_WIDTH};
 use crate::controller::RefPoint;
 use crate::lanes::{Lane, LaneMask, V3};
 use crate::real::{Real, SMALL_ANGLE};
 use crate::reference::{Disturbance, Trajectory};
-use crate::sim::SimSpec;
 use num_traits::{Float, Zero};
 
 /// The plant of each lane (plant::Plant: (1), (5)).
@@ -103,8 +102,9 @@ pub(crate) struct LaneRecord<L: Lane> {
     /// True pose and body velocity at `t_k`.
     pub q: V3<L>,
     pub v: V3<L>,
-    /// The shared reference at `t_k` and its velocity in each body frame.
-    pub reference: RefPoint<L::Scalar>,
+    /// The shared reference at `t_k` (every lane the same) and its
+    /// velocity in each body frame.
+    pub reference: RefPoint<L>,
     pub vr: V3<L>,
     /// The shared disturbance at `t_k`.
     pub d: V3<L::Scalar>,
@@ -123,9 +123,7 @@ fn splat3<L: Lane>(like: L, x: &V3<L::Scalar>) -> V3<L> {
 pub(crate) fn run_chunk<L, R, D, const N: usize>(
     like: L,
     runs: &[Run<'_, L::Scalar, N>],
-    reference: &R,
-    disturbance: &D,
-    spec: &SimSpec<L::Scalar>,
+    shared: &Shared<'_, L::Scalar, R, D>,
     mut sink: impl FnMut(&LaneRecord<L>),
 ) where
     L: Lane,
@@ -134,6 +132,7 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
     D: Disturbance<L::Scalar>,
 {
     type S<L> = <L as Lane>::Scalar;
+    let (reference, disturbance, spec) = (shared.reference, shared.disturbance, shared.spec);
     let n = runs.len();
     let controllers: [&crate::Controller<S<L>, N>; MAX_WIDTH] = core::array::from_fn(|i| runs[i.min(n - 1)].controller);
     let law = LaneLaw::<L, N>::new(like, &controllers[..n.min(MAX_WIDTH)]);
@@ -175,7 +174,7 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
         let vm = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
         let out = law.step(&mut state, &qm, &vm, &rl, dt, r_ok);
         let (s, c) = if noisy { q[2].sin_cos() } else { (out.sin, out.cos) };
-        sink(&LaneRecord { k, t, q, v, reference: r, vr: rotate_t(s, c, &rl.dq), d: d_now, out });
+        sink(&LaneRecord { k, t, q, v, vr: rotate_t(s, c, &rl.dq), reference: rl, d: d_now, out });
         if k == spec.n_steps {
             break;
         }

@@ -9,7 +9,7 @@ use crate::sim::{simulate, NoNoise};
 
 /// Run `i`'s plant, controller and start: the paper's, with the mass,
 /// inertia, gains and initial pose spread over the runs.
-fn setup<T: Real>(i: usize) -> (Plant<T>, Controller<T, 16>, Vec3<T>, Vec3<T>) {
+fn setup<T: Real>(i: usize) -> Setup<T> {
     let f = T::lit(1.0 + 0.03 * (i as f64) - 0.2);
     let mut pp = PlantParams::<T>::paper();
     pp.m = pp.m * f;
@@ -19,6 +19,23 @@ fn setup<T: Real>(i: usize) -> (Plant<T>, Controller<T, 16>, Vec3<T>, Vec3<T>) {
     cp.backstepping.k2[2] = cp.backstepping.k2[2] * f;
     let q0 = [T::lit(0.4 - 0.01 * i as f64), T::lit(-0.4), T::lit(0.3 + 0.02 * i as f64)];
     (Plant::new(pp, ParamGroup::Plant).unwrap(), Controller::new(cp).unwrap(), q0, [T::lit(0.1); 3])
+}
+
+type Setup<T> = (Plant<T>, Controller<T, 16>, Vec3<T>, Vec3<T>);
+
+/// The runs of `setups`, started as `Controller::init_state` starts them.
+fn runs_of<'a, T: Real>(setups: &'a [Setup<T>], reference: &Sinusoid<T>) -> std::vec::Vec<Run<'a, T, 16>> {
+    setups
+        .iter()
+        .map(|(plant, ctrl, q0, v0)| Run {
+            plant,
+            controller: ctrl,
+            q0: *q0,
+            v0: *v0,
+            state: ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default()),
+            noise: None,
+        })
+        .collect()
 }
 
 fn scalar_trace<T: Real>(i: usize, spec: &SimSpec<T>) -> std::vec::Vec<[f64; 6]> {
@@ -36,17 +53,7 @@ fn scalar_trace<T: Real>(i: usize, spec: &SimSpec<T>) -> std::vec::Vec<[f64; 6]>
 fn batch_trace<T: BatchReal>(isa: Isa, k: usize, spec: &SimSpec<T>) -> (usize, std::vec::Vec<[f64; 6]>) {
     let setups: std::vec::Vec<_> = (0..k).map(setup::<T>).collect();
     let reference = Sinusoid::paper();
-    let runs: std::vec::Vec<Run<'_, T, 16>> = setups
-        .iter()
-        .map(|(plant, ctrl, q0, v0)| Run {
-            plant,
-            controller: ctrl,
-            q0: *q0,
-            v0: *v0,
-            state: ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default()),
-            noise: None,
-        })
-        .collect();
+    let runs = runs_of(&setups, &reference);
     let mut out = std::vec![[0.0; 6]; k * (spec.n_steps + 1)];
     let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), spec };
     let w = simulate_trace(isa, &runs, shared, &mut out).unwrap();
@@ -141,17 +148,7 @@ fn batch_metrics<T: BatchReal>(
 ) -> std::vec::Vec<BatchRun> {
     let setups: std::vec::Vec<_> = (0..k).map(setup::<T>).collect();
     let reference = Sinusoid::paper();
-    let runs: std::vec::Vec<Run<'_, T, 16>> = setups
-        .iter()
-        .map(|(plant, ctrl, q0, v0)| Run {
-            plant,
-            controller: ctrl,
-            q0: *q0,
-            v0: *v0,
-            state: ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default()),
-            noise: None,
-        })
-        .collect();
+    let runs = runs_of(&setups, &reference);
     let empty = crate::metrics::RunMetrics { ..scalar_metrics::<T>(0, &SimSpec { n_steps: 1, ..*spec }, bounds[0]).1 };
     let mut out = std::vec![BatchRun { summary: Default::default(), metrics: empty }; k];
     let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), spec };
