@@ -1,0 +1,290 @@
+//! Runs without a log: a run's metrics (and error envelope) streamed in the
+//! core, and many runs at once on the core's SIMD lanes.
+
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1};
+use omnictrl_core::baselines::CascadeState;
+use omnictrl_core::batch::{
+    shareable, simulate_metrics as batch_metrics, BatchMetrics, BatchRun, Isa, Run as BatchInput, Shared,
+};
+use omnictrl_core::metrics::simulate_metrics as run_streamed;
+use omnictrl_core::metrics::{Accumulator, ErrorSampler, MetricsSpec, RunMetrics, DEFAULT_RMS_WINDOW};
+use omnictrl_core::reference::{Disturbance, Trajectory};
+use omnictrl_core::sim::{SampledNoise, Summary};
+use omnictrl_core::TrackingController;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::config::{core_error, section, BoundsCfg};
+use crate::{setup, Law, Setup};
+
+/// Runs one law through the core's simulator, streaming its rows into the metrics.
+#[allow(clippy::too_many_arguments)]
+fn run_metrics<C, R, D>(
+    s: &Setup,
+    law: &C,
+    reference: &R,
+    disturbance: &D,
+    noise: &SampledNoise<'_, f64>,
+    state: &mut C::State,
+    metrics: &MetricsSpec,
+    sampler: Option<&mut ErrorSampler<'_>>,
+) -> Result<RunMetrics, omnictrl_core::Error>
+where
+    C: TrackingController<f64>,
+    R: Trajectory<f64>,
+    D: Disturbance<f64>,
+{
+    run_streamed(&s.plant, law, reference, disturbance, noise, &s.spec, &s.q0, &s.v0, state, metrics, sampler)
+        .map(|(_, m)| m)
+}
+
+/// Runs a config without a log: its metrics, and `|q - q_r|` at `t_grid` if given.
+fn streamed(
+    py: Python<'_>,
+    config: &Bound<'_, PyDict>,
+    rms_window: f64,
+    t_grid: Option<&[f64]>,
+) -> PyResult<(RunMetrics, Vec<[f64; 3]>)> {
+    if rms_window.is_nan() || rms_window <= 0.0 {
+        return Err(PyValueError::new_err(format!("rms_window must be > 0 s, got {rms_window}")));
+    }
+    let s = setup(config)?;
+    let bounds: BoundsCfg = section(config, "controller")?;
+    let spec = MetricsSpec::for_run(&s.spec, bounds.b1.0, bounds.b2.0, rms_window);
+    let reference = s.reference.get()?;
+    let disturbance = s.disturbance.get()?;
+    let noise = SampledNoise { q: &s.noise.0, v: &s.noise.1 };
+    let times = t_grid.unwrap_or(&[]);
+    let mut envelope = vec![[f64::NAN; 3]; times.len()];
+    let mut sampler = ErrorSampler::new(times, &mut envelope).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let metrics = py.detach(|| {
+        let sampler = t_grid.map(|_| &mut sampler);
+        match &s.law {
+            Law::Paper(c) => run_metrics(&s, c, &reference, &disturbance, &noise, &mut s.state.clone(), &spec, sampler),
+            Law::PaperF32 { ctrl, .. } => {
+                run_metrics(&s, ctrl, &reference, &disturbance, &noise, &mut s.state.cast(), &spec, sampler)
+            }
+            Law::ComputedTorque(c) => run_metrics(&s, c, &reference, &disturbance, &noise, &mut (), &spec, sampler),
+            Law::SlidingMode(c) => run_metrics(&s, c, &reference, &disturbance, &noise, &mut (), &spec, sampler),
+            Law::CascadePi(c) => {
+                run_metrics(&s, c, &reference, &disturbance, &noise, &mut CascadeState::default(), &spec, sampler)
+            }
+        }
+    });
+    Ok((metrics.map_err(core_error)?, envelope))
+}
+
+/// A float of the metrics dict: `None` when it is not finite.
+fn clean(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// The metrics as the dict `omnictrl.analysis.metrics.compute` returns: the
+/// same keys in the same order, lists per axis or wheel, `None` for a
+/// non-finite value.
+fn metrics_dict<'py>(py: Python<'py>, m: &RunMetrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let list = |v: &[f64; 3]| v.map(clean).to_vec();
+    d.set_item("duration_s", clean(m.duration_s))?;
+    d.set_item("e1_max_abs", list(&m.e1_max_abs))?;
+    d.set_item("e2_max_abs", list(&m.e2_max_abs))?;
+    d.set_item("margin1_min", list(&m.margin1_min))?;
+    d.set_item("margin2_min", list(&m.margin2_min))?;
+    d.set_item("margin_min", clean(m.margin_min))?;
+    d.set_item("constraint_held", m.constraint_held)?;
+    d.set_item("first_violation_t", m.first_violation_t)?;
+    d.set_item("first_invalid_t", m.first_invalid_t)?;
+    d.set_item("own_constraint_held", m.own_constraint_held)?;
+    d.set_item("own_violation_rows", m.own_violation_rows)?;
+    d.set_item("true_bounds_held", m.true_bounds_held)?;
+    d.set_item("true_violation_rows", m.true_violation_rows)?;
+    d.set_item("true_violation_time_s", clean(m.true_violation_time_s))?;
+    d.set_item("first_true_violation_t", m.first_true_violation_t)?;
+    d.set_item("finite", m.finite)?;
+    d.set_item("tracking_error_max_abs", list(&m.tracking_error_max_abs))?;
+    d.set_item("velocity_error_max_abs", list(&m.velocity_error_max_abs))?;
+    d.set_item("rms_error_last", list(&m.rms_error_last))?;
+    d.set_item("rms_error_last_total", clean(m.rms_error_last_total))?;
+    d.set_item("rms_window_s", clean(m.rms_window_s))?;
+    d.set_item("iae", list(&m.iae))?;
+    d.set_item("iae_total", clean(m.iae_total))?;
+    d.set_item("ise", list(&m.ise))?;
+    d.set_item("ise_total", clean(m.ise_total))?;
+    d.set_item("itae", list(&m.itae))?;
+    d.set_item("itae_total", clean(m.itae_total))?;
+    d.set_item("tau_max_abs", list(&m.tau_max_abs))?;
+    d.set_item("tau_peak", clean(m.tau_peak))?;
+    d.set_item("tau_min_observed", list(&m.tau_min_observed))?;
+    d.set_item("tau_max_observed", list(&m.tau_max_observed))?;
+    d.set_item("sat_fraction", clean(m.sat_fraction))?;
+    d.set_item("sat_fraction_wheel", list(&m.sat_fraction_wheel))?;
+    d.set_item("control_energy", clean(m.control_energy))?;
+    d.set_item("chattering", clean(m.chattering))?;
+    Ok(d)
+}
+
+/// Runs a closed-loop simulation without a log; returns its metrics, the
+/// dict `omnictrl.analysis.metrics.compute` returns for the logged run.
+#[pyfunction]
+#[pyo3(signature = (config, rms_window=DEFAULT_RMS_WINDOW))]
+pub(crate) fn simulate_metrics<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    rms_window: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (m, _) = streamed(py, config, rms_window, None)?;
+    metrics_dict(py, &m)
+}
+
+/// `(metrics, envelope)` of a run without a log: its metrics as
+/// [`simulate_metrics`] and `|q - q_r|` at the times `t_grid` (finite,
+/// non-decreasing), shape `(len(t_grid), 3)`, as `numpy.interp` gives it
+/// from the logged rows.
+#[pyfunction]
+#[pyo3(signature = (config, t_grid, rms_window=DEFAULT_RMS_WINDOW))]
+pub(crate) fn simulate_metrics_envelope<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    t_grid: PyReadonlyArray1<'py, f64>,
+    rms_window: f64,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray2<f64>>)> {
+    let times: Vec<f64> = t_grid.as_array().iter().copied().collect();
+    let (m, envelope) = streamed(py, config, rms_window, Some(&times))?;
+    let flat: Vec<f64> = envelope.iter().flatten().copied().collect();
+    let array = flat.into_pyarray(py).reshape([times.len(), 3])?;
+    Ok((metrics_dict(py, &m)?, array))
+}
+
+/// Indices of `setups` in batches whose runs can share lanes: the paper's
+/// law in f64 with the same variants, reference, disturbance and timing.
+/// Every other run is a batch of its own.
+fn batches(setups: &[Setup]) -> Vec<Vec<usize>> {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, s) in setups.iter().enumerate() {
+        let Law::Paper(c) = &s.law else {
+            groups.push(vec![i]);
+            continue;
+        };
+        let joins = |g: &Vec<usize>| {
+            let r = &setups[g[0]];
+            matches!(&r.law, Law::Paper(rc) if shareable(rc, c))
+                && r.reference == s.reference
+                && r.disturbance == s.disturbance
+                && r.spec == s.spec
+        };
+        match groups.iter_mut().find(|g| joins(g)) {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    groups
+}
+
+/// Runs one batch of [`batches`] into `out` (metrics) and `envelope`.
+fn run_batch(
+    setups: &[Setup],
+    batch: &[usize],
+    metrics: BatchMetrics<'_>,
+    isa: Isa,
+    out: &mut [BatchRun],
+    envelope: &mut [[f64; 3]],
+) -> Result<usize, omnictrl_core::Error> {
+    let s0 = &setups[batch[0]];
+    let reference = s0.reference.get().map_err(|_| omnictrl_core::Error::MixedBatch { field: "reference", run: 0 })?;
+    let disturbance =
+        s0.disturbance.get().map_err(|_| omnictrl_core::Error::MixedBatch { field: "disturbance", run: 0 })?;
+    let runs: Vec<BatchInput<'_, f64>> = batch
+        .iter()
+        .filter_map(|&i| {
+            let s = &setups[i];
+            let Law::Paper(c) = &s.law else { return None };
+            let noise = (!s.noise.0.is_empty() || !s.noise.1.is_empty())
+                .then_some(SampledNoise { q: &s.noise.0, v: &s.noise.1 });
+            Some(BatchInput { plant: &s.plant, controller: c, q0: s.q0, v0: s.v0, state: s.state, noise })
+        })
+        .collect();
+    let shared = Shared { reference: &reference, disturbance: &disturbance, spec: &s0.spec };
+    batch_metrics(isa, &runs, shared, metrics, out, envelope)
+}
+
+/// `(metrics, envelope, width)` of many runs without their logs: the
+/// metrics dict of [`simulate_metrics`] for each config, `|q - q_r|` at the
+/// times `t_grid` for each (shape `(len(configs), len(t_grid), 3)`, `None`
+/// without `t_grid`), and the widest lane vector used (1 when every run
+/// went alone). Runs of the paper's law in f64 that share their law's
+/// variants, reference, disturbance and timing go in lockstep on SIMD
+/// lanes (`isa`: `"auto"`, `"avx512"`, `"avx2"` or `"scalar"`); the others
+/// one by one. Each run's figures are those it has alone.
+#[pyfunction]
+#[pyo3(signature = (configs, rms_window=DEFAULT_RMS_WINDOW, t_grid=None, isa="auto"))]
+#[allow(clippy::type_complexity)]
+pub(crate) fn simulate_batch<'py>(
+    py: Python<'py>,
+    configs: Vec<Bound<'py, PyDict>>,
+    rms_window: f64,
+    t_grid: Option<PyReadonlyArray1<'py, f64>>,
+    isa: &str,
+) -> PyResult<(Vec<Bound<'py, PyDict>>, Option<Bound<'py, PyArray3<f64>>>, usize)> {
+    let isa = Isa::ALL.into_iter().find(|i| i.name() == isa).ok_or_else(|| {
+        PyValueError::new_err(format!("isa = {isa:?}: allowed: \"auto\", \"avx512\", \"avx2\", \"scalar\""))
+    })?;
+    if !isa.available() {
+        return Err(PyValueError::new_err(format!("isa = {:?}: this CPU or build does not have it", isa.name())));
+    }
+    if rms_window.is_nan() || rms_window <= 0.0 {
+        return Err(PyValueError::new_err(format!("rms_window must be > 0 s, got {rms_window}")));
+    }
+    let times: Option<Vec<f64>> = t_grid.map(|t| t.as_array().iter().copied().collect());
+    let n_times = times.as_ref().map_or(0, Vec::len);
+    let setups = configs.iter().map(|c| setup(c)).collect::<PyResult<Vec<_>>>()?;
+    let bounds = configs
+        .iter()
+        .map(|c| section::<BoundsCfg>(c, "controller").map(|b| (b.b1.0, b.b2.0)))
+        .collect::<PyResult<Vec<_>>>()?;
+    let mut results: Vec<Option<RunMetrics>> = vec![None; setups.len()];
+    let mut envelope = vec![[f64::NAN; 3]; setups.len() * n_times];
+    let mut width = 1;
+    for batch in batches(&setups) {
+        if batch.len() == 1 && !matches!(setups[batch[0]].law, Law::Paper(_)) {
+            let i = batch[0];
+            let (m, env) = streamed(py, &configs[i], rms_window, times.as_deref())?;
+            results[i] = Some(m);
+            envelope[i * n_times..(i + 1) * n_times].copy_from_slice(&env[..n_times.min(env.len())]);
+            continue;
+        }
+        let b: Vec<_> = batch.iter().map(|&i| bounds[i]).collect();
+        let blank = BatchRun { summary: Summary::default(), metrics: empty_metrics()? };
+        let mut out = vec![blank; batch.len()];
+        let mut env = vec![[f64::NAN; 3]; batch.len() * n_times];
+        let used = py
+            .detach(|| {
+                let metrics = BatchMetrics { bounds: &b, rms_window, envelope_times: times.as_deref().unwrap_or(&[]) };
+                run_batch(&setups, &batch, metrics, isa, &mut out, &mut env)
+            })
+            .map_err(core_error)?;
+        width = width.max(used);
+        for (j, &i) in batch.iter().enumerate() {
+            results[i] = Some(out[j].metrics);
+            envelope[i * n_times..(i + 1) * n_times].copy_from_slice(&env[j * n_times..(j + 1) * n_times]);
+        }
+    }
+    let dicts = results
+        .iter()
+        .map(|m| m.as_ref().map_or_else(|| Ok(PyDict::new(py)), |m| metrics_dict(py, m)))
+        .collect::<PyResult<Vec<_>>>()?;
+    let envelope = match times {
+        Some(_) => {
+            let flat: Vec<f64> = envelope.iter().flatten().copied().collect();
+            Some(flat.into_pyarray(py).reshape([setups.len(), n_times, 3])?)
+        }
+        None => None,
+    };
+    Ok((dicts, envelope, width))
+}
+
+/// Metrics of no rows (a placeholder the batch overwrites).
+fn empty_metrics() -> PyResult<RunMetrics> {
+    let spec = MetricsSpec { b1: [0.0; 3], b2: [0.0; 3], t_end: 0.0, rms_window: 1.0 };
+    Accumulator::new(spec).map(|a| a.finish()).map_err(core_error)
+}
