@@ -72,6 +72,8 @@ pub trait Lane:
         self.splat(Self::Scalar::lit(x))
     }
     /// Lane `i` is `f(i)`, for `i` below the width.
+    // `self` carries the instruction set the new value is made with.
+    #[allow(clippy::wrong_self_convention)]
     fn from_fn(self, f: impl FnMut(usize) -> Self::Scalar) -> Self;
     /// Lane `i` (NaN past the width).
     fn lane(self, i: usize) -> Self::Scalar;
@@ -119,6 +121,8 @@ pub trait Lane:
 
     /// Whether the lane is finite (not NaN, not infinite).
     #[inline(always)]
+    // `x − x` is 0 for finite x and NaN for ±∞ and NaN.
+    #[allow(clippy::eq_op)]
     fn is_finite(self) -> Self::Mask {
         let z = self - self;
         z.le(z.lit(0.0)) & z.ge(z.lit(0.0))
