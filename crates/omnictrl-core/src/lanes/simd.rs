@@ -39,6 +39,14 @@ macro_rules! simd_lane {
             m: S::$m,
         }
 
+        impl<S: Simd> $mask<S> {
+            /// Wraps a mask computed by the instruction set itself.
+            #[inline(always)]
+            pub(crate) fn from_raw(simd: S, m: S::$m) -> Self {
+                $mask { simd, m }
+            }
+        }
+
         impl<S: Simd> $name<S> {
             /// Every lane `x`.
             #[inline(always)]
