@@ -2,19 +2,24 @@
 
 ``omnictrl._core.simulate_batch`` runs the paper's law for many
 configurations at once (one per lane); every run's metrics and error
-envelope must equal what the run streams alone, and what
-:func:`omnictrl.analysis.metrics.compute` gives of its log. The studies use
-it through the executors' batches; their tables must not change.
+envelope must agree with what the run streams alone, and with what
+:func:`omnictrl.analysis.metrics.compute` gives of its log, to 1e-12
+relative on these 3 s runs (the lanes' sin, cos and exp differ from the
+scalar path's by under one ulp). The studies use it through the executors'
+batches; their tables agree with the runs made one by one to 1e-9.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from omnictrl._native import load_core
 from omnictrl.analysis.metrics import compute
+from omnictrl.experiments import engine
 from omnictrl.experiments.engine import ThreadExecutor, Variant, apply_changes, run_variants
 from omnictrl.experiments.montecarlo import monte_carlo
+from omnictrl.experiments.sweep import parse_grid_axis, sweep
 from omnictrl.experiments.variations import parse_variation
 from omnictrl.run.simulate import metrics_in_core, metrics_in_lanes, run_in_core
 from omnictrl.scenario import load_scenario
@@ -88,8 +93,35 @@ def test_a_monte_carlo_gives_the_same_table_in_batches_and_alone() -> None:
     alone = monte_carlo(base, samples=12, variations=spread, seed=3, executor=_OneByOne())
     a = batched.samples().drop(columns=["wall_s"], errors="ignore")
     b = alone.samples().drop(columns=["wall_s"], errors="ignore")
-    assert a.equals(b)
-    np.testing.assert_array_equal(batched.envelope(), alone.envelope())
+    assert list(a.columns) == list(b.columns)
+    for col in a.columns:
+        if pd.api.types.is_float_dtype(a[col]):
+            np.testing.assert_allclose(a[col], b[col], rtol=1e-9, atol=1e-15, err_msg=col)
+        else:
+            assert a[col].equals(b[col]), col
+    np.testing.assert_allclose(batched.envelope(), alone.envelope(), rtol=1e-9, atol=1e-15)
     variants = [Variant("v", {"plant.m": m}) for m in (8.0, 9.5)]
     out = run_variants(base, variants, executor=ThreadExecutor(workers=1))
     assert [o.status for o in out.outcomes] == ["held", "held"]
+
+
+def test_a_sweep_on_lanes_keeps_its_statuses_notes_and_figures(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Invalid points, a point that leaves the bounds, runs on lanes and alone.
+    grid = [
+        parse_grid_axis('controller.compensation=["eq7", "eq21"]'),
+        parse_grid_axis("controller.k1=[1.0, 0.0]"),
+    ]
+    on_lanes = sweep("paper-tight", grid=grid, executor=ThreadExecutor(2))
+    monkeypatch.setattr(engine, "_streamable", lambda t_grid: False)
+    logged = sweep("paper-tight", grid=grid, executor=ThreadExecutor(2))
+    a = on_lanes.results.table(timing=False)
+    b = logged.results.table(timing=False)
+    assert list(a["status"]) == ["held", "invalid", "bounds exceeded", "invalid"]
+    assert list(a.columns) == list(b.columns)
+    for col in a.columns:
+        if pd.api.types.is_float_dtype(a[col]):
+            np.testing.assert_allclose(a[col], b[col], rtol=1e-9, atol=1e-15, err_msg=col)
+        else:
+            assert list(a[col]) == list(b[col]), col

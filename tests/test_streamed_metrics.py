@@ -177,6 +177,8 @@ def _assert_tables_equal(streamed: pd.DataFrame, logged: pd.DataFrame) -> None:
 
 
 def test_monte_carlo_tables_and_envelopes_are_unchanged(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Each run streamed alone (the lanes are tested in test_lanes.py).
+    monkeypatch.setattr(engine, "_lanes_apply", lambda options: False)
     kwargs: dict[str, Any] = {
         "samples": 6,
         "variations": [parse_variation(v) for v in ("plant.m=30%", "initial.q=0.05")],
@@ -195,6 +197,7 @@ def test_monte_carlo_tables_and_envelopes_are_unchanged(monkeypatch: pytest.Monk
 def test_sweep_tables_are_unchanged_with_invalid_and_failing_points(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
+    monkeypatch.setattr(engine, "_lanes_apply", lambda options: False)
     grid = [
         parse_grid_axis('controller.compensation=["eq7", "eq21"]'),
         parse_grid_axis("controller.k1=[1.0, 0.0]"),

@@ -49,6 +49,24 @@ pub(crate) fn mat_vec<L: Lane>(m: &M3<L>, v: &V3<L>) -> V3<L> {
     ]
 }
 
+/// Whether every component is finite, per lane.
+#[inline(always)]
+fn finite3<L: Lane>(x: &V3<L>) -> L::Mask {
+    x[0].is_finite() & x[1].is_finite() & x[2].is_finite()
+}
+
+/// Per lane `if m { a } else { b }`.
+#[inline(always)]
+fn select3<L: Lane>(m: L::Mask, a: &V3<L>, b: &V3<L>) -> V3<L> {
+    [L::select(m, a[0], b[0]), L::select(m, a[1], b[1]), L::select(m, a[2], b[2])]
+}
+
+/// `x = new` in the lanes where `ok`, (all of them when `all_ok`).
+#[inline(always)]
+fn put<L: Lane>(x: &mut L, new: L, ok: L::Mask, all_ok: bool) {
+    *x = if all_ok { new } else { L::select(ok, new, *x) };
+}
+
 /// `S(theta) v` (linalg::rotate).
 #[inline(always)]
 pub(crate) fn rotate<L: Lane>(sin: L, cos: L, v: &V3<L>) -> V3<L> {
@@ -407,8 +425,7 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
         r_ok: bool,
     ) -> LaneOutput<L> {
         let zero = dt.lit(0.0);
-        let fin = |x: &V3<L>| x[0].is_finite() & x[1].is_finite() & x[2].is_finite();
-        let valid = fin(q) & fin(v) & dt.is_finite() & dt.gt(zero) & dt.mask(r_ok);
+        let valid = finite3(q) & finite3(v) & dt.is_finite() & dt.gt(zero) & dt.mask(r_ok);
         let (sin, cos) = q[2].sin_cos();
         // Controller::virtual_control_at
         let mut e1 = [zero; 3];
@@ -496,26 +513,24 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
             margin2[i] = self.b2[i] - e2[i].abs();
             inside = inside & margin1[i].gt(zero) & margin2[i].gt(zero);
         }
-        let finite_ok = fin(&tau_cmd);
+        let finite_ok = finite3(&tau_cmd);
         let ok = valid & finite_ok;
         // The state advances where the step was usable (Controller::step).
         // What a bad lane reports (Controller::safe_output): zero torque
         // clamped into the limits; a lane whose input was unusable reports
         // zero terms, one whose law was not finite its terms.
-        let pick = |m: L::Mask, a: &V3<L>, b: &V3<L>| {
-            [L::select(m, a[0], b[0]), L::select(m, a[1], b[1]), L::select(m, a[2], b[2])]
-        };
         let z3 = [zero; 3];
         let logged = [&alpha, &xi1_dot, &lambda1, &lambda2, &nn, &s.beta1, &s.beta2];
         let mut probe = zero;
         for x in logged.iter().copied().chain([&e1, &e2, &margin1, &margin2]) {
             for &xi in x.iter() {
-                probe = probe + L::select(valid, xi * zero, zero);
+                probe = probe + xi * zero;
             }
         }
+        // A lane whose input was unusable logs zeros instead.
+        let probe = L::select(valid, probe, zero);
         // The state advances where the step was usable, and stays elsewhere.
         let all_ok = ok.all();
-        let put = |x: &mut L, new: L| *x = if all_ok { new } else { L::select(ok, new, *x) };
         let sb2 = rotate(sin, cos, &s.beta2);
         let bd = mat_vec(&self.B, &dtau);
         for i in 0..3 {
@@ -527,33 +542,33 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
             }
             let beta1 = s.beta1[i] + dt * d1;
             let (xi1, xi2) = (s.xi1[i] + dt * xi1_dot[i], s.xi2[i] + dt * xi2_dot[i]); // (24), forward Euler
-            put(&mut s.beta1[i], beta1);
-            put(&mut s.beta2[i], beta2);
-            put(&mut s.xi1[i], xi1);
-            put(&mut s.xi2[i], xi2);
+            put(&mut s.beta1[i], beta1, ok, all_ok);
+            put(&mut s.beta2[i], beta2, ok, all_ok);
+            put(&mut s.xi1[i], xi1, ok, all_ok);
+            put(&mut s.xi2[i], xi2, ok, all_ok);
         }
         if self.rbf {
             let g = dt * self.rho;
             for (wi, &l) in s.w.iter_mut().zip(lambda2.iter()) {
                 for (a, p) in wi.iter_mut().zip(phi.iter()).take(self.nodes) {
                     let w = *a + g * (l * *p - self.rho_w * *a); // (35)
-                    put(a, w);
+                    put(a, w, ok, all_ok);
                 }
             }
         }
         let (tau0, sat0) = (self.safe_tau, self.safe_saturated);
         LaneOutput {
-            tau_cmd: pick(ok, &tau_cmd, &z3),
-            tau: pick(ok, &tau, &tau0),
+            tau_cmd: select3(ok, &tau_cmd, &z3),
+            tau: select3(ok, &tau, &tau0),
             saturated: [
                 (ok & saturated[0]) | (!ok & sat0[0]),
                 (ok & saturated[1]) | (!ok & sat0[1]),
                 (ok & saturated[2]) | (!ok & sat0[2]),
             ],
-            e1: pick(valid, &e1, &z3),
-            e2: pick(valid, &e2, &z3),
-            margin1: pick(valid, &margin1, &z3),
-            margin2: pick(valid, &margin2, &z3),
+            e1: select3(valid, &e1, &z3),
+            e2: select3(valid, &e2, &z3),
+            margin1: select3(valid, &margin1, &z3),
+            margin2: select3(valid, &margin2, &z3),
             constraint_ok: inside & ok,
             input_ok: valid,
             finite_ok: finite_ok | !valid,
@@ -608,7 +623,7 @@ fn terms_scaled<L: Lane>(e: L, k: L) -> Terms<L> {
     let (s, c) = (half * u).sin_cos();
     let cos2 = c * c;
     let small = u.abs().lt(e.splat(L::Scalar::sinc_cutoff()));
-    let sinc = L::choose(small, || one - u * u / e.lit(6.0), || e.lit(2.0) * s * c / u);
+    let sinc = L::select(small, one - u * u / e.lit(6.0), e.lit(2.0) * s * c / u);
     Terms {
         h: half * e * sinc, // (18)/(25) b² sin(π e²/b²) / (2 π e)
         lambda: e / cos2,   // (16)

@@ -182,21 +182,80 @@ impl BatchReal for f32 {
 }
 
 /// What the batch does with every row of a chunk.
-trait ChunkSink<L: Lane> {
+pub(crate) trait ChunkSink<L: Lane> {
     /// Row `rec` of the runs `first .. first + count`, lanes `0 .. count`.
     fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>);
 }
 
+/// How lanes `L` of the runs give the `f64` lanes the metrics are kept on:
+/// group `g` of `L`'s lanes as one vector of `A` (a method, not a closure,
+/// so that it compiles with the instruction set's features).
+trait Widen<L: Lane>: Copy {
+    /// The `f64` lanes.
+    type A: Lane<Scalar = f64>;
+    /// A value of `A` (for constants).
+    fn like(self) -> Self::A;
+    /// Group `g` of `x`'s lanes.
+    fn wide(self, x: L, g: usize) -> Self::A;
+    /// Group `g` of `m`'s lanes.
+    fn wide_mask(self, m: L::Mask, g: usize) -> <Self::A as Lane>::Mask;
+}
+
+/// [`Widen`] on instruction set `S`.
+#[cfg(feature = "simd")]
+#[derive(Clone, Copy)]
+struct SimdWiden<T, S>(S, core::marker::PhantomData<T>);
+
+#[cfg(feature = "simd")]
+impl<T: BatchReal, S: pulp::Simd> Widen<T::Lanes<S>> for SimdWiden<T, S> {
+    type A = F64s<S>;
+    #[inline(always)]
+    fn like(self) -> F64s<S> {
+        F64s::splat_in(self.0, 0.0)
+    }
+    #[inline(always)]
+    fn wide(self, x: T::Lanes<S>, g: usize) -> F64s<S> {
+        T::wide::<S>(x, g)
+    }
+    #[inline(always)]
+    fn wide_mask(self, m: <T::Lanes<S> as Lane>::Mask, g: usize) -> M64s<S> {
+        T::wide_mask::<S>(m, g)
+    }
+}
+
+/// [`Widen`] of one lane of the scalar types.
+#[cfg(not(feature = "simd"))]
+#[derive(Clone, Copy)]
+struct OneWiden<T>(core::marker::PhantomData<T>);
+
+#[cfg(not(feature = "simd"))]
+impl<T: BatchReal> Widen<T::One> for OneWiden<T> {
+    type A = f64;
+    #[inline(always)]
+    fn like(self) -> f64 {
+        0.0
+    }
+    #[inline(always)]
+    fn wide(self, x: T::One, _g: usize) -> f64 {
+        T::wide_one(x)
+    }
+    #[inline(always)]
+    fn wide_mask(self, m: bool, _g: usize) -> bool {
+        m
+    }
+}
+
+/// Group `g` of a 3-vector's lanes, widened.
+#[inline(always)]
+fn wide3<L: Lane, W: Widen<L>>(w: W, x: &V3<L>, g: usize) -> V3<W::A> {
+    [w.wide(x[0], g), w.wide(x[1], g), w.wide(x[2], g)]
+}
+
 /// A use of the batch: what happens to the rows.
 trait Use<T: BatchReal> {
-    /// The sink for runs on lanes `L`, keeping `f64` figures on lanes `A`
-    /// (`wide` and `wide_mask` give group `g` of `L`'s lanes as `A`).
-    fn sink<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
-        self,
-        wide_like: A,
-        wide: impl Fn(L, usize) -> A,
-        wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
-    ) -> impl ChunkSink<L>;
+    /// The sink for runs on lanes `L`, keeping `f64` figures on the lanes
+    /// `widen` gives.
+    fn sink<L: Lane<Scalar = T>, W: Widen<L>>(self, widen: W) -> impl ChunkSink<L>;
 }
 
 /// Checks the runs can share lanes and their timing.
@@ -237,7 +296,7 @@ fn run_all<L, R, D, K, const N: usize>(
     let width = L::WIDTH.min(MAX_WIDTH);
     for (c, chunk) in runs.chunks(width).enumerate() {
         let first = c * width;
-        run_chunk(like, chunk, shared, |rec| sink.row(first, chunk.len(), rec));
+        run_chunk(like, chunk, shared, first, sink);
     }
 }
 
@@ -255,16 +314,10 @@ where
     D: Disturbance<T>,
     U: Use<T>,
 {
-    /// Runs on the lanes of `like`, with `f64` lanes like `wide_like`; returns the width.
+    /// Runs on the lanes of `like`, with `f64` lanes from `widen`; returns the width.
     #[inline(always)]
-    fn run<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
-        self,
-        like: L,
-        wide_like: A,
-        wide: impl Fn(L, usize) -> A,
-        wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
-    ) -> usize {
-        let mut sink = self.uses.sink(wide_like, wide, wide_mask);
+    fn run<L: Lane<Scalar = T>, W: Widen<L>>(self, like: L, widen: W) -> usize {
+        let mut sink = self.uses.sink(widen);
         run_all(like, self.runs, &self.shared, &mut sink);
         L::WIDTH
     }
@@ -281,7 +334,7 @@ where
     type Output = usize;
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) -> usize {
-        self.run(T::lanes(simd), F64s::splat_in(simd, 0.0), |x, g| T::wide::<S>(x, g), |m, g| T::wide_mask::<S>(m, g))
+        self.run(T::lanes(simd), SimdWiden::<T, S>(simd, core::marker::PhantomData))
     }
 }
 
@@ -310,7 +363,7 @@ where
     }
     #[cfg(not(feature = "simd"))]
     {
-        Ok(job.run(T::one_lane(), 0.0f64, |x, _| T::wide_one(x), |m, _| m))
+        Ok(job.run(T::one_lane(), OneWiden::<T>(core::marker::PhantomData)))
     }
 }
 
@@ -332,12 +385,7 @@ struct TraceSink<'a> {
 }
 
 impl<T: BatchReal> Use<T> for TraceSink<'_> {
-    fn sink<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
-        self,
-        _wide_like: A,
-        _wide: impl Fn(L, usize) -> A,
-        _wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
-    ) -> impl ChunkSink<L> {
+    fn sink<L: Lane<Scalar = T>, W: Widen<L>>(self, _widen: W) -> impl ChunkSink<L> {
         self
     }
 }
@@ -420,18 +468,12 @@ struct MetricsUse<'a> {
 
 impl<'a, T: BatchReal> Use<T> for MetricsUse<'a> {
     #[inline(always)]
-    fn sink<L: Lane<Scalar = T>, A: Lane<Scalar = f64>>(
-        self,
-        wide_like: A,
-        wide: impl Fn(L, usize) -> A,
-        wide_mask: impl Fn(L::Mask, usize) -> A::Mask,
-    ) -> impl ChunkSink<L> {
+    fn sink<L: Lane<Scalar = T>, W: Widen<L>>(self, widen: W) -> impl ChunkSink<L> {
         MetricsSink {
             spec: self.spec,
-            like: wide_like,
-            wide,
-            wide_mask,
-            groups: L::WIDTH.div_ceil(A::WIDTH).clamp(1, GROUPS),
+            like: widen.like(),
+            widen,
+            groups: L::WIDTH.div_ceil(W::A::WIDTH).clamp(1, GROUPS),
             bounds: self.metrics.bounds,
             times: self.metrics.envelope_times,
             n_steps: self.n_steps,
@@ -449,33 +491,26 @@ impl<'a, T: BatchReal> Use<T> for MetricsUse<'a> {
 /// twice as many lanes.
 const GROUPS: usize = 2;
 
-struct MetricsSink<'a, L, A: Lane<Scalar = f64>, W, M> {
+struct MetricsSink<'a, L: Lane, W: Widen<L>> {
     spec: MetricsSpec,
-    like: A,
-    wide: W,
-    wide_mask: M,
+    like: W::A,
+    widen: W,
     groups: usize,
     bounds: &'a [([f64; 3], [f64; 3])],
     times: &'a [f64],
     n_steps: usize,
-    acc: [Option<LaneAccumulator<A>>; GROUPS],
-    samplers: [Option<LaneErrorSampler<'a, A>>; GROUPS],
+    acc: [Option<LaneAccumulator<W::A>>; GROUPS],
+    samplers: [Option<LaneErrorSampler<'a, W::A>>; GROUPS],
     summary: [Summary; MAX_WIDTH],
     out: &'a mut [BatchRun],
     envelope: &'a mut [[f64; 3]],
     _lane: core::marker::PhantomData<L>,
 }
 
-impl<L, A, W, M> ChunkSink<L> for MetricsSink<'_, L, A, W, M>
-where
-    L: Lane,
-    A: Lane<Scalar = f64>,
-    W: Fn(L, usize) -> A,
-    M: Fn(L::Mask, usize) -> A::Mask,
-{
+impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
     #[inline(always)]
     fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
-        let aw = A::WIDTH;
+        let aw = W::A::WIDTH;
         if rec.k == 0 {
             self.summary = [Summary::default(); MAX_WIDTH];
             for g in 0..self.groups {
@@ -524,24 +559,27 @@ where
         }
         let finite = probe.le(zero) & probe.ge(zero);
         let input_ok = out.input_ok & out.finite_ok;
-        let (w, wm) = (&self.wide, &self.wide_mask);
-        let w3 = |x: &V3<L>, g: usize| [w(x[0], g), w(x[1], g), w(x[2], g)];
+        let w = self.widen;
         for g in 0..self.groups {
             let row = LaneRow {
                 t: rec.t.to_f64_lossless(),
-                q: w3(&rec.q, g),
-                v: w3(&rec.v, g),
-                q_ref: w3(&rec.reference.q, g),
-                vr: w3(&rec.vr, g),
-                e1: w3(&out.e1, g),
-                e2: w3(&out.e2, g),
-                margin1: w3(&out.margin1, g),
-                margin2: w3(&out.margin2, g),
-                tau: w3(&out.tau, g),
-                sat: [wm(out.saturated[0], g), wm(out.saturated[1], g), wm(out.saturated[2], g)],
-                constraint_ok: wm(out.constraint_ok, g),
-                input_ok: wm(input_ok, g),
-                finite: wm(finite, g),
+                q: wide3(w, &rec.q, g),
+                v: wide3(w, &rec.v, g),
+                q_ref: wide3(w, &rec.reference.q, g),
+                vr: wide3(w, &rec.vr, g),
+                e1: wide3(w, &out.e1, g),
+                e2: wide3(w, &out.e2, g),
+                margin1: wide3(w, &out.margin1, g),
+                margin2: wide3(w, &out.margin2, g),
+                tau: wide3(w, &out.tau, g),
+                sat: [
+                    w.wide_mask(out.saturated[0], g),
+                    w.wide_mask(out.saturated[1], g),
+                    w.wide_mask(out.saturated[2], g),
+                ],
+                constraint_ok: w.wide_mask(out.constraint_ok, g),
+                input_ok: w.wide_mask(input_ok, g),
+                finite: w.wide_mask(finite, g),
             };
             if let Some(acc) = self.acc[g].as_mut() {
                 acc.push(&row);

@@ -4,7 +4,7 @@
 //! own plant, controller, initial state and measurement noise.
 
 use super::law::{gather, gather3, gather33, mat_vec, rotate, rotate_t, LaneLaw, LaneOutput, M3};
-use super::{Run, Shared, MAX_WIDTH};
+use super::{ChunkSink, Run, Shared, MAX_WIDTH};
 use crate::controller::RefPoint;
 use crate::lanes::{Lane, LaneMask, V3};
 use crate::real::{Real, SMALL_ANGLE};
@@ -36,28 +36,37 @@ impl<L: Lane> LanePlant<L> {
     }
 }
 
+/// `(sin, cos)(delta)` from their series (real::sin_cos_shifted).
+#[inline(always)]
+fn small_angle<L: Lane>(delta: L) -> (L, L) {
+    let d2 = delta * delta;
+    let one = delta.lit(1.0);
+    let sd = delta * (one - d2 / delta.lit(6.0) * (one - d2 / delta.lit(20.0) * (one - d2 / delta.lit(42.0))));
+    let cd = one
+        - d2 / delta.lit(2.0)
+            * (one - d2 / delta.lit(12.0) * (one - d2 / delta.lit(30.0) * (one - d2 / delta.lit(56.0))));
+    (sd, cd)
+}
+
 /// `(sin, cos)(theta + delta)` from those of `theta` (real::sin_cos_shifted).
 #[inline(always)]
 fn sin_cos_shifted<L: Lane>(s0: L, c0: L, delta: L) -> (L, L) {
     let small = delta.abs().le(delta.lit(SMALL_ANGLE));
-    let series = || {
-        let d2 = delta * delta;
-        let one = delta.lit(1.0);
-        let sd = delta * (one - d2 / delta.lit(6.0) * (one - d2 / delta.lit(20.0) * (one - d2 / delta.lit(42.0))));
-        let cd = one
-            - d2 / delta.lit(2.0)
-                * (one - d2 / delta.lit(12.0) * (one - d2 / delta.lit(30.0) * (one - d2 / delta.lit(56.0))));
-        (sd, cd)
-    };
     let (sd, cd) = if small.all() {
-        series()
+        small_angle(delta)
     } else if !small.any() {
         delta.sin_cos()
     } else {
-        let (a, b) = (series(), delta.sin_cos());
+        let (a, b) = (small_angle(delta), delta.sin_cos());
         (L::select(small, a.0, b.0), L::select(small, a.1, b.1))
     };
     (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
+}
+
+/// `x + s k`.
+#[inline(always)]
+fn add<L: Lane>(x: &V3<L>, k: &V3<L>, s: L) -> V3<L> {
+    [x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2]]
 }
 
 /// One RK4 step of every lane over `h` with `tau` held (sim::rk4_step_at);
@@ -75,7 +84,6 @@ fn rk4_step_at<L: Lane>(
     c0: L,
 ) {
     let half = h.lit(0.5) * h;
-    let add = |x: &V3<L>, k: &V3<L>, s: L| [x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2]];
     let (kq1, kv1) = plant.derivative_at(s0, c0, v, tau, d[0]);
     let (s2, c2) = sin_cos_shifted(s0, c0, half * kq1[2]);
     let (kq2, kv2) = plant.derivative_at(s2, c2, &add(v, &kv1, half), tau, d[1]);
@@ -117,14 +125,15 @@ fn splat3<L: Lane>(like: L, x: &V3<L::Scalar>) -> V3<L> {
     [like.splat(x[0]), like.splat(x[1]), like.splat(x[2])]
 }
 
-/// Runs `runs` (at most the lane width) in the lanes of `like`, calling
-/// `sink` once per row.
+/// Runs `runs` (at most the lane width; the batch's runs `first ..`) in the
+/// lanes of `like`, handing `sink` every row.
 #[inline(always)]
 pub(crate) fn run_chunk<L, R, D, const N: usize>(
     like: L,
     runs: &[Run<'_, L::Scalar, N>],
     shared: &Shared<'_, L::Scalar, R, D>,
-    mut sink: impl FnMut(&LaneRecord<L>),
+    first: usize,
+    sink: &mut impl ChunkSink<L>,
 ) where
     L: Lane,
     L::Scalar: Real,
@@ -174,7 +183,7 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
         let vm = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
         let out = law.step(&mut state, &qm, &vm, &rl, dt, r_ok);
         let (s, c) = if noisy { q[2].sin_cos() } else { (out.sin, out.cos) };
-        sink(&LaneRecord { k, t, q, v, vr: rotate_t(s, c, &rl.dq), reference: rl, d: d_now, out });
+        sink.row(first, n, &LaneRecord { k, t, q, v, vr: rotate_t(s, c, &rl.dq), reference: rl, d: d_now, out });
         if k == spec.n_steps {
             break;
         }

@@ -77,6 +77,8 @@ fn max_difference<T: BatchReal>(isa: Isa, k: usize, seconds: f64) -> (usize, f64
     (w, dq, dtau)
 }
 
+/// Without the vector types, the lanes are the scalar types themselves.
+#[cfg(not(feature = "simd"))]
 #[test]
 fn scalar_lanes_agree_bit_for_bit() {
     for k in [1, 3, 5] {
@@ -85,14 +87,45 @@ fn scalar_lanes_agree_bit_for_bit() {
     }
 }
 
+/// The largest difference, pose and torque, between the scalar f32 and f64
+/// simulators on the same runs: how far apart two f32 computations of the
+/// closed loop can be expected to drift.
+fn f32_drift(k: usize, seconds: f64) -> (f64, f64) {
+    let n_steps = (seconds * 1e3) as usize;
+    let (mut dq, mut dtau) = (0.0f64, 0.0f64);
+    for i in 0..k {
+        let a = scalar_trace::<f64>(i, &SimSpec { dt: 1e-3, substeps: 1, n_steps });
+        let b = scalar_trace::<f32>(i, &SimSpec { dt: 1e-3, substeps: 1, n_steps });
+        for (x, y) in a.iter().zip(&b) {
+            for j in 0..3 {
+                dq = dq.max((x[j] - y[j]).abs());
+                dtau = dtau.max((x[j + 3] - y[j + 3]).abs());
+            }
+        }
+    }
+    (dq, dtau)
+}
+
+/// Every lane within 1e-9 of the scalar simulator in f64; in f32, within
+/// twice what separates the f32 simulator from the f64 one: a one-ulp
+/// difference of a kernel is amplified by the differentiator's sign
+/// switching, as any f32 rounding is, to the same size. For K not a
+/// multiple of the width too.
 #[test]
 fn every_lane_agrees_with_the_scalar_simulator() {
+    let seconds = if cfg!(feature = "simd") { 20.0 } else { 2.0 };
+    let (drift_q, drift_tau) = f32_drift(5, seconds);
     for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
         for k in [1, 3, 4, 5, 17] {
-            let (w, dq, dtau) = max_difference::<f64>(isa, k, 5.0);
-            std::println!("{isa:?} width {w} K {k}: pose {dq:e} torque {dtau:e}");
-            let (w32, dq32, dtau32) = max_difference::<f32>(isa, k, 5.0);
-            std::println!("{isa:?} f32 width {w32} K {k}: pose {dq32:e} torque {dtau32:e}");
+            let (w, dq, dtau) = max_difference::<f64>(isa, k, seconds);
+            std::println!("{isa:?} f64 width {w} K {k}: pose {dq:e} m, torque {dtau:e} N m");
+            assert!(dq <= 1e-9 && dtau <= 1e-9, "{isa:?} f64 K = {k}: pose {dq:e}, torque {dtau:e}");
+            let (w, dq, dtau) = max_difference::<f32>(isa, k.min(5), seconds);
+            std::println!("{isa:?} f32 width {w} K {k}: pose {dq:e} m, torque {dtau:e} N m (f32 against f64: {drift_q:e}, {drift_tau:e})");
+            assert!(
+                dq <= 2.0 * drift_q && dtau <= 2.0 * drift_tau,
+                "{isa:?} f32 K = {k}: pose {dq:e}, torque {dtau:e}"
+            );
         }
     }
 }
@@ -157,6 +190,30 @@ fn batch_metrics<T: BatchReal>(
     out
 }
 
+/// The largest relative difference of the float figures of `a` and `b`
+/// (their `Debug` text, number by number), after checking that everything
+/// else (flags, counts, which times are found) is the same.
+fn metrics_difference(a: &crate::metrics::RunMetrics, b: &crate::metrics::RunMetrics) -> f64 {
+    let (ta, tb) = (std::format!("{a:?}"), std::format!("{b:?}"));
+    let split = |t: &str| -> std::vec::Vec<std::string::String> {
+        t.split([',', '[', ']', '(', ')', ' ']).filter(|w| !w.is_empty()).map(std::string::String::from).collect()
+    };
+    let (wa, wb) = (split(&ta), split(&tb));
+    assert_eq!(wa.len(), wb.len(), "{ta}\n{tb}");
+    let mut worst = 0.0f64;
+    for (x, y) in wa.iter().zip(&wb) {
+        match (x.parse::<f64>(), y.parse::<f64>()) {
+            (Ok(x), Ok(y)) if x != y => worst = worst.max((x - y).abs() / x.abs().max(y.abs()).max(1e-300)),
+            (Ok(_), Ok(_)) => {}
+            _ => assert_eq!(x, y, "{ta}\n{tb}"),
+        }
+    }
+    worst
+}
+
+/// Each run's summary and metrics from the batch are those of the run
+/// alone: the same outcomes, and the figures within 1e-9 relative in f64
+/// (within 5e-2 in f32, whose torques differ as any two f32 runs do).
 #[test]
 fn batch_metrics_are_each_runs_streamed_metrics() {
     // Tight true bounds on some runs, so that they are left at different times.
@@ -166,14 +223,17 @@ fn batch_metrics_are_each_runs_streamed_metrics() {
         let got = batch_metrics::<f64>(isa, 7, &spec, &bounds);
         let spec32 = SimSpec { dt: 1e-3f32, substeps: 2, n_steps: 3_000 };
         let got32 = batch_metrics::<f32>(isa, 7, &spec32, &bounds);
+        let (mut worst, mut worst32) = (0.0f64, 0.0f64);
         for i in 0..7 {
             let (summary, m) = scalar_metrics::<f64>(i, &spec, bounds[i]);
             assert_eq!(got[i].summary, summary, "{isa:?} run {i}");
-            assert_eq!(std::format!("{:?}", got[i].metrics), std::format!("{m:?}"), "{isa:?} run {i}");
+            worst = worst.max(metrics_difference(&got[i].metrics, &m));
             let (summary, m) = scalar_metrics::<f32>(i, &spec32, bounds[i]);
             assert_eq!(got32[i].summary, summary, "{isa:?} f32 run {i}");
-            assert_eq!(std::format!("{:?}", got32[i].metrics), std::format!("{m:?}"), "{isa:?} f32 run {i}");
+            worst32 = worst32.max(metrics_difference(&got32[i].metrics, &m));
         }
+        std::println!("{isa:?}: metrics within {worst:e} (f64), {worst32:e} (f32) relative");
+        assert!(worst <= 1e-9 && worst32 <= 5e-2, "{isa:?}: {worst:e}, {worst32:e}");
         assert!(!got[6].metrics.true_bounds_held && got[0].metrics.true_bounds_held);
     }
 }

@@ -10,9 +10,13 @@
 //! error their module states.
 //!
 //! Branches are written as selects: a comparison gives a [`LaneMask`] and
-//! [`Lane::select`] picks per lane. [`Lane::choose`] evaluates only the side
-//! every lane needs, which for a scalar is the ordinary `if`: the scalar
-//! path does exactly the work it did before lanes existed.
+//! [`Lane::select`] picks per lane; where one side is costly, the caller
+//! tests the mask's [`LaneMask::all`] or [`LaneMask::any`] and computes only
+//! the sides some lane needs.
+//!
+//! Code on lanes that should compile to vector instructions must be
+//! functions (`#[inline(always)]`), not closures: a closure is compiled
+//! without the instruction set's features the code around it runs with.
 
 use core::fmt::Debug;
 use core::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
@@ -105,19 +109,6 @@ pub trait Lane:
     /// Per lane `if m { a } else { b }`.
     fn select(m: Self::Mask, a: Self, b: Self) -> Self;
 
-    /// Per lane `if m { a() } else { b() }`, evaluating a side only when
-    /// some lane takes it.
-    #[inline(always)]
-    fn choose(m: Self::Mask, a: impl FnOnce() -> Self, b: impl FnOnce() -> Self) -> Self {
-        if m.all() {
-            a()
-        } else if !m.any() {
-            b()
-        } else {
-            Self::select(m, a(), b())
-        }
-    }
-
     /// Whether the lane is finite (not NaN, not infinite).
     #[inline(always)]
     fn is_finite(self) -> Self::Mask {
@@ -197,14 +188,6 @@ macro_rules! scalar_lane {
                 }
             }
             #[inline(always)]
-            fn choose(m: bool, a: impl FnOnce() -> Self, b: impl FnOnce() -> Self) -> Self {
-                if m {
-                    a()
-                } else {
-                    b()
-                }
-            }
-            #[inline(always)]
             fn is_finite(self) -> bool {
                 num_traits::Float::is_finite(self)
             }
@@ -247,7 +230,6 @@ mod tests {
         assert_eq!(Lane::max(1.0f64, f64::NAN), 1.0);
         assert_eq!(Lane::min(f64::NAN, -1.0f64), -1.0);
         assert!(!Lane::is_finite(f64::INFINITY) && Lane::is_finite(1.0f32));
-        assert_eq!(f64::choose(true, || 1.0, || 2.0), 1.0);
         assert_eq!(Lane::lane(2.0f64, 0), 2.0);
         assert!(Lane::lane(2.0f64, 1).is_nan());
         assert_eq!(0.0f32.lit(0.1), 0.1f32);

@@ -299,9 +299,8 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
     pub fn push(&mut self, row: &LaneRow<A>) {
         let t = row.t;
         let ts = self.one.splat(t);
-        let sub = |a: &V3<A>, b: &V3<A>| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-        let err = sub(&row.q, &row.q_ref);
-        let verr = sub(&row.v, &row.vr);
+        let err = sub3(&row.q, &row.q_ref);
+        let verr = sub3(&row.v, &row.vr);
         let tau = row.tau;
         let abs_err = [err[0].abs(), err[1].abs(), err[2].abs()];
         let abs_verr = [verr[0].abs(), verr[1].abs(), verr[2].abs()];
@@ -553,3 +552,9 @@ impl<'a, A: Lane<Scalar = f64>> LaneErrorSampler<'a, A> {
 #[cfg(test)]
 #[path = "lane_tests.rs"]
 mod tests;
+
+/// `a - b`.
+#[inline(always)]
+fn sub3<A: Lane>(a: &V3<A>, b: &V3<A>) -> V3<A> {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
