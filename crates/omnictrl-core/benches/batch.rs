@@ -5,7 +5,8 @@
 //! f64 and f32. Every variant is timed in turn, round after round, and the
 //! medians and their ratios are printed.
 //!
-//! `cargo bench -p omnictrl-core --features simd --bench batch [-- RUNS SECONDS ROUNDS]`
+//! `cargo bench -p omnictrl-core --features simd --bench batch [-- RUNS SECONDS ROUNDS [ONLY]]`
+//! (`ONLY`: time only the variants whose name contains it, e.g. to profile one).
 
 #![allow(clippy::expect_used, clippy::unwrap_used)] // benchmark set-up, not library code
 
@@ -102,6 +103,9 @@ fn main() {
             Box::new(move |o| lanes(isa, a, b, o)),
         ));
     }
+    if let Some(only) = std::env::args().nth(4) {
+        cases.retain(|(name, _)| name.contains(&only));
+    }
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
     for _ in 0..rounds {
         for (k, (_, f)) in cases.iter_mut().enumerate() {
@@ -114,8 +118,9 @@ fn main() {
     let med: Vec<f64> = times.into_iter().map(median).collect();
     println!("{n} runs x {seconds} s of `paper` (dt = 1 ms), one core, median of {rounds} rounds");
     println!("{:<26} {:>10} {:>14} {:>10}", "variant", "wall s", "M steps/s", "x alone");
+    let alone_of = |p: &str| cases.iter().position(|(n, _)| n.starts_with(p) && n.contains("alone")).map_or(f64::NAN, |k| med[k]);
     for (k, (name, _)) in cases.iter().enumerate() {
-        let base = if name.starts_with("f32") { med[1] } else { med[0] };
+        let base = alone_of(&name[..3]);
         println!("{:<26} {:>10.3} {:>14.2} {:>10.2}", name, med[k], total / med[k] / 1e6, base / med[k]);
     }
 }

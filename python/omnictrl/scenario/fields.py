@@ -200,18 +200,29 @@ NonNegativeVec3 = Annotated[
 
 def _finite(value: Any, *, where: tuple[object, ...], whole: Any) -> float:
     """One number of a compound value: finite (an integer is accepted)."""
-    tail: tuple[object, ...] = (" (in ", PATH, " = ", shown(whole), ")")
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise FieldValueError(
-            PATH, *where, " = ", shown(value), ": expected a number (allowed range: finite)", *tail
+            PATH,
+            *where,
+            " = ",
+            shown(value),
+            ": expected a number (allowed range: finite)",
+            *_in_whole(whole),
         )
     try:
         x = float(value)
     except OverflowError:
         x = math.inf
     if not math.isfinite(x):
-        raise FieldValueError(PATH, *where, " = ", shown(value), ": allowed range: finite", *tail)
+        raise FieldValueError(
+            PATH, *where, " = ", shown(value), ": allowed range: finite", *_in_whole(whole)
+        )
     return x
+
+
+def _in_whole(whole: Any) -> tuple[object, ...]:
+    """The tail of a message about one number of a compound value (made only on error)."""
+    return (" (in ", PATH, " = ", shown(whole), ")")
 
 
 def _triple(row: Any, *, index: int, what: str) -> tuple[float, float, float]:
