@@ -13,8 +13,10 @@ Prints, measured side by side in one run pinned to one CPU:
    ``--k`` robots (``lax.scan`` over the periods, ``vmap`` over the lanes) in
    float64 and float32, against the native core on the same number of
    samples, one thread: ``_core.simulate_metrics`` in a loop over the same
-   draw, and ``monte_carlo(..., executor=ThreadExecutor(1))`` (its own draw
-   of the same distribution, with the study's bookkeeping). The paths are
+   draw, ``monte_carlo(..., executor=ThreadExecutor(1))`` (its own draw
+   of the same distribution, with the study's bookkeeping, on the core's
+   SIMD lanes), and ``_core.simulate_batch`` on the same draw (the batch
+   simulator's lanes, the best instruction set and AVX2). The paths are
    alternated over ``--repeat`` rounds; the JAX compile time is apart. The
    per-lane metrics of the JAX batch are checked against the core's.
 
@@ -177,6 +179,14 @@ def _study(duration: float, k: int, repeat: int) -> None:
     def core_loop() -> None:
         native[:] = [_core.simulate_metrics(cfg) for cfg in batch.configs]
 
+    lanes: list[dict[str, Any]] = []
+
+    def core_lanes() -> None:
+        lanes[:] = _core.simulate_batch(batch.configs)[0]
+
+    def core_lanes_avx2() -> None:
+        _core.simulate_batch(batch.configs, isa="avx2")
+
     def core_study() -> None:
         monte_carlo(
             "paper",
@@ -191,8 +201,10 @@ def _study(duration: float, k: int, repeat: int) -> None:
         "jax vmap+scan, float32",
         "core: _core.simulate_metrics loop",
         "core: monte_carlo, ThreadExecutor(1)",
+        "core: _core.simulate_batch (lanes)",
+        "core: _core.simulate_batch, avx2",
     ]
-    functions = [jax64, jax32, core_loop, core_study]
+    functions = [jax64, jax32, core_loop, core_study, core_lanes, core_lanes_avx2]
     core_loop()  # warm-up of the core paths
     monte_carlo("paper", samples=2, variations=variations, overrides=["sim.duration=1"])
     times = _median_runs(functions, repeat)
@@ -213,11 +225,20 @@ def _study(duration: float, k: int, repeat: int) -> None:
         f"    jax trace + compile (ahead of time, apart): float64 {compile_s['float64']:.2f} s, "
         f"float32 {compile_s['float32']:.2f} s"
     )
-    r64, r32, loop, study = rates
+    r64, r32, loop, study, lane, lane2 = rates
     print(
         f"    ratio core loop / jax f64: {loop / r64:.2f}, core loop / jax f32: {loop / r32:.2f}; "
         f"core study / jax f64: {study / r64:.2f}, core study / jax f32: {study / r32:.2f}"
     )
+    print(
+        f"    ratio core lanes / jax f64: {lane / r64:.2f}, "
+        f"core lanes / jax f32: {lane / r32:.2f}; "
+        f"core lanes (avx2) / jax f64: {lane2 / r64:.2f}; core lanes / core loop: {lane / loop:.2f}"
+    )
+    worst = max(
+        _rel(a["rms_error_last"], b["rms_error_last"]) for a, b in zip(lanes, native, strict=True)
+    )
+    print(f"    core lanes against the core loop: rms_error_last within {worst:.1e} relative")
     core_rms = np.array([m["rms_error_last"] for m in native])
     core_err = np.array([m["tracking_error_max_abs"] for m in native])
     core_tau = np.array([m["tau_max_abs"] for m in native])

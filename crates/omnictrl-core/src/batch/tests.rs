@@ -237,3 +237,13 @@ fn batch_metrics_are_each_runs_streamed_metrics() {
         assert!(!got[6].metrics.true_bounds_held && got[0].metrics.true_bounds_held);
     }
 }
+
+/// The whole 60 s of the paper's scenario, every lane of 17 spread runs
+/// within 1e-9 of the scalar simulator in pose and torque.
+#[cfg(feature = "simd")]
+#[test]
+fn sixty_seconds_of_every_lane_agree() {
+    let (w, dq, dtau) = max_difference::<f64>(Isa::Auto, 17, 60.0);
+    std::println!("width {w}, 60 s: pose {dq:e} m, torque {dtau:e} N m");
+    assert!(dq <= 1e-9 && dtau <= 1e-9, "pose {dq:e}, torque {dtau:e}");
+}
