@@ -77,7 +77,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+    // `cargo bench` adds `--bench`: the words of the command line are the rest.
+    let words: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let args: Vec<usize> = words.iter().filter_map(|a| a.parse().ok()).collect();
     let (n, seconds, rounds) =
         (args.first().copied().unwrap_or(64), args.get(1).copied().unwrap_or(60), args.get(2).copied().unwrap_or(5));
     let steps = seconds * 1000;
@@ -103,8 +105,8 @@ fn main() {
             Box::new(move |o| lanes(isa, a, b, o)),
         ));
     }
-    if let Some(only) = std::env::args().nth(4) {
-        cases.retain(|(name, _)| name.contains(&only));
+    if let Some(only) = words.get(3) {
+        cases.retain(|(name, _)| name.contains(only.as_str()));
     }
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
     for _ in 0..rounds {
@@ -118,7 +120,8 @@ fn main() {
     let med: Vec<f64> = times.into_iter().map(median).collect();
     println!("{n} runs x {seconds} s of `paper` (dt = 1 ms), one core, median of {rounds} rounds");
     println!("{:<26} {:>10} {:>14} {:>10}", "variant", "wall s", "M steps/s", "x alone");
-    let alone_of = |p: &str| cases.iter().position(|(n, _)| n.starts_with(p) && n.contains("alone")).map_or(f64::NAN, |k| med[k]);
+    let alone_of =
+        |p: &str| cases.iter().position(|(n, _)| n.starts_with(p) && n.contains("alone")).map_or(f64::NAN, |k| med[k]);
     for (k, (name, _)) in cases.iter().enumerate() {
         let base = alone_of(&name[..3]);
         println!("{:<26} {:>10.3} {:>14.2} {:>10.2}", name, med[k], total / med[k] / 1e6, base / med[k]);
