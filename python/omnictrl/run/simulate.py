@@ -307,6 +307,17 @@ def simulate(
     return run_in_core(resolved)[0]
 
 
+def _require_core() -> Any:
+    """The native core, or ``ImportError`` saying how to build it."""
+    core = load_core()
+    if core is None:
+        raise ImportError(
+            "the native core omnictrl._core is not available; build the package"
+            " (e.g. `maturin develop --release`) first"
+        )
+    return core
+
+
 def run_in_core(scenario: Scenario, *, repeat: int = 1) -> tuple[SimResult, float]:
     """Simulate a validated scenario in the native core, timing the core's call.
 
@@ -336,12 +347,7 @@ def run_in_core(scenario: Scenario, *, repeat: int = 1) -> tuple[SimResult, floa
     ImportError
         If the native core ``omnictrl._core`` is not built.
     """
-    core = load_core()
-    if core is None:
-        raise ImportError(
-            "the native core omnictrl._core is not available; build the package"
-            " (e.g. `maturin develop --release`) first"
-        )
+    core = _require_core()
     signals = scenario.signals()
     config = scenario.to_config(signals=signals)
     best = math.inf
@@ -413,12 +419,7 @@ def metrics_in_core(
     if not rms_window > 0.0:
         msg = f"rms_window must be > 0 s, got {rms_window!r}"
         raise ValueError(msg)
-    core = load_core()
-    if core is None:
-        raise ImportError(
-            "the native core omnictrl._core is not available; build the package"
-            " (e.g. `maturin develop --release`) first"
-        )
+    core = _require_core()
     grid = None if t_grid is None else np.ascontiguousarray(t_grid, dtype=np.float64)
     config = scenario.to_config(signals=scenario.signals())
     best = math.inf
@@ -484,12 +485,7 @@ def metrics_in_lanes(
     ImportError
         If the native core ``omnictrl._core`` is not built.
     """
-    core = load_core()
-    if core is None:
-        raise ImportError(
-            "the native core omnictrl._core is not available; build the package"
-            " (e.g. `maturin develop --release`) first"
-        )
+    core = _require_core()
     grid = None if t_grid is None else np.ascontiguousarray(t_grid, dtype=np.float64)
     configs = [s.to_config(signals=s.signals()) for s in scenarios]
     start = time.perf_counter()

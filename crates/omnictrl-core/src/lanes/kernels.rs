@@ -41,12 +41,13 @@
 //! # Measured accuracy
 //!
 //! Errors in units in the last place (ulp) of the exact value, measured by
-//! the tests (`kernels/tests.rs`):
+//! the tests (`kernels/tests.rs`); the f64 reference points are written by
+//! `tools/kernel_reference.py` (mpmath, seeded):
 //!
 //! | kernel | fast range | max error | measured over |
 //! |---|---|---|---|
-//! | `sin_cos_f64s` | `|x| < 2²⁰` | 0.642 ([`SIN_COS_F64_MAX_ULP`]) | 473 mpmath reference points, including the doubles next to multiples of π/2 |
-//! | `exp_f64s` | all `x` | 0.704 ([`EXP_F64_MAX_ULP`]) | 450 mpmath reference points, including subnormal results |
+//! | `sin_cos_f64s` | `|x| < 2²⁰` | 0.615, 0.642 on another draw (bound [`SIN_COS_F64_MAX_ULP`]) | 473 mpmath reference points, including the doubles next to multiples of π/2 |
+//! | `exp_f64s` | all `x` | 0.677, 0.704 on another draw (bound [`EXP_F64_MAX_ULP`]) | 450 mpmath reference points, including subnormal results |
 //! | `sin_cos_f32s` | `|x| < 2¹⁰` | 0.797 ([`SIN_COS_F32_MAX_ULP`]) | every f32 with `|x| < 2¹⁰` |
 //! | `exp_f32s` | all `x` | 0.910 ([`EXP_F32_MAX_ULP`]) | every f32 |
 //!
