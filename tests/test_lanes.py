@@ -125,3 +125,35 @@ def test_a_sweep_on_lanes_keeps_its_statuses_notes_and_figures(
             np.testing.assert_allclose(a[col], b[col], rtol=1e-9, atol=1e-15, err_msg=col)
         else:
             assert list(a[col]) == list(b[col]), col
+
+
+@pytest.mark.parametrize("name", ["paper", "mismatch", "noisy", "paper-tight"])
+def test_sixty_seconds_of_every_lane_agree_with_the_scalar_simulator(name: str) -> None:
+    """Pose and torque of every row, K = 5 runs of the scenario (its own and
+    four spread ones), within 1e-9 of each run's logged scalar simulation."""
+    base = load_scenario(name)
+    scenarios = [base] + [
+        apply_changes(base, {"plant.m": base.plant.m * (0.9 + 0.05 * i)}) for i in range(4)
+    ]
+    core = load_core()
+    assert core is not None
+    configs = [s.to_config(signals=s.signals()) for s in scenarios]
+    trace, width = core.simulate_batch_trace(configs)
+    assert trace.shape == (5, base.n_steps + 1, 6) and width >= 1
+    for i, scenario in enumerate(scenarios):
+        result, _ = run_in_core(scenario)
+        tau = result.vec("tau")
+        np.testing.assert_allclose(trace[i, :, :3], result.vec("q"), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(trace[i, :, 3:], tau, rtol=0, atol=1e-9)
+
+
+def test_the_trace_refuses_what_cannot_run_on_lanes() -> None:
+    core = load_core()
+    assert core is not None
+    base = apply_changes(load_scenario("paper"), {"sim.duration": 0.1})
+    other = apply_changes(base, {"controller.law": "computed-torque"})
+    with pytest.raises(ValueError, match=r"configs\[1\]"):
+        core.simulate_batch_trace([base.to_config(), other.to_config()])
+    longer = apply_changes(base, {"sim.duration": 0.2})
+    with pytest.raises(ValueError, match=r"configs\[1\]\.sim"):
+        core.simulate_batch_trace([base.to_config(), longer.to_config()])

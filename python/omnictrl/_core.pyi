@@ -54,6 +54,37 @@ def simulate_metrics_envelope(
         ``numpy.interp(t_grid, t, |q_i - q_r,i|)`` of the logged rows, per axis.
     """
 
+def simulate_batch(
+    configs: Sequence[Mapping[str, Any]],
+    rms_window: float = 10.0,
+    t_grid: npt.NDArray[np.float64] | None = None,
+    isa: str = "auto",
+) -> tuple[list[dict[str, Any]], npt.NDArray[np.float64] | None, int]:
+    """Many runs without their logs; runs that can share SIMD lanes go in lockstep.
+
+    Returns
+    -------
+    metrics : list of dict
+        ``simulate_metrics`` of each config.
+    envelope : ndarray, shape (len(configs), len(t_grid), 3), or None
+        ``|q - q_r|`` at ``t_grid`` per config and axis.
+    width : int
+        The widest lane vector used (1 when every run went alone).
+    """
+
+def simulate_batch_trace(
+    configs: Sequence[Mapping[str, Any]], isa: str = "auto"
+) -> tuple[npt.NDArray[np.float64], int]:
+    """Pose and applied torque of every row of runs of the paper's law on the lanes.
+
+    Returns
+    -------
+    trace : ndarray, shape (len(configs), n_steps + 1, 6)
+        ``[x, y, theta, tau_1, tau_2, tau_3]`` per row.
+    width : int
+        The widest lane vector used.
+    """
+
 class ControllerState:
     """The controller's evolving state (auxiliary system, differentiator, weights)."""
 

@@ -464,6 +464,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(streamed::simulate_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(streamed::simulate_metrics_envelope, m)?)?;
     m.add_function(wrap_pyfunction!(streamed::simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(streamed::simulate_batch_trace, m)?)?;
     m.add_function(wrap_pyfunction!(columns, m)?)?;
     maths::register(m)?;
     m.add_class::<controller::PyController>()?;

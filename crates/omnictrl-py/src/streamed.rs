@@ -4,11 +4,12 @@
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1};
 use omnictrl_core::baselines::CascadeState;
 use omnictrl_core::batch::{
-    shareable, simulate_metrics as batch_metrics, BatchMetrics, BatchRun, Isa, Run as BatchInput, Shared,
+    shareable, simulate_metrics as batch_metrics, simulate_trace, BatchMetrics, BatchRun, Isa, Run as BatchInput,
+    Shared,
 };
 use omnictrl_core::metrics::simulate_metrics as run_streamed;
 use omnictrl_core::metrics::{Accumulator, ErrorSampler, MetricsSpec, RunMetrics, DEFAULT_RMS_WINDOW};
-use omnictrl_core::reference::{Disturbance, Trajectory};
+use omnictrl_core::reference::{Disturbance, Reference, SampledDisturbance, SinusoidSum, Sum, Trajectory};
 use omnictrl_core::sim::{SampledNoise, Summary};
 use omnictrl_core::TrackingController;
 use pyo3::exceptions::PyValueError;
@@ -181,19 +182,19 @@ fn batches(setups: &[Setup]) -> Vec<Vec<usize>> {
     groups
 }
 
-/// Runs one batch of [`batches`] into `out` (metrics) and `envelope`.
-fn run_batch(
+/// The disturbance of a config, as the core evaluates it.
+type BatchDisturbance<'a> = Sum<SinusoidSum<f64>, Option<SampledDisturbance<'a, f64>>>;
+
+/// Calls `f` with the lanes' inputs of one batch of [`batches`] (its runs of
+/// the paper's law in f64) and what they share.
+fn with_batch<R>(
     setups: &[Setup],
     batch: &[usize],
-    metrics: BatchMetrics<'_>,
-    isa: Isa,
-    out: &mut [BatchRun],
-    envelope: &mut [[f64; 3]],
-) -> Result<usize, omnictrl_core::Error> {
+    f: impl FnOnce(&[BatchInput<'_, f64>], Shared<'_, f64, Reference<'_, f64>, BatchDisturbance<'_>>) -> R,
+) -> PyResult<R> {
     let s0 = &setups[batch[0]];
-    let reference = s0.reference.get().map_err(|_| omnictrl_core::Error::MixedBatch { field: "reference", run: 0 })?;
-    let disturbance =
-        s0.disturbance.get().map_err(|_| omnictrl_core::Error::MixedBatch { field: "disturbance", run: 0 })?;
+    let reference = s0.reference.get()?;
+    let disturbance = s0.disturbance.get()?;
     let runs: Vec<BatchInput<'_, f64>> = batch
         .iter()
         .filter_map(|&i| {
@@ -204,8 +205,64 @@ fn run_batch(
             Some(BatchInput { plant: &s.plant, controller: c, q0: s.q0, v0: s.v0, state: s.state, noise })
         })
         .collect();
-    let shared = Shared { reference: &reference, disturbance: &disturbance, spec: &s0.spec };
-    batch_metrics(isa, &runs, shared, metrics, out, envelope)
+    Ok(f(&runs, Shared { reference: &reference, disturbance: &disturbance, spec: &s0.spec }))
+}
+
+/// The instruction set named `isa`, if this CPU and build have it.
+fn parse_isa(isa: &str) -> PyResult<Isa> {
+    let choice = Isa::ALL.into_iter().find(|i| i.name() == isa).ok_or_else(|| {
+        PyValueError::new_err(format!("isa = {isa:?}: allowed: \"auto\", \"avx512\", \"avx2\", \"scalar\""))
+    })?;
+    if !choice.available() {
+        return Err(PyValueError::new_err(format!("isa = {isa:?}: this CPU or build does not have it")));
+    }
+    Ok(choice)
+}
+
+/// `(trace, width)` of many runs on the lanes: pose and applied torque of
+/// every row of every config, shape `(len(configs), rows, 6)` as `[x, y,
+/// theta, tau_1, tau_2, tau_3]`, and the widest lane vector used. Every
+/// config must be of the paper's law in f64 with the same timing; those
+/// that share their law's variants, reference and disturbance go in
+/// lockstep (`isa` as [`simulate_batch`]).
+#[pyfunction]
+#[pyo3(signature = (configs, isa="auto"))]
+pub(crate) fn simulate_batch_trace<'py>(
+    py: Python<'py>,
+    configs: Vec<Bound<'py, PyDict>>,
+    isa: &str,
+) -> PyResult<(Bound<'py, PyArray3<f64>>, usize)> {
+    let isa = parse_isa(isa)?;
+    let setups = configs.iter().map(|c| setup(c)).collect::<PyResult<Vec<_>>>()?;
+    let Some(first) = setups.first() else {
+        return Err(PyValueError::new_err("configs: at least one config is needed"));
+    };
+    for (i, s) in setups.iter().enumerate() {
+        if !matches!(s.law, Law::Paper(_)) {
+            return Err(PyValueError::new_err(format!(
+                "configs[{i}]: the lanes run the paper's law (controller.law = \"blf-dsc\") in f64"
+            )));
+        }
+        if s.spec != first.spec {
+            return Err(PyValueError::new_err(format!(
+                "configs[{i}].sim: every config needs the timing of configs[0]"
+            )));
+        }
+    }
+    let rows = first.spec.n_steps + 1;
+    let mut trace = vec![[0.0; 6]; setups.len() * rows];
+    let mut width = 1;
+    for batch in batches(&setups) {
+        let mut part = vec![[0.0; 6]; batch.len() * rows];
+        let used =
+            py.detach(|| with_batch(&setups, &batch, |runs, shared| simulate_trace(isa, runs, shared, &mut part)))?;
+        width = width.max(used.map_err(core_error)?);
+        for (j, &i) in batch.iter().enumerate() {
+            trace[i * rows..(i + 1) * rows].copy_from_slice(&part[j * rows..(j + 1) * rows]);
+        }
+    }
+    let flat: Vec<f64> = trace.iter().flatten().copied().collect();
+    Ok((flat.into_pyarray(py).reshape([setups.len(), rows, 6])?, width))
 }
 
 /// `(metrics, envelope, width)` of many runs without their logs: the
@@ -226,12 +283,7 @@ pub(crate) fn simulate_batch<'py>(
     t_grid: Option<PyReadonlyArray1<'py, f64>>,
     isa: &str,
 ) -> PyResult<(Vec<Bound<'py, PyDict>>, Option<Bound<'py, PyArray3<f64>>>, usize)> {
-    let isa = Isa::ALL.into_iter().find(|i| i.name() == isa).ok_or_else(|| {
-        PyValueError::new_err(format!("isa = {isa:?}: allowed: \"auto\", \"avx512\", \"avx2\", \"scalar\""))
-    })?;
-    if !isa.available() {
-        return Err(PyValueError::new_err(format!("isa = {:?}: this CPU or build does not have it", isa.name())));
-    }
+    let isa = parse_isa(isa)?;
     if rms_window.is_nan() || rms_window <= 0.0 {
         return Err(PyValueError::new_err(format!("rms_window must be > 0 s, got {rms_window}")));
     }
@@ -257,12 +309,11 @@ pub(crate) fn simulate_batch<'py>(
         let blank = BatchRun { summary: Summary::default(), metrics: empty_metrics()? };
         let mut out = vec![blank; batch.len()];
         let mut env = vec![[f64::NAN; 3]; batch.len() * n_times];
-        let used = py
-            .detach(|| {
-                let metrics = BatchMetrics { bounds: &b, rms_window, envelope_times: times.as_deref().unwrap_or(&[]) };
-                run_batch(&setups, &batch, metrics, isa, &mut out, &mut env)
-            })
-            .map_err(core_error)?;
+        let used = py.detach(|| {
+            let metrics = BatchMetrics { bounds: &b, rms_window, envelope_times: times.as_deref().unwrap_or(&[]) };
+            with_batch(&setups, &batch, |runs, shared| batch_metrics(isa, runs, shared, metrics, &mut out, &mut env))
+        })?;
+        let used = used.map_err(core_error)?;
         width = width.max(used);
         for (j, &i) in batch.iter().enumerate() {
             results[i] = Some(out[j].metrics);
