@@ -60,6 +60,7 @@ pub mod saturation;
 pub mod sim;
 pub mod surface;
 pub mod tracking;
+pub mod wheels;
 
 pub use antiwindup::{AuxState, Auxiliary, Compensation};
 pub use barrier::{BarrierParams, Lyapunov};
