@@ -37,7 +37,7 @@ fn paper_run(c: &mut Criterion) {
             let mut data: Vec<f64> = Vec::with_capacity((spec.n_steps + 1) * N_COLUMNS);
             let mut row = [0.0; N_COLUMNS];
             simulate(&plant, &ctrl, &reference, &disturbance, &NoNoise, &spec, &q0, &v0, &mut state, |r| {
-                write_row(r, &mut row);
+                write_row(r, 3, &mut row);
                 data.extend_from_slice(&row);
             });
             black_box(data.len())

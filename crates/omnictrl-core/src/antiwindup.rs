@@ -23,8 +23,9 @@
 
 use crate::error::{each3, positive, Error};
 use crate::linalg::cast3;
-use crate::linalg::{mat_vec, rotate, Mat3, Vec3};
-use crate::real::Real;
+use crate::linalg::{rotate, Vec3};
+use crate::real::{cast, Real};
+use crate::wheels::{Wheels, MAX_WHEELS};
 
 /// Which saturation error drives the auxiliary system.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -38,8 +39,9 @@ pub enum Compensation<T> {
     Off,
     /// Eq. (7) with `|dtau_i| <= dtau_max_i` and `|beta2_i| <= beta2_max_i`.
     Limited {
-        /// Per-wheel limit of the saturation error fed to (10), N m.
-        dtau_max: Vec3<T>,
+        /// Per-wheel limit of the saturation error fed to (10), N m (zero
+        /// past the wheels it is given for).
+        dtau_max: Wheels<T>,
         /// Per-axis box for `beta2` (m/s, m/s, rad/s).
         beta2_max: Vec3<T>,
     },
@@ -47,27 +49,29 @@ pub enum Compensation<T> {
 
 impl<T: Real> Compensation<T> {
     /// Limits of [`Compensation::Limited`] when none are chosen:
-    /// `|dtau_i| <= 0.1` N m, `|beta2_i| <= 0.05` (m/s, m/s, rad/s).
+    /// `|dtau_i| <= 0.1` N m on each of the paper's three wheels,
+    /// `|beta2_i| <= 0.05` (m/s, m/s, rad/s).
     pub fn limited_default() -> Self {
-        Compensation::Limited { dtau_max: [T::lit(0.1); 3], beta2_max: [T::lit(0.05); 3] }
+        let mut dtau_max = [T::zero(); MAX_WHEELS];
+        dtau_max[..3].fill(T::lit(0.1));
+        Compensation::Limited { dtau_max, beta2_max: [T::lit(0.05); 3] }
     }
 }
 
-/// The saturation error for a convention.
+/// The saturation error per wheel for a convention (the first `n` wheels;
+/// zero past them).
 #[inline(always)]
-pub fn delta_tau<T: Real>(conv: Compensation<T>, tau: &Vec3<T>, sat: &Vec3<T>) -> Vec3<T> {
-    match conv {
-        Compensation::Eq7 => [tau[0] - sat[0], tau[1] - sat[1], tau[2] - sat[2]], // (7)
-        Compensation::Eq21 => [sat[0] - tau[0], sat[1] - tau[1], sat[2] - tau[2]], // (21)
-        Compensation::Off => [T::zero(); 3],
-        Compensation::Limited { dtau_max, .. } => {
-            let mut d = [T::zero(); 3];
-            for i in 0..3 {
-                d[i] = (tau[i] - sat[i]).max(-dtau_max[i]).min(dtau_max[i]); // (7), clipped
-            }
-            d
-        }
+pub fn delta_tau<T: Real>(conv: Compensation<T>, tau: &Wheels<T>, sat: &Wheels<T>, n: usize) -> Wheels<T> {
+    let mut d = [T::zero(); MAX_WHEELS];
+    for i in 0..n.min(MAX_WHEELS) {
+        d[i] = match conv {
+            Compensation::Eq7 => tau[i] - sat[i],  // (7)
+            Compensation::Eq21 => sat[i] - tau[i], // (21)
+            Compensation::Off => T::zero(),
+            Compensation::Limited { dtau_max, .. } => (tau[i] - sat[i]).max(-dtau_max[i]).min(dtau_max[i]), // (7), clipped
+        };
     }
+    d
 }
 
 /// The auxiliary system's parameters: its gains (diagonals of L1 and L2,
@@ -91,13 +95,14 @@ crate::keys::via_keys!(Auxiliary, AuxiliaryKeys);
 /// The keys of [`Auxiliary`].
 #[cfg(feature = "serde")]
 #[derive(serde::Serialize, serde::Deserialize)]
+#[serde(bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>"))]
 struct AuxiliaryKeys<T> {
     #[serde(rename = "L1")]
     l1: Vec3<T>,
     #[serde(rename = "L2")]
     l2: Vec3<T>,
     compensation: CompensationKind,
-    dtau_max: Option<Vec3<T>>,
+    dtau_max: Option<crate::keys::Rows<T, MAX_WHEELS>>,
     beta2_max: Option<Vec3<T>>,
 }
 
@@ -122,7 +127,10 @@ impl<T: Real> AuxiliaryKeys<T> {
             limited @ Compensation::Limited { .. } => (CompensationKind::Limited, limited),
         };
         let (dtau_max, beta2_max) = match limits {
-            Compensation::Limited { dtau_max, beta2_max } => (Some(dtau_max), Some(beta2_max)),
+            Compensation::Limited { dtau_max, beta2_max } => {
+                let len = dtau_max.iter().rposition(|x| *x != T::zero()).map_or(0, |i| i + 1);
+                (Some(crate::keys::Rows { rows: dtau_max, len }), Some(beta2_max))
+            }
             _ => (None, None),
         };
         AuxiliaryKeys { l1: a.l1, l2: a.l2, compensation: kind, dtau_max, beta2_max }
@@ -134,7 +142,13 @@ impl<T: Real> AuxiliaryKeys<T> {
             CompensationKind::Eq21 => Compensation::Eq21,
             CompensationKind::Off => Compensation::Off,
             CompensationKind::Limited => Compensation::Limited {
-                dtau_max: crate::keys::need(self.dtau_max, "dtau_max")?,
+                dtau_max: {
+                    let rows = crate::keys::need(self.dtau_max, "dtau_max")?;
+                    if rows.len > MAX_WHEELS {
+                        return Err(E::invalid_length(rows.len, &"at most 8 limits (one per wheel)"));
+                    }
+                    rows.rows
+                },
                 beta2_max: crate::keys::need(self.beta2_max, "beta2_max")?,
             },
         };
@@ -158,29 +172,32 @@ impl<T: Real> Auxiliary<T> {
     }
 
     /// Checks the gains (`controller.L1`, `controller.L2`) and the limits of
-    /// [`Compensation::Limited`] (`controller.dtau_max`, `controller.beta2_max`).
-    pub fn validate(&self) -> Result<(), Error> {
+    /// [`Compensation::Limited`] (`controller.dtau_max`, one per wheel of a
+    /// robot of `n` wheels, and `controller.beta2_max`).
+    pub fn validate(&self, n: usize) -> Result<(), Error> {
         each3("controller.L1", &self.l1, positive)?;
         each3("controller.L2", &self.l2, positive)?;
         if let Compensation::Limited { dtau_max, beta2_max } = self.compensation {
-            each3("controller.dtau_max", &dtau_max, positive)?;
+            for (i, x) in dtau_max.iter().enumerate().take(n) {
+                positive("controller.dtau_max", Some(i), x.to_f64_lossless())?;
+            }
             each3("controller.beta2_max", &beta2_max, positive)?;
         }
         Ok(())
     }
 
-    /// The saturation error fed to (10) for the commanded `tau` and applied `sat`.
+    /// The saturation error fed to (10) for the commanded `tau` and applied
+    /// `sat` of `n` wheels.
     #[inline(always)]
-    pub fn delta_tau(&self, tau: &Vec3<T>, sat: &Vec3<T>) -> Vec3<T> {
-        delta_tau(self.compensation, tau, sat)
+    pub fn delta_tau(&self, tau: &Wheels<T>, sat: &Wheels<T>, n: usize) -> Wheels<T> {
+        delta_tau(self.compensation, tau, sat, n)
     }
 
-    /// Right-hand side of (10) at heading `(sin, cos)` of theta: `(beta1', beta2')`.
+    /// Right-hand side of (10) at heading `(sin, cos)` of theta: `(beta1', beta2')`,
+    /// for the body-frame input `bd = B dtau` the saturation error produces.
     #[inline(always)]
-    #[allow(non_snake_case)]
-    pub fn derivatives(&self, s: &AuxState<T>, sin: T, cos: T, B: &Mat3<T>, dtau: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+    pub fn derivatives(&self, s: &AuxState<T>, sin: T, cos: T, bd: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
         let sb2 = rotate(sin, cos, &s.beta2);
-        let bd = mat_vec(B, dtau);
         let mut d1 = [T::zero(); 3];
         let mut d2 = [T::zero(); 3];
         for i in 0..3 {
@@ -214,7 +231,7 @@ impl<T: Real> Auxiliary<T> {
             Compensation::Eq21 => Compensation::Eq21,
             Compensation::Off => Compensation::Off,
             Compensation::Limited { dtau_max, beta2_max } => {
-                Compensation::Limited { dtau_max: cast3(&dtau_max), beta2_max: cast3(&beta2_max) }
+                Compensation::Limited { dtau_max: dtau_max.map(cast), beta2_max: cast3(&beta2_max) }
             }
         };
         Auxiliary { l1: cast3(&self.l1), l2: cast3(&self.l2), compensation }
@@ -224,27 +241,28 @@ impl<T: Real> Auxiliary<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::wheels::{first3, from3};
 
     #[test]
     fn conventions_have_opposite_signs() {
-        let tau = [2.0, -3.0, 0.5];
-        let sat = [1.0, -1.0, 0.5];
-        assert_eq!(delta_tau(Compensation::Eq7, &tau, &sat), [1.0, -2.0, 0.0]);
-        assert_eq!(delta_tau(Compensation::Eq21, &tau, &sat), [-1.0, 2.0, 0.0]);
-        assert_eq!(delta_tau(Compensation::Off, &tau, &sat), [0.0; 3]);
-        let lim = Compensation::Limited { dtau_max: [0.5; 3], beta2_max: [1.0; 3] };
-        assert_eq!(delta_tau(lim, &tau, &sat), [0.5, -0.5, 0.0]);
+        let tau = from3(&[2.0, -3.0, 0.5]);
+        let sat = from3(&[1.0, -1.0, 0.5]);
+        assert_eq!(first3(&delta_tau(Compensation::Eq7, &tau, &sat, 3)), [1.0, -2.0, 0.0]);
+        assert_eq!(first3(&delta_tau(Compensation::Eq21, &tau, &sat, 3)), [-1.0, 2.0, 0.0]);
+        assert_eq!(delta_tau(Compensation::Off, &tau, &sat, 3), [0.0; MAX_WHEELS]);
+        let lim = Compensation::Limited { dtau_max: [0.5; MAX_WHEELS], beta2_max: [1.0; 3] };
+        assert_eq!(first3(&delta_tau(lim, &tau, &sat, 3)), [0.5, -0.5, 0.0]);
     }
 
     #[test]
     fn limited_keeps_beta2_in_its_box() {
-        let conv = Compensation::Limited { dtau_max: [10.0; 3], beta2_max: [0.2, 0.3, 0.4] };
+        let conv = Compensation::Limited { dtau_max: [10.0; MAX_WHEELS], beta2_max: [0.2, 0.3, 0.4] };
         let aux = Auxiliary::<f64> { compensation: conv, ..Auxiliary::paper() };
-        let b = [[100.0, 0.0, 0.0], [0.0, 100.0, 0.0], [0.0, 0.0, 100.0]];
         let mut s = AuxState::default();
         for _ in 0..10_000 {
-            let dtau = delta_tau(conv, &[50.0, -50.0, 50.0], &[1.0, -1.0, 1.0]);
-            let (d1, d2) = aux.derivatives(&s, 0.0, 1.0, &b, &dtau);
+            let dtau = delta_tau(conv, &from3(&[50.0, -50.0, 50.0]), &from3(&[1.0, -1.0, 1.0]), 3);
+            let bd = first3(&dtau).map(|x| 100.0 * x); // B = 100 I
+            let (d1, d2) = aux.derivatives(&s, 0.0, 1.0, &bd);
             aux.advance(&mut s, &d1, &d2, 1e-3);
         }
         assert_eq!(s.beta2, [0.2, -0.3, 0.4]);
@@ -255,10 +273,9 @@ mod tests {
     #[test]
     fn decays_without_saturation() {
         let aux = Auxiliary::<f64>::paper();
-        let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let mut s = AuxState::<f64> { beta1: [0.1; 3], beta2: [0.2; 3] };
         for _ in 0..1000 {
-            let (d1, d2) = aux.derivatives(&s, 0.0, 1.0, &id, &[0.0; 3]);
+            let (d1, d2) = aux.derivatives(&s, 0.0, 1.0, &[0.0; 3]);
             aux.advance(&mut s, &d1, &d2, 1e-3);
         }
         assert!(s.beta1.iter().chain(s.beta2.iter()).all(|x| x.abs() < 1e-6));
@@ -267,10 +284,17 @@ mod tests {
     #[test]
     fn driven_by_b_dtau() {
         let aux = Auxiliary { l1: [1.0; 3], l2: [1.0; 3], compensation: Compensation::Eq7 };
-        let b = [[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]];
         let s = AuxState::default();
-        let (d1, d2) = aux.derivatives(&s, 0.0, 1.0, &b, &[1.0, 1.0, -1.0]);
+        let (d1, d2) = aux.derivatives(&s, 0.0, 1.0, &[2.0, 3.0, -4.0]);
         assert_eq!(d1, [0.0; 3]);
         assert_eq!(d2, [2.0, 3.0, -4.0]);
+    }
+
+    #[test]
+    fn limited_needs_a_limit_per_wheel() {
+        let aux = Auxiliary::<f64> { compensation: Compensation::limited_default(), ..Auxiliary::paper() };
+        assert!(aux.validate(3).is_ok());
+        let e = aux.validate(4).unwrap_err();
+        assert_eq!((e.field(), matches!(e, Error::OutOfRange { index: Some(3), .. })), ("controller.dtau_max", true));
     }
 }

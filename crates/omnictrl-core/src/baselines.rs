@@ -9,7 +9,9 @@
 //!   over per-wheel PI velocity loops, the structure of a typical ROS 2
 //!   omni-wheel base controller.
 //!
-//! All three clip their torque to the wheel limits (6). Their report fills
+//! The model-inverting two share their body-frame demand among the wheels
+//! by the same allocation as the paper's law ([`crate::allocation`]); the
+//! cascade clips its wheel torques to the limits (6). Their report fills
 //! the common terms — `e1 = q - q_r`, `e2 = V - V_r` (`V_r = S^T q_r'`, or
 //! the outer loop's `V_cmd`), the margins against the scenario's bounds
 //! `b1`, `b2` (which they do not enforce) — and their own terms
@@ -20,40 +22,69 @@
 //! default of the scenario files; with the `serde` feature its field names
 //! are the flat `[controller]` keys (`ct_kp`, `smc_phi`, `cascade_ki`, ...).
 
+use crate::allocation::{AllocationMode, Allocator};
 use crate::antiwindup::AuxState;
 use crate::error::{each3, non_negative, positive, Error};
-use crate::linalg::{all_finite, mat_vec, rotate, rotate_t, Vec3};
-use crate::plant::{ParamGroup, Plant, PlantParams};
+use crate::linalg::{all_finite, rotate, rotate_t, Vec3};
+use crate::plant::{Layout, ParamGroup, Plant, PlantParams};
 use crate::real::Real;
 use crate::saturation::Saturation;
 use crate::tracking::{
     CascadePiTerms, ComputedTorqueTerms, LawTerms, RefPoint, Report, SlidingModeTerms, StepOutput, TrackingController,
 };
+use crate::wheels::{apply, Wheels, MAX_WHEELS};
 
 /// What every baseline shares: nominal model, torque limits, report bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BaselineCommon<T> {
     model: Plant<T>,
     sat: Saturation<T>,
+    allocator: Allocator<T>,
     b1: Vec3<T>,
     b2: Vec3<T>,
 }
 
+/// What a baseline is built on besides its gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaselineSpec<T> {
+    /// The nominal model's parameters.
+    pub model: PlantParams<T>,
+    /// The robot's wheels.
+    pub robot: Layout<T>,
+    /// Per-wheel torque limits (6), N m.
+    pub saturation: Saturation<T>,
+    /// How a body-frame demand becomes wheel torques.
+    pub allocation: AllocationMode<T>,
+    /// Report bound on the pose error `b1` (m, m, rad).
+    pub b1: Vec3<T>,
+    /// Report bound on the velocity error `b2` (m/s, m/s, rad/s).
+    pub b2: Vec3<T>,
+}
+
+impl<T: Real> BaselineSpec<T> {
+    /// The paper's robot and limits with the given report bounds.
+    pub fn paper(b1: Vec3<T>, b2: Vec3<T>) -> Self {
+        BaselineSpec {
+            model: PlantParams::paper(),
+            robot: Layout::default(),
+            saturation: Saturation::paper(),
+            allocation: AllocationMode::Clip,
+            b1,
+            b2,
+        }
+    }
+}
+
 impl<T: Real> BaselineCommon<T> {
     /// Validates the shared parameters (field names as for the paper's controller).
-    pub fn new(
-        model: PlantParams<T>,
-        tau_min: Vec3<T>,
-        tau_max: Vec3<T>,
-        b1: Vec3<T>,
-        b2: Vec3<T>,
-    ) -> Result<Self, Error> {
-        let model = Plant::new(model, ParamGroup::Model)?;
-        let sat = Saturation { min: tau_min, max: tau_max };
-        sat.validate()?;
-        each3("controller.b1", &b1, positive)?;
-        each3("controller.b2", &b2, positive)?;
-        Ok(BaselineCommon { model, sat, b1, b2 })
+    pub fn new(spec: BaselineSpec<T>) -> Result<Self, Error> {
+        let model = Plant::with_layout(spec.model, &spec.robot, ParamGroup::Model)?;
+        let sat = spec.saturation;
+        sat.validate(model.n_wheels())?;
+        let allocator = Allocator::new(&model.B, model.n_wheels(), spec.allocation)?;
+        each3("controller.b1", &spec.b1, positive)?;
+        each3("controller.b2", &spec.b2, positive)?;
+        Ok(BaselineCommon { model, sat, allocator, b1: spec.b1, b2: spec.b2 })
     }
 
     /// Valid input, or the zero-torque output the paper's controller also
@@ -69,17 +100,46 @@ impl<T: Real> BaselineCommon<T> {
         if ok {
             return None;
         }
-        let (tau, saturated) = self.sat.apply(&[T::zero(); 3]);
+        let (tau, saturated) = self.sat.apply(&[T::zero(); MAX_WHEELS]);
         let report = Report { input_ok: false, finite_ok: true, saturated, law, ..Report::default() };
-        Some(StepOutput { tau_cmd: [T::zero(); 3], tau, report })
+        Some(StepOutput { tau_cmd: [T::zero(); MAX_WHEELS], tau, report })
     }
 
-    /// Clips `tau_cmd` and fills the report's errors, margins and the law's terms.
-    fn finish(&self, tau_cmd: Vec3<T>, e1: Vec3<T>, e2: Vec3<T>, law: LawTerms<T>) -> StepOutput<T> {
-        let finite_ok = all_finite(&tau_cmd);
-        let tau_cmd = if finite_ok { tau_cmd } else { [T::zero(); 3] };
+    /// Shares the body-frame demand `u` among the wheels within the limits
+    /// and fills the report.
+    fn finish_demand(&self, u: Vec3<T>, e1: Vec3<T>, e2: Vec3<T>, law: LawTerms<T>) -> StepOutput<T> {
+        let a = self.allocator.allocate(&u, &self.sat.min, &self.sat.max); // tau = B^-1 u, then (6)
+        let finite_ok = a.tau_cmd.iter().all(|x| x.is_finite());
+        let tau_cmd = if finite_ok { a.tau_cmd } else { [T::zero(); MAX_WHEELS] };
+        let unmet = if finite_ok { a.unmet } else { [T::zero(); 3] };
+        self.report(tau_cmd, a.tau, a.saturated, unmet, finite_ok, e1, e2, law)
+    }
+
+    /// Clips the wheel torques `tau_cmd` and fills the report.
+    fn finish(&self, tau_cmd: Wheels<T>, e1: Vec3<T>, e2: Vec3<T>, law: LawTerms<T>) -> StepOutput<T> {
+        let finite_ok = tau_cmd.iter().all(|x| x.is_finite());
+        let tau_cmd = if finite_ok { tau_cmd } else { [T::zero(); MAX_WHEELS] };
         let (tau, saturated) = self.sat.apply(&tau_cmd); // (6)
-        let mut report = Report { e1, e2, input_ok: true, finite_ok, saturated, law, ..Report::default() };
+        let n = self.model.n_wheels();
+        let lost: Wheels<T> = core::array::from_fn(|i| tau_cmd[i] - tau[i]);
+        let unmet = apply(&self.model.B, &lost, n); // B (tau_cmd - sat(tau_cmd))
+        self.report(tau_cmd, tau, saturated, unmet, finite_ok, e1, e2, law)
+    }
+
+    /// The output with the report's errors, margins and the law's terms.
+    #[allow(clippy::too_many_arguments)]
+    fn report(
+        &self,
+        tau_cmd: Wheels<T>,
+        tau: Wheels<T>,
+        saturated: crate::wheels::WheelFlags,
+        unmet: Vec3<T>,
+        finite_ok: bool,
+        e1: Vec3<T>,
+        e2: Vec3<T>,
+        law: LawTerms<T>,
+    ) -> StepOutput<T> {
+        let mut report = Report { e1, e2, input_ok: true, finite_ok, saturated, unmet, law, ..Report::default() };
         let mut inside = true;
         for i in 0..3 {
             report.margin1[i] = self.b1[i] - e1[i].abs();
@@ -110,8 +170,8 @@ impl<T: Real> BaselineCommon<T> {
         let (sin, cos) = q[2].sin_cos_fast();
         let (e, de, vr) = self.errors(sin, cos, q, v, r);
         let (qdd, own) = law(&e, &de, &r.ddq);
-        let tau = self.invert(sin, cos, v, &qdd);
-        self.finish(tau, e, [v[0] - vr[0], v[1] - vr[1], v[2] - vr[2]], terms(vr, qdd, own))
+        let u = self.invert(sin, cos, v, &qdd);
+        self.finish_demand(u, e, [v[0] - vr[0], v[1] - vr[1], v[2] - vr[2]], terms(vr, qdd, own))
     }
 
     /// Pose error `q - q_r`, its rate `S V - q_r'` (world frame), `V_r = S^T q_r'`.
@@ -122,14 +182,15 @@ impl<T: Real> BaselineCommon<T> {
         (e, de, rotate_t(sin, cos, &r.dq))
     }
 
-    /// Torque that produces the world-frame pose acceleration `qdd` on the
-    /// nominal model: `V' = S^T (qdd - S' V)`, `tau = B^-1 (V' - G(V))` (5).
+    /// The body-frame demand `u = V' - G(V)` that produces the world-frame
+    /// pose acceleration `qdd` on the nominal model, `V' = S^T (qdd - S' V)`
+    /// (5); the wheels then get `tau = B^-1 u` or its allocation.
     fn invert(&self, sin: T, cos: T, v: &Vec3<T>, qdd: &Vec3<T>) -> Vec3<T> {
         let w = v[2];
         let sdot_v = [w * (-sin * v[0] - cos * v[1]), w * (cos * v[0] - sin * v[1]), T::zero()]; // S' V
         let dv = rotate_t(sin, cos, &[qdd[0] - sdot_v[0], qdd[1] - sdot_v[1], qdd[2]]);
         let g = self.model.drift(v); // A1 V + F(V)
-        mat_vec(&self.model.B_inv, &[dv[0] - g[0], dv[1] - g[1], dv[2] - g[2]])
+        [dv[0] - g[0], dv[1] - g[1], dv[2] - g[2]]
     }
 }
 
@@ -302,30 +363,45 @@ pub struct CascadePi<T> {
 /// The cascade PI gains.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct CascadePiGains<T> {
     /// Outer pose gain `> 0` per axis, 1/s (`controller.cascade_kp_pose`).
     #[cfg_attr(feature = "serde", serde(rename = "cascade_kp_pose"))]
     pub kp_pose: Vec3<T>,
     /// Wheel proportional gain `> 0` per wheel, N m s/rad (`controller.cascade_kp`).
-    #[cfg_attr(feature = "serde", serde(rename = "cascade_kp"))]
-    pub kp: Vec3<T>,
+    #[cfg_attr(feature = "serde", serde(rename = "cascade_kp", with = "crate::keys::wheels"))]
+    pub kp: Wheels<T>,
     /// Wheel integral gain `>= 0` per wheel, N m/rad (`controller.cascade_ki`).
-    #[cfg_attr(feature = "serde", serde(rename = "cascade_ki"))]
-    pub ki: Vec3<T>,
+    #[cfg_attr(feature = "serde", serde(rename = "cascade_ki", with = "crate::keys::wheels"))]
+    pub ki: Wheels<T>,
 }
 
 impl<T: Real> CascadePiGains<T> {
     /// The defaults: `kp_pose = 0.5` 1/s, `kp = 2` N m s/rad, `ki = 4` N m/rad.
     pub fn paper() -> Self {
-        CascadePiGains { kp_pose: [T::lit(0.5); 3], kp: [T::lit(2.0); 3], ki: [T::lit(4.0); 3] }
+        Self::uniform(3, [T::lit(0.5); 3], T::lit(2.0), T::lit(4.0))
     }
 
-    /// Checks the gains; errors name `controller.cascade_kp_pose`,
-    /// `controller.cascade_kp`, `controller.cascade_ki`.
-    pub fn validate(&self) -> Result<(), Error> {
+    /// The same wheel gains `kp`, `ki` on each of `wheels` wheels.
+    pub fn uniform(wheels: usize, kp_pose: Vec3<T>, kp: T, ki: T) -> Self {
+        let mut g = CascadePiGains { kp_pose, kp: [T::zero(); MAX_WHEELS], ki: [T::zero(); MAX_WHEELS] };
+        g.kp[..wheels.min(MAX_WHEELS)].fill(kp);
+        g.ki[..wheels.min(MAX_WHEELS)].fill(ki);
+        g
+    }
+
+    /// Checks the gains of a robot of `n` wheels; errors name
+    /// `controller.cascade_kp_pose`, `controller.cascade_kp`, `controller.cascade_ki`.
+    pub fn validate(&self, n: usize) -> Result<(), Error> {
         each3("controller.cascade_kp_pose", &self.kp_pose, positive)?;
-        each3("controller.cascade_kp", &self.kp, positive)?;
-        each3("controller.cascade_ki", &self.ki, non_negative)
+        for i in 0..n.min(MAX_WHEELS) {
+            positive("controller.cascade_kp", Some(i), self.kp[i].to_f64_lossless())?;
+            non_negative("controller.cascade_ki", Some(i), self.ki[i].to_f64_lossless())?;
+        }
+        Ok(())
     }
 }
 
@@ -339,13 +415,13 @@ impl<T: Real> Default for CascadePiGains<T> {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CascadeState<T> {
     /// `Ki ∫ (w_cmd - w) dt` per wheel.
-    pub integral: Vec3<T>,
+    pub integral: Wheels<T>,
 }
 
 impl<T: Real> CascadePi<T> {
     /// Validates the gains.
     pub fn new(common: BaselineCommon<T>, gains: CascadePiGains<T>) -> Result<Self, Error> {
-        gains.validate()?;
+        gains.validate(common.model.n_wheels())?;
         Ok(CascadePi { common, gains })
     }
 
@@ -374,15 +450,16 @@ impl<T: Real> TrackingController<T> for CascadePi<T> {
         let v_cmd = rotate_t(sin, cos, &world);
         let w_cmd = c.model.wheel_speeds(&v_cmd);
         let w = c.model.wheel_speeds(v);
-        let mut tau = [T::zero(); 3];
-        let mut err = [T::zero(); 3];
-        for i in 0..3 {
+        let mut tau = [T::zero(); MAX_WHEELS];
+        let mut err = [T::zero(); MAX_WHEELS];
+        let n = c.model.n_wheels();
+        for i in 0..n {
             err[i] = w_cmd[i] - w[i];
             tau[i] = self.gains.kp[i] * err[i] + s.integral[i]; // PI
         }
         let terms = LawTerms::CascadePi(CascadePiTerms { v_cmd, w_cmd, w_err: err });
         let out = c.finish(tau, e, [v[0] - v_cmd[0], v[1] - v_cmd[1], v[2] - v_cmd[2]], terms);
-        for i in 0..3 {
+        for i in 0..n {
             let pushing_out =
                 (tau[i] > c.sat.max[i] && err[i] > T::zero()) || (tau[i] < c.sat.min[i] && err[i] < T::zero());
             if !pushing_out {
@@ -398,7 +475,7 @@ mod tests {
     use super::*;
 
     fn common() -> BaselineCommon<f64> {
-        BaselineCommon::new(PlantParams::paper(), [-300.0; 3], [300.0; 3], [0.5; 3], [0.5; 3]).unwrap()
+        BaselineCommon::new(BaselineSpec::paper([0.5; 3], [0.5; 3])).unwrap()
     }
 
     #[test]
@@ -410,7 +487,8 @@ mod tests {
         let v = [0.3, -0.1, 0.4];
         let qdd = [0.05, -0.02, 0.3];
         let (s, co) = q[2].sin_cos();
-        let tau = c.invert(s, co, &v, &qdd);
+        let u = c.invert(s, co, &v, &qdd);
+        let tau = crate::wheels::distribute(&c.model.B_inv, &u, 3);
         let dv = c.model.acceleration(&v, &tau, &[0.0; 3]);
         // q'' = S V' + S' V
         let w = v[2];
@@ -436,12 +514,14 @@ mod tests {
             "controller.smc_phi"
         );
         assert_eq!(
-            CascadePi::new(common(), CascadePiGains { ki: [-1.0; 3], ..CascadePiGains::paper() }).unwrap_err().field(),
+            CascadePi::new(common(), CascadePiGains { ki: [-1.0; MAX_WHEELS], ..CascadePiGains::paper() })
+                .unwrap_err()
+                .field(),
             "controller.cascade_ki"
         );
         let ct = ComputedTorque::new(common(), ComputedTorqueGains::paper()).unwrap();
         let out = ct.step(&mut (), 0.0, &[f64::NAN; 3], &[0.0; 3], &RefPoint::default(), 1e-3);
-        assert!(!out.report.input_ok && out.tau == [0.0; 3]);
+        assert!(!out.report.input_ok && out.tau == [0.0; MAX_WHEELS]);
     }
 
     #[test]
@@ -455,7 +535,7 @@ mod tests {
         assert_eq!(out.report.law.paper_layout().lambda2, t.s);
         assert_eq!(out.report.law.paper_layout().alpha, t.v_r);
         assert!(out.report.paper().is_none());
-        let pi = CascadePi::new(common(), CascadePiGains { kp_pose: [1.0; 3], kp: [1.0; 3], ki: [1.0; 3] }).unwrap();
+        let pi = CascadePi::new(common(), CascadePiGains::uniform(3, [1.0; 3], 1.0, 1.0)).unwrap();
         let mut st = pi.init_state(&[0.0; 3], &[0.0; 3], &r, &AuxState::default());
         let out = pi.step(&mut st, 0.0, &[0.0; 3], &[0.0; 3], &r, 1e-3);
         assert!(matches!(out.report.law, LawTerms::CascadePi(c) if c.w_err == c.w_cmd));
@@ -463,8 +543,10 @@ mod tests {
 
     #[test]
     fn cascade_integrator_holds_under_saturation() {
-        let c = BaselineCommon::new(PlantParams::paper(), [-0.1; 3], [0.1; 3], [0.5; 3], [0.5; 3]).unwrap();
-        let pi = CascadePi::new(c, CascadePiGains { kp_pose: [1.0; 3], kp: [1.0; 3], ki: [5.0; 3] }).unwrap();
+        let spec =
+            BaselineSpec { saturation: Saturation::uniform(3, -0.1, 0.1), ..BaselineSpec::paper([0.5; 3], [0.5; 3]) };
+        let c = BaselineCommon::new(spec).unwrap();
+        let pi = CascadePi::new(c, CascadePiGains::uniform(3, [1.0; 3], 1.0, 5.0)).unwrap();
         let mut s = CascadeState::<f64>::default();
         let r = RefPoint::<f64> { q: [1.0, 0.0, 0.0], ..RefPoint::default() };
         for _ in 0..1000 {

@@ -10,18 +10,20 @@
 //! [`Controller::step`] never allocates, never panics and never returns a
 //! non-finite torque.
 
+use crate::allocation::{AllocationMode, Allocator};
 use crate::antiwindup::{AuxState, Auxiliary};
 use crate::barrier::{self, Barrier, BarrierParams, BarrierTerms};
 use crate::error::{each3, positive, Error};
 use crate::linalg::cast3;
-use crate::linalg::{all_finite, mat_vec, rotate, rotate_t, Vec3};
-use crate::plant::{ParamGroup, Plant, PlantParams};
+use crate::linalg::{all_finite, rotate, rotate_t, Vec3};
+use crate::plant::{Layout, ParamGroup, Plant, PlantParams, WheelFault};
 use crate::rbf::{Basis, Rbf, RbfParams, RbfWeights};
 use crate::real::cast;
 use crate::real::Real;
 use crate::saturation::Saturation;
 use crate::surface::{Surface, SurfaceState};
 pub use crate::tracking::{LawTerms, PaperTerms, RefPoint, Report, StepOutput, TrackingController};
+use crate::wheels::{apply, InputMatrix, MAX_WHEELS};
 
 /// How the cross term `X` that cancels `sum_i lambda1_i (S e2)_i` is formed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -138,12 +140,23 @@ pub struct ControllerParams<T, const N: usize = 64> {
     pub aux: Auxiliary<T>,
     /// Per-wheel torque limits (6), N m.
     pub saturation: Saturation<T>,
+    /// The robot's wheels (the model's B comes from them and `model`).
+    pub robot: Layout<T>,
+    /// How the body-frame demand of (25) becomes wheel torques within the
+    /// limits (the paper: `B^-1`, then each wheel clipped).
+    pub allocation: AllocationMode<T>,
+    /// A wheel known to have lost torque: from its start time the
+    /// allocation uses the weakened wheel's column of B.
+    pub known_fault: Option<WheelFault<T>>,
 }
 
 impl<T: Real, const N: usize> ControllerParams<T, N> {
     /// The paper's controller (section "Numerical simulation").
     pub fn paper() -> Self {
         ControllerParams {
+            robot: Layout::default(),
+            allocation: AllocationMode::Clip,
+            known_fault: None,
             model: PlantParams::paper(),
             backstepping: Backstepping::paper(),
             barrier: BarrierParams::paper(),
@@ -201,6 +214,8 @@ struct Terms<T, const N: usize> {
     phi: Basis<T, N>,
     xi1_dot: Vec3<T>,
     xi2_dot: Vec3<T>,
+    /// `B dtau`, the input of (10).
+    b_dtau: Vec3<T>,
     paper: PaperTerms<T>,
     out: StepOutput<T>,
 }
@@ -227,19 +242,41 @@ pub struct Controller<T, const N: usize = 64> {
     rbf: Rbf<T, N>,
     aux: Auxiliary<T>,
     sat: Saturation<T>,
+    allocator: Allocator<T>,
+    known_fault: Option<KnownFault<T>>,
+}
+
+/// The allocation of a wheel known to fail, used from the fault's start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct KnownFault<T> {
+    fault: WheelFault<T>,
+    /// The allocation over `B diag(lambda)`, what the robot receives per unit
+    /// of wheel torque.
+    allocator: Allocator<T>,
 }
 
 impl<T: Real, const N: usize> Controller<T, N> {
     /// Validates every parameter once; the error names the field.
     pub fn new(params: ControllerParams<T, N>) -> Result<Self, Error> {
         let p = params;
-        let model = Plant::new(p.model, ParamGroup::Model)?;
+        let model = Plant::with_layout(p.model, &p.robot, ParamGroup::Model)?;
+        let n = model.n_wheels();
         p.backstepping.validate()?;
         let barrier = Barrier::new(p.barrier)?;
-        p.aux.validate()?;
+        p.aux.validate(n)?;
         p.surface.validate()?;
         let rbf = Rbf::new(p.rbf)?;
-        p.saturation.validate()?;
+        p.saturation.validate(n)?;
+        let allocator = Allocator::new(&model.B, n, p.allocation)?;
+        let known_fault = match p.known_fault {
+            None => None,
+            Some(fault) => {
+                fault.validate(n)?;
+                let lambda = fault.effectiveness_at(fault.start);
+                Some(KnownFault { fault, allocator: allocator.with_effectiveness(&lambda)? })
+                // B diag(lambda)
+            }
+        };
         Ok(Controller {
             model,
             backstepping: p.backstepping,
@@ -248,7 +285,18 @@ impl<T: Real, const N: usize> Controller<T, N> {
             rbf,
             aux: p.aux,
             sat: p.saturation,
+            allocator,
+            known_fault,
         })
+    }
+
+    /// The allocation and input matrix in force at time `t`.
+    #[inline(always)]
+    fn allocation_at(&self, t: T) -> (&Allocator<T>, &InputMatrix<T>) {
+        match &self.known_fault {
+            Some(k) if t >= k.fault.start => (&k.allocator, k.allocator.input_matrix()),
+            _ => (&self.allocator, &self.model.B),
+        }
     }
 
     /// The parameters the controller was built from (composed from its blocks).
@@ -261,7 +309,17 @@ impl<T: Real, const N: usize> Controller<T, N> {
             rbf: *self.rbf.params(),
             aux: self.aux,
             saturation: self.sat,
+            robot: match self.model.geometry().preset_kind() {
+                Some(preset) => Layout::Preset(preset),
+                None => Layout::Custom(*self.model.geometry()),
+            },
+            allocation: self.allocation_mode(),
+            known_fault: self.known_fault.map(|k| k.fault),
         }
+    }
+
+    fn allocation_mode(&self) -> AllocationMode<T> {
+        self.allocator.mode()
     }
 
     /// The nominal model (coefficients, B, B^-1).
@@ -301,7 +359,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         v: &Vec3<T>,
         reference: &RefPoint<T>,
     ) -> Result<(), Error> {
-        let t = self.terms(state, q, v, reference);
+        let t = self.terms(state, T::zero(), q, v, reference);
         let r = &t.out.report;
         let b = self.barrier.params();
         for (field, e, b) in [("initial.q", &r.e1, &b.b1), ("initial.V", &r.e2, &b.b2)] {
@@ -384,7 +442,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
 
     /// Evaluates every term at the current state; changes nothing.
     #[inline(always)]
-    fn terms(&self, state: &State<T, N>, q: &Vec3<T>, v: &Vec3<T>, reference: &RefPoint<T>) -> Terms<T, N> {
+    fn terms(&self, state: &State<T, N>, t: T, q: &Vec3<T>, v: &Vec3<T>, reference: &RefPoint<T>) -> Terms<T, N> {
         let g = &self.backstepping;
         let aux = &state.aux;
         let (sin, cos) = q[2].sin_cos_fast();
@@ -435,9 +493,12 @@ impl<T: Real, const N: usize> Controller<T, N> {
             let tau2 = three_halves * lambda2[i]; // (34) 3/2 lambda2
             u[i] = -damping - cross[i] - nn[i] + xi1_dot[i] - tau2; // (25)(34) bracket
         }
-        let tau_cmd = mat_vec(&self.model.B_inv, &u); // (25)(34) tau = B^-1 [...]
-        let (tau, saturated) = self.sat.apply(&tau_cmd); // (6)
-        let dtau = self.aux.delta_tau(&tau_cmd, &tau); // (7) or (21)
+        let (allocator, b) = self.allocation_at(t);
+        let a = allocator.allocate(&u, &self.sat.min, &self.sat.max); // (25)(34) tau = B^-1 [...], then (6)
+        let (tau_cmd, tau, saturated) = (a.tau_cmd, a.tau, a.saturated);
+        let n = self.model.n_wheels();
+        let dtau = self.aux.delta_tau(&tau_cmd, &tau, n); // (7) or (21)
+        let b_dtau = apply(b, &dtau, n); // B dtau, the input of (10)
         let b = self.barrier.params();
         let mut margin1 = [T::zero(); 3];
         let mut margin2 = [T::zero(); 3];
@@ -465,18 +526,24 @@ impl<T: Real, const N: usize> Controller<T, N> {
             margin2,
             constraint_ok: inside,
             input_ok: true,
-            finite_ok: all_finite(&tau_cmd),
+            finite_ok: tau_cmd.iter().all(|x| x.is_finite()),
             saturated,
+            unmet: a.unmet,
             law: LawTerms::Paper(paper),
         };
-        Terms { sin, cos, phi, xi1_dot, xi2_dot, paper, out: StepOutput { tau_cmd, tau, report } }
+        Terms { sin, cos, phi, xi1_dot, xi2_dot, b_dtau, paper, out: StepOutput { tau_cmd, tau, report } }
     }
 
     /// The output for an input the controller cannot use: zero torque
     /// (clamped into the limits), the state left as it was.
     fn safe_output(&self, report: Report<T>) -> StepOutput<T> {
-        let (tau, saturated) = self.sat.apply(&[T::zero(); 3]);
-        StepOutput { tau_cmd: [T::zero(); 3], tau, report: Report { saturated, constraint_ok: false, ..report } }
+        let (tau, saturated) = self.sat.apply(&[T::zero(); MAX_WHEELS]);
+        let unmet = [T::zero(); 3];
+        StepOutput {
+            tau_cmd: [T::zero(); MAX_WHEELS],
+            tau,
+            report: Report { saturated, unmet, constraint_ok: false, ..report },
+        }
     }
 
     /// One control period: reads `q`, `V` (body frame) and the reference at
@@ -498,7 +565,6 @@ impl<T: Real, const N: usize> Controller<T, N> {
         reference: &RefPoint<T>,
         dt: T,
     ) -> StepOutput<T> {
-        let _ = t; // The control law is time-invariant; t is part of the API for loggers and future laws.
         let valid = all_finite(q)
             && all_finite(v)
             && all_finite(&reference.q)
@@ -509,12 +575,12 @@ impl<T: Real, const N: usize> Controller<T, N> {
             let law = LawTerms::Paper(PaperTerms::default());
             return self.safe_output(Report { input_ok: false, finite_ok: true, law, ..Report::default() });
         }
-        let terms = self.terms(state, q, v, reference);
+        let terms = self.terms(state, t, q, v, reference);
         if !terms.out.report.finite_ok {
             return self.safe_output(Report { finite_ok: false, ..terms.out.report });
         }
         let p = &terms.paper;
-        let (db1, db2) = self.aux.derivatives(&state.aux, terms.sin, terms.cos, &self.model.B, &p.dtau); // (10)
+        let (db1, db2) = self.aux.derivatives(&state.aux, terms.sin, terms.cos, &terms.b_dtau); // (10)
         self.aux.advance(&mut state.aux, &db1, &db2, dt);
         Surface::advance(&mut state.surface, &terms.xi1_dot, &terms.xi2_dot, dt); // (24)
         if self.rbf.enabled() {
@@ -564,11 +630,11 @@ mod tests {
         // docs/embedded.md quotes these bounds; the state is what a firmware
         // keeps between periods, the controller what it builds once.
         use core::mem::size_of;
-        assert!(size_of::<Controller<f32, 16>>() <= 640);
+        assert!(size_of::<Controller<f32, 16>>() <= 2048);
         assert!(size_of::<State<f32, 16>>() <= 256);
-        assert!(size_of::<Controller<f64, 64>>() <= 2304);
+        assert!(size_of::<Controller<f64, 64>>() <= 5120);
         assert!(size_of::<State<f64, 64>>() <= 1664);
-        assert!(size_of::<StepOutput<f32>>() <= 192);
+        assert!(size_of::<StepOutput<f32>>() <= 256);
     }
 
     fn paper() -> Controller<f64, 16> {
@@ -603,7 +669,7 @@ mod tests {
         let before = s;
         let out = c.step(&mut s, 0.0, &[f64::NAN, 0.0, 0.0], &v, &reference(0.0), 1e-3);
         assert!(!out.report.input_ok && !out.report.constraint_ok);
-        assert_eq!(out.tau, [0.0; 3]);
+        assert_eq!(out.tau, [0.0; MAX_WHEELS]);
         assert_eq!(s, before);
         let out = c.step(&mut s, 0.0, &q, &v, &reference(0.0), f64::NAN);
         assert!(!out.report.input_ok);
@@ -628,7 +694,7 @@ mod tests {
 
         fn limited() -> Controller<f64, 16> {
             let mut p = ControllerParams::paper();
-            p.saturation = Saturation { min: [-1.0; 3], max: [1.0; 3] };
+            p.saturation = Saturation::uniform(3, -1.0, 1.0);
             Controller::new(p).unwrap()
         }
 
@@ -727,15 +793,15 @@ mod tests {
         let q = [0.4, -0.4, 0.3];
         let v = [0.3, -0.2, 0.25];
         let s = c_ns.init_state(&q, &v, &reference(0.0), &AuxState::default());
-        let t_ns = c_ns.terms(&s, &q, &v, &reference(0.0));
-        let t_p = c_p.terms(&s, &q, &v, &reference(0.0));
+        let t_ns = c_ns.terms(&s, 0.0, &q, &v, &reference(0.0));
+        let t_p = c_p.terms(&s, 0.0, &q, &v, &reference(0.0));
         let r = &t_ns.paper;
         let (sin, cos) = q[2].sin_cos();
         let s_e2 = rotate(sin, cos, &t_ns.out.report.e2);
         let target: f64 = (0..3).map(|i| r.lambda1[i] * s_e2[i]).sum();
         // Recover X from the torque: B u = tau, X = (everything else) - u.
-        let u_ns = mat_vec(&c_ns.model.B, &t_ns.out.tau_cmd);
-        let u_p = mat_vec(&c_p.model.B, &t_p.out.tau_cmd);
+        let u_ns = apply(&c_ns.model.B, &t_ns.out.tau_cmd, 3);
+        let u_p = apply(&c_p.model.B, &t_p.out.tau_cmd, 3);
         // u_ns - u_p = X_p - X_ns; combined with sum lambda2 X_ns = target:
         let x_p: Vec3<f64> = core::array::from_fn(|i| r.lambda1[i] * s_e2[i] / r.lambda2[i]);
         let x_ns: Vec3<f64> = core::array::from_fn(|i| x_p[i] - (u_ns[i] - u_p[i]));

@@ -91,3 +91,28 @@ impl<'de, R: Deserialize<'de> + Copy + Default, const N: usize> Deserialize<'de>
         d.deserialize_seq(RowsVisitor(core::marker::PhantomData))
     }
 }
+
+/// `serde(with = "crate::keys::wheels")`: a per-wheel array read from and
+/// written as a list of one value per wheel (trailing zeros are wheels the
+/// robot does not have).
+pub(crate) mod wheels {
+    use super::Rows;
+    use crate::real::Real;
+    use crate::wheels::{Wheels, MAX_WHEELS};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub(crate) fn serialize<T: Real + Serialize, S: Serializer>(w: &Wheels<T>, s: S) -> Result<S::Ok, S::Error> {
+        let len = w.iter().rposition(|x| *x != T::zero()).map_or(0, |i| i + 1);
+        Rows { rows: *w, len }.serialize(s)
+    }
+
+    pub(crate) fn deserialize<'de, T: Real + Deserialize<'de>, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<Wheels<T>, D::Error> {
+        let rows = Rows::<T, MAX_WHEELS>::deserialize(d)?;
+        if rows.len > MAX_WHEELS {
+            return Err(serde::de::Error::invalid_length(rows.len, &"at most 8 values (one per wheel)"));
+        }
+        Ok(rows.rows)
+    }
+}

@@ -38,6 +38,7 @@
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 
+pub mod allocation;
 pub mod antiwindup;
 pub mod barrier;
 pub mod baselines;
@@ -56,6 +57,7 @@ pub mod precision;
 pub mod rbf;
 pub mod real;
 pub mod reference;
+pub mod robot;
 pub mod saturation;
 pub mod sim;
 pub mod surface;
@@ -66,9 +68,10 @@ pub use antiwindup::{AuxState, Auxiliary, Compensation};
 pub use barrier::{BarrierParams, Lyapunov};
 pub use controller::{Backstepping, Controller, ControllerParams, CrossTerm, State};
 pub use error::Error;
-pub use plant::{ParamGroup, Plant, PlantParams};
+pub use plant::{Layout, ParamGroup, Plant, PlantParams, WheelFault};
 pub use rbf::RbfParams;
 pub use real::Real;
+pub use robot::{Geometry, Preset, Wheel};
 pub use saturation::Saturation;
 pub use surface::{Surface, SurfaceState};
 pub use tracking::{

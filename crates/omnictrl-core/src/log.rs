@@ -11,6 +11,7 @@
 use crate::linalg::Vec3;
 use crate::real::Real;
 use crate::sim::Record;
+use crate::wheels::MAX_WHEELS;
 
 macro_rules! axes {
     ($p:literal) => {
@@ -35,8 +36,18 @@ const fn cat<const A: usize, const B: usize, const C: usize>(
     out
 }
 
-/// Number of columns of a row.
-pub const N_COLUMNS: usize = 63;
+/// Number of columns of a row of the paper's three-wheeled robot.
+pub const N_COLUMNS: usize = 66;
+
+/// Number of columns of a row of the robot with the most wheels.
+pub const MAX_COLUMNS: usize = N_COLUMNS + 3 * (MAX_WHEELS - 3);
+
+/// Number of columns of a row for a robot of `wheels` wheels: the
+/// three-wheeled layout, then `tau_cmd`, `tau` and `sat` of wheels 4 to N.
+pub const fn n_columns(wheels: usize) -> usize {
+    let extra = wheels.saturating_sub(3);
+    N_COLUMNS + 3 * extra
+}
 
 const HEAD: [&str; 13] =
     ["t", "x", "y", "theta", "vx", "vy", "omega", "x_ref", "y_ref", "theta_ref", "dx_ref", "dy_ref", "dtheta_ref"];
@@ -54,7 +65,7 @@ const VECS: [[&str; 3]; 12] = [
     axes!("margin1"),
     axes!("margin2"),
 ];
-const TAIL: [&str; 14] = [
+const TAIL: [&str; 17] = [
     "tau_cmd_1",
     "tau_cmd_2",
     "tau_cmd_3",
@@ -69,6 +80,16 @@ const TAIL: [&str; 14] = [
     "d_theta",
     "constraint_ok",
     "input_ok",
+    "unmet_x",
+    "unmet_y",
+    "unmet_theta",
+];
+
+/// Names of the columns of wheels 4 to 8, by quantity.
+const MORE_WHEELS: [[&str; MAX_WHEELS - 3]; 3] = [
+    ["tau_cmd_4", "tau_cmd_5", "tau_cmd_6", "tau_cmd_7", "tau_cmd_8"],
+    ["tau_4", "tau_5", "tau_6", "tau_7", "tau_8"],
+    ["sat_4", "sat_5", "sat_6", "sat_7", "sat_8"],
 ];
 
 const fn flatten(v: [[&'static str; 3]; 12]) -> [&'static str; 36] {
@@ -81,21 +102,39 @@ const fn flatten(v: [[&'static str; 3]; 12]) -> [&'static str; 36] {
     out
 }
 
-/// Column names, in order. Units: s; m, m, rad; m/s, m/s, rad/s; N m for torques;
-/// 0/1 for flags (`sat_*`, `constraint_ok`, `input_ok`).
-pub const COLUMNS: [&str; N_COLUMNS] = cat::<49, 14, 63>(cat::<13, 36, 49>(HEAD, flatten(VECS)), TAIL);
+/// Column names of the three-wheeled robot's rows, in order. Units: s; m, m,
+/// rad; m/s, m/s, rad/s; N m for torques; m/s², m/s², rad/s² for the unmet
+/// demand; 0/1 for flags (`sat_*`, `constraint_ok`, `input_ok`).
+pub const COLUMNS: [&str; N_COLUMNS] = cat::<49, 17, 66>(cat::<13, 36, 49>(HEAD, flatten(VECS)), TAIL);
 
-/// Writes one record as a row of `f64` in the order of [`COLUMNS`].
-pub fn write_row<T: Real>(rec: &Record<T>, row: &mut [f64; N_COLUMNS]) {
+/// The name of column `i` of a row for a robot of `wheels` wheels (`None`
+/// past the last column).
+pub fn column(i: usize, wheels: usize) -> Option<&'static str> {
+    if i < N_COLUMNS {
+        return Some(COLUMNS[i]);
+    }
+    let extra = wheels.saturating_sub(3).min(MAX_WHEELS - 3);
+    let j = i - N_COLUMNS;
+    if j >= 3 * extra {
+        return None;
+    }
+    Some(MORE_WHEELS[j / extra][j % extra])
+}
+
+/// Writes one record of a robot of `wheels` wheels as a row of `f64` in the
+/// order of [`column`]; `row` holds at least [`n_columns`]`(wheels)` values.
+pub fn write_row<T: Real>(rec: &Record<T>, wheels: usize, row: &mut [f64]) {
     let r = &rec.out.report;
     let p = r.law.paper_layout();
     let mut i = 0;
     let mut put = |x: T| {
-        row[i] = x.to_f64_lossless();
+        if let Some(cell) = row.get_mut(i) {
+            *cell = x.to_f64_lossless();
+        }
         i += 1;
     };
     put(rec.t);
-    let vecs: [&Vec3<T>; 18] = [
+    let vecs: [&Vec3<T>; 16] = [
         &rec.q,
         &rec.v,
         &rec.reference.q,
@@ -112,8 +151,6 @@ pub fn write_row<T: Real>(rec: &Record<T>, row: &mut [f64; N_COLUMNS]) {
         &p.beta2,
         &r.margin1,
         &r.margin2,
-        &rec.out.tau_cmd,
-        &rec.out.tau,
     ];
     for v in vecs {
         for &x in v {
@@ -121,7 +158,14 @@ pub fn write_row<T: Real>(rec: &Record<T>, row: &mut [f64; N_COLUMNS]) {
         }
     }
     let flag = |b: bool| if b { T::one() } else { T::zero() };
-    for &s in &r.saturated {
+    let n = wheels.clamp(3, MAX_WHEELS);
+    for &x in &rec.out.tau_cmd[..3] {
+        put(x);
+    }
+    for &x in &rec.out.tau[..3] {
+        put(x);
+    }
+    for &s in &r.saturated[..3] {
         put(flag(s));
     }
     for &x in &rec.d {
@@ -129,6 +173,18 @@ pub fn write_row<T: Real>(rec: &Record<T>, row: &mut [f64; N_COLUMNS]) {
     }
     put(flag(r.constraint_ok));
     put(flag(r.input_ok && r.finite_ok));
+    for &x in &r.unmet {
+        put(x);
+    }
+    for &x in &rec.out.tau_cmd[3..n] {
+        put(x);
+    }
+    for &x in &rec.out.tau[3..n] {
+        put(x);
+    }
+    for &s in &r.saturated[3..n] {
+        put(flag(s));
+    }
 }
 
 #[cfg(test)]
@@ -145,6 +201,20 @@ mod tests {
         }
         assert_eq!(COLUMNS[0], "t");
         assert_eq!(COLUMNS[13], "vr_x");
-        assert_eq!(COLUMNS[N_COLUMNS - 1], "input_ok");
+        assert_eq!(COLUMNS[N_COLUMNS - 4], "input_ok");
+        assert_eq!(COLUMNS[N_COLUMNS - 1], "unmet_theta");
+    }
+
+    #[test]
+    fn more_wheels_append_their_columns() {
+        assert_eq!(n_columns(3), N_COLUMNS);
+        assert_eq!(n_columns(MAX_WHEELS), MAX_COLUMNS);
+        let names: [Option<&str>; 7] = core::array::from_fn(|k| column(N_COLUMNS + k, 5));
+        assert_eq!(
+            names,
+            [Some("tau_cmd_4"), Some("tau_cmd_5"), Some("tau_4"), Some("tau_5"), Some("sat_4"), Some("sat_5"), None]
+        );
+        assert_eq!(column(N_COLUMNS, 3), None);
+        assert_eq!(column(0, 8), Some("t"));
     }
 }

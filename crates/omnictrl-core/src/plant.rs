@@ -5,8 +5,11 @@ use crate::error::{positive, Error};
 use crate::linalg::{inverse, mat_vec, rotate, Mat3, Vec3};
 use crate::real::cast;
 use crate::real::Real;
+pub use crate::robot::{Geometry, Preset, Wheel};
+use crate::wheels::{apply, Allocation, InputMatrix, Wheels, MAX_WHEELS};
 
-/// Physical parameters of a three-wheeled omnidirectional robot (SI units).
+/// Physical parameters of an omnidirectional robot (SI units); its wheels
+/// are a [`Layout`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlantParams<T> {
     /// Mass of the robot, kg.
@@ -141,44 +144,214 @@ pub fn drive_directions<T: Real>() -> [[T; 2]; 3] {
     [[-h, s], [-h, -s], [T::one(), T::zero()]]
 }
 
-/// The robot model, built once from [`PlantParams`] and never changed.
+/// The robot model, built once from [`PlantParams`] and a wheel [`Layout`],
+/// never changed.
 ///
-/// `V' = A1 V + F(V) + B sat(tau) + d` (5)(8), with
-/// `A1 = diag(a1, a1, a3)`, `F(V) = (a2 w vy, -a2 w vx, 0)`.
+/// `V' = A V + K (w vy, -w vx, 0) + B sat(tau) + d` (5)(8). For the paper's
+/// three-wheeled robot `A = diag(a1, a1, a3)`, `K = diag(a2, a2, ·)` and
+/// `B` are the closed forms of (5); for another layout they come from
+/// [`Geometry::model`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[allow(non_snake_case)]
 pub struct Plant<T> {
     params: PlantParams<T>,
-    /// Translational damping, 1/s (negative).
+    geometry: Geometry<T>,
+    fault: Option<WheelFault<T>>,
+    /// Translational damping, 1/s (negative): `A[0][0]`.
     pub a1: T,
-    /// Coriolis coupling, dimensionless.
+    /// Coriolis coupling, dimensionless: `K[0][0]`.
     pub a2: T,
-    /// Rotational damping, 1/s (negative).
+    /// Rotational damping, 1/s (negative): `A[2][2]`.
     pub a3: T,
-    /// Translational input gain, 1/(kg m).
+    /// Translational input gain of (5), 1/(kg m); 0 for a layout other than the paper's.
     pub b1: T,
-    /// Rotational input gain, 1/(kg m²).
+    /// Rotational input gain of (5), 1/(kg m²); 0 for a layout other than the paper's.
     pub b2: T,
-    /// Input matrix B of eq. (5), corrected second row.
-    pub B: Mat3<T>,
-    /// Its inverse, used by the torque law (25).
-    pub B_inv: Mat3<T>,
+    /// Damping matrix `A`, 1/s.
+    pub A: Mat3<T>,
+    /// Coriolis coupling `K`: the drift has `K (w vy, -w vx, 0)`.
+    pub K: Mat3<T>,
+    /// Input matrix B, 3 × N (for the paper's robot: eq. (5), corrected second row).
+    pub B: InputMatrix<T>,
+    /// Its right inverse (`B^-1` for three wheels, `B^T (B B^T)^-1` for more),
+    /// used by the torque law (25) before the allocation.
+    pub B_inv: Allocation<T>,
+}
+
+/// Which layout a model is built for: a named one, sized by the parameters'
+/// `L` and `r`, or wheels given one by one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Layout<T> {
+    /// A preset (the paper's robot is [`Preset::Kiwi`], the default).
+    Preset(Preset),
+    /// The wheels as given.
+    Custom(Geometry<T>),
+}
+
+impl<T> Default for Layout<T> {
+    fn default() -> Self {
+        Layout::Preset(Preset::Kiwi)
+    }
+}
+
+impl<T: Real> Layout<T> {
+    /// The wheels of this layout for the parameters' `L` and `r`.
+    pub fn geometry(&self, params: &PlantParams<T>) -> Result<Geometry<T>, Error> {
+        match self {
+            Layout::Preset(p) => Geometry::preset(*p, params.l, params.r),
+            Layout::Custom(g) => Ok(*g),
+        }
+    }
+
+    /// The same layout in another float type.
+    pub fn cast<U: Real>(&self) -> Layout<U> {
+        match self {
+            Layout::Preset(p) => Layout::Preset(*p),
+            Layout::Custom(g) => Layout::Custom(g.cast()),
+        }
+    }
+
+    /// The number of wheels.
+    pub fn n_wheels(&self) -> usize {
+        match self {
+            Layout::Preset(Preset::Kiwi) => 3,
+            Layout::Preset(_) => 4,
+            Layout::Custom(g) => g.n(),
+        }
+    }
+}
+
+/// A wheel that delivers only a fraction of its torque from some time on
+/// (a worn gearbox, a failing driver, a wheel off the ground).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelFault<T> {
+    /// The wheel (0-based).
+    pub wheel: usize,
+    /// Fraction `lambda` of the commanded torque it delivers, from 0 (dead) to 1.
+    pub effectiveness: T,
+    /// Time from which it does, s.
+    pub start: T,
+}
+
+impl<T: Real> WheelFault<T> {
+    /// Checks the wheel index against `n` wheels, `0 <= lambda <= 1` and a
+    /// finite start; errors name `faults.wheel.*`.
+    pub fn validate(&self, n: usize) -> Result<(), Error> {
+        if self.wheel >= n {
+            return Err(Error::OutOfRange {
+                field: "faults.wheel.wheel",
+                index: None,
+                value: (self.wheel + 1) as f64,
+                allowed: "a wheel of the robot, from 1 to its number of wheels",
+            });
+        }
+        let l = self.effectiveness.to_f64_lossless();
+        if !(0.0..=1.0).contains(&l) {
+            return Err(Error::OutOfRange {
+                field: "faults.wheel.effectiveness",
+                index: None,
+                value: l,
+                allowed: "from 0 to 1",
+            });
+        }
+        crate::error::finite("faults.wheel.start", None, self.start.to_f64_lossless())
+    }
+
+    /// The per-wheel effectiveness at time `t`: `lambda` on the failing
+    /// wheel from `start` on, 1 elsewhere.
+    #[inline(always)]
+    pub fn effectiveness_at(&self, t: T) -> Wheels<T> {
+        let mut e = [T::one(); MAX_WHEELS];
+        if t >= self.start {
+            e[self.wheel.min(MAX_WHEELS - 1)] = self.effectiveness;
+        }
+        e
+    }
+
+    /// The same fault in another float type.
+    pub fn cast<U: Real>(&self) -> WheelFault<U> {
+        WheelFault { wheel: self.wheel, effectiveness: cast(self.effectiveness), start: cast(self.start) }
+    }
 }
 
 impl<T: Real> Plant<T> {
-    /// Builds the model. Every parameter must be positive and finite, and the
-    /// resulting B invertible; the error names the field (`plant.m`, …).
+    /// The paper's three-wheeled robot. Every parameter must be positive
+    /// and finite, and the resulting B invertible; the error names the field
+    /// (`plant.m`, …).
     pub fn new(params: PlantParams<T>, group: ParamGroup) -> Result<Self, Error> {
+        Self::with_layout(params, &Layout::default(), group)
+    }
+
+    /// A robot of the given layout. The paper's robot keeps the closed forms
+    /// of (5) (bit for bit); any other layout is derived from its wheels
+    /// ([`Geometry::model`]).
+    pub fn with_layout(params: PlantParams<T>, layout: &Layout<T>, group: ParamGroup) -> Result<Self, Error> {
         let names = group.names();
         let p = params;
         p.validate(group)?;
-        let Coefficients { a1, a2, a3, b1, b2 } = p.coefficients();
-        #[allow(non_snake_case)]
-        let B = input_matrix(b1, b2);
-        #[allow(non_snake_case)]
-        let B_inv = invert_input_matrix(&B)
-            .ok_or(Error::SingularInputMatrix { field: names[7], det: crate::linalg::det(&B).to_f64_lossless() })?;
-        Ok(Plant { params, a1, a2, a3, b1, b2, B, B_inv })
+        let geometry = layout.geometry(&p)?;
+        let n = geometry.n();
+        let zero = T::zero();
+        let mut plant = if *layout == Layout::Preset(Preset::Kiwi) {
+            let Coefficients { a1, a2, a3, b1, b2 } = p.coefficients();
+            #[allow(non_snake_case)]
+            let B3 = input_matrix(b1, b2);
+            #[allow(non_snake_case)]
+            let B_inv3 = invert_input_matrix(&B3).ok_or(Error::SingularInputMatrix {
+                field: names[7],
+                det: crate::linalg::det(&B3).to_f64_lossless(),
+            })?;
+            let mut plant = Self::blank(p, geometry);
+            plant.A = [[a1, zero, zero], [zero, a1, zero], [zero, zero, a3]];
+            plant.K = [[a2, zero, zero], [zero, a2, zero], [zero, zero, zero]];
+            (plant.a1, plant.a2, plant.a3, plant.b1, plant.b2) = (a1, a2, a3, b1, b2);
+            for r in 0..3 {
+                plant.B[r][..3].copy_from_slice(&B3[r]);
+                for w in 0..3 {
+                    plant.B_inv[w][r] = B_inv3[w][r];
+                }
+            }
+            plant
+        } else {
+            let model = geometry.model(&p)?;
+            let mut plant = Self::blank(p, geometry);
+            (plant.A, plant.K, plant.B) = (model.a, model.k, model.b);
+            (plant.a1, plant.a2, plant.a3) = (model.a[0][0], model.k[0][0], model.a[2][2]);
+            plant.B_inv = right_inverse(&plant.B, n).ok_or(Error::SingularInputMatrix { field: names[7], det: 0.0 })?;
+            plant
+        };
+        plant.fault = None;
+        Ok(plant)
+    }
+
+    fn blank(params: PlantParams<T>, geometry: Geometry<T>) -> Self {
+        let z = T::zero();
+        Plant {
+            params,
+            geometry,
+            fault: None,
+            a1: z,
+            a2: z,
+            a3: z,
+            b1: z,
+            b2: z,
+            A: [[z; 3]; 3],
+            K: [[z; 3]; 3],
+            B: [[z; MAX_WHEELS]; 3],
+            B_inv: [[z; 3]; MAX_WHEELS],
+        }
+    }
+
+    /// This robot with a wheel that fails (see [`WheelFault`]).
+    pub fn with_fault(mut self, fault: WheelFault<T>) -> Result<Self, Error> {
+        fault.validate(self.n_wheels())?;
+        self.fault = Some(fault);
+        Ok(self)
+    }
+
+    /// The failing wheel, if any.
+    pub fn fault(&self) -> Option<&WheelFault<T>> {
+        self.fault.as_ref()
     }
 
     /// The parameters this model was built from.
@@ -186,28 +359,70 @@ impl<T: Real> Plant<T> {
         &self.params
     }
 
-    /// Known part of the dynamics `G(V) = A1 V + F(V)` (Assumption 3): the
-    /// function the controller's RBF network learns.
+    /// The wheels.
+    pub fn geometry(&self) -> &Geometry<T> {
+        &self.geometry
+    }
+
+    /// The number of wheels N.
     #[inline(always)]
-    pub fn drift(&self, v: &Vec3<T>) -> Vec3<T> {
+    pub fn n_wheels(&self) -> usize {
+        self.geometry.n()
+    }
+
+    /// The torque the wheels deliver at time `t` for the applied `tau`: `tau`
+    /// itself, or `lambda tau_i` on a failing wheel.
+    #[inline(always)]
+    pub fn delivered(&self, t: T, tau: &Wheels<T>) -> Wheels<T> {
+        match &self.fault {
+            None => *tau,
+            Some(f) => {
+                let e = f.effectiveness_at(t);
+                core::array::from_fn(|i| e[i] * tau[i])
+            }
+        }
+    }
+
+    /// The input matrix of the first three wheels (the paper's robot's B).
+    pub fn b3(&self) -> Mat3<T> {
         [
-            self.a1 * v[0] + self.a2 * v[2] * v[1], // (5) a1 vx + a2 w vy
-            self.a1 * v[1] - self.a2 * v[2] * v[0], // (5) a1 vy - a2 w vx
-            self.a3 * v[2],                         // (5) a3 w
+            [self.B[0][0], self.B[0][1], self.B[0][2]],
+            [self.B[1][0], self.B[1][1], self.B[1][2]],
+            [self.B[2][0], self.B[2][1], self.B[2][2]],
         ]
     }
 
-    /// Body acceleration `V' = A1 V + F(V) + B tau_sat + d` (5)(8).
+    /// The right inverse's first three rows (the paper's robot's `B^-1`).
+    pub fn b3_inv(&self) -> Mat3<T> {
+        [self.B_inv[0], self.B_inv[1], self.B_inv[2]]
+    }
+
+    /// Known part of the dynamics `G(V) = A V + K (w vy, -w vx, 0)`
+    /// (Assumption 3): the function the controller's RBF network learns.
+    /// For the paper's robot: `(a1 vx + a2 w vy, a1 vy - a2 w vx, a3 w)` (5).
     #[inline(always)]
-    pub fn acceleration(&self, v: &Vec3<T>, tau_sat: &Vec3<T>, d: &Vec3<T>) -> Vec3<T> {
+    pub fn drift(&self, v: &Vec3<T>) -> Vec3<T> {
+        let (a, k) = (&self.A, &self.K);
+        let mut g = [T::zero(); 3];
+        for i in 0..3 {
+            let damping = a[i][0] * v[0] + a[i][1] * v[1] + a[i][2] * v[2]; // (5) A V
+            let coriolis = k[i][0] * v[2] * v[1] - k[i][1] * v[2] * v[0]; // (5) K (w vy, -w vx)
+            g[i] = damping + coriolis;
+        }
+        g
+    }
+
+    /// Body acceleration `V' = G(V) + B tau_sat + d` (5)(8).
+    #[inline(always)]
+    pub fn acceleration(&self, v: &Vec3<T>, tau_sat: &Wheels<T>, d: &Vec3<T>) -> Vec3<T> {
         let g = self.drift(v);
-        let bt = mat_vec(&self.B, tau_sat);
+        let bt = apply(&self.B, tau_sat, self.n_wheels());
         [g[0] + bt[0] + d[0], g[1] + bt[1] + d[1], g[2] + bt[2] + d[2]]
     }
 
     /// Time derivative of the full state `(q, V)`: `q' = S(theta) V` (1) and (8).
     #[inline(always)]
-    pub fn derivative(&self, q: &Vec3<T>, v: &Vec3<T>, tau_sat: &Vec3<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+    pub fn derivative(&self, q: &Vec3<T>, v: &Vec3<T>, tau_sat: &Wheels<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
         let (s, c) = q[2].sin_cos_fast();
         self.derivative_at(s, c, v, tau_sat, d)
     }
@@ -215,37 +430,78 @@ impl<T: Real> Plant<T> {
     /// [`Plant::derivative`] with `(sin θ, cos θ)` of the pose given (the
     /// integrator carries them between its stages).
     #[inline(always)]
-    pub fn derivative_at(&self, sin: T, cos: T, v: &Vec3<T>, tau_sat: &Vec3<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+    pub fn derivative_at(&self, sin: T, cos: T, v: &Vec3<T>, tau_sat: &Wheels<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
         (rotate(sin, cos, v), self.acceleration(v, tau_sat, d)) // (1), (5)/(8)
     }
 
-    /// Wheel angular speeds (rad/s) for a body velocity `V`:
+    /// Wheel angular speeds (rad/s) for a body velocity `V`: `w = J V`
+    /// ([`Geometry::jacobian`]); for the paper's robot
     /// `r w_i = d_i · (vx, vy) + L w` (from eq. 3; the paper's eq. 2 matrix
     /// is not the inverse of this map).
-    pub fn wheel_speeds(&self, v: &Vec3<T>) -> Vec3<T> {
-        let d = drive_directions::<T>();
-        let p = &self.params;
-        let mut w = [T::zero(); 3];
-        for (wi, di) in w.iter_mut().zip(d) {
-            *wi = (di[0] * v[0] + di[1] * v[1] + p.l * v[2]) / p.r;
+    pub fn wheel_speeds(&self, v: &Vec3<T>) -> Wheels<T> {
+        let mut w = [T::zero(); MAX_WHEELS];
+        if self.b1 != T::zero() {
+            let p = &self.params;
+            for (wi, di) in w.iter_mut().zip(drive_directions::<T>()) {
+                *wi = (di[0] * v[0] + di[1] * v[1] + p.l * v[2]) / p.r; // (3)
+            }
+            return w;
+        }
+        for (wi, j) in w.iter_mut().zip(self.geometry.jacobian()).take(self.n_wheels()) {
+            *wi = j[0] * v[0] + j[1] * v[1] + j[2] * v[2]; // w = J V
         }
         w
     }
 
-    /// Body velocity for given wheel speeds, the inverse of
-    /// [`Plant::wheel_speeds`]: `V = r (2/3 Σ d_i w_i, 1/(3L) Σ w_i)`.
-    pub fn body_velocity(&self, wheels: &Vec3<T>) -> Vec3<T> {
-        let d = drive_directions::<T>();
-        let p = &self.params;
-        let k = T::lit(2.0 / 3.0) * p.r;
+    /// Body velocity for given wheel speeds: the least-squares inverse of
+    /// [`Plant::wheel_speeds`], `V = (J^T J)^-1 J^T w` (exact for three
+    /// wheels; for the paper's robot `V = r (2/3 Σ d_i w_i, 1/(3L) Σ w_i)`).
+    pub fn body_velocity(&self, wheels: &Wheels<T>) -> Vec3<T> {
         let mut v = [T::zero(); 3];
-        for (wi, di) in wheels.iter().zip(d) {
-            v[0] = v[0] + k * di[0] * *wi;
-            v[1] = v[1] + k * di[1] * *wi;
-            v[2] = v[2] + p.r * *wi / (T::lit(3.0) * p.l);
+        if self.b1 != T::zero() {
+            let p = &self.params;
+            let k = T::lit(2.0 / 3.0) * p.r;
+            for (wi, di) in wheels.iter().zip(drive_directions::<T>()) {
+                v[0] = v[0] + k * di[0] * *wi;
+                v[1] = v[1] + k * di[1] * *wi;
+                v[2] = v[2] + p.r * *wi / (T::lit(3.0) * p.l);
+            }
+            return v;
         }
-        v
+        let j = self.geometry.jacobian();
+        let mut jtw = [T::zero(); 3];
+        for (jk, wk) in j.iter().zip(wheels).take(self.n_wheels()) {
+            for c in 0..3 {
+                jtw[c] = jtw[c] + jk[c] * *wk; // J^T w
+            }
+        }
+        match inverse(&self.geometry.gram(), T::epsilon()) {
+            Some(g) => mat_vec(&g, &jtw), // (J^T J)^-1 J^T w
+            None => v,
+        }
     }
+}
+
+/// The right inverse `B^T (B B^T)^-1` of a 3 × N input matrix (its first `n`
+/// columns), or `None` when `B B^T` is singular (B of rank < 3).
+pub fn right_inverse<T: Real>(b: &InputMatrix<T>, n: usize) -> Option<Allocation<T>> {
+    let mut bbt = [[T::zero(); 3]; 3];
+    for (r, row) in bbt.iter_mut().enumerate() {
+        for (c, cell) in row.iter_mut().enumerate() {
+            let mut s = T::zero();
+            for k in 0..n.min(MAX_WHEELS) {
+                s = s + b[r][k] * b[c][k];
+            }
+            *cell = s;
+        }
+    }
+    let g = inverse(&bbt, T::epsilon())?;
+    let mut p = [[T::zero(); 3]; MAX_WHEELS];
+    for (k, row) in p.iter_mut().enumerate().take(n) {
+        let bk = [b[0][k], b[1][k], b[2][k]];
+        *row = mat_vec(&g, &bk); // (B^T (B B^T)^-1)_k = (B B^T)^-1 B_k, G symmetric
+    }
+    Some(p)
 }
 
 impl<T: Real> PlantParams<T> {

@@ -4,6 +4,7 @@
 //! the `f32` controller a microcontroller would run, closed on the `f64`
 //! plant of the simulator.
 
+use crate::allocation::AllocationMode;
 use crate::antiwindup::AuxState;
 use crate::controller::{ControllerParams, State};
 use crate::linalg::Vec3;
@@ -30,6 +31,19 @@ impl<T: Real, const N: usize> ControllerParams<T, N> {
             rbf: self.rbf.cast(),
             aux: self.aux.cast(),
             saturation: self.saturation.cast(),
+            robot: self.robot.cast(),
+            allocation: cast_allocation(&self.allocation),
+            known_fault: self.known_fault.map(|f| f.cast()),
+        }
+    }
+}
+
+/// An allocation mode in another float type.
+pub fn cast_allocation<T: Real, U: Real>(m: &AllocationMode<T>) -> AllocationMode<U> {
+    match *m {
+        AllocationMode::Clip => AllocationMode::Clip,
+        AllocationMode::Optimal { regularisation, max_iterations } => {
+            AllocationMode::Optimal { regularisation: cast(regularisation), max_iterations }
         }
     }
 }
@@ -78,7 +92,7 @@ impl<T: Real> LawTerms<T> {
                 nn: cast3(&p.nn),
                 beta1: cast3(&p.beta1),
                 beta2: cast3(&p.beta2),
-                dtau: cast3(&p.dtau),
+                dtau: p.dtau.map(cast),
                 clipped: p.clipped,
             }),
             LawTerms::ComputedTorque(c) => {
@@ -89,8 +103,8 @@ impl<T: Real> LawTerms<T> {
             }
             LawTerms::CascadePi(c) => LawTerms::CascadePi(CascadePiTerms {
                 v_cmd: cast3(&c.v_cmd),
-                w_cmd: cast3(&c.w_cmd),
-                w_err: cast3(&c.w_err),
+                w_cmd: c.w_cmd.map(cast),
+                w_err: c.w_err.map(cast),
             }),
         }
     }
@@ -101,8 +115,8 @@ impl<T: Real> StepOutput<T> {
     pub fn cast<U: Real>(&self) -> StepOutput<U> {
         let r = &self.report;
         StepOutput {
-            tau_cmd: cast3(&self.tau_cmd),
-            tau: cast3(&self.tau),
+            tau_cmd: self.tau_cmd.map(cast),
+            tau: self.tau.map(cast),
             report: Report {
                 e1: cast3(&r.e1),
                 e2: cast3(&r.e2),
@@ -112,6 +126,7 @@ impl<T: Real> StepOutput<T> {
                 input_ok: r.input_ok,
                 finite_ok: r.finite_ok,
                 saturated: r.saturated,
+                unmet: cast3(&r.unmet),
                 law: r.law.cast(),
             },
         }
@@ -196,10 +211,7 @@ mod tests {
         assert!(matches!(back.surface, Surface::Levant(l) if (l.r1 - 1.1).abs() < 1e-6));
         assert!((back.model.m - 9.0).abs() < 1e-12);
         let limited = ControllerParams::<f64> {
-            aux: Auxiliary {
-                compensation: Compensation::Limited { dtau_max: [0.1; 3], beta2_max: [0.05; 3] },
-                ..p.aux
-            },
+            aux: Auxiliary { compensation: Compensation::limited_default(), ..p.aux },
             surface: Surface::FirstOrder { tau_f: 0.05 },
             backstepping: Backstepping { cross_term: CrossTerm::Paper { eps: 1e-6 }, ..p.backstepping },
             ..p

@@ -1,34 +1,62 @@
 //! Actuator saturation, eq. (6) (lower branch corrected to `tau_min`).
 
-use crate::error::{each3, finite, Error};
-use crate::linalg::cast3;
-use crate::linalg::Vec3;
-use crate::real::Real;
+use crate::error::{finite, Error};
+use crate::real::{cast, Real};
+use crate::wheels::{WheelFlags, Wheels, MAX_WHEELS};
 
-/// Per-wheel torque limits, N m (keys `tau_min`, `tau_max`).
+/// Per-wheel torque limits, N m (keys `tau_min`, `tau_max`: one value per
+/// wheel).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Saturation<T> {
-    /// Lower limits `tau_min_i`.
-    #[cfg_attr(feature = "serde", serde(rename = "tau_min"))]
-    pub min: Vec3<T>,
-    /// Upper limits `tau_max_i`.
-    #[cfg_attr(feature = "serde", serde(rename = "tau_max"))]
-    pub max: Vec3<T>,
+    /// Lower limits `tau_min_i` (zero past the wheel count).
+    pub min: Wheels<T>,
+    /// Upper limits `tau_max_i` (zero past the wheel count).
+    pub max: Wheels<T>,
+    /// The number of wheels the limits are given for.
+    pub wheels: usize,
 }
 
 impl<T: Real> Saturation<T> {
-    /// The paper's limits, ±300 N m on every wheel.
+    /// The paper's limits, ±300 N m on each of three wheels.
     pub fn paper() -> Self {
-        Saturation { min: [T::lit(-300.0); 3], max: [T::lit(300.0); 3] }
+        Self::uniform(3, T::lit(-300.0), T::lit(300.0))
     }
 
-    /// Checks finite limits with `min <= max` per wheel; errors name
-    /// `controller.tau_min` or `controller.tau_max`.
-    pub fn validate(&self) -> Result<(), Error> {
-        each3("controller.tau_min", &self.min, finite)?;
-        each3("controller.tau_max", &self.max, finite)?;
-        for i in 0..3 {
+    /// The same limits `[min, max]` on each of `wheels` wheels.
+    pub fn uniform(wheels: usize, min: T, max: T) -> Self {
+        let n = wheels.min(MAX_WHEELS);
+        let mut s = Saturation { min: [T::zero(); MAX_WHEELS], max: [T::zero(); MAX_WHEELS], wheels: n };
+        s.min[..n].fill(min);
+        s.max[..n].fill(max);
+        s
+    }
+
+    /// Limits from per-wheel lists (the first three wheels' of a
+    /// three-wheeled robot, say); `min` and `max` have the same length.
+    pub fn from_slices(min: &[T], max: &[T]) -> Self {
+        let n = min.len().min(max.len()).min(MAX_WHEELS);
+        let mut s = Saturation { min: [T::zero(); MAX_WHEELS], max: [T::zero(); MAX_WHEELS], wheels: n };
+        s.min[..n].copy_from_slice(&min[..n]);
+        s.max[..n].copy_from_slice(&max[..n]);
+        s
+    }
+
+    /// Checks one pair of finite limits with `min <= max` per wheel, for a
+    /// robot of `n` wheels; errors name `controller.tau_min` or
+    /// `controller.tau_max`.
+    pub fn validate(&self, n: usize) -> Result<(), Error> {
+        if self.wheels != n {
+            return Err(Error::WrongCount {
+                field: "controller.tau_min",
+                given: self.wheels,
+                items: "limits",
+                per: "the robot's wheels",
+                expected: n,
+            });
+        }
+        for i in 0..n {
+            finite("controller.tau_min", Some(i), self.min[i].to_f64_lossless())?;
+            finite("controller.tau_max", Some(i), self.max[i].to_f64_lossless())?;
             if self.min[i] > self.max[i] {
                 return Err(Error::OutOfRange {
                     field: "controller.tau_min",
@@ -45,10 +73,10 @@ impl<T: Real> Saturation<T> {
     /// saturated torque and which wheels were clamped. A non-finite command
     /// (which the controller never produces) maps to 0 clamped into the limits.
     #[inline(always)]
-    pub fn apply(&self, tau: &Vec3<T>) -> (Vec3<T>, [bool; 3]) {
-        let mut out = [T::zero(); 3];
-        let mut hit = [false; 3];
-        for i in 0..3 {
+    pub fn apply(&self, tau: &Wheels<T>) -> (Wheels<T>, WheelFlags) {
+        let mut out = [T::zero(); MAX_WHEELS];
+        let mut hit = [false; MAX_WHEELS];
+        for i in 0..self.wheels.min(MAX_WHEELS) {
             let t = if tau[i].is_finite() { tau[i] } else { T::zero() };
             out[i] = if t > self.max[i] {
                 hit[i] = true;
@@ -62,13 +90,49 @@ impl<T: Real> Saturation<T> {
         }
         (out, hit)
     }
-}
 
-impl<T: Real> Saturation<T> {
     /// The same limits in another float type.
     pub fn cast<U: Real>(&self) -> Saturation<U> {
-        Saturation { min: cast3(&self.min), max: cast3(&self.max) }
+        Saturation { min: self.min.map(cast), max: self.max.map(cast), wheels: self.wheels }
     }
+}
+
+#[cfg(feature = "serde")]
+mod keys {
+    use super::Saturation;
+    use crate::keys::Rows;
+    use crate::real::Real;
+    use crate::wheels::MAX_WHEELS;
+
+    /// The keys of [`Saturation`]: one limit per wheel.
+    #[derive(serde::Serialize, serde::Deserialize)]
+    #[serde(bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>"))]
+    struct SaturationKeys<T> {
+        tau_min: Rows<T, MAX_WHEELS>,
+        tau_max: Rows<T, MAX_WHEELS>,
+    }
+
+    impl<T: Real> SaturationKeys<T> {
+        fn from_block(s: &Saturation<T>) -> Self {
+            SaturationKeys {
+                tau_min: Rows { rows: s.min, len: s.wheels },
+                tau_max: Rows { rows: s.max, len: s.wheels },
+            }
+        }
+
+        fn into_block<E: serde::de::Error>(self) -> Result<Saturation<T>, E> {
+            let (lo, hi) = (self.tau_min, self.tau_max);
+            if lo.len > MAX_WHEELS {
+                return Err(E::invalid_length(lo.len, &"at most 8 limits (one per wheel)"));
+            }
+            if hi.len != lo.len {
+                return Err(E::invalid_length(hi.len, &"as many limits in tau_max as in tau_min"));
+            }
+            Ok(Saturation { min: lo.rows, max: hi.rows, wheels: lo.len })
+        }
+    }
+
+    crate::keys::via_keys!(Saturation, SaturationKeys);
 }
 
 #[cfg(test)]
@@ -77,19 +141,21 @@ mod tests {
 
     #[test]
     fn clamps_per_wheel() {
-        let s = Saturation { min: [-1.0, -2.0, 0.5], max: [1.0, 2.0, 3.0] };
-        let (t, hit) = s.apply(&[1.5, -2.5, 0.0]);
-        assert_eq!(t, [1.0, -2.0, 0.5]);
-        assert_eq!(hit, [true, true, true]);
-        let (t, hit) = s.apply(&[0.2, 1.0, 1.0]);
-        assert_eq!(t, [0.2, 1.0, 1.0]);
-        assert_eq!(hit, [false; 3]);
+        let s = Saturation::from_slices(&[-1.0, -2.0, 0.5], &[1.0, 2.0, 3.0]);
+        let (t, hit) = s.apply(&crate::wheels::from3(&[1.5, -2.5, 0.0]));
+        assert_eq!(crate::wheels::first3(&t), [1.0, -2.0, 0.5]);
+        assert_eq!(crate::wheels::first3(&hit), [true, true, true]);
+        let (t, hit) = s.apply(&crate::wheels::from3(&[0.2, 1.0, 1.0]));
+        assert_eq!(crate::wheels::first3(&t), [0.2, 1.0, 1.0]);
+        assert_eq!(hit, [false; MAX_WHEELS]);
     }
 
     #[test]
     fn non_finite_is_bounded() {
-        let s = Saturation { min: [-1.0f32; 3], max: [1.0; 3] };
-        let (t, _) = s.apply(&[f32::NAN, f32::INFINITY, f32::NEG_INFINITY]);
-        assert_eq!(t, [0.0; 3]);
+        let s = Saturation::uniform(4, -1.0f32, 1.0);
+        let (t, _) = s.apply(&[f32::NAN, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(t, [0.0; MAX_WHEELS]);
+        assert!(s.validate(4).is_ok());
+        assert_eq!(s.validate(3).unwrap_err().field(), "controller.tau_min");
     }
 }

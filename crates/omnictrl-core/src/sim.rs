@@ -13,6 +13,7 @@ use crate::linalg::{rotate_t, Vec3};
 use crate::plant::Plant;
 use crate::real::{sin_cos_shifted, Real};
 use crate::reference::{Disturbance, Trajectory};
+use crate::wheels::Wheels;
 
 /// Timing of a simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -94,7 +95,8 @@ pub struct Summary {
     pub first_invalid: Option<usize>,
 }
 
-/// One RK4 step of `(q, V)` over `h` from `t` with `tau` held.
+/// One RK4 step of `(q, V)` over `h` from `t` with the wheel torques `tau`
+/// (what the wheels deliver, see [`Plant::delivered`]) held.
 ///
 /// `d_start = d(t)` is passed in and `d(t + h)` returned, so that a chain of
 /// steps evaluates the disturbance twice per step (midpoint and end) instead
@@ -108,7 +110,7 @@ pub fn rk4_step<T: Real, D: Disturbance<T>>(
     h: T,
     q: &mut Vec3<T>,
     v: &mut Vec3<T>,
-    tau: &Vec3<T>,
+    tau: &Wheels<T>,
     d_start: &Vec3<T>,
 ) -> Vec3<T> {
     let (s0, c0) = q[2].sin_cos_fast();
@@ -128,7 +130,7 @@ fn rk4_step_at<T: Real, D: Disturbance<T>>(
     h: T,
     q: &mut Vec3<T>,
     v: &mut Vec3<T>,
-    tau: &Vec3<T>,
+    tau: &Wheels<T>,
     d_start: &Vec3<T>,
     s0: T,
     c0: T,
@@ -238,12 +240,13 @@ where
         if k == spec.n_steps {
             break;
         }
+        let tau = plant.delivered(t, &out.tau); // a failing wheel delivers lambda tau_i
         for j in 0..subs {
             let tj = t + T::lit(f64::from(j)) * h;
             d = if j == 0 {
-                rk4_step_at(plant, disturbance, tj, h, &mut q, &mut v, &out.tau, &d, s, c)
+                rk4_step_at(plant, disturbance, tj, h, &mut q, &mut v, &tau, &d, s, c)
             } else {
-                rk4_step(plant, disturbance, tj, h, &mut q, &mut v, &out.tau, &d)
+                rk4_step(plant, disturbance, tj, h, &mut q, &mut v, &tau, &d)
             };
         }
     }
@@ -265,7 +268,16 @@ mod tests {
         let run = |h: f64, n: usize| {
             let (mut q, mut v) = ([0.0; 3], [0.2, 0.1, 0.5]);
             for k in 0..n {
-                rk4_step(&plant, &d, k as f64 * h, h, &mut q, &mut v, &[0.5, -0.3, 0.2], &[0.0; 3]);
+                rk4_step(
+                    &plant,
+                    &d,
+                    k as f64 * h,
+                    h,
+                    &mut q,
+                    &mut v,
+                    &crate::wheels::from3(&[0.5, -0.3, 0.2]),
+                    &[0.0; 3],
+                );
             }
             q
         };

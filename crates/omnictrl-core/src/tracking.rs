@@ -9,6 +9,7 @@
 use crate::antiwindup::AuxState;
 use crate::linalg::Vec3;
 use crate::real::Real;
+use crate::wheels::{WheelFlags, Wheels};
 
 /// The reference at one instant: pose `q_r` and its time derivatives
 /// (world frame; m, m, rad; m/s, m/s, rad/s; m/s², m/s², rad/s²).
@@ -52,10 +53,13 @@ pub trait TrackingController<T: Real> {
 /// The result of one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepOutput<T> {
-    /// Commanded torque `tau` (25)(34), N m. Always finite.
-    pub tau_cmd: Vec3<T>,
-    /// Applied torque `sat(tau)` (6), N m. Always within the limits.
-    pub tau: Vec3<T>,
+    /// Commanded torque per wheel, N m, before the limits: `B^-1 u` (25)(34)
+    /// for three wheels, the right inverse's `B^+ u` for more. Always finite;
+    /// zero past the robot's wheel count.
+    pub tau_cmd: Wheels<T>,
+    /// Applied torque per wheel, N m: `sat(tau)` (6), or the allocation's
+    /// torques. Always within the limits.
+    pub tau: Wheels<T>,
     /// The terms of this step.
     pub report: Report<T>,
 }
@@ -81,8 +85,12 @@ pub struct Report<T> {
     /// The law produced finite values. When false (a corrupted state) the
     /// step output zero torque and left the state unchanged.
     pub finite_ok: bool,
-    /// Which wheels were clamped by the saturation (6).
-    pub saturated: [bool; 3],
+    /// Which wheels were clamped by the saturation (6) or held at a limit by
+    /// the allocation.
+    pub saturated: WheelFlags,
+    /// The demand the wheels could not deliver, `u - B tau` (body frame;
+    /// m/s², m/s², rad/s²): zero (to rounding) while no wheel saturates.
+    pub unmet: Vec3<T>,
     /// The law's own terms.
     pub law: LawTerms<T>,
 }
@@ -148,8 +156,8 @@ pub struct PaperTerms<T> {
     pub beta1: Vec3<T>,
     /// `beta2` at the start of the step.
     pub beta2: Vec3<T>,
-    /// Saturation error `dtau` fed to (10).
-    pub dtau: Vec3<T>,
+    /// Saturation error `dtau` per wheel (7) or (21); `B dtau` drives (10).
+    pub dtau: Wheels<T>,
     /// Some barrier term was evaluated at a clipped error (see
     /// [`crate::barrier::BarrierParams::clip`]).
     pub clipped: bool,
@@ -181,7 +189,7 @@ pub struct CascadePiTerms<T> {
     /// Body velocity command of the outer loop `V_cmd`; `e2 = V - V_cmd`.
     pub v_cmd: Vec3<T>,
     /// Wheel speed commands (rad/s).
-    pub w_cmd: Vec3<T>,
+    pub w_cmd: Wheels<T>,
     /// Wheel speed errors `w_cmd - w` fed to the PI loops (rad/s).
-    pub w_err: Vec3<T>,
+    pub w_err: Wheels<T>,
 }

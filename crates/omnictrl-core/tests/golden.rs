@@ -32,7 +32,8 @@ fn run<T: Real>() -> Vec<Vec<f64>> {
     simulate(&plant, &ctrl, &reference, &SinusoidDisturbance::paper(), &NoNoise, &spec, &q0, &v0, &mut state, |r| {
         if r.k % 10 == 0 {
             let mut row = vec![r.t.to_f64_lossless()];
-            for v in [&r.q, &r.v, &r.out.tau, &r.out.report.e1, &r.out.report.e2] {
+            let tau = omnictrl_core::wheels::first3(&r.out.tau);
+            for v in [&r.q, &r.v, &tau, &r.out.report.e1, &r.out.report.e2] {
                 row.extend(f(v));
             }
             out.push(row);

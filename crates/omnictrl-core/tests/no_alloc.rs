@@ -122,7 +122,7 @@ fn the_papers_controller_never_allocates_in_any_configuration() {
     assert_eq!(paper_with(|p| p.aux.compensation = Compensation::Eq21), 0, "eq21");
     assert_eq!(paper_with(|p| p.aux.compensation = Compensation::Off), 0, "off");
     assert_eq!(
-        paper_with(|p| p.aux.compensation = Compensation::Limited { dtau_max: [1.0; 3], beta2_max: [0.2; 3] }),
+        paper_with(|p| p.aux.compensation = Compensation::Limited { dtau_max: [1.0; 8], beta2_max: [0.2; 3] }),
         0,
         "limited"
     );
@@ -133,8 +133,7 @@ fn the_papers_controller_never_allocates_in_any_configuration() {
     assert_eq!(paper_with(|p| p.rbf.enabled = false), 0, "no rbf");
     assert_eq!(
         paper_with(|p| {
-            p.saturation.min = [-1.0; 3];
-            p.saturation.max = [1.0; 3];
+            p.saturation = omnictrl_core::Saturation::uniform(3, -1.0, 1.0);
         }),
         0,
         "tight limits"
@@ -143,14 +142,16 @@ fn the_papers_controller_never_allocates_in_any_configuration() {
 
 #[test]
 fn the_baselines_never_allocate() {
-    let common =
-        || BaselineCommon::new(PlantParams::<f64>::paper(), [-300.0; 3], [300.0; 3], [0.5; 3], [0.5; 3]).unwrap();
+    let common = || BaselineCommon::new(omnictrl_core::baselines::BaselineSpec::paper([0.5; 3], [0.5; 3])).unwrap();
     let ct = ComputedTorque::new(common(), ComputedTorqueGains::paper()).unwrap();
     assert_eq!(count(&ct, &mut ()), 0, "computed torque");
     let smc = SlidingMode::new(common(), SlidingModeGains { phi: [0.05; 3], ..SlidingModeGains::paper() }).unwrap();
     assert_eq!(count(&smc, &mut ()), 0, "sliding mode");
-    let pi = CascadePi::new(common(), CascadePiGains { kp_pose: [1.0; 3], ki: [5.0; 3], ..CascadePiGains::paper() })
-        .unwrap();
+    let pi = CascadePi::new(
+        common(),
+        CascadePiGains { kp_pose: [1.0; 3], ..CascadePiGains::uniform(3, [1.0; 3], 2.0, 5.0) },
+    )
+    .unwrap();
     assert_eq!(count(&pi, &mut Default::default()), 0, "cascade PI");
 }
 

@@ -9,6 +9,7 @@ use core::ffi::c_char;
 use core::mem::{align_of, size_of};
 use omnictrl_core::differentiator::Levant;
 use omnictrl_core::rbf::{Rbf, PAPER_CENTRE_RANGE};
+use omnictrl_core::wheels::first3;
 use omnictrl_core::{
     AuxState, Compensation, Controller, ControllerParams, CrossTerm, PlantParams, RefPoint, State, StepOutput,
 };
@@ -164,7 +165,7 @@ fn to_core(p: &OmnictrlParams) -> Result<ControllerParams<f64>, &'static str> {
     c.rbf.nodes = p.rbf_nodes as usize;
     c.rbf.centres = Rbf::<f64, 64>::uniform_centres(c.rbf.nodes, p.rbf_centre_lo, p.rbf_centre_hi);
     (c.rbf.width, c.rbf.rho, c.rbf.rho_w) = (p.rbf_width, p.rho, p.rho_w);
-    c.saturation = Saturation { min: p.tau_min, max: p.tau_max };
+    c.saturation = Saturation::from_slices(&p.tau_min, &p.tau_max);
     c.backstepping.cross_term = match p.cross_term {
         0 => CrossTerm::NonSingular,
         1 => CrossTerm::Paper { eps: p.cross_eps },
@@ -212,8 +213,8 @@ fn from_core(c: &ControllerParams<f64>) -> OmnictrlParams {
         rbf_centre_lo: PAPER_CENTRE_RANGE.0,
         rbf_centre_hi: PAPER_CENTRE_RANGE.1,
         rbf_width: c.rbf.width,
-        tau_min: c.saturation.min,
-        tau_max: c.saturation.max,
+        tau_min: first3(&c.saturation.min),
+        tau_max: first3(&c.saturation.max),
         cross_term,
         cross_eps,
         compensation,
@@ -392,7 +393,7 @@ fn flags_of(o: &StepOutput<f64>) -> u32 {
             f |= bit;
         }
     }
-    for (i, &s) in r.saturated.iter().enumerate() {
+    for (i, &s) in r.saturated.iter().take(3).enumerate() {
         if s {
             f |= OMNICTRL_SATURATED_1 << i;
         }
@@ -404,8 +405,8 @@ fn convert(o: &StepOutput<f64>, flags: u32) -> OmnictrlOutput {
     let r = &o.report;
     let p = r.law.paper_layout();
     OmnictrlOutput {
-        tau_cmd: o.tau_cmd,
-        tau: o.tau,
+        tau_cmd: first3(&o.tau_cmd),
+        tau: first3(&o.tau),
         e1: r.e1,
         e2: r.e2,
         alpha: p.alpha,
@@ -454,7 +455,7 @@ mod tests {
             let c = Controller::<f64>::new(ControllerParams::paper()).unwrap();
             let r = RefPoint { q: qr, dq: dqr, ddq: [0.0; 3] };
             let mut s = c.init_state(&q, &v, &r, &AuxState::default());
-            assert_eq!(c.step(&mut s, 0.0, &q, &v, &r, 1e-3).tau, out.tau);
+            assert_eq!(first3(&c.step(&mut s, 0.0, &q, &v, &r, 1e-3).tau), out.tau);
             // The C defaults are the core's.
             assert_eq!(to_core(&p).unwrap(), ControllerParams::paper());
             // A bad parameter names its field.

@@ -534,13 +534,10 @@ impl LawCfg {
     }
 }
 
-/// The keys of `[controller]` every baseline reads.
+/// The report bounds of `[controller]` every baseline reads (the torque
+/// limits are the core's `Saturation` keys).
 #[derive(Debug, Clone, Copy, Deserialize)]
 pub struct BaselineCfg {
-    /// Lower torque limits, N m.
-    pub tau_min: V3,
-    /// Upper torque limits, N m.
-    pub tau_max: V3,
     /// Report bounds on `e1`.
     pub b1: V3,
     /// Report bounds on `e2`.

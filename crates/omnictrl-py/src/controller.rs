@@ -49,17 +49,22 @@ impl ControllerState {
 #[pyclass(module = "omnictrl._core", frozen)]
 pub(crate) struct PyController {
     inner: Law,
+    /// The robot's number of wheels.
+    wheels: usize,
 }
 
 /// A step's output as a dict: the common terms and the law's terms in the
 /// paper's layout (`LawTerms::paper_layout`, as in the log).
-fn output_dict<'py>(py: Python<'py>, out: &StepOutput<f64>) -> PyResult<Bound<'py, PyDict>> {
+fn output_dict<'py>(py: Python<'py>, out: &StepOutput<f64>, wheels: usize) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let r = &out.report;
     let p = r.law.paper_layout();
     let arr = |v: &Vec3| PyArray1::from_slice(py, v);
-    d.set_item("tau_cmd", arr(&out.tau_cmd))?;
-    d.set_item("tau", arr(&out.tau))?;
+    let n = wheels;
+    d.set_item("tau_cmd", PyArray1::from_slice(py, &out.tau_cmd[..n]))?;
+    d.set_item("tau", PyArray1::from_slice(py, &out.tau[..n]))?;
+    d.set_item("dtau", PyArray1::from_slice(py, &p.dtau[..n]))?;
+    d.set_item("unmet", arr(&r.unmet))?;
     for (k, v) in [
         ("e1", &r.e1),
         ("e2", &r.e2),
@@ -70,7 +75,6 @@ fn output_dict<'py>(py: Python<'py>, out: &StepOutput<f64>) -> PyResult<Bound<'p
         ("nn", &p.nn),
         ("beta1", &p.beta1),
         ("beta2", &p.beta2),
-        ("dtau", &p.dtau),
         ("margin1", &r.margin1),
         ("margin2", &r.margin2),
     ] {
@@ -80,7 +84,7 @@ fn output_dict<'py>(py: Python<'py>, out: &StepOutput<f64>) -> PyResult<Bound<'p
     d.set_item("clipped", p.clipped)?;
     d.set_item("input_ok", r.input_ok)?;
     d.set_item("finite_ok", r.finite_ok)?;
-    d.set_item("saturated", r.saturated.to_vec())?;
+    d.set_item("saturated", r.saturated[..n].to_vec())?;
     Ok(d)
 }
 
@@ -91,7 +95,8 @@ impl PyController {
     /// or a baseline.
     #[new]
     fn new(config: &Bound<'_, PyDict>) -> PyResult<Self> {
-        Ok(PyController { inner: law(config)? })
+        let wheels = crate::robot::layout(config)?.n_wheels();
+        Ok(PyController { inner: law(config)?, wheels })
     }
 
     /// The law: `"blf-dsc"`, `"computed-torque"`, `"sliding-mode"` or `"cascade-pi"`.
@@ -103,6 +108,12 @@ impl PyController {
             Law::SlidingMode(_) => "sliding-mode",
             Law::CascadePi(_) => "cascade-pi",
         }
+    }
+
+    /// The robot's number of wheels (the length of `tau`).
+    #[getter]
+    fn wheels(&self) -> usize {
+        self.wheels
     }
 
     /// Initial state: given beta, W = 0, xi1 = alpha(0), xi2 = 0.
@@ -161,6 +172,6 @@ impl PyController {
             Law::SlidingMode(c) => c.step(&mut (), t, &q, &v, &r, dt),
             Law::CascadePi(c) => c.step(&mut state.cascade, t, &q, &v, &r, dt),
         };
-        output_dict(py, &out)
+        output_dict(py, &out, self.wheels)
     }
 }

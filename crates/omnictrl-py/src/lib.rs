@@ -10,6 +10,7 @@
 mod config;
 mod controller;
 mod maths;
+mod robot;
 mod streamed;
 
 use config::{
@@ -17,8 +18,8 @@ use config::{
     InitialCfg, LawCfg, Num, ReferenceCfg, SimCfg, Vec3,
 };
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
-use omnictrl_core::baselines::{BaselineCommon, CascadePi, CascadeState, ComputedTorque, SlidingMode};
-use omnictrl_core::log::{write_row, COLUMNS, N_COLUMNS};
+use omnictrl_core::baselines::{BaselineCommon, BaselineSpec, CascadePi, CascadeState, ComputedTorque, SlidingMode};
+use omnictrl_core::log::{column, n_columns, write_row, MAX_COLUMNS};
 use omnictrl_core::precision::Cast;
 use omnictrl_core::reference::{PiecewiseCubic, Reference, SampledDisturbance, Sinusoid, SinusoidSum, Sum, Trajectory};
 use omnictrl_core::sim::Summary;
@@ -74,6 +75,9 @@ fn paper_controller(cfg: &Bound<'_, PyDict>) -> PyResult<Controller<f64>> {
         surface: section(cfg, c)?,
         barrier: section(cfg, c)?,
         saturation: section(cfg, c)?,
+        robot: robot::layout(cfg)?,
+        allocation: robot::allocation(cfg)?,
+        known_fault: robot::wheel_fault(cfg)?.and_then(|(f, known)| known.then_some(f)),
     };
     Controller::new(params).map_err(core_error)
 }
@@ -105,8 +109,15 @@ fn law(cfg: &Bound<'_, PyDict>) -> PyResult<Law> {
         ));
     }
     let c: BaselineCfg = section(cfg, "controller")?;
-    let common = BaselineCommon::new(plant_params(cfg, model_section(cfg)?)?, c.tau_min.0, c.tau_max.0, c.b1.0, c.b2.0)
-        .map_err(core_error)?;
+    let spec = BaselineSpec {
+        model: plant_params(cfg, model_section(cfg)?)?,
+        robot: robot::layout(cfg)?,
+        saturation: section(cfg, "controller")?,
+        allocation: robot::allocation(cfg)?,
+        b1: c.b1.0,
+        b2: c.b2.0,
+    };
+    let common = BaselineCommon::new(spec).map_err(core_error)?;
     let c = "controller";
     Ok(match kind {
         "computed-torque" => Law::ComputedTorque(ComputedTorque::new(common, section(cfg, c)?).map_err(core_error)?),
@@ -298,7 +309,11 @@ struct Setup {
 }
 
 fn setup(cfg: &Bound<'_, PyDict>) -> PyResult<Setup> {
-    let plant = Plant::new(plant_params(cfg, "plant")?, ParamGroup::Plant).map_err(core_error)?;
+    let mut plant =
+        Plant::with_layout(plant_params(cfg, "plant")?, &robot::layout(cfg)?, ParamGroup::Plant).map_err(core_error)?;
+    if let Some((fault, _)) = robot::wheel_fault(cfg)? {
+        plant = plant.with_fault(fault).map_err(core_error)?;
+    }
     let law = law(cfg)?;
     let reference = reference(cfg)?;
     let disturbance = disturbance(cfg)?;
@@ -382,10 +397,16 @@ fn validate(config: &Bound<'_, PyDict>) -> PyResult<()> {
     setup(config).map(|_| ())
 }
 
-/// The column names of a simulation log, in order.
+/// The column names of a simulation log of a robot of `wheels` wheels, in order.
 #[pyfunction]
-fn columns() -> Vec<&'static str> {
-    COLUMNS.to_vec()
+#[pyo3(signature = (wheels=3))]
+fn columns(wheels: usize) -> Vec<&'static str> {
+    column_names(wheels)
+}
+
+/// The names of [`columns`].
+fn column_names(wheels: usize) -> Vec<&'static str> {
+    (0..n_columns(wheels)).map_while(|i| column(i, wheels)).collect()
 }
 
 /// Runs one law through the core's simulator.
@@ -418,12 +439,14 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
     let reference = s.reference.get()?;
     let disturbance = s.disturbance.get()?;
     let noise = SampledNoise { q: &s.noise.0, v: &s.noise.1 };
+    let wheels = s.plant.n_wheels();
+    let width = n_columns(wheels);
     let (data, summary) = py.detach(|| {
-        let mut data: Vec<f64> = Vec::with_capacity(rows * N_COLUMNS);
-        let mut row = [0.0; N_COLUMNS];
+        let mut data: Vec<f64> = Vec::with_capacity(rows * width);
+        let mut row = [0.0; MAX_COLUMNS];
         let sink = |rec: &omnictrl_core::sim::Record<f64>| {
-            write_row(rec, &mut row);
-            data.extend_from_slice(&row);
+            write_row(rec, wheels, &mut row[..width]);
+            data.extend_from_slice(&row[..width]);
         };
         let summary = match &s.law {
             Law::Paper(c) => run(&s, c, &reference, &disturbance, &noise, &mut s.state.clone(), sink),
@@ -434,11 +457,16 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
         };
         (data, summary)
     });
-    let array = data.into_pyarray(py).reshape([rows, N_COLUMNS])?;
+    let array = data.into_pyarray(py).reshape([rows, width])?;
     let info = PyDict::new(py);
     let m = match &s.law {
         Law::Paper(c) | Law::PaperF32 { design: c, .. } => *c.model(),
-        _ => Plant::new(plant_params(config, model_section(config)?)?, ParamGroup::Model).map_err(core_error)?,
+        _ => Plant::with_layout(
+            plant_params(config, model_section(config)?)?,
+            &robot::layout(config)?,
+            ParamGroup::Model,
+        )
+        .map_err(core_error)?,
     };
     let t_of = |k: Option<usize>| k.map_or(f64::NAN, |k| k as f64 * s.spec.dt);
     info.set_item("n_steps", s.spec.n_steps)?;
@@ -447,11 +475,12 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
     for (key, value) in [("a1", p.a1), ("a2", p.a2), ("a3", p.a3), ("b1", p.b1), ("b2", p.b2)] {
         info.set_item(key, value)?;
     }
-    info.set_item("B", PyList::new(py, p.B.iter().map(|r| r.to_vec()))?)?;
-    info.set_item("B_model", PyList::new(py, m.B.iter().map(|r| r.to_vec()))?)?;
+    info.set_item("B", PyList::new(py, p.B.iter().map(|r| r[..wheels].to_vec()))?)?;
+    info.set_item("B_model", PyList::new(py, m.B.iter().map(|r| r[..wheels].to_vec()))?)?;
+    info.set_item("wheels", wheels)?;
     info.set_item("first_violation_t", t_of(summary.first_violation))?;
     info.set_item("first_invalid_t", t_of(summary.first_invalid))?;
-    Ok((array, COLUMNS.to_vec(), info))
+    Ok((array, column_names(wheels), info))
 }
 
 /// Native core of omnictrl.
@@ -466,6 +495,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(streamed::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(streamed::simulate_batch_trace, m)?)?;
     m.add_function(wrap_pyfunction!(columns, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::robot_model, m)?)?;
     maths::register(m)?;
     m.add_class::<controller::PyController>()?;
     m.add_class::<controller::ControllerState>()?;

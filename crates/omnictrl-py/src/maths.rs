@@ -12,6 +12,7 @@ use omnictrl_core::linalg::det;
 use omnictrl_core::plant::{input_matrix as core_input_matrix, invert_input_matrix};
 use omnictrl_core::reference::{Disturbance, Sinusoid, SinusoidDisturbance, Trajectory};
 use omnictrl_core::sim::{rk4_step, Initial, SimSpec};
+use omnictrl_core::wheels::from3;
 use omnictrl_core::{ControllerParams, ParamGroup, Plant, PlantParams, RefPoint};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -250,14 +251,14 @@ fn plant_step<'py>(
             let dist = data.get()?;
             let mut d = dist.eval(t); // d at the start of the step, then carried as the simulator does
             for k in 0..n {
-                d = rk4_step(&p, &dist, t + k as f64 * h, h, &mut qv, &mut vv, &tau, &d);
+                d = rk4_step(&p, &dist, t + k as f64 * h, h, &mut qv, &mut vv, &from3(&tau), &d);
             }
         }
         None => {
             let held = Held(d.map(|d| one(d, "d")).transpose()?.unwrap_or([0.0; 3]));
             check_finite3("plant_step", "d", &held.0)?;
             for k in 0..n {
-                rk4_step(&p, &held, t + k as f64 * h, h, &mut qv, &mut vv, &tau, &held.0);
+                rk4_step(&p, &held, t + k as f64 * h, h, &mut qv, &mut vv, &from3(&tau), &held.0);
             }
         }
     }

@@ -8,14 +8,17 @@
 //! the scalar controller computes from the same inputs, up to the
 //! transcendental kernels of the vector types.
 
+use crate::allocation::AllocationMode;
 use crate::antiwindup::Compensation;
 use crate::barrier::Lyapunov;
 use crate::controller::{Controller, CrossTerm};
 use crate::error::Error;
 use crate::lanes::{sign0, Lane, LaneMask, V3};
+use crate::plant::Layout;
 use crate::rbf::RECURRENCE_EXPONENT_LIMIT;
 use crate::real::Real;
 use crate::surface::Surface;
+use crate::wheels::first3;
 use num_traits::Zero;
 
 /// A 3 x 3 matrix of lanes.
@@ -213,6 +216,18 @@ fn comp_kind<T>(c: &Compensation<T>) -> CompKind {
 /// Checks that the runs of `controllers` can share lanes.
 pub(crate) fn check<T: Real, const N: usize>(controllers: &[&Controller<T, N>]) -> Result<(), Error> {
     let p = |c: &&Controller<T, N>| c.params();
+    for (run, c) in controllers.iter().enumerate() {
+        let q = p(c);
+        if q.robot != Layout::default() {
+            return Err(Error::NotOnLanes { field: "robot", run });
+        }
+        if q.allocation != AllocationMode::Clip {
+            return Err(Error::NotOnLanes { field: "controller.allocation", run });
+        }
+        if q.known_fault.is_some() {
+            return Err(Error::NotOnLanes { field: "faults.wheel", run });
+        }
+    }
     same("controller.surface", controllers.iter().map(|c| surface_kind(&p(c).surface)))?;
     same("controller.compensation", controllers.iter().map(|c| comp_kind(&p(c).aux.compensation)))?;
     same(
@@ -240,7 +255,7 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
             _ => (zero, zero),
         };
         let limits = |r: usize| match p(r).aux.compensation {
-            Compensation::Limited { dtau_max, beta2_max } => (dtau_max, beta2_max),
+            Compensation::Limited { dtau_max, beta2_max } => (first3(&dtau_max), beta2_max),
             _ => ([zero; 3], [zero; 3]),
         };
         let grid = |r: usize| controllers[r].rbf().grid();
@@ -249,8 +264,8 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
             *c = g3(&|r| p(r).rbf.centres[j]);
         }
         let mut law = LaneLaw {
-            B: gather33(like, n, |r| controllers[r].model().B),
-            B_inv: gather33(like, n, |r| controllers[r].model().B_inv),
+            B: gather33(like, n, |r| controllers[r].model().b3()),
+            B_inv: gather33(like, n, |r| controllers[r].model().b3_inv()),
             k1: g3(&|r| p(r).backstepping.k1),
             k2: g3(&|r| p(r).backstepping.k2),
             paper_cross: matches!(p0.backstepping.cross_term, CrossTerm::Paper { .. }),
@@ -286,8 +301,8 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
             comp: comp_kind(&p0.aux.compensation),
             dtau_max: g3(&|r| limits(r).0),
             beta2_max: g3(&|r| limits(r).1),
-            tau_min: g3(&|r| p(r).saturation.min),
-            tau_max: g3(&|r| p(r).saturation.max),
+            tau_min: g3(&|r| first3(&p(r).saturation.min)),
+            tau_max: g3(&|r| first3(&p(r).saturation.max)),
             safe_tau: [like; 3],
             safe_saturated: [like.mask(false); 3],
         };

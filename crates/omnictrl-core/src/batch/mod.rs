@@ -261,6 +261,16 @@ trait Use<T: BatchReal> {
 /// Checks the runs can share lanes and their timing.
 fn check<T: Real, const N: usize>(runs: &[Run<'_, T, N>], spec: &SimSpec<T>) -> Result<(), Error> {
     spec.validate()?;
+    for (run, r) in runs.iter().enumerate() {
+        let kiwi = r.plant.geometry().preset_kind() == Some(crate::robot::Preset::Kiwi);
+        if !kiwi || r.plant.fault().is_some() {
+            return Err(Error::NotOnLanes { field: if kiwi { "faults.wheel" } else { "robot" }, run });
+        }
+        law::check(&[r.controller]).map_err(|e| match e {
+            Error::NotOnLanes { field, .. } => Error::NotOnLanes { field, run },
+            other => other,
+        })?;
+    }
     let Some(r0) = runs.first() else { return Ok(()) };
     // Every run against the first.
     for (i, r) in runs.iter().enumerate().skip(1) {

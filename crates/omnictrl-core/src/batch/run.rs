@@ -150,7 +150,7 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
         a1: gather(like, n, |r| runs[r].plant.a1),
         a2: gather(like, n, |r| runs[r].plant.a2),
         a3: gather(like, n, |r| runs[r].plant.a3),
-        B: gather33(like, n, |r| runs[r].plant.B),
+        B: gather33(like, n, |r| runs[r].plant.b3()),
     };
     let mut q = gather3(like, n, |r| runs[r].q0);
     let mut v = gather3(like, n, |r| runs[r].v0);

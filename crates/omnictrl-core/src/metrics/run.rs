@@ -47,7 +47,7 @@ where
     let mut acc = Accumulator::new(MetricsSpec::for_run(spec, metrics.b1, metrics.b2, metrics.rms_window))?;
     let mut row = [0.0; N_COLUMNS];
     let summary = simulate(plant, controller, reference, disturbance, noise, spec, q0, v0, state, |rec| {
-        write_row(rec, &mut row);
+        write_row(rec, 3, &mut row);
         acc.push(&row);
         if let Some(s) = sampler.as_deref_mut() {
             s.push(&row);
@@ -84,7 +84,7 @@ mod tests {
         let mut sampler = ErrorSampler::new(&times, &mut env_rows).unwrap();
         let mut row = [0.0; N_COLUMNS];
         let logged = simulate(&plant, &ctrl, &reference, &dist, &NoNoise, &spec, &q0, &v0, &mut init.clone(), |r| {
-            write_row(r, &mut row);
+            write_row(r, 3, &mut row);
             acc.push(&row);
             sampler.push(&row);
         });
