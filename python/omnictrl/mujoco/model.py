@@ -1,16 +1,21 @@
-"""MJCF model of the three-wheeled omnidirectional robot, down to its rollers.
+"""MJCF model of an omnidirectional robot, down to its rollers.
 
 :func:`build_model` turns the plant parameters of a scenario
-(``m, L, r, Iv, Iw, c, n``) into MJCF text. The model follows the plant of
-the controller:
+(``m, L, r, Iv, Iw, c, n``) and a wheel layout (default the paper's
+three-wheeled "kiwi" robot; see :mod:`omnictrl.mujoco.layout`) into MJCF
+text. The model follows the plant of the controller:
 
 * a chassis (free joint) whose mass and yaw inertia make the whole robot,
   wheels and rollers included, weigh ``m`` and have the yaw inertia ``Iv``;
-* three wheels at ``L (d_iy, -d_ix)`` with the drive directions
-  ``d1 = (-1/2, sqrt3/2)``, ``d2 = (-1/2, -sqrt3/2)``, ``d3 = (1, 0)`` and
-  the axles along ``z x d_i``, so that ``r w_i = d_i . v + L omega``;
+* N wheels (3 to 8) at their positions ``p_i``, each wheel frame's x axis
+  along the drive direction ``d_i`` and its axle along ``z x d_i``; for the
+  kiwi ``p_i = L (d_iy, -d_ix)`` with ``d1 = (-1/2, sqrt3/2)``,
+  ``d2 = (-1/2, -sqrt3/2)``, ``d3 = (1, 0)``, so that
+  ``r w_i = d_i . v + L omega``;
 * per wheel a ring of passive rollers on hinge joints, shaped so that the
-  distance from the axle to the floor stays ``r`` as the wheel turns;
+  distance from the axle to the floor stays ``r`` as the wheel turns; a
+  wheel with roller angle ``gamma != 0`` (mecanum) has its rollers turned
+  by ``gamma`` about their radial line (see :mod:`omnictrl.mujoco.rollers`);
 * the axle inertia ``Iw`` (the joint armature tops up what the wheel
   assembly carries itself), viscous friction ``c`` on the wheel joints and
   motors with gear ``n`` whose control range is the torque limits.
@@ -31,32 +36,35 @@ from numpy.typing import NDArray
 
 from .. import _native
 from ..scenario.sections import ModelCoefficients
+from .layout import DRIVE_DIRECTIONS, PRESETS, Wheel, wheel_layout
 from .options import ROLLER_SHAPES, ModelOptions
 from .rollers import RollerDesign, roller_design, rolling_radius
 
 __all__ = [
     "DRIVE_DIRECTIONS",
+    "MAX_WHEELS",
+    "MIN_WHEELS",
     "ROLLER_SHAPES",
     "ModelGeometry",
     "ModelOptions",
     "RollerDesign",
+    "WheelParts",
     "build_model",
     "input_pattern",
+    "layout_name",
     "model_geometry",
     "plant_coefficients",
     "plant_values",
+    "resolve_wheels",
     "roller_design",
     "rolling_radius",
 ]
 
-SQRT3 = math.sqrt(3.0)
+#: Fewest and most wheels a model may have (the core's capacity).
+MIN_WHEELS, MAX_WHEELS = 3, 8
 
-#: Drive directions d_i of the wheels in the chassis frame (paper's corrected model).
-DRIVE_DIRECTIONS: tuple[tuple[float, float], ...] = (
-    (-0.5, SQRT3 / 2.0),
-    (-0.5, -SQRT3 / 2.0),
-    (1.0, 0.0),
-)
+_GRAVITY = 9.81  # m/s^2, as the MJCF's option
+
 
 _PLANT_KEYS: tuple[str, ...] = ("m", "L", "r", "Iv", "Iw", "c", "n")
 
@@ -154,9 +162,145 @@ def input_pattern() -> NDArray[np.float64]:
     return np.asarray(k.B[:2] / k.b1, dtype=np.float64)
 
 
+def resolve_wheels(wheels: str | Sequence[Wheel] | None, plant: Any) -> tuple[Wheel, ...]:
+    """The wheels of a model: a preset's for the plant's ``L`` and ``r``, or the given ones.
+
+    Parameters
+    ----------
+    wheels : str, sequence of Wheel or None
+        A preset name of :func:`omnictrl.mujoco.layout.wheel_layout`
+        (``None`` = ``"kiwi"``) or the wheels themselves.
+    plant : Mapping or object
+        Plant parameters (see :func:`plant_values`).
+
+    Returns
+    -------
+    tuple of Wheel
+
+    Raises
+    ------
+    ValueError
+        For an unknown preset or fewer than 3 or more than 8 wheels.
+    """
+    p = plant_values(plant)
+    if wheels is None or isinstance(wheels, str):
+        out = wheel_layout("kiwi" if wheels is None else wheels, p["L"], p["r"])
+    else:
+        out = tuple(wheels)
+        if not all(isinstance(w, Wheel) for w in out):
+            raise TypeError("wheels: expected a preset name or a sequence of Wheel")
+    if not MIN_WHEELS <= len(out) <= MAX_WHEELS:
+        raise ValueError(f"{len(out)} wheels: allowed range: {MIN_WHEELS} to {MAX_WHEELS}")
+    return out
+
+
+def layout_name(wheels: Sequence[Wheel], plant: Any) -> str:
+    """The preset ``wheels`` are for the plant's ``L`` and ``r``, else ``"<N>-wheel"``."""
+    p = plant_values(plant)
+    for name in PRESETS:
+        if tuple(wheels) == wheel_layout(name, p["L"], p["r"]):
+            return name
+    return f"{len(wheels)}-wheel"
+
+
+@dataclass(frozen=True)
+class WheelParts:
+    """The bodies of one wheel: hub and rollers, and what they weigh.
+
+    Attributes
+    ----------
+    rollers : RollerDesign
+        Roller shape and placement.
+    hub_radius, hub_half_width : float
+        Size of the (visual) hub disc, m.
+    hub_inertia : tuple of float
+        Hub principal inertias ``(across, axle, across)``, kg m^2.
+    assembly_mass : float
+        Mass of the wheel with its rollers, kg.
+    assembly_axle_inertia : float
+        Axle inertia of the wheel with its rollers, kg m^2.
+    assembly_yaw_inertia : float
+        Inertia of the wheel with its rollers about the vertical through its
+        centre, kg m^2.
+    armature : float
+        Wheel joint armature, ``Iw - assembly_axle_inertia``, kg m^2.
+    radius_min, radius_max : float
+        Extremes of the rolling radius over a roller pitch, m.
+    """
+
+    rollers: RollerDesign
+    hub_radius: float
+    hub_half_width: float
+    hub_inertia: tuple[float, float, float]
+    assembly_mass: float
+    assembly_axle_inertia: float
+    assembly_yaw_inertia: float
+    armature: float
+    radius_min: float
+    radius_max: float
+
+
+def _wheel_parts(wheel: Wheel, iw: float, opts: ModelOptions) -> WheelParts:
+    r = wheel.radius
+    gamma = wheel.roller_angle
+    rollers = roller_design(r, opts, angle=gamma)
+    n = rollers.n
+    i_axis, i_across, _ = rollers.inertia
+    hub_radius = max(0.25 * r, rollers.centre_radius - 0.15 * r)
+    hub_half_width = 0.2 * r
+    mh = float(opts.hub_mass)
+    hub_axle = 0.5 * mh * hub_radius**2
+    hub_across = mh * (3.0 * hub_radius**2 + (2.0 * hub_half_width) ** 2) / 12.0
+    assembly_mass = mh + n * rollers.mass
+    rc = rollers.centre_radius
+    if gamma == 0.0:
+        # about the axle: every roller's across inertia plus its offset
+        assembly_axle = hub_axle + n * (i_across + rollers.mass * rc * rc)
+        # about the vertical: sum over the ring of sin^2 = cos^2 = N / 2 (N >= 3)
+        assembly_yaw = hub_across + 0.5 * n * (rollers.mass * rc * rc + i_axis + i_across)
+    else:
+        # roller axle u = cos(gamma) t + sin(gamma) a: (u . a)^2 = sin^2, and over
+        # the ring the sum of (u . z)^2 = cos^2(gamma) N / 2
+        c2, s2 = math.cos(gamma) ** 2, math.sin(gamma) ** 2
+        assembly_axle = hub_axle + n * (i_axis * s2 + i_across * c2 + rollers.mass * rc * rc)
+        assembly_yaw = hub_across + 0.5 * n * (
+            rollers.mass * rc * rc + i_axis * c2 + i_across * (2.0 - c2)
+        )
+    armature = iw - assembly_axle
+    if armature <= 0.0:
+        raise ValueError(
+            f"the wheel assembly's own axle inertia {assembly_axle:.3g} kg m^2 exceeds"
+            f" Iw = {iw}: lighten the hub or the rollers"
+        )
+    _, radius = rolling_radius(rollers)
+    return WheelParts(
+        rollers=rollers,
+        hub_radius=hub_radius,
+        hub_half_width=hub_half_width,
+        hub_inertia=(hub_across, hub_axle, hub_across),
+        assembly_mass=assembly_mass,
+        assembly_axle_inertia=assembly_axle,
+        assembly_yaw_inertia=assembly_yaw,
+        armature=armature,
+        radius_min=float(radius.min()),
+        radius_max=float(radius.max()),
+    )
+
+
+def _distance(wheel: Wheel, ell: float) -> float:
+    """The wheel's distance from the centre: ``L`` itself for a wheel on the circle of radius L."""
+    px, py = wheel.position
+    dist = math.hypot(px, py)
+    return ell if math.isclose(dist, ell, rel_tol=1e-12) else dist
+
+
 @dataclass(frozen=True)
 class ModelGeometry:
-    """Every number :func:`build_model` writes, derived from the plant.
+    """Every number :func:`build_model` writes, derived from the plant and the wheels.
+
+    The scalar wheel attributes (``rollers`` to ``armature``,
+    ``radius_min``, ``radius_max``) are those of wheel 1; ``parts`` has
+    every wheel's.
 
     Attributes
     ----------
@@ -166,9 +310,9 @@ class ModelGeometry:
         The model options.
     rollers : RollerDesign
         Roller shape and placement.
-    wheel_positions : ndarray, shape (3, 2)
-        Wheel centres in the chassis frame, ``L (d_iy, -d_ix)``, m.
-    wheel_yaws : ndarray, shape (3,)
+    wheel_positions : ndarray, shape (N, 2)
+        Wheel centres in the chassis frame, m (kiwi: ``L (d_iy, -d_ix)``).
+    wheel_yaws : ndarray, shape (N,)
         Yaw of each wheel frame (its x axis along d_i), rad.
     hub_radius, hub_half_width : float
         Size of the (visual) hub disc, m.
@@ -184,12 +328,23 @@ class ModelGeometry:
     armature : float
         Wheel joint armature, ``Iw - assembly_axle_inertia``, kg m^2.
     chassis_mass : float
-        ``m - 3 assembly_mass``, kg.
+        ``m`` less the wheel assemblies, kg.
     chassis_inertia : tuple of float
         Chassis principal inertias ``(Ixx, Iyy, Izz)`` about its centre of
-        mass, kg m^2; ``Izz = Iv - 3 (assembly_yaw_inertia + assembly_mass L^2)``.
+        mass, kg m^2; ``Izz = Iv - sum_i (assembly_yaw_inertia_i +
+        assembly_mass_i |p_i|^2)``.
     radius_min, radius_max : float
         Extremes of the rolling radius over a roller pitch, m.
+    wheels : tuple of Wheel
+        The wheels.
+    parts : tuple of WheelParts
+        Hub and rollers of each wheel.
+    name : str
+        ``"kiwi"``, ``"omni4"``, ``"mecanum4"`` or ``"<N>-wheel"``.
+    suspension : tuple of float or None
+        Each wheel's vertical spring: stiffness (N/m), damping (N s/m) and
+        spring reference (m, the preload), or ``None`` for rigid mounts (see
+        :class:`ModelOptions`).
     """
 
     plant: dict[str, float]
@@ -209,14 +364,31 @@ class ModelGeometry:
     radius_min: float
     radius_max: float
     extra: dict[str, Any] = field(default_factory=dict)
+    wheels: tuple[Wheel, ...] = ()
+    parts: tuple[WheelParts, ...] = ()
+    name: str = "kiwi"
+    suspension: tuple[float, float, float] | None = None
+
+    @property
+    def n_wheels(self) -> int:
+        """Number of wheels N."""
+        return len(self.wheels)
 
     @property
     def radius_ripple(self) -> float:
-        """Relative peak-to-peak variation of the rolling radius, ``(max - min) / r``."""
-        return (self.radius_max - self.radius_min) / self.plant["r"]
+        """Largest relative peak-to-peak ripple of a wheel's rolling radius, ``(max - min) / r``."""
+        return max(
+            (part.radius_max - part.radius_min) / wheel.radius
+            for wheel, part in zip(self.wheels, self.parts, strict=True)
+        )
 
 
-def model_geometry(plant: Any, options: ModelOptions | None = None) -> ModelGeometry:
+def model_geometry(
+    plant: Any,
+    options: ModelOptions | None = None,
+    *,
+    wheels: str | Sequence[Wheel] | None = None,
+) -> ModelGeometry:
     """Masses, inertias and placements of the model of ``plant``.
 
     Parameters
@@ -225,6 +397,10 @@ def model_geometry(plant: Any, options: ModelOptions | None = None) -> ModelGeom
         Plant parameters (see :func:`plant_values`).
     options : ModelOptions, optional
         Model options.
+    wheels : str or sequence of Wheel, optional
+        Wheel layout: a preset name (``"kiwi"``, ``"omni4"``,
+        ``"mecanum4"``, for the plant's ``L`` and ``r``) or 3 to 8 wheels;
+        default the kiwi.
 
     Returns
     -------
@@ -238,57 +414,56 @@ def model_geometry(plant: Any, options: ModelOptions | None = None) -> ModelGeom
     """
     opts = options if options is not None else ModelOptions()
     p = plant_values(plant)
-    m, ell, r = p["m"], p["L"], p["r"]
-    rollers = roller_design(r, opts)
-    n = rollers.n
-    i_axis, i_across, _ = rollers.inertia
-    hub_radius = max(0.25 * r, rollers.centre_radius - 0.15 * r)
-    hub_half_width = 0.2 * r
-    mh = float(opts.hub_mass)
-    hub_axle = 0.5 * mh * hub_radius**2
-    hub_across = mh * (3.0 * hub_radius**2 + (2.0 * hub_half_width) ** 2) / 12.0
-    assembly_mass = mh + n * rollers.mass
-    rc = rollers.centre_radius
-    # about the axle: every roller's across inertia plus its offset (any roller angle)
-    assembly_axle = hub_axle + n * (i_across + rollers.mass * rc * rc)
-    # about the vertical: sum over the ring of sin^2 = cos^2 = N / 2 (N >= 3)
-    assembly_yaw = hub_across + 0.5 * n * (rollers.mass * rc * rc + i_axis + i_across)
-    armature = p["Iw"] - assembly_axle
-    if armature <= 0.0:
-        raise ValueError(
-            f"the wheel assembly's own axle inertia {assembly_axle:.3g} kg m^2 exceeds"
-            f" Iw = {p['Iw']}: lighten the hub or the rollers"
-        )
-    chassis_mass = m - 3.0 * assembly_mass
+    m, ell = p["m"], p["L"]
+    layout = resolve_wheels(wheels, p)
+    parts = tuple(_wheel_parts(w, p["Iw"], opts) for w in layout)
+    chassis_mass = m - sum(part.assembly_mass for part in parts)
     if chassis_mass <= 0.0:
         raise ValueError(
-            f"three wheels of {assembly_mass:.3g} kg outweigh the robot (m = {m}):"
-            " lighten the hub or the rollers"
+            f"{len(parts)} wheels of {parts[0].assembly_mass:.3g} kg outweigh the robot"
+            f" (m = {m}): lighten the hub or the rollers"
         )
-    chassis_izz = p["Iv"] - 3.0 * (assembly_yaw + assembly_mass * ell * ell)
+    wheel_yaw = 0.0
+    for w, part in zip(layout, parts, strict=True):
+        dist = _distance(w, ell)
+        wheel_yaw += part.assembly_yaw_inertia + part.assembly_mass * dist * dist
+    chassis_izz = p["Iv"] - wheel_yaw
     if chassis_izz <= 0.0:
         raise ValueError(f"the wheels alone have a yaw inertia above Iv = {p['Iv']}: lighten them")
     tilt = float(opts.chassis_tilt_ratio) * chassis_izz
-    positions = np.array([[ell * dy, -ell * dx] for dx, dy in DRIVE_DIRECTIONS])
-    yaws = np.array([math.atan2(dy, dx) for dx, dy in DRIVE_DIRECTIONS])
-    _, radius = rolling_radius(rollers)
+    positions = np.array([w.position for w in layout], dtype=np.float64)
+    yaws = np.array([math.atan2(w.direction[1], w.direction[0]) for w in layout])
+    deflection = opts.suspension_deflection
+    if deflection is None:
+        deflection = 0.0 if len(layout) == MIN_WHEELS else 0.002
+    suspension = None
+    if deflection > 0.0:
+        share = chassis_mass / len(layout)  # the chassis' weight each spring carries
+        stiffness = share * _GRAVITY / deflection
+        damping = 2.0 * float(opts.suspension_damping_ratio) * math.sqrt(stiffness * share)
+        suspension = (stiffness, damping, -deflection)
+    first = parts[0]
     return ModelGeometry(
         plant=p,
         options=opts,
-        rollers=rollers,
+        rollers=first.rollers,
         wheel_positions=positions,
         wheel_yaws=yaws,
-        hub_radius=hub_radius,
-        hub_half_width=hub_half_width,
-        hub_inertia=(hub_across, hub_axle, hub_across),
-        assembly_mass=assembly_mass,
-        assembly_axle_inertia=assembly_axle,
-        assembly_yaw_inertia=assembly_yaw,
-        armature=armature,
+        hub_radius=first.hub_radius,
+        hub_half_width=first.hub_half_width,
+        hub_inertia=first.hub_inertia,
+        assembly_mass=first.assembly_mass,
+        assembly_axle_inertia=first.assembly_axle_inertia,
+        assembly_yaw_inertia=first.assembly_yaw_inertia,
+        armature=first.armature,
         chassis_mass=chassis_mass,
         chassis_inertia=(tilt, tilt, chassis_izz),
-        radius_min=float(radius.min()),
-        radius_max=float(radius.max()),
+        radius_min=first.radius_min,
+        radius_max=first.radius_max,
+        wheels=layout,
+        parts=parts,
+        name=layout_name(layout, p),
+        suspension=suspension,
     )
 
 
@@ -307,9 +482,10 @@ def build_model(
     options: ModelOptions | None = None,
     tau_min: Sequence[float] | None = None,
     tau_max: Sequence[float] | None = None,
+    wheels: str | Sequence[Wheel] | None = None,
     **changes: Any,
 ) -> str:
-    """MJCF text of the robot described by ``plant``.
+    """MJCF text of the robot described by ``plant`` and ``wheels``.
 
     Parameters
     ----------
@@ -318,9 +494,13 @@ def build_model(
         section or :class:`omnictrl.scenario.PlantParams`).
     options : ModelOptions, optional
         Model options; default :class:`ModelOptions()`.
-    tau_min, tau_max : sequence of 3 float, optional
+    tau_min, tau_max : sequence of N float, optional
         Motor torque limits per wheel, N m (the actuators' ``ctrlrange``);
         they override the options' limits.
+    wheels : str or sequence of Wheel, optional
+        Wheel layout: ``"kiwi"`` (the default, the paper's robot),
+        ``"omni4"``, ``"mecanum4"`` (for the plant's ``L`` and ``r``) or 3
+        to 8 :class:`omnictrl.mujoco.layout.Wheel`.
     **changes
         Any :class:`ModelOptions` field, e.g. ``friction=0.8``,
         ``solref=(0.002, 1.0)``, ``n_rollers=12``, ``timestep=5e-4``.
@@ -329,8 +509,8 @@ def build_model(
     -------
     str
         The MJCF document. Names: body ``chassis`` (free joint ``root``),
-        bodies and joints ``wheel1..3``, roller bodies ``wheel{i}_roller{k}``
-        with joints of the same name, actuators ``motor1..3``, site ``imu``,
+        bodies and joints ``wheel1..N``, roller bodies ``wheel{i}_roller{k}``
+        with joints of the same name, actuators ``motor1..N``, site ``imu``,
         floor geom ``floor``; sensors ``pos``, ``quat``, ``linvel`` and
         ``gyro`` (chassis, body frame for the velocities) and
         ``wheel{i}_vel``.
@@ -349,10 +529,13 @@ def build_model(
         changes["tau_max"] = tuple(float(v) for v in tau_max)
     if changes:
         opts = opts.with_(**changes)
-    g = model_geometry(plant, opts)
+    g = model_geometry(plant, opts, wheels=wheels)
     p = g.plant
     r, ell = p["r"], p["L"]
-    ro = g.rollers
+    n_wheels = g.n_wheels
+    for name, limit in (("tau_min", opts.tau_min), ("tau_max", opts.tau_max)):
+        if limit is not None and len(limit) != n_wheels:
+            raise ValueError(f"{name}: {len(limit)} values for {n_wheels} wheels")
     contact = (
         f'condim="{opts.condim}" friction="{_f(opts.friction)} '
         f'{_f(opts.torsional_friction)} {_f(opts.rolling_friction)}" '
@@ -360,7 +543,7 @@ def build_model(
     )
     lines: list[str] = []
     add = lines.append
-    add('<mujoco model="omnictrl-kiwi">')
+    add(f'<mujoco model="omnictrl-{g.name}">')
     add('  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>')
     add(
         f'  <option timestep="{_f(opts.timestep)}" integrator="{opts.integrator}" '
@@ -410,47 +593,65 @@ def build_model(
         'rgba="0.9 0.3 0.2 1"/>'
     )
     add('      <site name="imu" pos="0 0 0" size="0.01"/>')
-    arm_len = 0.5 * (ell - g.hub_half_width - 0.1 * r)
-    for i in range(3):
+    for i in range(n_wheels):
+        wheel, part = g.wheels[i], g.parts[i]
+        ro = part.rollers
         x, y = g.wheel_positions[i]
         yaw = g.wheel_yaws[i]
-        # strut from the plate to the wheel
-        sx, sy = 0.5 * x * (1.0 - 0.15 * r / ell), 0.5 * y * (1.0 - 0.15 * r / ell)
+        rw = wheel.radius
+        dist = _distance(wheel, ell)
+        arm_len = 0.5 * (dist - part.hub_half_width - 0.1 * rw)
+        # strut from the plate to the wheel, along the line to the centre
+        (ax, ay) = wheel.axle
+        strut_yaw = yaw if abs(ax * y - ay * x) <= 1e-9 * dist else math.atan2(-x, y)
+        sx, sy = 0.5 * x * (1.0 - 0.15 * rw / dist), 0.5 * y * (1.0 - 0.15 * rw / dist)
         add(
             f'      <geom name="strut{i + 1}" class="visual" type="box" '
-            f'size="{_f(0.04 * r * 2)} {_f(arm_len)} {_f(0.1 * r)}" '
-            f'pos="{_f(sx)} {_f(sy)} {_f(0.5 * r)}" euler="0 0 {_f(yaw)}" '
+            f'size="{_f(0.04 * rw * 2)} {_f(arm_len)} {_f(0.1 * rw)}" '
+            f'pos="{_f(sx)} {_f(sy)} {_f(0.5 * r)}" euler="0 0 {_f(strut_yaw)}" '
             'rgba="0.35 0.35 0.4 1"/>'
         )
-        add(f'      <body name="wheel{i + 1}" pos="{_f(x)} {_f(y)} 0" euler="0 0 {_f(yaw)}">')
+        z = "0" if rw == r else _f(rw - r)  # every wheel touches the floor
+        add(f'      <body name="wheel{i + 1}" pos="{_f(x)} {_f(y)} {z}" euler="0 0 {_f(yaw)}">')
+        if g.suspension is not None:
+            k_s, c_s, ref = g.suspension
+            add(
+                f'        <joint name="wheel{i + 1}_lift" type="slide" axis="0 0 1" '
+                f'stiffness="{_f(k_s)}" springref="{_f(ref)}" damping="{_f(c_s)}"/>'
+            )
         add(
             f'        <joint name="wheel{i + 1}" type="hinge" axis="0 1 0" '
-            f'damping="{_f(p["c"])}" armature="{_f(g.armature)}"/>'
+            f'damping="{_f(p["c"])}" armature="{_f(part.armature)}"/>'
         )
         add(
             f'        <inertial pos="0 0 0" mass="{_f(opts.hub_mass)}" '
-            f'diaginertia="{_fs(g.hub_inertia)}"/>'
+            f'diaginertia="{_fs(part.hub_inertia)}"/>'
         )
         add(
             f'        <geom name="hub{i + 1}" class="visual" type="cylinder" '
-            f'size="{_f(g.hub_radius)} {_f(g.hub_half_width)}" zaxis="0 1 0" '
+            f'size="{_f(part.hub_radius)} {_f(part.hub_half_width)}" zaxis="0 1 0" '
             'rgba="0.95 0.6 0.15 1"/>'
         )
         add(
             f'        <geom name="mark{i + 1}" class="visual" type="box" '
-            f'size="{_f(0.45 * g.hub_radius)} {_f(1.05 * g.hub_half_width)} '
-            f'{_f(0.08 * g.hub_radius)}" pos="{_f(0.5 * g.hub_radius)} 0 0" '
+            f'size="{_f(0.45 * part.hub_radius)} {_f(1.05 * part.hub_half_width)} '
+            f'{_f(0.08 * part.hub_radius)}" pos="{_f(0.5 * part.hub_radius)} 0 0" '
             'rgba="0.2 0.2 0.2 1"/>'
         )
+        gamma = wheel.roller_angle
         for k in range(ro.n):
             psi = 2.0 * math.pi * k / ro.n
             cx = ro.centre_radius * math.sin(psi)
             cz = -ro.centre_radius * math.cos(psi)
             name = f"wheel{i + 1}_roller{k}"
-            add(
-                f'        <body name="{name}" pos="{_f(cx)} 0 {_f(cz)}" '
-                f'axisangle="0 1 0 {_f(-psi)}">'
-            )
+            if gamma == 0.0:
+                frame = f'axisangle="0 1 0 {_f(-psi)}"'
+            else:
+                # turn by -psi about the axle, then by gamma about the roller's radial line
+                c1, s1 = math.cos(-0.5 * psi), math.sin(-0.5 * psi)
+                c2, s2 = math.cos(0.5 * gamma), math.sin(0.5 * gamma)
+                frame = f'quat="{_fs((c1 * c2, s1 * s2, s1 * c2, c1 * s2))}"'
+            add(f'        <body name="{name}" pos="{_f(cx)} 0 {_f(cz)}" {frame}>')
             add(f'          <joint name="{name}" class="roller"/>')
             add(
                 f'          <inertial pos="0 0 0" mass="{_f(ro.mass)}" '
@@ -469,7 +670,7 @@ def build_model(
     add("    </body>")
     add("  </worldbody>")
     add("  <actuator>")
-    for i in range(3):
+    for i in range(n_wheels):
         rng = ""
         if opts.tau_min is not None and opts.tau_max is not None:
             lo, hi = float(opts.tau_min[i]), float(opts.tau_max[i])
@@ -481,7 +682,7 @@ def build_model(
     add('    <framequat name="quat" objtype="site" objname="imu"/>')
     add('    <velocimeter name="linvel" site="imu"/>')
     add('    <gyro name="gyro" site="imu"/>')
-    for i in range(3):
+    for i in range(n_wheels):
         add(f'    <jointvel name="wheel{i + 1}_vel" joint="wheel{i + 1}"/>')
     add("  </sensor>")
     add("</mujoco>")

@@ -82,6 +82,19 @@ class ModelOptions:
         Half size of the rendered floor, m (the plane is infinite for physics).
     tau_min, tau_max : sequence of float or None
         Motor torque limits per wheel (the ``ctrlrange``); ``None`` = no limit.
+    suspension_deflection : float or None
+        Static deflection of the wheels' vertical springs under the robot's
+        weight, m (each wheel body then slides along the chassis' z axis on a
+        spring of stiffness ``m_chassis g / (N deflection)``, preloaded so
+        that the wheel sits at its nominal height at rest); 0 = rigid wheel
+        mounts; ``None`` = rigid for three wheels and 2 mm for four or more
+        (a rigid chassis on four or more wheels is statically indeterminate:
+        the rolling radius' ripple, tens of micrometres, is of the order of
+        the contacts' compression and the wheels would hop in and out of
+        contact).
+    suspension_damping_ratio : float
+        Damping ratio of each spring carrying its share of the chassis mass
+        (``m_chassis / N``), >= 0.
     """
 
     n_rollers: int = 8
@@ -107,8 +120,10 @@ class ModelOptions:
     roller_armature: float = 0.0
     chassis_tilt_ratio: float = 0.6
     floor_size: float = 5.0
-    tau_min: tuple[float, float, float] | None = None
-    tau_max: tuple[float, float, float] | None = None
+    tau_min: tuple[float, ...] | None = None
+    tau_max: tuple[float, ...] | None = None
+    suspension_deflection: float | None = None
+    suspension_damping_ratio: float = 1.0
 
     def __post_init__(self) -> None:
         if int(self.n_rollers) != self.n_rollers or self.n_rollers < 3:
@@ -131,6 +146,16 @@ class ModelOptions:
             raise ValueError(
                 f"chassis_tilt_ratio = {self.chassis_tilt_ratio}: allowed range: >= 0.5"
                 " (triangle inequality of the chassis inertia)"
+            )
+        if self.suspension_deflection is not None and not (
+            self.suspension_deflection >= 0.0 and math.isfinite(self.suspension_deflection)
+        ):
+            raise ValueError(
+                f"suspension_deflection = {self.suspension_deflection}: allowed range: >= 0"
+            )
+        if not self.suspension_damping_ratio >= 0.0:
+            raise ValueError(
+                f"suspension_damping_ratio = {self.suspension_damping_ratio}: allowed range: >= 0"
             )
         if self.condim not in (1, 3, 4, 6):
             raise ValueError(f"condim = {self.condim}: allowed values: 1, 3, 4, 6")

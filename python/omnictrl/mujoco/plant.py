@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import DRIVE_DIRECTIONS, ModelGeometry, ModelOptions, build_model, model_geometry
+from .layout import Wheel, rigid_body_model
+from .model import ModelGeometry, ModelOptions, build_model, model_geometry
 
 __all__ = ["MujocoRobot"]
 
@@ -41,8 +42,11 @@ class MujocoRobot:
         Plant parameters ``m, L, r, Iv, Iw, c, n``.
     options : ModelOptions, optional
         Model options.
-    tau_min, tau_max : sequence of 3 float, optional
+    tau_min, tau_max : sequence of N float, optional
         Torque limits per wheel (the actuators' control range).
+    wheels : str or sequence of Wheel, optional
+        Wheel layout (``"kiwi"``, the default, ``"omni4"``, ``"mecanum4"``
+        or 3 to 8 :class:`omnictrl.mujoco.layout.Wheel`).
 
     Attributes
     ----------
@@ -61,6 +65,7 @@ class MujocoRobot:
         options: ModelOptions | None = None,
         tau_min: Sequence[float] | None = None,
         tau_max: Sequence[float] | None = None,
+        wheels: str | Sequence[Wheel] | None = None,
     ) -> None:
         mujoco = _mujoco()
         opts = options if options is not None else ModelOptions()
@@ -69,8 +74,11 @@ class MujocoRobot:
                 tau_min=tuple(float(v) for v in tau_min), tau_max=tuple(float(v) for v in tau_max)
             )
         self.options: ModelOptions = opts
-        self.geometry: ModelGeometry = model_geometry(plant, opts)
-        self.xml: str = build_model(plant, options=opts)
+        self.geometry: ModelGeometry = model_geometry(plant, opts, wheels=wheels)
+        self.wheels: tuple[Wheel, ...] = self.geometry.wheels
+        #: Number of wheels N.
+        self.n_wheels: int = len(self.wheels)
+        self.xml: str = build_model(plant, options=opts, wheels=self.wheels)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         self._mj = mujoco
@@ -78,8 +86,12 @@ class MujocoRobot:
         obj = mujoco.mjtObj
         self.chassis_id = mujoco.mj_name2id(m, obj.mjOBJ_BODY, "chassis")
         self.floor_id = mujoco.mj_name2id(m, obj.mjOBJ_GEOM, "floor")
+        nw = self.n_wheels
         self.wheel_dof = np.array(
-            [m.jnt_dofadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, f"wheel{i + 1}")] for i in range(3)]
+            [
+                m.jnt_dofadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, f"wheel{i + 1}")]
+                for i in range(nw)
+            ]
         )
         n = self.geometry.rollers.n
         self.roller_dof = np.array(
@@ -88,23 +100,37 @@ class MujocoRobot:
                     m.jnt_dofadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, f"wheel{i + 1}_roller{k}")]
                     for k in range(n)
                 ]
-                for i in range(3)
+                for i in range(nw)
             ]
         )
         self.roller_geom_wheel = np.full(m.ngeom, -1, dtype=np.int64)
-        for i in range(3):
+        for i in range(nw):
             for k in range(n):
                 gid = mujoco.mj_name2id(m, obj.mjOBJ_GEOM, f"wheel{i + 1}_roller{k}")
                 self.roller_geom_wheel[gid] = i
         self._yaw = 0.0
         p = self.geometry.plant
-        d1 = 3.0 * p["Iw"] + 2.0 * p["m"] * p["r"] ** 2
-        d2 = 3.0 * p["Iw"] * p["L"] ** 2 + p["Iv"] * p["r"] ** 2
-        #: Mass and yaw inertia that turn an acceleration disturbance into a
-        #: force and torque with the ideal plant's effect: the robot's mass
-        #: plus the wheels' reflected inertia, ``D1 / (2 r^2)`` and ``D2 / r^2``.
-        self.effective_mass: float = d1 / (2.0 * p["r"] ** 2)
-        self.effective_inertia: float = d2 / p["r"] ** 2
+        #: The rigid-body model of the wheels (``J, M, B, A, C``, see
+        #: :func:`omnictrl.mujoco.layout.rigid_body_model`).
+        self.rigid_body: dict[str, Any] = rigid_body_model(self.wheels, p)
+        jac = self.rigid_body["J"]
+        self._rolling = np.array([w.rolling_direction for w in self.wheels])  # e_i, (N, 2)
+        self._lever = np.array([w.radius * jac[i, 2] for i, w in enumerate(self.wheels)])
+        self._radius = np.array([w.radius for w in self.wheels])
+        if self.geometry.name == "kiwi":
+            d1 = 3.0 * p["Iw"] + 2.0 * p["m"] * p["r"] ** 2
+            d2 = 3.0 * p["Iw"] * p["L"] ** 2 + p["Iv"] * p["r"] ** 2
+            mass = np.diag([d1 / (2.0 * p["r"] ** 2)] * 2 + [d2 / p["r"] ** 2])
+        else:
+            mass = np.array(self.rigid_body["M"], dtype=np.float64)
+        #: The effective mass matrix ``M = diag(m, m, Iv) + Iw J^T J`` (kg,
+        #: kg m^2) that turns an acceleration disturbance into a force and
+        #: torque with the ideal plant's effect (kiwi: ``diag(D1 / (2 r^2),
+        #: D1 / (2 r^2), D2 / r^2)``).
+        self.effective_matrix: FloatArray = mass
+        #: Its translational and yaw diagonal entries.
+        self.effective_mass: float = float(mass[0, 0])
+        self.effective_inertia: float = float(mass[2, 2])
 
     # -- reading ----------------------------------------------------------
 
@@ -168,7 +194,7 @@ class MujocoRobot:
 
     def wheel_contacts(self) -> list[int]:
         """Number of active roller-floor contacts of each wheel."""
-        counts = [0, 0, 0]
+        counts = [0] * self.n_wheels
         d = self.data
         for j in range(d.ncon):
             con = d.contact[j]
@@ -187,24 +213,20 @@ class MujocoRobot:
     def wheel_slip(self) -> FloatArray:
         """Slip of each wheel along its drive direction, m/s.
 
-        ``r w_i - (d_i . v + L omega)``: zero for rolling without slip (the
-        corrected model's wheel kinematics), with ``v`` and ``omega`` the
-        chassis' body-frame velocity.
+        ``r_i w_i - (e_i . v + (p_ix e_iy - p_iy e_ix) omega)`` with ``e_i =
+        d_i + tan(gamma_i) a_i``: zero for rolling without slip (kiwi:
+        ``r w_i - (d_i . v + L omega)``, the corrected model's wheel
+        kinematics), with ``v`` and ``omega`` the chassis' body-frame velocity.
 
         Returns
         -------
-        ndarray, shape (3,)
+        ndarray, shape (N,)
         """
-        p = self.geometry.plant
         vx, vy, om = self.velocity()
-        w = self.data.qvel[self.wheel_dof]
-        return np.array(
-            [
-                p["r"] * w[i] - (dx * vx + dy * vy + p["L"] * om)
-                for i, (dx, dy) in enumerate(DRIVE_DIRECTIONS)
-            ],
-            dtype=np.float64,
-        )
+        w = np.asarray(self.data.qvel[self.wheel_dof], dtype=np.float64)
+        e = self._rolling
+        slip: FloatArray = self._radius * w - (e[:, 0] * vx + e[:, 1] * vy + self._lever * om)
+        return slip
 
     # -- driving ----------------------------------------------------------
 
@@ -215,25 +237,31 @@ class MujocoRobot:
 
         Parameters
         ----------
-        tau : sequence of 3 float
+        tau : sequence of N float
             Motor torques, N m (the actuators multiply by the gear ``n``).
         d_body : sequence of 3 float, optional
             Disturbance as a body-frame acceleration ``(ax, ay, alpha)``; it
             is applied to the chassis as the force and torque
-            ``(effective_mass * ax, effective_mass * ay,
-            effective_inertia * alpha)`` rotated into the world frame.
+            ``effective_matrix @ (ax, ay, alpha)`` (kiwi: ``(effective_mass * ax,
+            effective_mass * ay, effective_inertia * alpha)``) rotated into
+            the world frame.
         theta : float
             Heading used for that rotation, rad.
         """
-        self.data.ctrl[:3] = tau
+        self.data.ctrl[: self.n_wheels] = tau
         if d_body is not None:
             c, s = math.cos(theta), math.sin(theta)
-            fx = self.effective_mass * d_body[0]
-            fy = self.effective_mass * d_body[1]
+            mass = self.effective_matrix
+            if self.geometry.name == "kiwi":
+                fx = self.effective_mass * d_body[0]
+                fy = self.effective_mass * d_body[1]
+                mz = self.effective_inertia * d_body[2]
+            else:
+                fx, fy, mz = (float(f) for f in mass @ np.asarray(d_body, dtype=np.float64))
             xfrc = self.data.xfrc_applied[self.chassis_id]
             xfrc[0] = c * fx - s * fy
             xfrc[1] = s * fx + c * fy
-            xfrc[5] = self.effective_inertia * d_body[2]
+            xfrc[5] = mz
 
     def step(self, n: int = 1) -> None:
         """Advance ``n`` MuJoCo time steps."""
@@ -252,8 +280,9 @@ class MujocoRobot:
         ``settle_time`` (the contacts compress to their equilibrium), then
         its planar pose is reset to ``q`` exactly and the chassis, wheel and
         roller velocities are set consistent with ``v`` (wheels
-        ``r w_i = d_i . v + L omega``, rollers spinning with the lateral
-        velocity of their wheel), so that t = 0 starts without an impact.
+        ``w = J V``, kiwi ``r w_i = d_i . v + L omega``; rollers spinning with
+        the velocity of their wheel's centre along its axle ``a_i``, ``-(v_i .
+        a_i) / (b cos gamma_i)``), so that t = 0 starts without an impact.
         MuJoCo's clock is reset to 0.
 
         Parameters
@@ -297,10 +326,20 @@ class MujocoRobot:
         d.qvel[3:6] = mat.reshape(3, 3).T @ np.array([0.0, 0.0, om])
         p = self.geometry.plant
         r, ell = p["r"], p["L"]
-        b = self.geometry.rollers.cross_radius
-        for i, (dx, dy) in enumerate(DRIVE_DIRECTIONS):
-            d.qvel[self.wheel_dof[i]] = (dx * vx + dy * vy + ell * om) / r
-            lateral = -dy * vx + dx * vy  # v . (z x d_i)
-            d.qvel[self.roller_dof[i]] = -lateral / b
+        kiwi = self.geometry.name == "kiwi"
+        jac = self.rigid_body["J"]
+        for i, wheel in enumerate(self.wheels):
+            (dx, dy), (px, py) = wheel.direction, wheel.position
+            b = self.geometry.parts[i].rollers.cross_radius
+            if kiwi:
+                d.qvel[self.wheel_dof[i]] = (dx * vx + dy * vy + ell * om) / r
+            else:
+                d.qvel[self.wheel_dof[i]] = jac[i, 0] * vx + jac[i, 1] * vy + jac[i, 2] * om
+            # velocity of the wheel centre along its axle a_i = z x d_i
+            lateral = -dy * vx + dx * vy + om * (px * dx + py * dy)
+            spin = -lateral / b
+            if wheel.roller_angle != 0.0:
+                spin /= math.cos(wheel.roller_angle)
+            d.qvel[self.roller_dof[i]] = spin
         d.time = 0.0
         mj.mj_forward(m, d)

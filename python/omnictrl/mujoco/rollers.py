@@ -1,4 +1,21 @@
-"""The passive rollers of an omni wheel, shaped so that the wheel rolls on a circle of radius r."""
+"""The passive rollers of an omni or mecanum wheel, shaped to roll on a circle of radius r.
+
+A mecanum wheel's rollers are those of an omni wheel turned by the roller
+angle ``gamma`` about their radial line: the roller axle of the roller in
+contact is ``u = cos(gamma) d + sin(gamma) a`` (``d`` the drive direction,
+``a`` the wheel axle). A real mecanum roller is the surface of revolution
+about ``u`` whose silhouette seen along the axle is the wheel circle; MuJoCo
+has no such primitive, so the roller stays an ellipsoid (or a capsule)
+about ``u`` whose semi-axis along ``u`` is lengthened so that its
+*projection* on the wheel plane is the omni roller's. The support function
+in the downward direction, hence the rolling radius as the wheel turns, is
+then exactly that of the omni wheel (:func:`rolling_radius`); what the
+ellipsoid does not reproduce is where along the roller it touches: the
+contact point slides sideways, along the axle, by up to
+``(a^2 - b^2) sin(psi) sin(gamma) cos(gamma) / h`` as the roller passes,
+odd in the roller's angle ``psi``, so that the lever of the wheel about the
+centre ripples around its nominal value (:meth:`RollerDesign.lateral_offset`).
+"""
 
 from __future__ import annotations
 
@@ -44,6 +61,44 @@ class RollerDesign:
     cross_radius: float
     mass: float
     inertia: tuple[float, float, float]
+    angle: float = 0.0
+
+    def _axis_components(self, psi: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """|Components| of the downward direction on the roller axis, its cross axis and radial."""
+        along = np.abs(np.sin(psi))
+        across = np.abs(np.cos(psi))
+        if self.angle == 0.0:
+            return along, np.zeros_like(along), across
+        return along * abs(math.cos(self.angle)), along * abs(math.sin(self.angle)), across
+
+    def lateral_offset(self, psi: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Sideways (along the wheel axle) offset of the contact point of one roller, m.
+
+        Zero for omni rollers and spheres; for tilted ellipsoids
+        ``(a^2 - b^2) sin(psi) sin(gamma) cos(gamma) / h`` with ``h`` the
+        support (:meth:`support` less the centre's reach); for tilted
+        capsules ``half sin(gamma) sign(sin psi)``.
+
+        Parameters
+        ----------
+        psi : ndarray
+            Angles of the roller from the downward vertical, rad.
+
+        Returns
+        -------
+        ndarray
+            Offset, m (same shape as ``psi``).
+        """
+        psi = np.asarray(psi, dtype=np.float64)
+        g = self.angle
+        if g == 0.0 or self.shape == "sphere":
+            return np.zeros_like(psi)
+        if self.shape == "ellipsoid":
+            a, b = self.size[0], self.size[1]
+            h = self.support(psi) - self.centre_radius * np.cos(psi)
+            out: NDArray[np.float64] = (a * a - b * b) * np.sin(psi) * math.sin(g) * math.cos(g) / h
+            return out
+        return np.asarray(self.size[1] * math.sin(g) * np.sign(np.sin(psi)), dtype=np.float64)
 
     def support(self, psi: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance from the axle to the floor with one roller at angle ``psi``.
@@ -62,12 +117,14 @@ class RollerDesign:
             The roller's reach below the axle, m (same shape as ``psi``).
         """
         psi = np.asarray(psi, dtype=np.float64)
-        along = np.abs(np.sin(psi))  # |t . u|: roller axis against the downward direction
-        across = np.abs(np.cos(psi))  # n . u: radial direction against the downward direction
+        # |u . down|, |(z x u) . down| and |n . down|: roller axis, its cross axis, radial
+        along, side, across = self._axis_components(psi)
         reach = self.centre_radius * np.cos(psi)
         if self.shape == "ellipsoid":
             a, b = self.size[0], self.size[1]
-            result: NDArray[np.float64] = reach + np.sqrt((a * along) ** 2 + (b * across) ** 2)
+            result: NDArray[np.float64] = reach + np.sqrt(
+                (a * along) ** 2 + (b * side) ** 2 + (b * across) ** 2
+            )
         elif self.shape == "capsule":
             rad, half = self.size[0], self.size[1]
             result = reach + half * along + rad
@@ -76,8 +133,10 @@ class RollerDesign:
         return result
 
 
-def roller_design(r: float, options: ModelOptions | None = None) -> RollerDesign:
-    """Size the rollers of a wheel of radius ``r``.
+def roller_design(
+    r: float, options: ModelOptions | None = None, *, angle: float = 0.0
+) -> RollerDesign:
+    """Size the rollers of a wheel of radius ``r`` and roller angle ``angle``.
 
     * Ellipsoid: cross-section radius ``b``, centre at ``r - b`` from the
       axle. A semi-axis ``a0 = sqrt(b r)`` along the roller axis gives the
@@ -93,12 +152,21 @@ def roller_design(r: float, options: ModelOptions | None = None) -> RollerDesign
     * Sphere: radius ``rho`` on a circle such that the mean of the lowest and
       the hand-over rolling radius is ``r``.
 
+    For a roller angle ``gamma != 0`` (mecanum) the ellipsoid's semi-axis
+    along its axle becomes ``sqrt(a^2 - b^2 sin^2 gamma) / cos gamma`` and
+    the capsule's half-length ``half / cos gamma``, so that their projection
+    on the wheel plane, and with it the rolling radius, is the omni
+    roller's (``roller_half_length``, if given, is that projected
+    semi-axis); spheres are unchanged.
+
     Parameters
     ----------
     r : float
         Wheel radius, m.
     options : ModelOptions, optional
         Shape, number, radius and mass of the rollers.
+    angle : float
+        Roller angle ``gamma``, rad, ``|gamma| < pi/2``.
 
     Returns
     -------
@@ -123,6 +191,13 @@ def roller_design(r: float, options: ModelOptions | None = None) -> RollerDesign
                 " use more rollers or a larger roller_radius"
             )
         centre = r - b
+        if angle != 0.0:
+            if not a > b * abs(math.sin(angle)):
+                raise ValueError(
+                    f"ellipsoid rollers of half-length {a} and radius {b} cannot be tilted by"
+                    f" {angle} rad: use a smaller roller_radius"
+                )
+            a = math.sqrt(a * a - (b * math.sin(angle)) ** 2) / math.cos(angle)
         size: tuple[float, ...] = (a, b, b)
         inertia = (0.4 * mass * b * b, 0.2 * mass * (a * a + b * b), 0.2 * mass * (a * a + b * b))
         cross = b
@@ -133,6 +208,8 @@ def roller_design(r: float, options: ModelOptions | None = None) -> RollerDesign
         ring = math.pi * (r - rho) / (n * math.sin(half_sector))
         half = 0.98 * ring * math.sin(half_sector)
         centre = ring * math.cos(half_sector)
+        if angle != 0.0:
+            half /= math.cos(angle)
         size = (rho, half)
         # solid cylinder of length 2 h plus a sphere, about the axis and across
         axial = 0.5 * mass * rho * rho
@@ -156,6 +233,7 @@ def roller_design(r: float, options: ModelOptions | None = None) -> RollerDesign
         cross_radius=cross,
         mass=mass,
         inertia=(float(inertia[0]), float(inertia[1]), float(inertia[2])),
+        angle=float(angle),
     )
 
 
