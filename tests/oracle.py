@@ -757,3 +757,24 @@ def simulate(config: dict[str, Any], *, duration: float | None = None) -> dict[s
 
     table = np.array(rows)
     return {name: table[:, i].copy() for i, name in enumerate(COLUMNS)}
+
+
+def robot_model(
+    wheels: list[Any], m: float, Iv: float, Iw: float, c: float, n: float
+) -> dict[str, Array]:
+    """Rigid-body model of N wheels, by Lagrange with the rollers' inertia neglected.
+
+    ``wheels``: items with ``position (px, py)``, ``direction (dx, dy)``,
+    ``radius`` and ``roller_angle`` gamma. Returns ``J`` (N x 3, w = J V),
+    ``M`` (3 x 3), ``B = n M^-1 J^T`` (3 x N) and ``A = -c M^-1 J^T J``.
+    """
+    rows = []
+    for w in wheels:
+        (px, py), (dx, dy) = w.position, w.direction
+        ax, ay = -dy, dx  # a = z x d
+        ex = dx + math.tan(w.roller_angle) * ax  # e = d + tan(gamma) a
+        ey = dy + math.tan(w.roller_angle) * ay
+        rows.append([ex / w.radius, ey / w.radius, (px * ey - py * ex) / w.radius])
+    J = np.array(rows)
+    M = np.diag([m, m, Iv]) + Iw * J.T @ J  # kinetic energy: V^T M V / 2
+    return {"J": J, "M": M, "B": n * np.linalg.solve(M, J.T), "A": -c * np.linalg.solve(M, J.T @ J)}
