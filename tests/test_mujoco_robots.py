@@ -32,7 +32,9 @@ KIWI_SHA256 = "dfa39ae3296df12bdf26ffacfb558f12391d99def0bd2f2101b66b2e201949ba"
 #: over a pitch of 8 rollers), which takes about 2 % off B's lateral row, and the ripple of
 #: that angle at the roller-passing frequency, through the heavy wheels (Iw / r^2 = 20 kg
 #: each), is most of the fit's residual. More rollers shrink the bias (12: 1.4 %, 16: 1.2 to
-#: 1.6 % over 20 to 30 s) but then two rollers share the contact and fight.
+#: 1.6 % over 20 to 30 s) but then two rollers share the contact and fight; 16 rollers with
+#: stiffer contacts (solref=(0.001, 1.0), timestep=2.5e-4) meet 1 % (0.73 % over 30 s, seed
+#: 0), at about four times the cost of this test's run.
 B_TOLERANCE = {"omni4": 0.01, "mecanum4": 0.03}
 
 
