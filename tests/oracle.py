@@ -76,6 +76,7 @@ COLUMNS: tuple[str, ...] = (
     *_wheel_columns("sat"),
     *("d_x", "d_y", "d_theta"),
     *("constraint_ok", "input_ok"),
+    *_axis_columns("unmet"),
 )
 
 

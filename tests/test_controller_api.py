@@ -47,6 +47,7 @@ ARRAY_KEYS = (
     "dtau",
     "margin1",
     "margin2",
+    "unmet",
 )
 FLAG_KEYS = ("constraint_ok", "clipped", "input_ok", "finite_ok")
 INPUTS = ("q", "v", "qr", "qr_dot")
