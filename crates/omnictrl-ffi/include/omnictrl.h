@@ -1,15 +1,21 @@
 /*
  * omnictrl: C interface to the constrained trajectory-tracking controller
- * for three-wheeled omnidirectional robots (barrier Lyapunov backstepping,
- * Levant dynamic surface, RBF network, saturation-compensating auxiliary
- * system). Link with libomnictrl (static or shared, built from
- * crates/omnictrl-ffi).
+ * for omnidirectional robots (barrier Lyapunov backstepping, Levant dynamic
+ * surface, RBF network, saturation-compensating auxiliary system). Link with
+ * libomnictrl (static or shared, built from crates/omnictrl-ffi).
+ *
+ * Robots of 3 to 8 wheels: the paper's three-wheeled kiwi (the default), the
+ * omni4 and mecanum4 presets, or wheels given one by one (omnictrl_wheel);
+ * torques allocated by the paper's clip or by box-constrained least squares;
+ * optionally a wheel known to have lost torque.
  *
  * Nothing allocates: the caller owns the controller and its state (opaque,
  * fixed-size structs; on the stack or in static storage). The controller is
  * immutable after omnictrl_controller_init; omnictrl_step never fails and
- * never returns a non-finite torque. SI units throughout; vectors are
- * double[3] over the axes (x, y, theta) or the wheels (1, 2, 3).
+ * never returns a non-finite torque. SI units throughout (but the rollers'
+ * angle, in degrees); vectors are double[3] over the axes (x, y, theta) and
+ * per-wheel arrays double[OMNICTRL_MAX_WHEELS] of which the first n_wheels
+ * entries are used (wheel i + 1 at index i).
  */
 
 #ifndef OMNICTRL_H
@@ -26,7 +32,9 @@
 #endif
 
 /**
- * Bytes reserved for a controller (checked against the real size at compile time).
+ * Bytes reserved for a controller (checked against the real size at compile
+ * time; a controller of up to 8 wheels, with its allocation and a known
+ * fault's second allocation, takes about 5 KB).
  */
 #define OMNICTRL_CONTROLLER_BYTES 8192
 
@@ -34,6 +42,42 @@
  * Bytes reserved for a controller state.
  */
 #define OMNICTRL_STATE_BYTES 2048
+
+/**
+ * Most wheels a robot can have (the length of the per-wheel arrays).
+ */
+#define OMNICTRL_MAX_WHEELS 8
+
+/**
+ * Robot selection (`robot` of the parameters): the paper's three omni wheels at 30°, 150°, 270° (default).
+ */
+#define OMNICTRL_ROBOT_KIWI 0
+
+/**
+ * Robot selection (`robot` of the parameters): four omni wheels at 45°, 135°, 225°, 315°.
+ */
+#define OMNICTRL_ROBOT_OMNI4 1
+
+/**
+ * Robot selection (`robot` of the parameters): four mecanum wheels at the corners of a square.
+ */
+#define OMNICTRL_ROBOT_MECANUM4 2
+
+/**
+ * Robot selection (`robot` of the parameters): the first `n_wheels` entries of `wheels`.
+ */
+#define OMNICTRL_ROBOT_CUSTOM 3
+
+/**
+ * Torque allocation (`allocation` of the parameters): `B^-1` (a right inverse for more than three
+ * wheels), then each wheel clipped to its limits (the paper's, default).
+ */
+#define OMNICTRL_ALLOCATION_CLIP 0
+
+/**
+ * Torque allocation (`allocation` of the parameters): box-constrained least squares.
+ */
+#define OMNICTRL_ALLOCATION_OPTIMAL 1
 
 /**
  * `|e1| < b1` and `|e2| < b2`.
@@ -56,9 +100,16 @@
 #define OMNICTRL_FINITE_OK 8
 
 /**
- * Wheel 1 saturated (wheel 2: `<< 1`, wheel 3: `<< 2`).
+ * Wheel 1 saturated: its torque was clamped or held at a limit. Wheel `i`
+ * (1-based, up to 8) is `OMNICTRL_SATURATED_1 << (i - 1)`: bits 4 to 11,
+ * clear of the other flags (bits 0 to 3).
  */
 #define OMNICTRL_SATURATED_1 16
+
+/**
+ * Every wheel's saturation bit.
+ */
+#define OMNICTRL_SATURATED_ALL (255 << 4)
 
 /**
  * Physical parameters (SI units), as `PlantParams`.
@@ -93,6 +144,30 @@ typedef struct {
      */
     double n;
 } omnictrl_plant_params;
+
+/**
+ * One wheel of a custom robot (body frame, SI units but the roller angle).
+ */
+typedef struct {
+    /**
+     * Contact point (x, y) from the centre of mass, m.
+     */
+    double position[2];
+    /**
+     * Drive direction (x, y): a positive wheel speed moves the chassis along
+     * it; any finite non-zero vector (normalised by the library).
+     */
+    double direction[2];
+    /**
+     * Wheel radius, m (> 0).
+     */
+    double radius;
+    /**
+     * Angle of the rollers' axles from `direction`, towards the wheel's
+     * axle, degrees (0 for an omni wheel, ±45 for a mecanum wheel; at most 80 in magnitude).
+     */
+    double roller_angle_deg;
+} omnictrl_wheel;
 
 /**
  * Controller options, as `ControllerParams` (RBF centres uniform on
@@ -160,13 +235,13 @@ typedef struct {
      */
     double rbf_width;
     /**
-     * Lower torque limits per wheel, N m.
+     * Lower torque limits per wheel, N m (the first `n_wheels` are used).
      */
-    double tau_min[3];
+    double tau_min[OMNICTRL_MAX_WHEELS];
     /**
-     * Upper torque limits per wheel, N m.
+     * Upper torque limits per wheel, N m (the first `n_wheels` are used).
      */
-    double tau_max[3];
+    double tau_max[OMNICTRL_MAX_WHEELS];
     /**
      * 0: non-singular (default), 1: the paper's literal form.
      */
@@ -183,6 +258,49 @@ typedef struct {
      * Relative clip of the barrier terms, 0 < c < 1.
      */
     double barrier_clip;
+    /**
+     * The robot: `OMNICTRL_ROBOT_KIWI` (0, default), `_OMNI4` (1),
+     * `_MECANUM4` (2) or `_CUSTOM` (3). The presets are sized by `model.L`
+     * and `model.r`; a custom robot's wheels carry their own positions and radii.
+     */
+    uint32_t robot;
+    /**
+     * Number of wheels, 3 to 8: the preset's (3 for kiwi, 4 otherwise) or
+     * how many entries of `wheels` a custom robot has; also how many
+     * entries of `tau_min` and `tau_max` are used.
+     */
+    uint32_t n_wheels;
+    /**
+     * The wheels of a custom robot (first `n_wheels`; not read for a preset,
+     * where `omnictrl_params_paper` fills in the kiwi's for reference).
+     */
+    omnictrl_wheel wheels[OMNICTRL_MAX_WHEELS];
+    /**
+     * Torque allocation: `OMNICTRL_ALLOCATION_CLIP` (0, default) or `_OPTIMAL` (1).
+     */
+    uint32_t allocation;
+    /**
+     * Regularisation of the optimal allocation relative to the mean squared
+     * column norm of B (dimensionless, >= 0; default 1e-9).
+     */
+    double allocation_regularisation;
+    /**
+     * Most active-set iterations of the optimal allocation per step (default 32).
+     */
+    uint32_t allocation_max_iterations;
+    /**
+     * A wheel known to the controller to have lost torque, 1-based
+     * (1..n_wheels); 0 for none (default).
+     */
+    uint32_t fault_wheel;
+    /**
+     * Fraction of its torque the faulty wheel delivers, 0 (dead) to 1.
+     */
+    double fault_effectiveness;
+    /**
+     * Time from which it does, s (the allocation uses the weakened wheel from then on).
+     */
+    double fault_start;
 } omnictrl_params;
 
 /**
@@ -204,13 +322,24 @@ typedef struct OMNICTRL_ALIGNED(16) {
  */
 typedef struct {
     /**
-     * Commanded torque (25)(34), N m.
+     * Commanded torque (25)(34) per wheel, before the limits, N m (first
+     * `n_wheels` entries; zero past them).
      */
-    double tau_cmd[3];
+    double tau_cmd[OMNICTRL_MAX_WHEELS];
     /**
-     * Applied torque sat(tau) (6), N m.
+     * Applied torque per wheel, within the limits, N m (first `n_wheels`
+     * entries; zero past them).
      */
-    double tau[3];
+    double tau[OMNICTRL_MAX_WHEELS];
+    /**
+     * The robot's number of wheels.
+     */
+    uint32_t n_wheels;
+    /**
+     * Body-frame demand the wheels did not deliver, u - B tau (m/s², m/s²,
+     * rad/s²): zero to rounding while no wheel saturates.
+     */
+    double unmet[3];
     /**
      * Pose error e1 (11).
      */
@@ -266,7 +395,11 @@ extern "C" {
 #endif // __cplusplus
 
 /**
- * Fills `out` with the paper's parameters (the core's `ControllerParams::paper`).
+ * Fills `out` with the paper's parameters (the core's `ControllerParams::paper`):
+ * the kiwi robot (`n_wheels` 3, its wheels in `wheels` for reference),
+ * ±300 N m on every entry of `tau_min`/`tau_max` (so that choosing a
+ * four-wheeled preset needs only `robot` and `n_wheels`), the clip
+ * allocation (with the optimal one's default options) and no fault.
  *
  * # Safety
  * `out` must point to writable memory for one `OmnictrlParams`.
@@ -275,7 +408,12 @@ void omnictrl_params_paper(omnictrl_params *out);
 
 /**
  * Builds a controller into `out`. Returns 0, or 1 with a message naming
- * the field written (NUL-terminated) into `err[0..err_len]`.
+ * the field written (NUL-terminated) into `err[0..err_len]`: the core's
+ * scenario names, with per-wheel fields indexed from 0 like the C arrays
+ * (`robot.wheels.radius[1] = 0: ...` for `wheels[1].radius`,
+ * `controller.tau_min[3]`), `robot.n_wheels` for a wheel count that does
+ * not fit the robot, and `faults.wheel.wheel`, `.effectiveness`, `.start`
+ * for `fault_wheel`, `fault_effectiveness`, `fault_start`.
  *
  * # Safety
  * `out` writable, `params` readable, `err` null or writable for `err_len` bytes.

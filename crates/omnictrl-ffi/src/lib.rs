@@ -3,19 +3,24 @@
 //! Nothing here allocates: the caller owns the memory of the controller and
 //! its state (fixed-size, suitably aligned opaque structs, so they can live
 //! on the stack or in static storage), and every call is a conversion to or
-//! from the core's types. The controller is the paper's, in `f64`.
+//! from the core's types. The controller is the paper's law, in `f64`, on
+//! any of the core's robots (3 to 8 wheels: a preset or wheels given one by
+//! one), with either torque allocation and optionally a known wheel fault.
 
 use core::ffi::c_char;
 use core::mem::{align_of, size_of};
+use omnictrl_core::allocation::{AllocationMode, DEFAULT_MAX_ITERATIONS, DEFAULT_REGULARISATION};
 use omnictrl_core::differentiator::Levant;
 use omnictrl_core::rbf::{Rbf, PAPER_CENTRE_RANGE};
-use omnictrl_core::wheels::first3;
+use omnictrl_core::wheels::MAX_WHEELS;
 use omnictrl_core::{
-    AuxState, Compensation, Controller, ControllerParams, CrossTerm, PlantParams, RefPoint, State, StepOutput,
+    AuxState, Compensation, Controller, ControllerParams, CrossTerm, Error, PlantParams, RefPoint, State, StepOutput,
 };
-use omnictrl_core::{Saturation, Surface};
+use omnictrl_core::{Geometry, Layout, Preset, Saturation, Surface, Wheel, WheelFault};
 
-/// Bytes reserved for a controller (checked against the real size at compile time).
+/// Bytes reserved for a controller (checked against the real size at compile
+/// time; a controller of up to 8 wheels, with its allocation and a known
+/// fault's second allocation, takes about 5 KB).
 pub const OMNICTRL_CONTROLLER_BYTES: usize = 8192;
 /// Bytes reserved for a controller state.
 pub const OMNICTRL_STATE_BYTES: usize = 2048;
@@ -43,6 +48,41 @@ pub struct OmnictrlPlantParams {
     pub c: f64,
     /// Gear ratio.
     pub n: f64,
+}
+
+/// Most wheels a robot can have (the length of the per-wheel arrays).
+pub const OMNICTRL_MAX_WHEELS: usize = 8;
+const _: () = assert!(OMNICTRL_MAX_WHEELS == MAX_WHEELS);
+
+/// Robot selection (`robot` of the parameters): the paper's three omni wheels at 30°, 150°, 270° (default).
+pub const OMNICTRL_ROBOT_KIWI: u32 = 0;
+/// Robot selection (`robot` of the parameters): four omni wheels at 45°, 135°, 225°, 315°.
+pub const OMNICTRL_ROBOT_OMNI4: u32 = 1;
+/// Robot selection (`robot` of the parameters): four mecanum wheels at the corners of a square.
+pub const OMNICTRL_ROBOT_MECANUM4: u32 = 2;
+/// Robot selection (`robot` of the parameters): the first `n_wheels` entries of `wheels`.
+pub const OMNICTRL_ROBOT_CUSTOM: u32 = 3;
+
+/// Torque allocation (`allocation` of the parameters): `B^-1` (a right inverse for more than three
+/// wheels), then each wheel clipped to its limits (the paper's, default).
+pub const OMNICTRL_ALLOCATION_CLIP: u32 = 0;
+/// Torque allocation (`allocation` of the parameters): box-constrained least squares.
+pub const OMNICTRL_ALLOCATION_OPTIMAL: u32 = 1;
+
+/// One wheel of a custom robot (body frame, SI units but the roller angle).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct OmnictrlWheel {
+    /// Contact point (x, y) from the centre of mass, m.
+    pub position: [f64; 2],
+    /// Drive direction (x, y): a positive wheel speed moves the chassis along
+    /// it; any finite non-zero vector (normalised by the library).
+    pub direction: [f64; 2],
+    /// Wheel radius, m (> 0).
+    pub radius: f64,
+    /// Angle of the rollers' axles from `direction`, towards the wheel's
+    /// axle, degrees (0 for an omni wheel, ±45 for a mecanum wheel; at most 80 in magnitude).
+    pub roller_angle_deg: f64,
 }
 
 /// Controller options, as `ControllerParams` (RBF centres uniform on
@@ -81,10 +121,10 @@ pub struct OmnictrlParams {
     pub rbf_centre_hi: f64,
     /// RBF width sigma.
     pub rbf_width: f64,
-    /// Lower torque limits per wheel, N m.
-    pub tau_min: [f64; 3],
-    /// Upper torque limits per wheel, N m.
-    pub tau_max: [f64; 3],
+    /// Lower torque limits per wheel, N m (the first `n_wheels` are used).
+    pub tau_min: [f64; OMNICTRL_MAX_WHEELS],
+    /// Upper torque limits per wheel, N m (the first `n_wheels` are used).
+    pub tau_max: [f64; OMNICTRL_MAX_WHEELS],
     /// 0: non-singular (default), 1: the paper's literal form.
     pub cross_term: u32,
     /// Regularisation of the literal form.
@@ -93,6 +133,31 @@ pub struct OmnictrlParams {
     pub compensation: u32,
     /// Relative clip of the barrier terms, 0 < c < 1.
     pub barrier_clip: f64,
+    /// The robot: `OMNICTRL_ROBOT_KIWI` (0, default), `_OMNI4` (1),
+    /// `_MECANUM4` (2) or `_CUSTOM` (3). The presets are sized by `model.L`
+    /// and `model.r`; a custom robot's wheels carry their own positions and radii.
+    pub robot: u32,
+    /// Number of wheels, 3 to 8: the preset's (3 for kiwi, 4 otherwise) or
+    /// how many entries of `wheels` a custom robot has; also how many
+    /// entries of `tau_min` and `tau_max` are used.
+    pub n_wheels: u32,
+    /// The wheels of a custom robot (first `n_wheels`; not read for a preset,
+    /// where `omnictrl_params_paper` fills in the kiwi's for reference).
+    pub wheels: [OmnictrlWheel; OMNICTRL_MAX_WHEELS],
+    /// Torque allocation: `OMNICTRL_ALLOCATION_CLIP` (0, default) or `_OPTIMAL` (1).
+    pub allocation: u32,
+    /// Regularisation of the optimal allocation relative to the mean squared
+    /// column norm of B (dimensionless, >= 0; default 1e-9).
+    pub allocation_regularisation: f64,
+    /// Most active-set iterations of the optimal allocation per step (default 32).
+    pub allocation_max_iterations: u32,
+    /// A wheel known to the controller to have lost torque, 1-based
+    /// (1..n_wheels); 0 for none (default).
+    pub fault_wheel: u32,
+    /// Fraction of its torque the faulty wheel delivers, 0 (dead) to 1.
+    pub fault_effectiveness: f64,
+    /// Time from which it does, s (the allocation uses the weakened wheel from then on).
+    pub fault_start: f64,
 }
 
 /// Opaque storage for a controller.
@@ -111,10 +176,17 @@ pub struct OmnictrlState {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default)]
 pub struct OmnictrlOutput {
-    /// Commanded torque (25)(34), N m.
-    pub tau_cmd: [f64; 3],
-    /// Applied torque sat(tau) (6), N m.
-    pub tau: [f64; 3],
+    /// Commanded torque (25)(34) per wheel, before the limits, N m (first
+    /// `n_wheels` entries; zero past them).
+    pub tau_cmd: [f64; OMNICTRL_MAX_WHEELS],
+    /// Applied torque per wheel, within the limits, N m (first `n_wheels`
+    /// entries; zero past them).
+    pub tau: [f64; OMNICTRL_MAX_WHEELS],
+    /// The robot's number of wheels.
+    pub n_wheels: u32,
+    /// Body-frame demand the wheels did not deliver, u - B tau (m/s², m/s²,
+    /// rad/s²): zero to rounding while no wheel saturates.
+    pub unmet: [f64; 3],
     /// Pose error e1 (11).
     pub e1: [f64; 3],
     /// Velocity error e2 (12).
@@ -149,12 +221,20 @@ pub const OMNICTRL_CLIPPED: u32 = 2;
 pub const OMNICTRL_INPUT_OK: u32 = 4;
 /// The torque law produced finite values.
 pub const OMNICTRL_FINITE_OK: u32 = 8;
-/// Wheel 1 saturated (wheel 2: `<< 1`, wheel 3: `<< 2`).
+/// Wheel 1 saturated: its torque was clamped or held at a limit. Wheel `i`
+/// (1-based, up to 8) is `OMNICTRL_SATURATED_1 << (i - 1)`: bits 4 to 11,
+/// clear of the other flags (bits 0 to 3).
 pub const OMNICTRL_SATURATED_1: u32 = 16;
+/// Every wheel's saturation bit.
+pub const OMNICTRL_SATURATED_ALL: u32 = 0xff << 4;
+const _: () = assert!(OMNICTRL_SATURATED_ALL == OMNICTRL_SATURATED_1 * 0xff);
+const _: () = assert!(
+    OMNICTRL_SATURATED_ALL & (OMNICTRL_CONSTRAINT_OK | OMNICTRL_CLIPPED | OMNICTRL_INPUT_OK | OMNICTRL_FINITE_OK) == 0
+);
 
 /// The core's parameters for the C ones: the paper's (`ControllerParams::paper`)
 /// with every field the C struct carries replaced.
-fn to_core(p: &OmnictrlParams) -> Result<ControllerParams<f64>, &'static str> {
+fn to_core(p: &OmnictrlParams) -> Result<ControllerParams<f64>, Message> {
     let m = &p.model;
     let mut c = ControllerParams::<f64>::paper();
     c.model = PlantParams { m: m.m, l: m.L, r: m.r, iv: m.Iv, iw: m.Iw, c: m.c, n: m.n };
@@ -165,23 +245,87 @@ fn to_core(p: &OmnictrlParams) -> Result<ControllerParams<f64>, &'static str> {
     c.rbf.nodes = p.rbf_nodes as usize;
     c.rbf.centres = Rbf::<f64, 64>::uniform_centres(c.rbf.nodes, p.rbf_centre_lo, p.rbf_centre_hi);
     (c.rbf.width, c.rbf.rho, c.rbf.rho_w) = (p.rbf_width, p.rho, p.rho_w);
-    c.saturation = Saturation::from_slices(&p.tau_min, &p.tau_max);
     c.backstepping.cross_term = match p.cross_term {
         0 => CrossTerm::NonSingular,
         1 => CrossTerm::Paper { eps: p.cross_eps },
-        _ => return Err("controller.cross_term: allowed values: 0 (non-singular), 1 (paper)"),
+        _ => return Err(Message::Static("controller.cross_term: allowed values: 0 (non-singular), 1 (paper)")),
     };
     c.aux.compensation = match p.compensation {
         0 => Compensation::Eq7,
         1 => Compensation::Eq21,
         2 => Compensation::Off,
-        _ => return Err("controller.compensation: allowed values: 0 (eq7), 1 (eq21), 2 (off)"),
+        _ => return Err(Message::Static("controller.compensation: allowed values: 0 (eq7), 1 (eq21), 2 (off)")),
+    };
+    let n = p.n_wheels as usize;
+    let wheel_count = |allowed: &'static str| {
+        Message::Core(Error::OutOfRange { field: "robot.n_wheels", index: None, value: n as f64, allowed })
+    };
+    c.robot = match p.robot {
+        OMNICTRL_ROBOT_KIWI if n == 3 => Layout::Preset(Preset::Kiwi),
+        OMNICTRL_ROBOT_KIWI => return Err(wheel_count("3 (the kiwi's wheels)")),
+        OMNICTRL_ROBOT_OMNI4 if n == 4 => Layout::Preset(Preset::Omni4),
+        OMNICTRL_ROBOT_OMNI4 => return Err(wheel_count("4 (the omni4's wheels)")),
+        OMNICTRL_ROBOT_MECANUM4 if n == 4 => Layout::Preset(Preset::Mecanum4),
+        OMNICTRL_ROBOT_MECANUM4 => return Err(wheel_count("4 (the mecanum4's wheels)")),
+        OMNICTRL_ROBOT_CUSTOM if (3..=OMNICTRL_MAX_WHEELS).contains(&n) => {
+            let mut wheels = [Wheel::default(); MAX_WHEELS];
+            for (o, w) in wheels.iter_mut().zip(&p.wheels) {
+                *o = Wheel {
+                    position: w.position,
+                    direction: w.direction,
+                    radius: w.radius,
+                    roller_angle: w.roller_angle_deg.to_radians(),
+                };
+            }
+            Layout::Custom(Geometry::new(&wheels[..n]).map_err(Message::Core)?)
+        }
+        OMNICTRL_ROBOT_CUSTOM => return Err(wheel_count("from 3 to 8 wheels")),
+        _ => {
+            return Err(Message::Static("robot: allowed values: 0 (kiwi), 1 (omni4), 2 (mecanum4), 3 (custom)"));
+        }
+    };
+    c.saturation = Saturation::from_slices(&p.tau_min[..n], &p.tau_max[..n]);
+    c.allocation = match p.allocation {
+        OMNICTRL_ALLOCATION_CLIP => AllocationMode::Clip,
+        OMNICTRL_ALLOCATION_OPTIMAL => AllocationMode::Optimal {
+            regularisation: p.allocation_regularisation,
+            max_iterations: p.allocation_max_iterations,
+        },
+        _ => return Err(Message::Static("controller.allocation: allowed values: 0 (clip), 1 (optimal)")),
+    };
+    c.known_fault = match p.fault_wheel {
+        0 => None,
+        k => Some(WheelFault { wheel: k as usize - 1, effectiveness: p.fault_effectiveness, start: p.fault_start }),
     };
     Ok(c)
 }
 
+/// The C description of a geometry's wheels (directions normalised, roller
+/// angles in degrees), zero past its wheel count.
+fn wheels_of(g: &Geometry<f64>) -> [OmnictrlWheel; OMNICTRL_MAX_WHEELS] {
+    let mut out = [OmnictrlWheel::default(); OMNICTRL_MAX_WHEELS];
+    for (o, w) in out.iter_mut().zip(g.wheels()) {
+        *o = OmnictrlWheel {
+            position: w.position,
+            direction: w.direction,
+            radius: w.radius,
+            roller_angle_deg: w.roller_angle.to_degrees(),
+        };
+    }
+    out
+}
+
+/// `v`'s first `n` entries, then copies of the `n`-th (so that a robot with
+/// more wheels gets the same limits on its extra wheels).
+fn padded(v: &[f64; OMNICTRL_MAX_WHEELS], n: usize) -> [f64; OMNICTRL_MAX_WHEELS] {
+    let n = n.clamp(1, OMNICTRL_MAX_WHEELS);
+    core::array::from_fn(|i| v[i.min(n - 1)])
+}
+
 /// The C parameters of the core's: the inverse of [`to_core`] on what the C
-/// struct can express (uniform centres, no limited compensation).
+/// struct can express (uniform centres, no limited compensation). The
+/// entries of `tau_min`, `tau_max` past the wheel count repeat the last
+/// wheel's; for a preset, `wheels` holds the preset's wheels (not read back).
 fn from_core(c: &ControllerParams<f64>) -> OmnictrlParams {
     let m = c.model;
     let (r1, r2) = match c.surface {
@@ -196,6 +340,28 @@ fn from_core(c: &ControllerParams<f64>) -> OmnictrlParams {
         Compensation::Eq21 => 1,
         Compensation::Off => 2,
         _ => 0,
+    };
+    let n = c.robot.n_wheels();
+    let (robot, wheels) = match c.robot {
+        Layout::Preset(p) => {
+            let code = match p {
+                Preset::Kiwi => OMNICTRL_ROBOT_KIWI,
+                Preset::Omni4 => OMNICTRL_ROBOT_OMNI4,
+                Preset::Mecanum4 => OMNICTRL_ROBOT_MECANUM4,
+            };
+            (code, Geometry::preset(p, m.l, m.r).map(|g| wheels_of(&g)).unwrap_or_default())
+        }
+        Layout::Custom(g) => (OMNICTRL_ROBOT_CUSTOM, wheels_of(&g)),
+    };
+    let (allocation, allocation_regularisation, allocation_max_iterations) = match c.allocation {
+        AllocationMode::Clip => (OMNICTRL_ALLOCATION_CLIP, DEFAULT_REGULARISATION, DEFAULT_MAX_ITERATIONS),
+        AllocationMode::Optimal { regularisation, max_iterations } => {
+            (OMNICTRL_ALLOCATION_OPTIMAL, regularisation, max_iterations)
+        }
+    };
+    let (fault_wheel, fault_effectiveness, fault_start) = match c.known_fault {
+        None => (0, 1.0, 0.0),
+        Some(f) => (f.wheel as u32 + 1, f.effectiveness, f.start),
     };
     OmnictrlParams {
         model: OmnictrlPlantParams { m: m.m, L: m.l, r: m.r, Iv: m.iv, Iw: m.iw, c: m.c, n: m.n },
@@ -213,12 +379,21 @@ fn from_core(c: &ControllerParams<f64>) -> OmnictrlParams {
         rbf_centre_lo: PAPER_CENTRE_RANGE.0,
         rbf_centre_hi: PAPER_CENTRE_RANGE.1,
         rbf_width: c.rbf.width,
-        tau_min: first3(&c.saturation.min),
-        tau_max: first3(&c.saturation.max),
+        tau_min: padded(&c.saturation.min, c.saturation.wheels),
+        tau_max: padded(&c.saturation.max, c.saturation.wheels),
         cross_term,
         cross_eps,
         compensation,
         barrier_clip: c.barrier.clip,
+        robot,
+        n_wheels: n as u32,
+        wheels,
+        allocation,
+        allocation_regularisation,
+        allocation_max_iterations,
+        fault_wheel,
+        fault_effectiveness,
+        fault_start,
     }
 }
 
@@ -249,7 +424,11 @@ fn write_message(err: *mut c_char, err_len: usize, msg: &dyn core::fmt::Display)
     buf.out[end] = 0;
 }
 
-/// Fills `out` with the paper's parameters (the core's `ControllerParams::paper`).
+/// Fills `out` with the paper's parameters (the core's `ControllerParams::paper`):
+/// the kiwi robot (`n_wheels` 3, its wheels in `wheels` for reference),
+/// ±300 N m on every entry of `tau_min`/`tau_max` (so that choosing a
+/// four-wheeled preset needs only `robot` and `n_wheels`), the clip
+/// allocation (with the optimal one's default options) and no fault.
 ///
 /// # Safety
 /// `out` must point to writable memory for one `OmnictrlParams`.
@@ -264,7 +443,12 @@ pub unsafe extern "C" fn omnictrl_params_paper(out: *mut OmnictrlParams) {
 }
 
 /// Builds a controller into `out`. Returns 0, or 1 with a message naming
-/// the field written (NUL-terminated) into `err[0..err_len]`.
+/// the field written (NUL-terminated) into `err[0..err_len]`: the core's
+/// scenario names, with per-wheel fields indexed from 0 like the C arrays
+/// (`robot.wheels.radius[1] = 0: ...` for `wheels[1].radius`,
+/// `controller.tau_min[3]`), `robot.n_wheels` for a wheel count that does
+/// not fit the robot, and `faults.wheel.wheel`, `.effectiveness`, `.start`
+/// for `fault_wheel`, `fault_effectiveness`, `fault_start`.
 ///
 /// # Safety
 /// `out` writable, `params` readable, `err` null or writable for `err_len` bytes.
@@ -281,7 +465,7 @@ pub unsafe extern "C" fn omnictrl_controller_init(
     }
     // SAFETY: checked non-null.
     let p = unsafe { &*params };
-    let built = to_core(p).map_err(Message::Static).and_then(|c| Controller::new(c).map_err(Message::Core));
+    let built = to_core(p).and_then(|c| Controller::new(c).map_err(Message::Core));
     match built {
         Ok(ctrl) => {
             // SAFETY: the storage is large and aligned enough (asserted above).
@@ -296,9 +480,10 @@ pub unsafe extern "C" fn omnictrl_controller_init(
 }
 
 /// Why a controller could not be built.
+#[derive(Debug, PartialEq)]
 enum Message {
     Static(&'static str),
-    Core(omnictrl_core::Error),
+    Core(Error),
 }
 
 impl core::fmt::Display for Message {
@@ -375,7 +560,7 @@ pub unsafe extern "C" fn omnictrl_step(
         let r = RefPoint { q: vec3(qr), dq: vec3(qr_dot), ddq: [0.0; 3] };
         let o = c.step(s, t, &vec3(q), &vec3(v), &r, dt);
         let flags = flags_of(&o);
-        out.write(convert(&o, flags));
+        out.write(convert(&o, c.model().n_wheels(), flags));
         flags
     }
 }
@@ -393,7 +578,7 @@ fn flags_of(o: &StepOutput<f64>) -> u32 {
             f |= bit;
         }
     }
-    for (i, &s) in r.saturated.iter().take(3).enumerate() {
+    for (i, &s) in r.saturated.iter().enumerate() {
         if s {
             f |= OMNICTRL_SATURATED_1 << i;
         }
@@ -401,12 +586,14 @@ fn flags_of(o: &StepOutput<f64>) -> u32 {
     f
 }
 
-fn convert(o: &StepOutput<f64>, flags: u32) -> OmnictrlOutput {
+fn convert(o: &StepOutput<f64>, n_wheels: usize, flags: u32) -> OmnictrlOutput {
     let r = &o.report;
     let p = r.law.paper_layout();
     OmnictrlOutput {
-        tau_cmd: first3(&o.tau_cmd),
-        tau: first3(&o.tau),
+        tau_cmd: o.tau_cmd,
+        tau: o.tau,
+        n_wheels: n_wheels as u32,
+        unmet: r.unmet,
         e1: r.e1,
         e2: r.e2,
         alpha: p.alpha,
@@ -455,7 +642,9 @@ mod tests {
             let c = Controller::<f64>::new(ControllerParams::paper()).unwrap();
             let r = RefPoint { q: qr, dq: dqr, ddq: [0.0; 3] };
             let mut s = c.init_state(&q, &v, &r, &AuxState::default());
-            assert_eq!(first3(&c.step(&mut s, 0.0, &q, &v, &r, 1e-3).tau), out.tau);
+            let o = c.step(&mut s, 0.0, &q, &v, &r, 1e-3);
+            assert_eq!((o.tau, o.tau_cmd, o.report.unmet), (out.tau, out.tau_cmd, out.unmet));
+            assert_eq!(out.n_wheels, 3);
             // The C defaults are the core's.
             assert_eq!(to_core(&p).unwrap(), ControllerParams::paper());
             // A bad parameter names its field.
@@ -463,6 +652,225 @@ mod tests {
             assert_eq!(omnictrl_controller_init(&mut *ctrl, &p, err.as_mut_ptr(), err.len()), 1);
             let msg = core::ffi::CStr::from_ptr(err.as_ptr()).to_str().unwrap();
             assert!(msg.starts_with("model.m = -1"), "{msg}");
+        }
+    }
+
+    fn paper() -> OmnictrlParams {
+        let mut p = core::mem::MaybeUninit::<OmnictrlParams>::uninit();
+        // SAFETY: writes one OmnictrlParams.
+        unsafe {
+            omnictrl_params_paper(p.as_mut_ptr());
+            p.assume_init()
+        }
+    }
+
+    /// `omnictrl_controller_init` on `p`: the controller, or the message.
+    fn init(p: &OmnictrlParams) -> Result<Box<OmnictrlController>, String> {
+        let mut ctrl = Box::new(OmnictrlController { opaque: [0; OMNICTRL_CONTROLLER_BYTES] });
+        let mut err = [1 as c_char; 256];
+        // SAFETY: valid storage, parameters and buffer.
+        unsafe {
+            match omnictrl_controller_init(&mut *ctrl, p, err.as_mut_ptr(), err.len()) {
+                0 => Ok(ctrl),
+                _ => Err(core::ffi::CStr::from_ptr(err.as_ptr()).to_str().unwrap().to_owned()),
+            }
+        }
+    }
+
+    /// Four omni wheels on the axes, driving counter-clockwise.
+    fn cross4() -> [OmnictrlWheel; 4] {
+        [([0.4, 0.0], [0.0, 1.0]), ([0.0, 0.4], [-1.0, 0.0]), ([-0.4, 0.0], [0.0, -1.0]), ([0.0, -0.4], [1.0, 0.0])]
+            .map(|(position, direction)| OmnictrlWheel { position, direction, radius: 0.05, roller_angle_deg: 0.0 })
+    }
+
+    fn custom(wheels: &[OmnictrlWheel]) -> OmnictrlParams {
+        let mut p = paper();
+        p.robot = OMNICTRL_ROBOT_CUSTOM;
+        p.n_wheels = wheels.len() as u32;
+        p.wheels[..wheels.len()].copy_from_slice(wheels);
+        p
+    }
+
+    #[test]
+    fn the_defaults_are_the_papers_robot_with_limits_on_every_entry() {
+        let p = paper();
+        assert_eq!((p.robot, p.n_wheels, p.allocation, p.fault_wheel), (OMNICTRL_ROBOT_KIWI, 3, 0, 0));
+        assert_eq!((p.tau_min, p.tau_max), ([-300.0; 8], [300.0; 8]));
+        assert_eq!(p.allocation_regularisation, DEFAULT_REGULARISATION);
+        assert_eq!(p.allocation_max_iterations, DEFAULT_MAX_ITERATIONS);
+        // The kiwi's wheels, for reference: the third at (0, -L), driving along +x.
+        let w = p.wheels[2];
+        assert!((w.position[0]).abs() < 1e-15 && (w.position[1] + 0.4).abs() < 1e-15, "{w:?}");
+        assert_eq!((w.direction, w.radius, w.roller_angle_deg), ([1.0, 0.0], 0.05, 0.0));
+        assert_eq!(p.wheels[3], OmnictrlWheel::default());
+        // Switching to a preset of four wheels needs only the robot and the count.
+        let mut q = p;
+        (q.robot, q.n_wheels) = (OMNICTRL_ROBOT_OMNI4, 4);
+        let c = to_core(&q).unwrap();
+        assert_eq!(c.robot, Layout::Preset(Preset::Omni4));
+        assert_eq!(c.saturation, Saturation::uniform(4, -300.0, 300.0));
+        assert!(init(&q).is_ok());
+    }
+
+    #[test]
+    fn every_new_field_survives_the_round_trip() {
+        let mut cases = Vec::new();
+        let mut c = ControllerParams::<f64>::paper();
+        c.robot = Layout::Preset(Preset::Omni4);
+        c.saturation = Saturation::from_slices(&[-10.0, -20.0, -30.0, -40.0], &[11.0, 21.0, 31.0, 41.0]);
+        c.allocation = AllocationMode::Optimal { regularisation: 1e-6, max_iterations: 7 };
+        cases.push(c);
+        c.robot = Layout::Preset(Preset::Mecanum4);
+        c.known_fault = Some(WheelFault { wheel: 3, effectiveness: 0.25, start: 2.5 });
+        cases.push(c);
+        let g = to_core(&custom(&cross4())).unwrap().robot;
+        c.robot = g;
+        c.allocation = AllocationMode::Clip;
+        cases.push(c);
+        let mut six = ControllerParams::<f64>::paper();
+        let ring: Vec<Wheel<f64>> = (0..6)
+            .map(|k| {
+                let a = f64::from(k) * core::f64::consts::FRAC_PI_3;
+                let (s, co) = a.sin_cos();
+                Wheel { position: [0.3 * co, 0.3 * s], direction: [-s, co], radius: 0.04, roller_angle: 0.0 }
+            })
+            .collect();
+        six.robot = Layout::Custom(Geometry::new(&ring).unwrap());
+        six.saturation = Saturation::uniform(6, -5.0, 5.0);
+        six.known_fault = Some(WheelFault { wheel: 5, effectiveness: 0.0, start: 0.0 });
+        cases.push(six);
+        for c in cases {
+            let p = from_core(&c);
+            assert_eq!(p.n_wheels as usize, c.robot.n_wheels());
+            assert_eq!(to_core(&p).unwrap(), c);
+            // And the controller built from it reports the same parameters.
+            let ctrl = init(&p).unwrap();
+            // SAFETY: initialised by omnictrl_controller_init.
+            let built = unsafe { &*(&*ctrl as *const OmnictrlController).cast::<Controller<f64>>() };
+            assert_eq!(built.params(), c);
+            assert_eq!(from_core(&built.params()).fault_wheel, p.fault_wheel);
+        }
+        // The limits past the wheel count repeat the last wheel's.
+        let p = from_core(&cases_first());
+        assert_eq!(p.tau_min[4..], [-40.0; 4]);
+        assert_eq!(p.tau_max[4..], [41.0; 4]);
+    }
+
+    fn cases_first() -> ControllerParams<f64> {
+        let mut c = ControllerParams::<f64>::paper();
+        c.robot = Layout::Preset(Preset::Omni4);
+        c.saturation = Saturation::from_slices(&[-10.0, -20.0, -30.0, -40.0], &[11.0, 21.0, 31.0, 41.0]);
+        c
+    }
+
+    #[test]
+    fn a_custom_robots_wheels_are_read_in_degrees_and_normalised() {
+        let mut w = cross4();
+        w[0].direction = [0.0, 3.0];
+        w[1].roller_angle_deg = 45.0;
+        let Layout::Custom(g) = to_core(&custom(&w)).unwrap().robot else { panic!("not custom") };
+        assert_eq!(g.n(), 4);
+        assert_eq!(g.wheels()[0].direction, [0.0, 1.0]);
+        assert_eq!(g.wheels()[1].roller_angle, 45f64.to_radians());
+        assert_eq!(g.wheels()[3].position, [0.0, -0.4]);
+    }
+
+    #[test]
+    fn bad_new_fields_are_refused_with_their_names() {
+        let check = |p: OmnictrlParams, start: &str| {
+            let msg = init(&p).err().unwrap_or_else(|| panic!("accepted, expected {start}"));
+            assert!(msg.starts_with(start), "{msg} (expected {start})");
+        };
+        let mut w = cross4();
+        w[1].radius = 0.0;
+        check(custom(&w), "robot.wheels.radius[1] = 0");
+        let mut w = cross4();
+        w[2].direction = [0.0, 0.0];
+        check(custom(&w), "robot.wheels.direction[2]");
+        let mut w = cross4();
+        w[0].roller_angle_deg = 85.0;
+        check(custom(&w), "robot.wheels.roller_angle_deg[0] = 85");
+        let mut w = cross4();
+        w[3].position = w[0].position;
+        check(custom(&w), "robot.wheels.position[3]");
+        let mut w = cross4();
+        w[0].position[1] = f64::NAN;
+        check(custom(&w), "robot.wheels.position[0] = NaN");
+        // Four parallel wheels cannot turn the robot.
+        let w = cross4().map(|w| OmnictrlWheel { direction: [1.0, 0.0], position: [w.position[0], 0.0], ..w });
+        check(custom(&[w[0], w[2], OmnictrlWheel { position: [0.1, 0.0], ..w[0] }]), "robot.wheels");
+        check(custom(&cross4()[..2]), "robot.n_wheels = 2: allowed range: from 3 to 8 wheels");
+        let mut p = custom(&cross4());
+        p.n_wheels = 9;
+        check(p, "robot.n_wheels = 9");
+        let mut p = paper();
+        p.robot = OMNICTRL_ROBOT_OMNI4;
+        check(p, "robot.n_wheels = 3: allowed range: 4");
+        p.n_wheels = 4;
+        p.robot = OMNICTRL_ROBOT_KIWI;
+        check(p, "robot.n_wheels = 4: allowed range: 3");
+        p.robot = 4;
+        check(p, "robot: allowed values");
+        let mut p = paper();
+        p.allocation = 2;
+        check(p, "controller.allocation: allowed values");
+        p.allocation = OMNICTRL_ALLOCATION_OPTIMAL;
+        p.allocation_regularisation = -1.0;
+        check(p, "controller.allocation_regularisation = -1");
+        let mut p = paper();
+        p.tau_min[2] = 400.0;
+        check(p, "controller.tau_min[2] = 400");
+        p.tau_min[2] = -300.0;
+        p.tau_max[1] = f64::INFINITY;
+        check(p, "controller.tau_max[1]");
+        let mut p = paper();
+        p.fault_wheel = 4;
+        check(p, "faults.wheel.wheel = 4");
+        p.fault_wheel = 1;
+        p.fault_effectiveness = 1.5;
+        check(p, "faults.wheel.effectiveness = 1.5");
+        p.fault_effectiveness = 0.5;
+        p.fault_start = f64::NAN;
+        check(p, "faults.wheel.start");
+        // Unused entries are not read.
+        let mut p = paper();
+        p.tau_min[3..].fill(f64::NAN);
+        p.wheels = [OmnictrlWheel::default(); 8];
+        assert!(init(&p).is_ok());
+    }
+
+    #[test]
+    fn a_step_on_four_wheels_reports_every_wheel() {
+        let mut p = paper();
+        (p.robot, p.n_wheels, p.allocation) = (OMNICTRL_ROBOT_OMNI4, 4, OMNICTRL_ALLOCATION_OPTIMAL);
+        p.tau_min = [-2.0; 8];
+        p.tau_max = [2.5; 8];
+        let ctrl = init(&p).unwrap();
+        let mut state = Box::new(OmnictrlState { opaque: [0; OMNICTRL_STATE_BYTES] });
+        let mut out = OmnictrlOutput::default();
+        let (q, v, qr, dqr) = ([0.4, -0.4, 0.3], [0.1; 3], [0.0; 3], [0.15, 0.2, 0.1]);
+        // SAFETY: valid storage and vectors of three doubles.
+        let f = unsafe {
+            omnictrl_state_init(&*ctrl, &mut *state, q.as_ptr(), v.as_ptr(), qr.as_ptr(), dqr.as_ptr());
+            omnictrl_step(&*ctrl, &mut *state, 0.0, q.as_ptr(), v.as_ptr(), qr.as_ptr(), dqr.as_ptr(), 1e-3, &mut out)
+        };
+        assert_eq!(f, out.flags);
+        assert_eq!(out.n_wheels, 4);
+        assert!(out.tau[..4].iter().all(|t| (-2.0..=2.5).contains(t)), "{:?}", out.tau);
+        assert_eq!(out.tau[4..], [0.0; 4]);
+        // Tight limits: some wheel saturates, only wheels 1 to 4 carry a bit,
+        // and the demand is not met.
+        assert_ne!(f & OMNICTRL_SATURATED_ALL, 0);
+        assert_eq!(f & OMNICTRL_SATURATED_ALL & !(0xf * OMNICTRL_SATURATED_1), 0);
+        assert!(out.unmet.iter().any(|u| u.abs() > 1e-9), "{:?}", out.unmet);
+        // The same as the core directly.
+        let c = Controller::<f64>::new(to_core(&p).unwrap()).unwrap();
+        let r = RefPoint { q: qr, dq: dqr, ddq: [0.0; 3] };
+        let mut s = c.init_state(&q, &v, &r, &AuxState::default());
+        let o = c.step(&mut s, 0.0, &q, &v, &r, 1e-3);
+        assert_eq!((o.tau, o.tau_cmd, o.report.unmet), (out.tau, out.tau_cmd, out.unmet));
+        for (i, &sat) in o.report.saturated.iter().enumerate() {
+            assert_eq!(f & (OMNICTRL_SATURATED_1 << i) != 0, sat, "wheel {i}");
         }
     }
 }
