@@ -61,6 +61,9 @@ CORE_COLUMNS: tuple[str, ...] = (
     "d_theta",
     "constraint_ok",
     "input_ok",
+    "unmet_x",
+    "unmet_y",
+    "unmet_theta",
 )
 
 

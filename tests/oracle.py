@@ -551,6 +551,7 @@ def controller_output(
         tau_cmd=tau_cmd,
         tau=tau,
         dtau=dtau,
+        unmet=u - p.B_model @ tau,  # the demand the wheels did not deliver
     )
     return out
 
@@ -696,6 +697,7 @@ def _row(
         saturated.astype(float),
         d,
         [float(constraint_ok), float(input_ok)],
+        terms["unmet"],
     ]
     return [float(v) for part in parts for v in part]
 

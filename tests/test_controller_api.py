@@ -360,6 +360,7 @@ def python_loop(config: dict[str, Any]) -> np.ndarray:
                     np.asarray(out["saturated"], dtype=np.float64),
                     oracle.disturbance(t, dist),
                     flags,
+                    out["unmet"],
                 ]
             )
         )

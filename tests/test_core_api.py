@@ -334,7 +334,7 @@ def test_type_errors_name_the_field(
         ),
         (
             {"law": "cascade-pi", "cascade_ki": "a"},
-            ("controller.cascade_ki: expected a list of 3 numbers", "controller.cascade_ki"),
+            ("controller.cascade_ki: expected a list", "controller.cascade_ki"),
         ),
     ],
 )

@@ -232,7 +232,7 @@ impl<'de, 'py> Deserializer<'de> for PyDe<'py> {
     fn deserialize_seq<V: Visitor<'de>>(self, v: V) -> Result<V::Value, DeError> {
         match self.list() {
             Some(seq) => v.visit_seq(seq),
-            None => Err(DeError("expected a list".into())),
+            None => Err(marked("expected a list")),
         }
     }
 

@@ -242,6 +242,7 @@ def closed_loop(
     i_ok = col["constraint_ok"]
     i_in = col["input_ok"]
     i_vr = _block(col, ("vr_x", "vr_y", "vr_theta"))
+    i_unmet = _block(col, ("unmet_x", "unmet_y", "unmet_theta"))
     qr_list = q_ref.tolist()
     dqr_list = dq_ref.tolist()
     ddqr_list = ddq_ref.tolist()
@@ -268,6 +269,7 @@ def closed_loop(
         row[i_vr + 2] = dqr[2]
         row[i_report:i_report_end] = concat([out[key] for key in keys])
         row[i_sat : i_sat + 3] = out["saturated"]
+        row[i_unmet : i_unmet + 3] = out["unmet"]
         ok = bool(out["constraint_ok"])
         row[i_ok] = 1.0 if ok else 0.0
         finite = bool(out["input_ok"])
