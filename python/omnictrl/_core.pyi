@@ -37,7 +37,11 @@ def simulate_metrics(config: Mapping[str, Any], rms_window: float = 10.0) -> dic
     """Run the closed loop without a log; return its metrics.
 
     The dictionary ``omnictrl.analysis.metrics.compute`` returns for the
-    logged run (same keys and types), streamed in the core row by row.
+    logged run (same keys and types), streamed in the core row by row, for
+    a robot of any wheel count: the per-wheel lists (``tau_max_abs``,
+    ``tau_min_observed``, ``tau_max_observed``, ``sat_fraction_wheel``) hold
+    one value per wheel of the robot, and ``control_energy``, ``chattering``,
+    ``tau_peak`` and ``sat_fraction`` cover every wheel.
     """
 
 def simulate_metrics_envelope(
@@ -62,6 +66,11 @@ def simulate_batch(
 ) -> tuple[list[dict[str, Any]], npt.NDArray[np.float64] | None, int]:
     """Many runs without their logs; runs that can share SIMD lanes go in lockstep.
 
+    The lanes take runs of the paper's law in f64 on the paper's
+    three-wheeled robot with the clip allocation and no wheel fault; every
+    other run (another law, robot, allocation, or a wheel fault) goes alone
+    through the scalar simulator, with the same figures.
+
     Returns
     -------
     metrics : list of dict
@@ -76,6 +85,9 @@ def simulate_batch_trace(
     configs: Sequence[Mapping[str, Any]], isa: str = "auto"
 ) -> tuple[npt.NDArray[np.float64], int]:
     """Pose and applied torque of every row of runs of the paper's law on the lanes.
+
+    Every config must run the paper's law in f64 on the paper's
+    three-wheeled robot with the clip allocation and no wheel fault.
 
     Returns
     -------

@@ -10,8 +10,10 @@ use omnictrl_core::batch::{
 use omnictrl_core::metrics::simulate_metrics as run_streamed;
 use omnictrl_core::metrics::{Accumulator, ErrorSampler, MetricsSpec, RunMetrics, DEFAULT_RMS_WINDOW};
 use omnictrl_core::reference::{Disturbance, Reference, SampledDisturbance, SinusoidSum, Sum, Trajectory};
+use omnictrl_core::robot::Preset;
 use omnictrl_core::sim::{SampledNoise, Summary};
-use omnictrl_core::TrackingController;
+use omnictrl_core::wheels::MAX_WHEELS;
+use omnictrl_core::{Controller, TrackingController};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -82,11 +84,13 @@ fn clean(x: f64) -> Option<f64> {
 }
 
 /// The metrics as the dict `omnictrl.analysis.metrics.compute` returns: the
-/// same keys in the same order, lists per axis or wheel, `None` for a
-/// non-finite value.
+/// same keys in the same order, lists per axis (3 values) or per wheel (one
+/// value per wheel of the robot, `m.wheels`), `None` for a non-finite value.
 fn metrics_dict<'py>(py: Python<'py>, m: &RunMetrics) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let list = |v: &[f64; 3]| v.map(clean).to_vec();
+    let n = m.wheels.min(MAX_WHEELS);
+    let wheels = |v: &[f64; MAX_WHEELS]| v[..n].iter().map(|&x| clean(x)).collect::<Vec<_>>();
     d.set_item("duration_s", clean(m.duration_s))?;
     d.set_item("e1_max_abs", list(&m.e1_max_abs))?;
     d.set_item("e2_max_abs", list(&m.e2_max_abs))?;
@@ -114,12 +118,12 @@ fn metrics_dict<'py>(py: Python<'py>, m: &RunMetrics) -> PyResult<Bound<'py, PyD
     d.set_item("ise_total", clean(m.ise_total))?;
     d.set_item("itae", list(&m.itae))?;
     d.set_item("itae_total", clean(m.itae_total))?;
-    d.set_item("tau_max_abs", list(&m.tau_max_abs))?;
+    d.set_item("tau_max_abs", wheels(&m.tau_max_abs))?;
     d.set_item("tau_peak", clean(m.tau_peak))?;
-    d.set_item("tau_min_observed", list(&m.tau_min_observed))?;
-    d.set_item("tau_max_observed", list(&m.tau_max_observed))?;
+    d.set_item("tau_min_observed", wheels(&m.tau_min_observed))?;
+    d.set_item("tau_max_observed", wheels(&m.tau_max_observed))?;
     d.set_item("sat_fraction", clean(m.sat_fraction))?;
-    d.set_item("sat_fraction_wheel", list(&m.sat_fraction_wheel))?;
+    d.set_item("sat_fraction_wheel", wheels(&m.sat_fraction_wheel))?;
     d.set_item("control_energy", clean(m.control_energy))?;
     d.set_item("chattering", clean(m.chattering))?;
     Ok(d)
@@ -157,19 +161,29 @@ pub(crate) fn simulate_metrics_envelope<'py>(
     Ok((metrics_dict(py, &m)?, array))
 }
 
-/// Indices of `setups` in batches whose runs can share lanes: the paper's
-/// law in f64 with the same variants, reference, disturbance and timing.
-/// Every other run is a batch of its own.
+/// The paper's controller of `s` if the run can go on the lanes: the
+/// paper's law in f64 on the paper's three-wheeled robot (the kiwi preset),
+/// with the clip allocation and every wheel sound (what the core's batch
+/// takes; any other run goes alone, through the scalar simulator).
+fn on_lanes(s: &Setup) -> Option<&Controller<f64>> {
+    let Law::Paper(c) = &s.law else { return None };
+    let kiwi = s.plant.geometry().preset_kind() == Some(Preset::Kiwi);
+    (kiwi && s.plant.fault().is_none() && shareable(c, c)).then_some(c)
+}
+
+/// Indices of `setups` in batches whose runs can share lanes ([`on_lanes`])
+/// with the same law variants, reference, disturbance and timing. Every
+/// other run is a batch of its own.
 fn batches(setups: &[Setup]) -> Vec<Vec<usize>> {
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for (i, s) in setups.iter().enumerate() {
-        let Law::Paper(c) = &s.law else {
+        let Some(c) = on_lanes(s) else {
             groups.push(vec![i]);
             continue;
         };
         let joins = |g: &Vec<usize>| {
             let r = &setups[g[0]];
-            matches!(&r.law, Law::Paper(rc) if shareable(rc, c))
+            on_lanes(r).is_some_and(|rc| shareable(rc, c))
                 && r.reference == s.reference
                 && r.disturbance == s.disturbance
                 && r.spec == s.spec
@@ -199,7 +213,7 @@ fn with_batch<R>(
         .iter()
         .filter_map(|&i| {
             let s = &setups[i];
-            let Law::Paper(c) = &s.law else { return None };
+            let c = on_lanes(s)?;
             let noise = (!s.noise.0.is_empty() || !s.noise.1.is_empty())
                 .then_some(SampledNoise { q: &s.noise.0, v: &s.noise.1 });
             Some(BatchInput { plant: &s.plant, controller: c, q0: s.q0, v0: s.v0, state: s.state, noise })
@@ -243,6 +257,12 @@ pub(crate) fn simulate_batch_trace<'py>(
                 "configs[{i}]: the lanes run the paper's law (controller.law = \"blf-dsc\") in f64"
             )));
         }
+        if on_lanes(s).is_none() {
+            return Err(PyValueError::new_err(format!(
+                "configs[{i}]: the lanes run the paper's three-wheeled robot (robot = kiwi) with the clip \
+                 allocation and every wheel sound"
+            )));
+        }
         if s.spec != first.spec {
             return Err(PyValueError::new_err(format!(
                 "configs[{i}].sim: every config needs the timing of configs[0]"
@@ -269,10 +289,12 @@ pub(crate) fn simulate_batch_trace<'py>(
 /// metrics dict of [`simulate_metrics`] for each config, `|q - q_r|` at the
 /// times `t_grid` for each (shape `(len(configs), len(t_grid), 3)`, `None`
 /// without `t_grid`), and the widest lane vector used (1 when every run
-/// went alone). Runs of the paper's law in f64 that share their law's
-/// variants, reference, disturbance and timing go in lockstep on SIMD
-/// lanes (`isa`: `"auto"`, `"avx512"`, `"avx2"` or `"scalar"`); the others
-/// one by one. Each run's figures are those it has alone.
+/// went alone). Runs of the paper's law in f64 on the paper's robot (the
+/// clip allocation, no wheel fault) that share their law's variants,
+/// reference, disturbance and timing go in lockstep on SIMD lanes (`isa`:
+/// `"auto"`, `"avx512"`, `"avx2"` or `"scalar"`); the others (any other
+/// law, robot, allocation, or a wheel fault) one by one through the scalar
+/// simulator. Each run's figures are those it has alone.
 #[pyfunction]
 #[pyo3(signature = (configs, rms_window=DEFAULT_RMS_WINDOW, t_grid=None, isa="auto"))]
 #[allow(clippy::type_complexity)]
@@ -298,7 +320,7 @@ pub(crate) fn simulate_batch<'py>(
     let mut envelope = vec![[f64::NAN; 3]; setups.len() * n_times];
     let mut width = 1;
     for batch in batches(&setups) {
-        if batch.len() == 1 && !matches!(setups[batch[0]].law, Law::Paper(_)) {
+        if on_lanes(&setups[batch[0]]).is_none() {
             let i = batch[0];
             let (m, env) = streamed(py, &configs[i], rms_window, times.as_deref())?;
             results[i] = Some(m);

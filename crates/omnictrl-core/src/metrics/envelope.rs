@@ -1,6 +1,6 @@
 //! The error envelope of a run, sampled at given times while it runs.
 
-use super::{abs, diff3, Q, Q_REF, T};
+use super::{abs, diff3, head, Q, Q_REF, T};
 use crate::error::Error;
 use crate::log::N_COLUMNS;
 
@@ -35,8 +35,19 @@ impl<'a> ErrorSampler<'a> {
         Ok(ErrorSampler { times, out, next: 0, prev: None })
     }
 
-    /// Takes the next row of the run (times strictly increasing).
-    pub fn push(&mut self, row: &[f64; N_COLUMNS]) {
+    /// Takes the next row of the run (times strictly increasing), laid out
+    /// as [`crate::log::column`] lays out the rows of any wheel count (only
+    /// the first [`N_COLUMNS`] values, the same for every wheel count, are
+    /// read; a shorter row's missing values are NaN).
+    pub fn push(&mut self, row: &[f64]) {
+        let padded;
+        let row: &[f64; N_COLUMNS] = match row.first_chunk() {
+            Some(h) => h,
+            None => {
+                padded = head(row);
+                &padded
+            }
+        };
         let t = row[T];
         let e = diff3(row, Q, Q_REF);
         let y = [abs(e[0]), abs(e[1]), abs(e[2])];

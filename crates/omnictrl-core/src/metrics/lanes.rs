@@ -15,12 +15,18 @@
 //! `b1`, `b2` of the true-bound test may differ per lane
 //! ([`LaneAccumulator::with_bounds`]).
 //!
+//! The lanes hold three wheels, those of the paper's robot (the one robot
+//! the batch runs on lanes): [`LaneAccumulator::lane`] hands over the state
+//! of an accumulator of three wheels ([`Accumulator::new`]), and the
+//! [`RunMetrics`] it gives have `wheels = 3`.
+//!
 //! [`LaneErrorSampler`] is [`super::ErrorSampler`] for a group of lanes.
 
 use super::envelope::interpolate;
 use super::{Accumulator, Extremum, MetricsSpec, Previous, RunMetrics, Sum};
 use crate::error::Error;
 use crate::lanes::{Lane, LaneMask, V3};
+use crate::wheels::{from3, MAX_WHEELS};
 
 /// What one row contributes to the metrics of a group of lanes, as the log
 /// would record it (f64): lane `i` of each field is the value of run `i`.
@@ -151,12 +157,19 @@ fn extrema<A: Lane<Scalar = f64>>(v: &V3<A>, i: usize) -> [Extremum; 3] {
     })
 }
 
+/// [`extrema`] of the three wheels, the others without a sample.
+fn wheel_extrema<A: Lane<Scalar = f64>>(v: &V3<A>, i: usize) -> [Extremum; MAX_WHEELS] {
+    let e = extrema(v, i);
+    core::array::from_fn(|k| if k < 3 { e[k] } else { Extremum::NONE })
+}
+
 fn lane3<A: Lane<Scalar = f64>>(v: &V3<A>, i: usize) -> [f64; 3] {
     [v[0].lane(i), v[1].lane(i), v[2].lane(i)]
 }
 
-fn mask3<M: LaneMask>(m: &[M; 3], i: usize) -> [bool; 3] {
-    [m[0].lane(i), m[1].lane(i), m[2].lane(i)]
+/// The three wheels' flags of lane `i`, `false` past them.
+fn mask3<M: LaneMask>(m: &[M; 3], i: usize) -> [bool; MAX_WHEELS] {
+    core::array::from_fn(|k| k < 3 && m[k].lane(i))
 }
 
 /// What is kept of the previous row (the lanes' `Previous`).
@@ -406,29 +419,31 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
             abs_err: b(&p.abs_err),
             sq_err: b(&p.sq_err),
             t_abs_err: b(&p.t_abs_err),
-            tau: b(&p.tau),
+            tau: from3(&b(&p.tau)),
             tau_sq: p.tau_sq.lane(i),
             sat: mask3(&p.sat, i),
             true_bad: p.true_bad.lane(i),
             in_window: p.in_window,
         });
         let sums = |s: &[Sums<A>; 3]| [s[0].lane(i), s[1].lane(i), s[2].lane(i)];
+        let wheel_sums = |s: &[Sums<A>; 3]| core::array::from_fn(|k| if k < 3 { s[k].lane(i) } else { Sum::default() });
         Accumulator {
             spec,
+            wheels: 3,
             window_start: self.window_start,
             rows: self.rows,
             t0: self.t0,
             prev,
-            tau_before_prev: b(&self.tau_before_prev),
+            tau_before_prev: from3(&b(&self.tau_before_prev)),
             e1: extrema(&self.e1, i),
             e2: extrema(&self.e2, i),
             margin1: extrema(&self.margin1, i),
             margin2: extrema(&self.margin2, i),
             err: extrema(&self.err, i),
             verr: extrema(&self.verr, i),
-            tau_abs: extrema(&self.tau_abs, i),
-            tau_min: extrema(&self.tau_min, i),
-            tau_max: extrema(&self.tau_max, i),
+            tau_abs: wheel_extrema(&self.tau_abs, i),
+            tau_min: wheel_extrema(&self.tau_min, i),
+            tau_max: wheel_extrema(&self.tau_max, i),
             tau_peak: self.tau_peak.lane(i),
             tau_nan: self.tau_nan.lane(i),
             // Counts of rows, exact in f64 below 2^53.
@@ -446,12 +461,12 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
             window_rows: self.window_rows,
             window_t0: self.window_t0,
             sat_any: self.sat_any.lane(i),
-            sat_wheel: sums(&self.sat_wheel),
+            sat_wheel: wheel_sums(&self.sat_wheel),
             energy: self.energy.lane(i),
             variation: self.variation.lane(i),
             last_abs_err: self.prev.as_ref().map_or([f64::NAN; 3], |p| b(&p.abs_err)),
             last_t: self.prev.as_ref().map_or(f64::NAN, |p| p.t),
-            last_sat: self.prev.as_ref().map_or([false; 3], |p| mask3(&p.sat, i)),
+            last_sat: self.prev.as_ref().map_or([false; MAX_WHEELS], |p| mask3(&p.sat, i)),
         }
     }
 

@@ -3,8 +3,9 @@
 //! needs no log.
 //!
 //! [`Accumulator`] is fed each row of a run exactly as the log records it
-//! (the `f64` row of [`crate::log::write_row`], in the order of
-//! [`crate::log::COLUMNS`]) and [`Accumulator::finish`] returns the
+//! (the `f64` row of [`crate::log::write_row`] for the robot's wheel count,
+//! in the order of [`crate::log::column`]: [`crate::log::COLUMNS`], then the
+//! columns of wheels 4 to N) and [`Accumulator::finish`] returns the
 //! [`RunMetrics`] the Python reference (`omnictrl.analysis.metrics.compute`)
 //! computes from the whole log. The row conventions are that reference's:
 //!
@@ -31,12 +32,18 @@
 //! runs in lockstep, one per lane of a [`crate::lanes::Lane`], with the
 //! scalar results lane by lane, bit for bit.
 //!
+//! Per-wheel figures cover every wheel of the robot (3 to
+//! [`MAX_WHEELS`]); sums over the wheels run in wheel order (1, 2, 3, then
+//! 4 …), so that a three-wheeled robot's figures are those of the
+//! three-wheeled layout bit for bit.
+//!
 //! Nothing here allocates or panics.
 
 use crate::error::Error;
-use crate::log::{COLUMNS, N_COLUMNS};
+use crate::log::{n_columns, COLUMNS, N_COLUMNS};
 use crate::real::Real;
 use crate::sim::SimSpec;
+use crate::wheels::{MAX_WHEELS, MIN_WHEELS};
 
 mod envelope;
 mod lanes;
@@ -197,6 +204,24 @@ fn get3(e: &[Extremum; 3]) -> [f64; 3] {
     [e[0].get(), e[1].get(), e[2].get()]
 }
 
+/// `f(k)` for the first `wheels` wheels, zero past them.
+#[inline(always)]
+fn per_wheel(wheels: usize, f: impl Fn(usize) -> f64) -> [f64; MAX_WHEELS] {
+    core::array::from_fn(|k| if k < wheels { f(k) } else { 0.0 })
+}
+
+/// The value of `row[i]`, NaN past its end.
+#[inline(always)]
+fn at(row: &[f64], i: usize) -> f64 {
+    row.get(i).copied().unwrap_or(f64::NAN)
+}
+
+/// The first [`N_COLUMNS`] values of `row` (those of the three-wheeled
+/// layout), NaN past its end.
+pub(super) fn head(row: &[f64]) -> [f64; N_COLUMNS] {
+    core::array::from_fn(|i| at(row, i))
+}
+
 fn sum3(s: &[Sum; 3]) -> [f64; 3] {
     [s[0].value(), s[1].value(), s[2].value()]
 }
@@ -241,13 +266,18 @@ impl MetricsSpec {
 }
 
 /// The metrics of a run. Per-axis arrays are in axis order `(x, y, theta)`,
-/// per-wheel arrays in wheel order `(1, 2, 3)`. A figure that is not finite
+/// per-wheel arrays in wheel order `(1, 2, …)`: the first
+/// [`wheels`](Self::wheels) entries are the robot's wheels, the entries past
+/// them are zero. A figure that is not finite
 /// (NaN when a reduction saw no finite sample, or an integral of a
 /// non-finite sample) is reported as is; front ends turn it into "none".
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunMetrics {
     /// Rows seen.
     pub rows: usize,
+    /// Wheels of the robot (3 to [`MAX_WHEELS`]): how many entries of each
+    /// per-wheel array are used.
+    pub wheels: usize,
     /// `t_end - t_0`, s.
     pub duration_s: f64,
     /// Peak `|e1_i|` (constrained position error), per axis.
@@ -304,19 +334,20 @@ pub struct RunMetrics {
     pub itae: [f64; 3],
     /// Sum of `itae` over the axes.
     pub itae_total: f64,
-    /// Peak `|sat(tau_i)|` over the finite samples, per wheel.
-    pub tau_max_abs: [f64; 3],
+    /// Peak `|sat(tau_i)|` over the finite samples, per wheel, N m.
+    pub tau_max_abs: [f64; MAX_WHEELS],
     /// Peak `|sat(tau_i)|` over every row and wheel (NaN if any is NaN).
     pub tau_peak: f64,
-    /// Smallest applied torque, per wheel.
-    pub tau_min_observed: [f64; 3],
-    /// Largest applied torque, per wheel.
-    pub tau_max_observed: [f64; 3],
+    /// Smallest applied torque, per wheel, N m.
+    pub tau_min_observed: [f64; MAX_WHEELS],
+    /// Largest applied torque, per wheel, N m.
+    pub tau_max_observed: [f64; MAX_WHEELS],
     /// Fraction of the time at least one wheel saturated.
     pub sat_fraction: f64,
     /// Fraction of the time wheel i saturated.
-    pub sat_fraction_wheel: [f64; 3],
-    /// `∫ |sat(tau)|² dt` (rectangle rule over the applied rows).
+    pub sat_fraction_wheel: [f64; MAX_WHEELS],
+    /// `∫ |sat(tau)|² dt` over every wheel (rectangle rule over the applied
+    /// rows), N² m² s.
     pub control_energy: f64,
     /// `sum_i sum_{k=0}^{n-3} |tau_i,k+1 - tau_i,k| / (t_{n-1} - t_0)`: the
     /// total variation of the applied torque per second.
@@ -330,9 +361,9 @@ struct Previous {
     abs_err: [f64; 3],
     sq_err: [f64; 3],
     t_abs_err: [f64; 3],
-    tau: [f64; 3],
+    tau: [f64; MAX_WHEELS],
     tau_sq: f64,
-    sat: [bool; 3],
+    sat: [bool; MAX_WHEELS],
     true_bad: bool,
     in_window: bool,
 }
@@ -340,23 +371,27 @@ struct Previous {
 /// The streaming accumulator of [`RunMetrics`]: [`push`](Self::push) every
 /// row in order, then [`finish`](Self::finish). A few hundred bytes, no
 /// allocation; each row costs a few dozen floating-point operations.
+///
+/// The accumulator knows the robot's wheel count ([`with_wheels`](Self::with_wheels);
+/// [`new`](Self::new) is for three wheels), which sets the row layout it reads.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Accumulator {
     spec: MetricsSpec,
+    wheels: usize,
     window_start: f64,
     rows: usize,
     t0: f64,
     prev: Option<Previous>,
-    tau_before_prev: [f64; 3],
+    tau_before_prev: [f64; MAX_WHEELS],
     e1: [Extremum; 3],
     e2: [Extremum; 3],
     margin1: [Extremum; 3],
     margin2: [Extremum; 3],
     err: [Extremum; 3],
     verr: [Extremum; 3],
-    tau_abs: [Extremum; 3],
-    tau_min: [Extremum; 3],
-    tau_max: [Extremum; 3],
+    tau_abs: [Extremum; MAX_WHEELS],
+    tau_min: [Extremum; MAX_WHEELS],
+    tau_max: [Extremum; MAX_WHEELS],
     tau_peak: f64,
     tau_nan: bool,
     own_bad_rows: usize,
@@ -373,35 +408,48 @@ pub struct Accumulator {
     window_rows: usize,
     window_t0: f64,
     sat_any: Sum,
-    sat_wheel: [Sum; 3],
+    sat_wheel: [Sum; MAX_WHEELS],
     energy: Sum,
     variation: Sum,
     last_abs_err: [f64; 3],
     last_t: f64,
-    last_sat: [bool; 3],
+    last_sat: [bool; MAX_WHEELS],
 }
 
 impl Accumulator {
-    /// An accumulator for a run described by `spec` (checked).
+    /// An accumulator for a run of a three-wheeled robot described by
+    /// `spec` (checked): rows of [`N_COLUMNS`] values.
     pub fn new(spec: MetricsSpec) -> Result<Self, Error> {
+        Self::with_wheels(spec, 3)
+    }
+
+    /// An accumulator for a run of a robot of `wheels` wheels (3 to
+    /// [`MAX_WHEELS`]) described by `spec` (both checked): rows of
+    /// [`n_columns`]`(wheels)` values.
+    pub fn with_wheels(spec: MetricsSpec, wheels: usize) -> Result<Self, Error> {
         spec.validate()?;
+        if !(MIN_WHEELS..=MAX_WHEELS).contains(&wheels) {
+            return Err(Error::OutOfRange { field: "wheels", index: None, value: wheels as f64, allowed: "3 to 8" });
+        }
         let none = [Extremum::NONE; 3];
+        let none_wheel = [Extremum::NONE; MAX_WHEELS];
         Ok(Accumulator {
             window_start: spec.window_start(),
             spec,
+            wheels,
             rows: 0,
             t0: f64::NAN,
             prev: None,
-            tau_before_prev: [0.0; 3],
+            tau_before_prev: [0.0; MAX_WHEELS],
             e1: none,
             e2: none,
             margin1: none,
             margin2: none,
             err: none,
             verr: none,
-            tau_abs: none,
-            tau_min: none,
-            tau_max: none,
+            tau_abs: none_wheel,
+            tau_min: none_wheel,
+            tau_max: none_wheel,
             tau_peak: f64::NEG_INFINITY,
             tau_nan: false,
             own_bad_rows: 0,
@@ -418,13 +466,18 @@ impl Accumulator {
             window_rows: 0,
             window_t0: f64::NAN,
             sat_any: Sum::default(),
-            sat_wheel: [Sum::default(); 3],
+            sat_wheel: [Sum::default(); MAX_WHEELS],
             energy: Sum::default(),
             variation: Sum::default(),
             last_abs_err: [f64::NAN; 3],
             last_t: f64::NAN,
-            last_sat: [false; 3],
+            last_sat: [false; MAX_WHEELS],
         })
+    }
+
+    /// Wheels of the robot whose rows this accumulator reads.
+    pub fn wheels(&self) -> usize {
+        self.wheels
     }
 
     /// Rows pushed so far.
@@ -433,18 +486,43 @@ impl Accumulator {
     }
 
     /// Takes the next row of the run (times strictly increasing), laid out
-    /// as [`crate::log::COLUMNS`].
-    pub fn push(&mut self, row: &[f64; N_COLUMNS]) {
+    /// as [`crate::log::column`] lays out the rows of the robot's wheel
+    /// count: its first [`n_columns`]`(wheels)` values are read (a longer
+    /// row's others are not; a shorter row's missing values are NaN).
+    pub fn push(&mut self, row: &[f64]) {
+        let w = self.wheels;
+        let n = n_columns(w);
+        let full = &row[..n.min(row.len())];
+        let padded;
+        let row: &[f64; N_COLUMNS] = match full.first_chunk() {
+            Some(h) => h,
+            None => {
+                padded = head(full);
+                &padded
+            }
+        };
         let t = row[T];
         let err = diff3(row, Q, Q_REF);
         let verr = diff3(row, V, VR);
-        let tau = vec3(row, TAU);
+        // Wheels 1 to 3 in the three-wheeled layout, 4 to N after it: all
+        // `tau_cmd_k`, then all `tau_k`, then all `sat_k`.
+        let extra = w - 3;
+        let mut tau = [0.0; MAX_WHEELS];
+        let mut sat = [false; MAX_WHEELS];
+        tau[..3].copy_from_slice(&vec3(row, TAU));
+        sat[..3].copy_from_slice(&[row[SAT] >= 0.5, row[SAT + 1] >= 0.5, row[SAT + 2] >= 0.5]);
+        for k in 3..w {
+            tau[k] = at(full, N_COLUMNS + extra + (k - 3));
+            sat[k] = at(full, N_COLUMNS + 2 * extra + (k - 3)) >= 0.5;
+        }
         let abs_err = [abs(err[0]), abs(err[1]), abs(err[2])];
         let sq_err = [err[0] * err[0], err[1] * err[1], err[2] * err[2]];
         let t_abs_err = [t * abs_err[0], t * abs_err[1], t * abs_err[2]];
-        // (tau_1² + tau_2²) + tau_3², the reference's row sum.
-        let tau_sq = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2];
-        let sat = [row[SAT] >= 0.5, row[SAT + 1] >= 0.5, row[SAT + 2] >= 0.5];
+        // ((tau_1² + tau_2²) + tau_3²) + tau_4² …, the reference's row sum.
+        let mut tau_sq = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2];
+        for x in &tau[3..w] {
+            tau_sq += x * x;
+        }
         let (b1, b2) = (&self.spec.b1, &self.spec.b2);
         let inside = (0..3).all(|i| abs(err[i]) < b1[i]) && (0..3).all(|i| abs(verr[i]) < b2[i]);
         let true_bad = !inside;
@@ -458,6 +536,8 @@ impl Accumulator {
             self.margin2[i].min(row[MARGIN2 + i]);
             self.err[i].max(abs_err[i]);
             self.verr[i].max(abs(verr[i]));
+        }
+        for i in 0..w {
             self.tau_abs[i].max(abs(tau[i]));
             self.tau_min[i].min(tau[i]);
             self.tau_max[i].max(tau[i]);
@@ -481,7 +561,7 @@ impl Accumulator {
             self.true_bad_rows += 1;
             self.first_true_violation_t.get_or_insert(t);
         }
-        if self.finite && !row.iter().all(|x| x.is_finite()) {
+        if self.finite && (full.len() < n || !full.iter().all(|x| x.is_finite())) {
             self.finite = false;
         }
 
@@ -495,6 +575,8 @@ impl Accumulator {
                 if p.in_window {
                     self.window[i].add(0.5 * (sq_err[i] + p.sq_err[i]) * dt);
                 }
+            }
+            for i in 0..w {
                 if p.sat[i] {
                     self.sat_wheel[i].add(dt);
                 }
@@ -509,7 +591,7 @@ impl Accumulator {
             // The previous row's torque was applied: its step from the one
             // before counts (the last row's torque never does).
             if self.rows >= 2 {
-                for i in 0..3 {
+                for i in 0..w {
                     self.variation.add(abs(p.tau[i] - self.tau_before_prev[i]));
                 }
             }
@@ -562,8 +644,10 @@ impl Accumulator {
         let r = &rms_error_last;
         let chattering = if n < 3 || !(self.last_t > self.t0) { 0.0 } else { self.variation.value() / span };
         let any_last = self.last_sat.iter().any(|&s| s);
+        let w = self.wheels;
         RunMetrics {
             rows: n,
+            wheels: w,
             duration_s: span,
             e1_max_abs: get3(&self.e1),
             e2_max_abs: get3(&self.e2),
@@ -591,16 +675,12 @@ impl Accumulator {
             ise_total: total(&ise),
             itae,
             itae_total: total(&itae),
-            tau_max_abs: get3(&self.tau_abs),
+            tau_max_abs: per_wheel(w, |k| self.tau_abs[k].get()),
             tau_peak: if self.tau_nan || n == 0 { f64::NAN } else { self.tau_peak },
-            tau_min_observed: get3(&self.tau_min),
-            tau_max_observed: get3(&self.tau_max),
+            tau_min_observed: per_wheel(w, |k| self.tau_min[k].get()),
+            tau_max_observed: per_wheel(w, |k| self.tau_max[k].get()),
             sat_fraction: fraction(&self.sat_any, any_last),
-            sat_fraction_wheel: [
-                fraction(&self.sat_wheel[0], self.last_sat[0]),
-                fraction(&self.sat_wheel[1], self.last_sat[1]),
-                fraction(&self.sat_wheel[2], self.last_sat[2]),
-            ],
+            sat_fraction_wheel: per_wheel(w, |k| fraction(&self.sat_wheel[k], self.last_sat[k])),
             control_energy: if n == 0 { f64::NAN } else { self.energy.value() },
             chattering: if n == 0 { f64::NAN } else { chattering },
         }

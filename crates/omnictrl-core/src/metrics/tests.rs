@@ -167,7 +167,7 @@ fn a_single_row_and_the_flags() {
     let r = row(0.0, [0.1, 0.0, 0.0], [0.0; 3], [3.0, 0.0, 0.0], [true, false, false], false);
     let m = run(&[r], 10.0);
     assert_eq!(m.sat_fraction, 1.0);
-    assert_eq!(m.sat_fraction_wheel, [1.0, 0.0, 0.0]);
+    assert_eq!(m.sat_fraction_wheel[..3], [1.0, 0.0, 0.0]);
     assert_eq!(m.chattering, 0.0);
     assert_eq!(m.control_energy, 0.0);
     assert_eq!(m.iae, [0.0; 3]);
@@ -228,4 +228,70 @@ fn sampler_interpolates_as_numpy() {
     assert!(ErrorSampler::new(&times, &mut short).is_err());
     let mut two = [[0.0; 3]; 2];
     assert!(ErrorSampler::new(&[1.0, 0.0], &mut two).is_err());
+}
+
+/// A row of a five-wheeled robot: the three-wheeled `base`, then
+/// `tau_cmd_4..5` (unused by the metrics), `tau_4..5` and `sat_4..5`.
+fn row5(base: [f64; N_COLUMNS], tau: [f64; 2], sat: [bool; 2]) -> [f64; n_columns(5)] {
+    let mut r = [0.0; n_columns(5)];
+    r[..N_COLUMNS].copy_from_slice(&base);
+    r[N_COLUMNS] = 1e3;
+    r[N_COLUMNS + 1] = -1e3;
+    r[N_COLUMNS + 2..N_COLUMNS + 4].copy_from_slice(&tau);
+    r[N_COLUMNS + 4] = if sat[0] { 1.0 } else { 0.0 };
+    r[N_COLUMNS + 5] = if sat[1] { 1.0 } else { 0.0 };
+    r
+}
+
+#[test]
+fn five_wheels_by_hand() {
+    let z = [0.0; 3];
+    let rows = [
+        row5(row(0.0, z, z, [1.0, 0.0, 0.0], [false; 3], true), [2.0, -1.0], [false, true]),
+        row5(row(1.0, z, z, [1.0, 0.0, 0.0], [false; 3], true), [-3.0, -1.0], [true, false]),
+        row5(row(3.0, z, z, [1.0, 0.0, 0.0], [false; 3], true), [9.0, 4.0], [true, true]),
+    ];
+    let mut acc = Accumulator::with_wheels(spec(3.0, 10.0), 5).unwrap();
+    assert_eq!(acc.wheels(), 5);
+    for r in &rows {
+        acc.push(r);
+    }
+    let m = acc.finish();
+    assert_eq!(m.wheels, 5);
+    assert_eq!(m.tau_max_abs, [1.0, 0.0, 0.0, 9.0, 4.0, 0.0, 0.0, 0.0]);
+    assert_eq!(m.tau_min_observed[3..5], [-3.0, -1.0]);
+    assert_eq!(m.tau_max_observed[3..5], [9.0, 4.0]);
+    assert_eq!(m.tau_peak, 9.0);
+    // Wheel 4 saturated over [1, 3), wheel 5 over [0, 1): any wheel all along.
+    assert!(close(m.sat_fraction_wheel[3], 2.0 / 3.0) && close(m.sat_fraction_wheel[4], 1.0 / 3.0));
+    assert_eq!(m.sat_fraction_wheel[..3], [0.0; 3]);
+    assert_eq!(m.sat_fraction, 1.0);
+    // (1 + 4 + 1) over 1 s, (1 + 9 + 1) over 2 s; the tau_cmd columns do not count.
+    assert_eq!(m.control_energy, 6.0 + 22.0);
+    // One applied step: |-3 - 2| + |-1 - -1| over 3 s.
+    assert!(close(m.chattering, 5.0 / 3.0));
+    assert!(m.finite);
+    // A longer row is read up to the robot's columns; a shorter one misses values.
+    let mut long = [0.0; crate::log::MAX_COLUMNS];
+    long[..n_columns(5)].copy_from_slice(&rows[0]);
+    long[n_columns(5)..].fill(f64::NAN);
+    let mut acc = Accumulator::with_wheels(spec(0.0, 10.0), 5).unwrap();
+    acc.push(&long);
+    assert!(acc.finish().finite);
+    let mut acc = Accumulator::with_wheels(spec(0.0, 10.0), 5).unwrap();
+    acc.push(&rows[0][..N_COLUMNS]);
+    let m = acc.finish();
+    assert!(!m.finite && m.tau_max_abs[3].is_nan());
+    assert_eq!(m.tau_max_abs[0], 1.0);
+}
+
+#[test]
+fn wheel_count_is_checked() {
+    assert!(Accumulator::with_wheels(spec(1.0, 1.0), 2).is_err());
+    assert!(Accumulator::with_wheels(spec(1.0, 1.0), crate::wheels::MAX_WHEELS + 1).is_err());
+    let (a, b) = (Accumulator::new(spec(1.0, 1.0)).unwrap(), Accumulator::with_wheels(spec(1.0, 1.0), 3).unwrap());
+    assert_eq!(std::format!("{a:?}"), std::format!("{b:?}"));
+    let mut acc = Accumulator::with_wheels(spec(1.0, 1.0), crate::wheels::MAX_WHEELS).unwrap();
+    acc.push(&[0.0; crate::log::MAX_COLUMNS]);
+    assert_eq!(acc.finish().wheels, crate::wheels::MAX_WHEELS);
 }
