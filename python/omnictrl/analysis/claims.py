@@ -39,7 +39,12 @@ __all__ = [
 DEFAULT_SETTLE_TOL = 0.05
 
 _AXIS_LABELS = ("x", "y", "θ")
-_WHEEL_LABELS = ("1", "2", "3")
+
+
+def _wheel_labels(n: int) -> tuple[str, ...]:
+    """``("1", ..., "n")``: the wheels' labels."""
+    return tuple(str(w) for w in range(1, n + 1))
+
 
 #: claim name -> the statement it checks.
 CLAIM_STATEMENTS: dict[str, str] = {
@@ -193,7 +198,7 @@ def check_claims(
         + "; ".join(
             f"{w}: [{n(a)}, {n(b)}] {'within' if good else 'OUTSIDE'} [{n(tmin)}, {n(tmax)}]"
             for w, a, b, tmin, tmax, good in zip(
-                _WHEEL_LABELS, lo, hi, lim["tau_min"], lim["tau_max"], ok, strict=True
+                _wheel_labels(len(lo)), lo, hi, lim["tau_min"], lim["tau_max"], ok, strict=True
             )
         )
         + " N·m"

@@ -71,6 +71,7 @@ __all__ = [
     "tracking_error",
     "violation_mask",
     "violation_time",
+    "wheels_of",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -382,13 +383,38 @@ def controller_limits(result: ResultLike) -> dict[str, FloatArray]:
     -------
     dict
         ``"b1"`` (m, m, rad), ``"b2"`` (m/s, m/s, rad/s), ``"tau_min"`` and
-        ``"tau_max"`` (N·m, per wheel), each an array of shape (3,).
+        ``"tau_max"`` (N·m, per wheel), arrays of shape (3,) for the bounds
+        and (n_wheels,) for the limits.
     """
     ctrl = result.params["controller"]
-    return {
+    n = len(wheels_of(result))
+    out = {
         key: np.broadcast_to(np.asarray(ctrl[key], dtype=np.float64), (3,)).copy()
-        for key in ("b1", "b2", "tau_min", "tau_max")
+        for key in ("b1", "b2")
     }
+    for key in ("tau_min", "tau_max"):
+        out[key] = np.broadcast_to(np.asarray(ctrl[key], dtype=np.float64), (n,)).copy()
+    return out
+
+
+def wheels_of(result: ResultLike) -> tuple[int, ...]:
+    """The wheel numbers of a result's torque columns (``tau_1`` … ``tau_N``).
+
+    Parameters
+    ----------
+    result : ResultLike
+        A simulation result (its ``columns``).
+
+    Returns
+    -------
+    tuple of int
+        ``(1, 2, ..., N)``; ``(1, 2, 3)`` for the paper's robot.
+    """
+    names = set(result.columns)
+    n = 3
+    while f"tau_{n + 1}" in names:
+        n += 1
+    return tuple(range(1, n + 1))
 
 
 def tracking_error(result: ResultLike) -> FloatArray:
@@ -452,8 +478,8 @@ def compute(result: ResultLike, *, rms_window: float = DEFAULT_RMS_WINDOW) -> Me
         raise ValueError(msg)
 
     vectors = {prefix: tuple(f"{prefix}_{a}" for a in AXES) for prefix in _VECTOR_PREFIXES}
-    tau_names = tuple(f"tau_{w}" for w in WHEELS)
-    sat_names = tuple(f"sat_{w}" for w in WHEELS)
+    tau_names = tuple(f"tau_{w}" for w in wheels_of(result))
+    sat_names = tuple(f"sat_{w}" for w in wheels_of(result))
     cols = _Columns(
         result,
         [

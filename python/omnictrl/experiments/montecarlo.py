@@ -353,9 +353,18 @@ _KEPT_COLUMNS: tuple[str, ...] = tuple(
 
 
 def _kept(outcome: Outcome) -> dict[str, float]:
-    """The kept metrics of one outcome, one entry per component (NaN if it did not run)."""
+    """The kept metrics of one outcome, one entry per component (NaN if it did not run).
+
+    A robot of more than three wheels adds the per-wheel components of its
+    extra wheels (``tau_max_abs_4``, ...).
+    """
     flat = flat_metrics(outcome.metrics)
-    return {key: float(flat.get(key, math.nan)) for key in _KEPT_COLUMNS}
+    kept = {key: float(flat.get(key, math.nan)) for key in _KEPT_COLUMNS}
+    wheel = 4
+    while f"tau_max_abs_{wheel}" in flat:
+        kept[f"tau_max_abs_{wheel}"] = float(flat[f"tau_max_abs_{wheel}"])
+        wheel += 1
+    return kept
 
 
 @dataclass(frozen=True)

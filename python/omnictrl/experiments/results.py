@@ -104,7 +104,7 @@ class Outcome:
 def flat_metrics(metrics: Mapping[str, Any] | None) -> dict[str, Any]:
     """Metrics as scalar columns: per-axis lists as ``name_x``, ``name_y``, ``name_theta``.
 
-    Per-wheel lists are ``name_1`` .. ``name_3``; ``None`` becomes NaN.
+    Per-wheel lists are ``name_1`` .. ``name_N``; ``None`` becomes NaN.
     """
     from ..analysis.metrics import AXES
 
@@ -112,7 +112,7 @@ def flat_metrics(metrics: Mapping[str, Any] | None) -> dict[str, Any]:
     for key, value in (metrics or {}).items():
         if isinstance(value, list):
             per_wheel = key.startswith("tau") or key.endswith("_wheel")
-            labels = ("1", "2", "3") if per_wheel else AXES
+            labels = tuple(str(w) for w in range(1, len(value) + 1)) if per_wheel else AXES
             for label, v in zip(labels, value, strict=False):
                 row[f"{key}_{label}"] = math.nan if v is None else v
         else:

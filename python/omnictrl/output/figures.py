@@ -37,10 +37,10 @@ from ..analysis.metrics import (
     POSE_COLUMNS,
     REF_COLUMNS,
     VELOCITY_COLUMNS,
-    WHEELS,
     ResultLike,
     controller_limits,
     tracking_error,
+    wheels_of,
 )
 
 __all__ = [
@@ -70,7 +70,16 @@ _BOUND = "#D55E00"
 _SAT = "#CC79A7"
 _EST = "#0072B2"
 _FD = "#E69F00"
-_WHEEL_COLOURS = ("#0072B2", "#009E73", "#D55E00")
+_WHEEL_COLOURS = (
+    "#0072B2",
+    "#009E73",
+    "#D55E00",
+    "#CC79A7",
+    "#E69F00",
+    "#56B4E9",
+    "#000000",
+    "#F0E442",
+)
 
 _AXIS_SYMBOL = {"x": "x", "y": "y", "theta": "θ"}
 _POSE_UNIT = {"x": "m", "y": "m", "theta": "rad"}
@@ -512,23 +521,24 @@ def fig7_torque(result: ResultLike) -> Figure:
     Parameters
     ----------
     result : ResultLike
-        Simulation result; uses ``tau_1..3`` (N·m), ``sat_1..3`` and the
+        Simulation result; uses ``tau_1..N`` (N·m), ``sat_1..N`` and the
         limits ``tau_min``, ``tau_max`` of ``params["controller"]``.
 
     Returns
     -------
     Figure
-        Three stacked panels, one per wheel. A limit is drawn when its
+        N stacked panels, one per wheel. A limit is drawn when its
         magnitude is within 3x the largest |torque| of that wheel (otherwise
         it is stated in the panel); intervals where the wheel saturated are
         shaded.
     """
     t = np.asarray(result.t, dtype=np.float64)
-    tau = _stack(result, [f"tau_{w}" for w in WHEELS])
-    sat = _stack(result, [f"sat_{w}" for w in WHEELS]) >= 0.5
+    wheels = wheels_of(result)
+    tau = _stack(result, [f"tau_{w}" for w in wheels])
+    sat = _stack(result, [f"sat_{w}" for w in wheels]) >= 0.5
     lim = controller_limits(result)
-    fig = _new_figure(height=3 * _PANEL_HEIGHT + 0.6)
-    for i, (row, wheel) in enumerate(zip(_panels(fig, 3), WHEELS, strict=True)):
+    fig = _new_figure(height=len(wheels) * _PANEL_HEIGHT + 0.6)
+    for i, (row, wheel) in enumerate(zip(_panels(fig, len(wheels)), wheels, strict=True)):
         ax = row[0]
         data = tau[:, i]
         finite = data[np.isfinite(data)]
@@ -551,7 +561,7 @@ def fig7_torque(result: ResultLike) -> Figure:
         ax.plot(
             t,
             data,
-            color=_WHEEL_COLOURS[i],
+            color=_WHEEL_COLOURS[i % len(_WHEEL_COLOURS)],
             linewidth=1.2,
             label=f"sat$(\\tau_{wheel})$",
         )

@@ -48,6 +48,7 @@ _TYPES: dict[str, str] = {
     "int": "integer",
     "vec2": "2 numbers",
     "vec3": "3 numbers",
+    "wheels": "one number per wheel",
     "interval": "2 numbers",
     "rows": "3 numbers or rows of 3",
     "centres": '`"uniform"` or list',
@@ -70,7 +71,7 @@ def _allowed(spec: FieldSpec) -> str:
         text = ", ".join(f'`"{c}"`' for c in spec.choices)
     elif spec.kind == "bool":
         text = "`true`, `false`"
-    elif spec.kind in ("float", "vec2", "vec3"):
+    elif spec.kind in ("float", "vec2", "vec3", "wheels"):
         text = spec.allowed()
         text = text if text == "finite" else text.removesuffix(" and finite")
     else:

@@ -84,6 +84,7 @@ Kind = Literal[
     "int",
     "vec2",
     "vec3",
+    "wheels",
     "interval",
     "rows",
     "centres",
@@ -195,6 +196,24 @@ RealVec3 = Annotated[tuple[Real, Real, Real], _Marker("vec3")]
 PositiveVec3 = Annotated[tuple[PositiveReal, PositiveReal, PositiveReal], _Marker("vec3")]
 NonNegativeVec3 = Annotated[
     tuple[NonNegativeReal, NonNegativeReal, NonNegativeReal], _Marker("vec3")
+]
+
+#: Fewest and most wheels of a robot (the core's fixed capacity).
+MIN_WHEELS: int = 3
+MAX_WHEELS: int = 8
+
+#: One value per wheel: 3 to 8 numbers (the count must be the robot's).
+WheelValues = Annotated[
+    tuple[Real, ...], at.MinLen(MIN_WHEELS), at.MaxLen(MAX_WHEELS), _Marker("wheels")
+]
+PositiveWheelValues = Annotated[
+    tuple[PositiveReal, ...], at.MinLen(MIN_WHEELS), at.MaxLen(MAX_WHEELS), _Marker("wheels")
+]
+NonNegativeWheelValues = Annotated[
+    tuple[NonNegativeReal, ...],
+    at.MinLen(MIN_WHEELS),
+    at.MaxLen(MAX_WHEELS),
+    _Marker("wheels"),
 ]
 
 
@@ -529,7 +548,7 @@ class FieldSpec:
         allowed = self.allowed()
         if self.kind == "enum":
             return f"{text}; one of {allowed}"
-        if self.kind in ("float", "int", "vec3") and allowed != "finite":
+        if self.kind in ("float", "int", "vec3", "wheels") and allowed != "finite":
             return f"{text}; {allowed.removesuffix(' and finite')}"
         if self.kind == "weights":
             return f"{text}; {allowed}"
@@ -593,7 +612,7 @@ def describe(field_name: str, info: FieldInfo) -> FieldSpec:
     else:
         kind = "float"
     metadata = list(info.metadata)
-    if kind in ("vec2", "vec3"):
+    if kind in ("vec2", "vec3", "wheels"):
         metadata += _element_metadata(annotation)
     extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
     return FieldSpec(

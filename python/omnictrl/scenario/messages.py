@@ -23,6 +23,7 @@ from pydantic import ValidationError
 from ..errors import ConfigError
 from .fields import FieldSpec, FieldValueError, describe, shown
 from .reference import REFERENCE_TYPE_NAMES, REFERENCE_TYPES
+from .robot import Faults, Robot
 from .sections import (
     ControllerParams,
     Disturbance,
@@ -41,6 +42,10 @@ SECTIONS: dict[str, tuple[tuple[type[Any], ...], str]] = {
         (PlantParams,),
         "The controller's nominal model (any [plant] key; missing keys = [plant]).",
     ),
+    "robot": (
+        (Robot,),
+        "The robot's wheels: a preset, or each wheel's place, direction, radius, rollers.",
+    ),
     "controller": ((ControllerParams,), "Controller gains, bounds and options."),
     "reference": (
         tuple(REFERENCE_TYPES[name] for name in REFERENCE_TYPE_NAMES),
@@ -50,6 +55,7 @@ SECTIONS: dict[str, tuple[tuple[type[Any], ...], str]] = {
     "noise": ((MeasurementNoise,), "Measurement noise on what the controller reads."),
     "initial": ((InitialState,), "Initial state."),
     "sim": ((SimSettings,), "Simulation settings."),
+    "faults": ((Faults,), "A wheel that loses torque."),
 }
 
 #: The top-level keys that are not sections.
@@ -181,7 +187,11 @@ _NOT_A_TABLE = {"model_type", "model_attributes_type", "dict_type", "union_tag_n
 _NOT_A_LIST = {"tuple_type", "list_type", "iterable_type"}
 _LENGTH = {"too_short", "too_long", "missing"}
 _NOT_A_NUMBER = {"float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"}
-_VECTOR_WHAT = {"vec2": "2 numbers", "vec3": "3 numbers"}
+_VECTOR_WHAT = {
+    "vec2": "2 numbers",
+    "vec3": "3 numbers",
+    "wheels": "3 to 8 numbers (one per wheel)",
+}
 
 
 def _lookup(raw: Any, path: Sequence[Any]) -> tuple[bool, Any]:

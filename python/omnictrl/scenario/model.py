@@ -15,6 +15,15 @@ from ..errors import ConfigError
 from . import checks, messages
 from .fields import shown
 from .reference import ReferenceField, SinusoidReference
+from .robot import (
+    Faults,
+    Robot,
+    core_faults,
+    core_robot,
+    default_per_wheel,
+    per_wheel_errors,
+    wheel_count_of,
+)
 from .sections import (
     ControllerParams,
     Disturbance,
@@ -55,8 +64,11 @@ class Scenario(Section):
         The simulated robot.
     model : PlantParams or None
         The controller's nominal model; ``None`` means "equal to ``plant``".
+    robot : Robot
+        The robot's wheels.
     controller : ControllerParams
-        Controller gains, bounds and options.
+        Controller gains, bounds and options (per-wheel keys: one value per
+        wheel of ``robot``).
     reference : Reference
         Reference trajectory (one of the ``REFERENCE_TYPES``, by its ``type``).
     disturbance : Disturbance
@@ -67,18 +79,22 @@ class Scenario(Section):
         Initial state.
     sim : SimSettings
         Duration, step, integration settings and seed.
+    faults : Faults
+        A wheel that loses torque (none by default).
     """
 
     name: str = Field("custom", description="scenario name", strict=True)
     description: str = Field("", description="one-line description", strict=True)
     plant: PlantParams = Field(default_factory=PlantParams)
     model: PlantParams | None = None
+    robot: Robot = Field(default_factory=Robot)
     controller: ControllerParams = Field(default_factory=ControllerParams)
     reference: ReferenceField = Field(default_factory=SinusoidReference)
     disturbance: Disturbance = Field(default_factory=Disturbance)
     noise: MeasurementNoise = Field(default_factory=MeasurementNoise)
     initial: InitialState = Field(default_factory=InitialState)
     sim: SimSettings = Field(default_factory=SimSettings)
+    faults: Faults = Field(default_factory=Faults)
 
     _core_checked: bool = PrivateAttr(default=False)
 
@@ -90,6 +106,7 @@ class Scenario(Section):
             initial=self.initial,
             sim=self.sim,
         )
+        problems += per_wheel_errors(self.controller, self.robot, self.faults)
         if problems:
             raise ConfigError.combine(problems)
         return self
@@ -438,7 +455,7 @@ class Scenario(Section):
         initial = section_table(self.initial, "W")
         if self.initial.W is not None:
             initial["W"] = plain(self.initial.W)
-        return {
+        config: dict[str, Any] = {
             "plant": section_table(self.plant),
             "model": section_table(self.nominal_model),
             "controller": section_table(self.controller),
@@ -447,6 +464,12 @@ class Scenario(Section):
             "initial": initial,
             "sim": section_table(self.sim, "seed"),
         }
+        robot, faults = core_robot(self.robot), core_faults(self.faults)
+        if robot is not None:
+            config["robot"] = robot
+        if faults is not None:
+            config["faults"] = faults
+        return config
 
     _base_config = base_config
 
@@ -518,6 +541,18 @@ def build(
     if isinstance(model, Mapping) and isinstance(plant, Mapping):
         ignore = [f"model.{k}" for k in plant if k not in model]
         full["model"] = {**plant, **model}
+    n = wheel_count_of(full.get("robot"))
+    controller = full.get("controller", {})
+    if n is not None and isinstance(controller, Mapping):
+        # per-wheel keys left out, or at their default, follow the robot's wheel count
+        defaults = default_per_wheel(n)
+        fitted = dict(controller)
+        for key, default in defaults.items():
+            value = fitted.get(key)
+            at_default = isinstance(value, (list, tuple)) and all(v == default[0] for v in value)
+            if value is None or (at_default and len(value) != n):
+                fitted[key] = default
+        full["controller"] = fitted
     context = {"base_dir": Path(base_dir) if base_dir is not None else None}
     try:
         scenario = Scenario.model_validate(full, context=context)

@@ -31,13 +31,16 @@ from .fields import (
     Interval,
     NonNegativeReal,
     NonNegativeVec3,
+    NonNegativeWheelValues,
     PositiveInt,
     PositiveReal,
     PositiveVec3,
+    PositiveWheelValues,
     RealVec3,
     Rows,
     Vec3,
     WeightsField,
+    WheelValues,
     num,
     shown,
     spec,
@@ -310,15 +313,33 @@ class ControllerParams(Section):
         (-1.0, 1.0), "[lo, hi] of the uniform centres", "m/s, m/s, rad/s", **_PAPER
     )
     rbf_width: PositiveReal = spec(2.0, "width sigma of the Gaussian nodes", "m/s", **_PAPER)
-    tau_min: RealVec3 = spec(
+    tau_min: WheelValues = spec(
         (-300.0, -300.0, -300.0),
         "lower torque limit of each wheel (6)",
         "N m",
         note="tau_min <= tau_max",
         **_ALL,
     )
-    tau_max: RealVec3 = spec(
+    tau_max: WheelValues = spec(
         (300.0, 300.0, 300.0), "upper torque limit of each wheel (6)", "N m", **_ALL
+    )
+    allocation: Literal["clip", "optimal"] = spec(
+        "clip",
+        'how the demand becomes wheel torques: "clip" (B^-1 or B^+, then each wheel'
+        ' clipped: the paper\'s) or "optimal" (least squares within the limits)',
+        **_ALL,
+    )
+    allocation_regularisation: PositiveReal = spec(
+        1e-9,
+        '"optimal" allocation: weight of |tau|² against the unmet demand, relative to B',
+        when=("allocation", "optimal"),
+        **_ALL,
+    )
+    allocation_max_iterations: Annotated[PositiveInt, at.Le(1000)] = spec(
+        32,
+        '"optimal" allocation: most active-set iterations per step',
+        when=("allocation", "optimal"),
+        **_ALL,
     )
     cross_term: Literal["nonsingular", "paper"] = spec(
         "nonsingular", "form of the cross-term cancellation X in (25)", **_PAPER
@@ -353,7 +374,7 @@ class ControllerParams(Section):
         "barrier", "Lyapunov terms: tan-type barrier or plain quadratic", **_PAPER
     )
     rbf: Flag = spec(True, "use the RBF network (false: its output is zero)", **_PAPER)
-    dtau_max: PositiveVec3 = spec(
+    dtau_max: PositiveWheelValues = spec(
         (0.1, 0.1, 0.1),
         '"limited" compensation: limit of dtau per wheel',
         "N m",
@@ -379,13 +400,13 @@ class ControllerParams(Section):
     cascade_kp_pose: PositiveVec3 = spec(
         (0.5, 0.5, 0.5), "cascade PI: pose (outer) loop gain", "1/s", **_PI
     )
-    cascade_kp: PositiveVec3 = spec(
+    cascade_kp: PositiveWheelValues = spec(
         (2.0, 2.0, 2.0),
         "cascade PI: wheel velocity loop proportional gain",
         "N m s/rad",
         **_PI,
     )
-    cascade_ki: NonNegativeVec3 = spec(
+    cascade_ki: NonNegativeWheelValues = spec(
         (4.0, 4.0, 4.0), "cascade PI: wheel velocity loop integral gain", "N m/rad", **_PI
     )
 
@@ -480,7 +501,7 @@ class ControllerParams(Section):
                     "controller.precision",
                 )
             )
-        for i, (lo, hi) in enumerate(zip(self.tau_min, self.tau_max, strict=True)):
+        for i, (lo, hi) in enumerate(zip(self.tau_min, self.tau_max, strict=False)):
             if lo > hi:
                 problems.append(
                     _problem(
