@@ -71,10 +71,20 @@ def compare(result: SimResult, ideal: SimResult) -> dict[str, Any]:
     diffs: dict[str, list[float]] = {}
     rms: dict[str, list[float]] = {}
     for key in ("q", "V", "tau"):
-        delta = result.vec(key)[:n] - ideal.vec(key)[:n]
+        delta = _signal(result, key)[:n] - _signal(ideal, key)[:n]
         diffs[key] = np.max(np.abs(delta), axis=0).tolist()
         rms[key] = np.sqrt(np.mean(delta**2, axis=0)).tolist()
     return {"metrics": metrics, "max_abs_diff": diffs, "rms_diff": rms}
+
+
+def _signal(result: SimResult, key: str) -> FloatArray:
+    """``q`` or ``V`` (n_rows, 3), or ``tau`` of every wheel (n_rows, N): ``tau_1 .. tau_N``."""
+    if key != "tau":
+        return np.asarray(result.vec(key))
+    names = []
+    while f"tau_{len(names) + 1}" in result:
+        names.append(f"tau_{len(names) + 1}")
+    return np.stack([result[name] for name in names], axis=1)
 
 
 def _as_list(value: Any) -> Any:

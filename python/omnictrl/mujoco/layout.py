@@ -18,7 +18,10 @@ rollers' own inertia neglected give (:func:`rigid_body_model`)
 
 :func:`wheel_layout` gives the presets ``"kiwi"`` (three omni wheels at 30,
 150 and 270 degrees), ``"omni4"`` (four omni wheels at 45, 135, 225 and 315
-degrees) and ``"mecanum4"`` (four mecanum wheels in the X layout).
+degrees) and ``"mecanum4"`` (four mecanum wheels in the X layout);
+:func:`config_wheels` gives the wheels the native core derives for a
+config's robot (its ``robot`` section), which is what the closed loop on
+MuJoCo builds.
 """
 
 from __future__ import annotations
@@ -35,9 +38,11 @@ __all__ = [
     "DRIVE_DIRECTIONS",
     "PRESETS",
     "Wheel",
+    "config_wheels",
     "rigid_body_model",
     "wheel_layout",
     "wheel_matrix",
+    "wheels_from_model",
 ]
 
 SQRT3 = math.sqrt(3.0)
@@ -147,6 +152,66 @@ def wheel_layout(preset: str, L: float, r: float) -> tuple[Wheel, ...]:
         corners = ((lx, ly, -q), (lx, -ly, q), (-lx, ly, q), (-lx, -ly, -q))
         return tuple(Wheel((x, y), (1.0, 0.0), rad, g) for x, y, g in corners)
     raise ValueError(f"preset = {preset!r}: allowed values: {', '.join(PRESETS)}")
+
+
+def wheels_from_model(model: Mapping[str, Any]) -> tuple[Wheel, ...]:
+    """The wheels of a robot model of the native core, as :class:`Wheel`.
+
+    Parameters
+    ----------
+    model : Mapping
+        What ``omnictrl._core.robot_model`` returns: its ``wheels``, each a
+        mapping with ``position`` (2,) m, ``direction`` (2,) unit,
+        ``radius`` m and ``roller_angle`` rad.
+
+    Returns
+    -------
+    tuple of Wheel
+        In the core's wheel order (wheel ``i`` is the core's ``i + 1``).
+    """
+    return tuple(
+        Wheel(
+            (float(w["position"][0]), float(w["position"][1])),
+            (float(w["direction"][0]), float(w["direction"][1])),
+            float(w["radius"]),
+            float(w["roller_angle"]),
+        )
+        for w in model["wheels"]
+    )
+
+
+def config_wheels(config: Mapping[str, Any], *, section: str = "plant") -> tuple[Wheel, ...]:
+    """The wheels of a config's robot, as the native core derives them.
+
+    Parameters
+    ----------
+    config : Mapping
+        A resolved core configuration; its ``robot`` section (a preset or
+        the wheels one by one; none: the paper's kiwi) and its ``section``
+        (``L`` and ``r`` of the presets).
+    section : {"plant", "model"}
+        The parameter section the presets are sized from.
+
+    Returns
+    -------
+    tuple of Wheel
+        The 3 to 8 wheels of ``omnictrl._core.robot_model(config)``.
+
+    Raises
+    ------
+    ConfigError
+        If the core refuses the robot (its field named).
+    ImportError
+        If the native core is not built.
+    """
+    from .. import _native
+
+    core = _native.core()
+    try:
+        model = core.robot_model(dict(config), section=section)
+    except _native.core_error_type(core) as exc:
+        raise _native.convert_error(exc) from None
+    return wheels_from_model(model)
 
 
 def wheel_matrix(wheels: Sequence[Wheel]) -> NDArray[np.float64]:

@@ -3,13 +3,16 @@
 :func:`closed_loop` runs the package's controller (``omnictrl._core.Controller``)
 at the controller period ``dt`` against a plant given as a
 :class:`PlantStepper`, holds each torque over its period and fills the same
-63 columns as ``omnictrl._core.simulate``, so that the metrics, figures and
-report work on the result unchanged. Row ``k`` holds the plant state at
+columns as ``omnictrl._core.simulate`` (``omnictrl._core.columns(N)`` for
+the N wheels of the config's robot: 66 for the kiwi, 3 more per further
+wheel), by name, so that the metrics, figures and report work on the
+result unchanged. Row ``k`` holds the plant state at
 ``t_k``, the controller's terms at ``t_k`` and the torque applied over
 ``[t_k, t_k + dt)``.
 
 :class:`IdealStepper` is the ideal plant (paper eq. 5), stepped by the
-native core's RK4, used to check the loop against the native simulator.
+native core's RK4, used to check the loop against the native simulator
+(the paper's three-wheeled robot only).
 """
 
 from __future__ import annotations
@@ -36,27 +39,80 @@ def _block(col: Mapping[str, int], names: Sequence[str]) -> int:
     return first
 
 
-def _report_keys(names: Sequence[str]) -> tuple[str, ...]:
-    """The report terms of ``Controller.step`` logged from ``e1_x`` to ``tau_3``, in column order.
+#: Columns :func:`closed_loop` fills from the plant, the reference and the disturbance.
+_STATE_COLUMNS: frozenset[str] = frozenset(
+    {"t", "x", "y", "theta", "vx", "vy", "omega", "constraint_ok", "input_ok"}
+    | {f"{a}_ref" for a in ("x", "y", "theta")}
+    | {f"d{a}_ref" for a in ("x", "y", "theta")}
+    | {f"{p}_{a}" for p in ("vr", "d") for a in ("x", "y", "theta")}
+)
 
-    Each is three columns, ``key_x, key_y, key_theta`` or ``key_1, key_2,
-    key_3`` (``tau_cmd_1`` is the term ``tau_cmd``), as ``omnictrl._core.columns()``
-    lays them out.
+#: Terms of ``Controller.step`` logged under another column prefix.
+_TERM_PREFIX: dict[str, str] = {"saturated": "sat"}
+
+_AXES: tuple[str, ...] = ("x", "y", "theta")
+
+
+def _report_layout(names: Sequence[str], n_wheels: int) -> tuple[tuple[str, ...], NDArray[np.intp]]:
+    """The terms of ``Controller.step`` behind the report columns, and where they go.
+
+    Every column that is not the plant's state, the reference or the
+    disturbance is the entry of a term of the step's output: ``key_x,
+    key_y, key_theta`` for a term per axis (``e1``, ..., ``unmet``) or
+    ``key_1 .. key_N`` for a term per wheel (``tau_cmd``, ``tau``; ``sat_i``
+    is the term ``saturated``), wherever the core's layout
+    (``omnictrl._core.columns(n_wheels)``) puts them.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The core's column names.
+    n_wheels : int
+        Number of wheels N.
+
+    Returns
+    -------
+    keys : tuple of str
+        The step's terms, in the order their values are concatenated.
+    index : ndarray of intp, shape (n_values,)
+        Column of each concatenated value: 3 per axis term, N per wheel term.
+
+    Raises
+    ------
+    RuntimeError
+        If a report column is neither an axis nor a wheel entry of a term.
     """
-    span = names[names.index("e1_x") : names.index("tau_3") + 1]
-    keys = tuple(dict.fromkeys(name.rsplit("_", 1)[0] for name in span))
-    if len(span) != 3 * len(keys):
-        raise RuntimeError("the core's report columns are not three per term")
-    return keys
+    col = {name: i for i, name in enumerate(names)}
+    prefixes: dict[str, None] = {}
+    for name in names:
+        if name not in _STATE_COLUMNS:
+            prefixes.setdefault(name.rsplit("_", 1)[0], None)
+    wheel_suffixes = tuple(str(i + 1) for i in range(n_wheels))
+    keys: list[str] = []
+    index: list[int] = []
+    covered: set[str] = set()
+    term_of = {prefix: key for key, prefix in _TERM_PREFIX.items()}
+    for prefix in prefixes:
+        for suffixes in (_AXES, wheel_suffixes):
+            cells = [f"{prefix}_{s}" for s in suffixes]
+            if all(c in col for c in cells):
+                keys.append(term_of.get(prefix, prefix))
+                index.extend(col[c] for c in cells)
+                covered.update(cells)
+                break
+    stray = [n for n in names if n not in _STATE_COLUMNS and n not in covered]
+    if stray:
+        raise RuntimeError(f"the core's columns {', '.join(stray)} belong to no term of the step")
+    return tuple(keys), np.asarray(index, dtype=np.intp)
 
 
-def columns() -> list[str]:
-    """The trajectory columns of the native core, in order."""
+def columns(n_wheels: int = 3) -> list[str]:
+    """The trajectory columns of the native core for a robot of ``n_wheels`` wheels, in order."""
     from .._native import core
 
     _core = core()
 
-    names: list[str] = list(_core.columns())
+    names: list[str] = list(_core.columns(int(n_wheels)))
     return names
 
 
@@ -92,12 +148,25 @@ class IdealStepper:
     ------
     ImportError
         If the native core is not built.
+    ValueError
+        If the config's robot is not the paper's kiwi (the core's
+        ``plant_step`` steps that robot only).
     """
 
     def __init__(self, config: Mapping[str, Any], *, substeps: int | None = None) -> None:
         core = _native.core()
         self._step = core.plant_step
         self._error = _native.core_error_type(core)
+        if config.get("robot"):
+            try:
+                robot = core.robot_model(dict(config))
+            except self._error as exc:
+                raise _native.convert_error(exc) from None
+            if robot["preset"] != "kiwi":
+                raise ValueError(
+                    f"IdealStepper: a robot of {robot['n_wheels']} wheels "
+                    f"({robot['preset'] or 'own layout'}); it steps the paper's kiwi only"
+                )
         self.plant = dict(config["plant"])
         dist = config.get("disturbance")
         self.disturbance = {"disturbance": dist} if dist else None  # None: d = 0
@@ -137,8 +206,8 @@ class LoopLog:
 
     Attributes
     ----------
-    data : ndarray, shape (n_rows, 63)
-        The trajectory in the core's columns.
+    data : ndarray, shape (n_rows, n_columns)
+        The trajectory in the core's columns (``omnictrl._core.columns(N)``).
     columns : list of str
         Column names.
     first_violation_t, first_invalid_t : float
@@ -198,7 +267,9 @@ def closed_loop(
     dt = float(sim["dt"])
     n_steps = round(float(sim["duration"]) / dt)
     n_rows = n_steps + 1
-    names = columns()
+    controller = _core.Controller(dict(config))
+    n_wheels = int(controller.wheels)
+    names = columns(n_wheels)
     col = {name: i for i, name in enumerate(names)}
     t_grid = np.arange(n_rows, dtype=np.float64) * dt
     q_ref, dq_ref, ddq_ref = signals.reference_with_acceleration(config, t_grid)
@@ -214,7 +285,6 @@ def closed_loop(
                 target[:rows] = table[:rows]
     has_noise = bool(np.any(noise_q) or np.any(noise_v))
 
-    controller = _core.Controller(dict(config))
     q, v = plant.state()
     # like the native simulator: the initial state from the true q(0), V(0)
     state = controller.init_state(
@@ -235,14 +305,10 @@ def closed_loop(
         first = _block(col, block)
         data[:, first : first + 3] = values
     i_q = _block(col, ("x", "y", "theta", "vx", "vy", "omega"))
-    keys = _report_keys(names)
-    i_report = col["e1_x"]
-    i_report_end = col["tau_3"] + 1
-    i_sat = _block(col, ("sat_1", "sat_2", "sat_3"))
+    keys, i_report = _report_layout(names, n_wheels)
     i_ok = col["constraint_ok"]
     i_in = col["input_ok"]
     i_vr = _block(col, ("vr_x", "vr_y", "vr_theta"))
-    i_unmet = _block(col, ("unmet_x", "unmet_y", "unmet_theta"))
     qr_list = q_ref.tolist()
     dqr_list = dq_ref.tolist()
     ddqr_list = ddq_ref.tolist()
@@ -267,9 +333,7 @@ def closed_loop(
         row[i_vr] = c * dqr[0] + s * dqr[1]
         row[i_vr + 1] = -s * dqr[0] + c * dqr[1]
         row[i_vr + 2] = dqr[2]
-        row[i_report:i_report_end] = concat([out[key] for key in keys])
-        row[i_sat : i_sat + 3] = out["saturated"]
-        row[i_unmet : i_unmet + 3] = out["unmet"]
+        row[i_report] = concat([out[key] for key in keys])
         ok = bool(out["constraint_ok"])
         row[i_ok] = 1.0 if ok else 0.0
         finite = bool(out["input_ok"])

@@ -195,12 +195,23 @@ def resolve_wheels(wheels: str | Sequence[Wheel] | None, plant: Any) -> tuple[Wh
 
 
 def layout_name(wheels: Sequence[Wheel], plant: Any) -> str:
-    """The preset ``wheels`` are for the plant's ``L`` and ``r``, else ``"<N>-wheel"``."""
+    """The preset the wheels are (to rounding) for the plant's L and r, else ``"<N>-wheel"``."""
     p = plant_values(plant)
+    given = tuple(wheels)
     for name in PRESETS:
-        if tuple(wheels) == wheel_layout(name, p["L"], p["r"]):
+        preset = wheel_layout(name, p["L"], p["r"])
+        if len(preset) == len(given) and all(
+            _same_wheel(a, b) for a, b in zip(given, preset, strict=True)
+        ):
             return name
     return f"{len(wheels)}-wheel"
+
+
+def _same_wheel(a: Wheel, b: Wheel) -> bool:
+    """Whether two wheels agree to rounding (1e-12; the core's kiwi differs by an ulp)."""
+    xs = (*a.position, *a.direction, a.radius, a.roller_angle)
+    ys = (*b.position, *b.direction, b.radius, b.roller_angle)
+    return all(abs(x - y) <= 1e-12 * max(1.0, abs(y)) for x, y in zip(xs, ys, strict=True))
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,15 @@ the initial pose with its wheels and rollers spinning as ``V(0)`` requires,
 and runs the package's controller at the controller period ``dt`` with the
 torque held over each period and MuJoCo stepping ``dt / timestep`` times
 in between. The scenario's disturbance ``d(t)`` is applied to the chassis
-as a force and torque. The result is a :class:`MujocoResult`, a
-:class:`~omnictrl.simulate.SimResult` with the core's 63 columns (so the
-metrics, figures and report work unchanged) that also carries the ideal
-plant's run and the comparison of the two. With ``out_dir`` it writes the
+as a force and torque. The robot is the config's (its ``robot`` section:
+the wheels the native core derives, ``omnictrl._core.robot_model``; none:
+the paper's kiwi) with a motor's torque range per wheel, and a wheel fault
+(``faults.wheel``) makes the motor of wheel ``i`` deliver ``lambda tau_i``
+from its start, as in the core's simulator. The result is a
+:class:`MujocoResult`, a :class:`~omnictrl.simulate.SimResult` with the
+core's columns for the robot's wheels (so the metrics, figures and report
+work unchanged) that also carries the ideal plant's run and the comparison
+of the two. With ``out_dir`` it writes the
 same files as ``omnictrl run`` plus the comparison, pictures and the MJCF.
 """
 
@@ -26,7 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import signals
+from .. import _native, signals
 from ..errors import ConfigError
 from ..format import format_value
 from ..output.files import write_json
@@ -39,10 +44,11 @@ from .comparison import (
     comparison_rows,
     plot_comparison,
 )
+from .layout import config_wheels
 from .loop import closed_loop
 from .model import ModelOptions, plant_coefficients
 
-__all__ = ["MujocoResult", "compare", "run_mujoco", "simulate_mujoco"]
+__all__ = ["MujocoResult", "check_runnable", "compare", "run_mujoco", "simulate_mujoco"]
 
 FloatArray = NDArray[np.float64]
 
@@ -192,11 +198,74 @@ class MujocoResult(SimResult):
         return sections
 
 
-class _Stepper:
-    """:class:`~omnictrl.mujoco.loop.PlantStepper` over a :class:`MujocoRobot`."""
+def wheel_fault(config: Mapping[str, Any], n_wheels: int) -> tuple[int, float, float] | None:
+    """The failing wheel of a config (``faults.wheel``), checked against the robot.
 
-    def __init__(self, robot: Any, config: Mapping[str, Any], n_steps: int, dt: float) -> None:
+    Parameters
+    ----------
+    config : Mapping
+        Resolved core configuration.
+    n_wheels : int
+        Number of wheels N of its robot.
+
+    Returns
+    -------
+    tuple of (int, float, float) or None
+        ``(i, lambda, start)``: the wheel (0-based), the fraction of its
+        torque it delivers (0: dead, 1: intact) and the time from which it
+        does, s; ``None`` without a fault.
+
+    Raises
+    ------
+    ConfigError
+        For a wheel outside ``1..N``, ``lambda`` outside ``[0, 1]`` or a
+        start that is not finite (the core's messages and fields).
+    """
+    faults = config.get("faults") or {}
+    fault = faults.get("wheel") if isinstance(faults, Mapping) else None
+    if not fault:
+        return None
+    wheel = fault.get("wheel")
+    if isinstance(wheel, bool) or not isinstance(wheel, int) or not 1 <= wheel <= n_wheels:
+        raise ConfigError(
+            f"faults.wheel.wheel = {wheel}: allowed range: a wheel of the robot, "
+            f"from 1 to its number of wheels ({n_wheels})",
+            "faults.wheel.wheel",
+        )
+    lam = float(fault.get("effectiveness", math.nan))
+    if not 0.0 <= lam <= 1.0:
+        raise ConfigError(
+            f"faults.wheel.effectiveness = {lam}: allowed range: from 0 to 1",
+            "faults.wheel.effectiveness",
+        )
+    start = float(fault.get("start", math.nan))
+    if not math.isfinite(start):
+        raise ConfigError(
+            f"faults.wheel.start = {start}: allowed range: finite", "faults.wheel.start"
+        )
+    return wheel - 1, lam, start
+
+
+class _Stepper:
+    """:class:`~omnictrl.mujoco.loop.PlantStepper` over a :class:`MujocoRobot`.
+
+    A wheel fault ``(i, lambda, start)`` scales the torque of wheel ``i``
+    by ``lambda`` over every controller period that starts at or after
+    ``start``, as the core's simulator does.
+    """
+
+    def __init__(
+        self,
+        robot: Any,
+        config: Mapping[str, Any],
+        n_steps: int,
+        dt: float,
+        *,
+        fault: tuple[int, float, float] | None = None,
+    ) -> None:
         self.robot = robot
+        self.n_wheels = int(robot.n_wheels)
+        self.fault = fault
         self.substeps = round(dt / robot.model.opt.timestep)
         if self.substeps < 1 or abs(self.substeps * robot.model.opt.timestep - dt) > 1e-9 * dt:
             raise ValueError(
@@ -219,6 +288,15 @@ class _Stepper:
     def state(self) -> tuple[list[float], list[float]]:
         return self.robot.state()
 
+    def delivered(self, t: float, tau: Sequence[float]) -> list[float]:
+        """The torques the motors deliver over the period from ``t`` for the applied ``tau``."""
+        out = [float(x) for x in tau]
+        if self.fault is not None:
+            wheel, lam, start = self.fault
+            if t >= start:
+                out[wheel] *= lam
+        return out
+
     def advance(self, t: float, dt: float, tau: Sequence[float]) -> None:
         robot = self.robot
         step = robot.step
@@ -227,7 +305,8 @@ class _Stepper:
             self.tilt.append(robot.tilt())
             self.contacts.append(robot.wheel_contacts())
             self.slip.append(robot.wheel_slip())
-        robot.data.ctrl[:3] = tau
+        tau = self.delivered(t, tau)
+        robot.data.ctrl[: self.n_wheels] = tau
         if not self.has_d:
             self.index += self.substeps
             step(self.substeps)
@@ -236,6 +315,20 @@ class _Stepper:
             robot.apply(tau, self.d_mid[self.index], robot._yaw)
             self.index += 1
             step(1)
+
+
+def _robot(config: Mapping[str, Any], options: ModelOptions) -> Any:
+    """The config's robot in MuJoCo: the core's wheels, the controller's torque limits."""
+    from .plant import MujocoRobot
+
+    ctl = config["controller"]
+    return MujocoRobot(
+        config["plant"],
+        options=options,
+        tau_min=ctl["tau_min"],
+        tau_max=ctl["tau_max"],
+        wheels=config_wheels(config),
+    )
 
 
 def check_runnable(config: Mapping[str, Any], options: ModelOptions) -> None:
@@ -251,9 +344,17 @@ def check_runnable(config: Mapping[str, Any], options: ModelOptions) -> None:
     Raises
     ------
     ConfigError
-        For initial RBF weights, or a controller period that is not a whole
-        multiple of the MuJoCo time step.
+        For initial RBF weights, a controller period that is not a whole
+        multiple of the MuJoCo time step, a robot or controller the core
+        refuses (e.g. torque limits that are not one per wheel) or a wheel
+        fault that is not one of the robot's wheels.
     """
+    core = _native.core()
+    try:
+        n_wheels = int(core.Controller(dict(config)).wheels)  # checks the robot and the limits
+    except _native.core_error_type(core) as exc:
+        raise _native.convert_error(exc) from None
+    wheel_fault(config, n_wheels)
     if config["initial"].get("W") is not None:
         raise ConfigError("initial.W: the MuJoCo loop starts the RBF weights at zero", "initial.W")
     dt = float(config["sim"]["dt"])
@@ -291,36 +392,34 @@ def simulate_mujoco(
 
     Returns
     -------
-    data : ndarray, shape (n_rows, 63)
-        The trajectory in the core's columns.
+    data : ndarray, shape (n_rows, n_columns)
+        The trajectory in the core's columns for the robot's N wheels.
     columns : list of str
-        Their names.
+        Their names, ``omnictrl._core.columns(N)``.
     info : dict
-        ``n_steps``, ``dt``, ``first_violation_t``, ``first_invalid_t`` and
-        ``wall_time_s``.
+        ``n_steps``, ``dt``, ``wheels`` (N), ``first_violation_t``,
+        ``first_invalid_t`` and ``wall_time_s``.
 
     Raises
     ------
     ConfigError
-        What :func:`run_mujoco` refuses (initial RBF weights, a period that
-        is not a whole number of MuJoCo steps).
+        What :func:`check_runnable` refuses (initial RBF weights, a period
+        that is not a whole number of MuJoCo steps, torque limits that are
+        not one per wheel, a fault on a wheel the robot does not have).
     """
-    from .plant import MujocoRobot
-
     opts = options if options is not None else ModelOptions()
     check_runnable(config, opts)
-    ctl = config["controller"]
-    robot = MujocoRobot(
-        config["plant"], options=opts, tau_min=ctl["tau_min"], tau_max=ctl["tau_max"]
-    )
+    robot = _robot(config, opts)
     dt = float(config["sim"]["dt"])
     n_steps = round(float(config["sim"]["duration"]) / dt)
+    fault = wheel_fault(config, robot.n_wheels)
     robot.place(config["initial"]["q"], config["initial"]["V"], settle_time=settle_time)
     start = time.perf_counter()
-    log = closed_loop(config, _Stepper(robot, config, n_steps, dt))
+    log = closed_loop(config, _Stepper(robot, config, n_steps, dt, fault=fault))
     info = {
         "n_steps": n_steps,
         "dt": dt,
+        "wheels": robot.n_wheels,
         "first_violation_t": log.first_violation_t,
         "first_invalid_t": log.first_invalid_t,
         "wall_time_s": time.perf_counter() - start,
@@ -389,8 +488,9 @@ def run_mujoco(
     Returns
     -------
     MujocoResult
-        The trajectory (63 columns, ``round(duration / dt) + 1`` rows), its
-        ideal-plant twin and their comparison.
+        The trajectory (the core's columns for the robot's wheels,
+        ``round(duration / dt) + 1`` rows), its ideal-plant twin and their
+        comparison.
 
     Raises
     ------
@@ -401,7 +501,6 @@ def run_mujoco(
         do (see :func:`check_runnable`).
     """
     from .gl import gl_backend
-    from .plant import MujocoRobot
 
     resolved = _resolve(scenario, overrides)
     signals_in = resolved.signals()
@@ -410,18 +509,16 @@ def run_mujoco(
     if changes:
         opts = opts.with_(**changes)
     check_runnable(config, opts)
-    ctl = config["controller"]
     want_strip = bool(frames if frames is not None else (out_dir is not None or video))
     render_wanted = bool(video or want_strip)
     backend = gl_backend() if render_wanted else None  # before MuJoCo is imported
     os.environ.setdefault("MPLBACKEND", "Agg")
-    robot = MujocoRobot(
-        config["plant"], options=opts, tau_min=ctl["tau_min"], tau_max=ctl["tau_max"]
-    )
+    robot = _robot(config, opts)
+    n_wheels = robot.n_wheels
     dt = float(config["sim"]["dt"])
     n_steps = round(float(config["sim"]["duration"]) / dt)
     robot.place(config["initial"]["q"], config["initial"]["V"], settle_time=settle_time)
-    stepper = _Stepper(robot, config, n_steps, dt)
+    stepper = _Stepper(robot, config, n_steps, dt, fault=wheel_fault(config, n_wheels))
     recorder = None
     if render_wanted and backend is not None:
         from .render import FrameRecorder
@@ -444,9 +541,22 @@ def run_mujoco(
 
     import mujoco
 
-    coeffs = plant_coefficients(config["plant"])
+    if robot.geometry.name == "kiwi":
+        coeffs = plant_coefficients(config["plant"])
+    else:  # the core's figures for another robot (no b1, b2)
+        rm = _native.core().robot_model(dict(config))
+        a_mat, k_mat = np.asarray(rm["A"]), np.asarray(rm["K"])
+        coeffs = {
+            "a1": float(a_mat[0, 0]),
+            "a2": float(k_mat[0, 0]),
+            "a3": float(a_mat[2, 2]),
+            "b1": 0.0,
+            "b2": 0.0,
+            "B": np.asarray(rm["B"]),
+        }
     g = robot.geometry
-    contacts = np.asarray(stepper.contacts, dtype=np.float64).reshape(-1, 3)
+    contacts = np.asarray(stepper.contacts, dtype=np.float64).reshape(-1, n_wheels)
+    unknown = [math.nan] * n_wheels
     diagnostics: dict[str, Any] = {
         "wall_time_s": wall,
         "real_time_factor": duration / wall if wall > 0 else math.inf,
@@ -454,15 +564,13 @@ def run_mujoco(
         "height_max_m": float(np.max(stepper.height)) if stepper.height else math.nan,
         "tilt_max_rad": float(np.max(stepper.tilt)) if stepper.tilt else math.nan,
         "wheel_contact_fraction": (
-            np.mean(contacts >= 1, axis=0).tolist() if contacts.size else [math.nan] * 3
+            np.mean(contacts >= 1, axis=0).tolist() if contacts.size else unknown
         ),
         "wheel_slip_rms_m_s": (
-            np.sqrt(np.mean(np.square(stepper.slip), axis=0)).tolist()
-            if stepper.slip
-            else [math.nan] * 3
+            np.sqrt(np.mean(np.square(stepper.slip), axis=0)).tolist() if stepper.slip else unknown
         ),
         "wheel_slip_max_m_s": (
-            np.max(np.abs(stepper.slip), axis=0).tolist() if stepper.slip else [math.nan] * 3
+            np.max(np.abs(stepper.slip), axis=0).tolist() if stepper.slip else unknown
         ),
         "rendering": "off",
     }
@@ -475,6 +583,8 @@ def run_mujoco(
         "b1": coeffs["b1"],
         "b2": coeffs["b2"],
         "B": np.asarray(coeffs["B"]).tolist(),
+        "wheels": n_wheels,
+        "robot": g.name,
         "first_violation_t": log.first_violation_t,
         "first_invalid_t": log.first_invalid_t,
         "plant_model": "mujoco",
