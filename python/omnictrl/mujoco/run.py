@@ -350,9 +350,22 @@ def check_runnable(config: Mapping[str, Any], options: ModelOptions) -> None:
         fault that is not one of the robot's wheels.
     """
     core = _native.core()
+    error = _native.core_error_type(core)
     try:
-        n_wheels = int(core.Controller(dict(config)).wheels)  # checks the robot and the limits
-    except _native.core_error_type(core) as exc:
+        n_wheels = int(core.robot_model(dict(config))["n_wheels"])
+    except error as exc:
+        raise _native.convert_error(exc) from None
+    ctl = config["controller"]
+    for key in ("tau_min", "tau_max"):  # the motors' ranges, one per wheel
+        count = len(ctl[key])
+        if count != n_wheels:
+            raise ConfigError(
+                f"controller.{key}: {count} limits given for the robot's {n_wheels} wheels",
+                f"controller.{key}",
+            )
+    try:
+        core.Controller(dict(config))  # the rest of the controller for this robot
+    except error as exc:
         raise _native.convert_error(exc) from None
     wheel_fault(config, n_wheels)
     if config["initial"].get("W") is not None:
