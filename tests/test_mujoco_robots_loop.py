@@ -20,7 +20,7 @@ pytest.importorskip("mujoco")
 import omnictrl
 from omnictrl import _core
 from omnictrl.errors import ConfigError
-from omnictrl.mujoco import ModelOptions, MujocoRobot
+from omnictrl.mujoco import ModelOptions, MujocoRobot, build_model
 from omnictrl.mujoco.layout import config_wheels, wheel_layout
 from omnictrl.mujoco.run import _Stepper, check_runnable, simulate_mujoco
 
@@ -108,7 +108,9 @@ def test_the_loop_builds_the_cores_wheels() -> None:
             assert got.radius == want.radius
             assert got.roller_angle == pytest.approx(want.roller_angle, abs=1e-15)
         robot = MujocoRobot(config["plant"], wheels=wheels)
-        assert robot.geometry.name == preset  # the kiwi's MJCF stays the validated one
+        assert robot.geometry.name == preset
+        # the same MJCF as the preset's own table (the kiwi's stays the validated text)
+        assert robot.xml == build_model(config["plant"], wheels=preset)
 
 
 @pytest.mark.parametrize("name", list(CASES))
