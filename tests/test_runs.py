@@ -67,7 +67,7 @@ def test_every_builtin_runs(name: str) -> None:
     assert np.all(np.isfinite(r.data))
     assert np.all(r["constraint_ok"] == 1.0)
     lo, hi = np.asarray(s.controller.tau_min), np.asarray(s.controller.tau_max)
-    tau = r.vec("tau")
+    tau = np.stack([r[f"tau_{w}"] for w in range(1, s.robot.n_wheels + 1)], axis=1)
     assert np.all(tau >= lo - 1e-12) and np.all(tau <= hi + 1e-12)
 
 

@@ -218,6 +218,9 @@ def test_to_config_has_every_key_of_the_core() -> None:
         "cascade_kp_pose",
         "cascade_kp",
         "cascade_ki",
+        "allocation",
+        "allocation_regularisation",
+        "allocation_max_iterations",
     }
     assert config["controller"]["rbf_centres"] is None
     assert config["controller"]["k1"] == [0.5, 0.5, 0.5]

@@ -21,6 +21,15 @@ from omnictrl.scenario.toml import BUILTIN_HEADER
 
 DATA = Path(__file__).resolve().parent / "data" / "v0_1_0"
 BUILTINS = tuple(list_scenarios())
+#: The built-in scenarios 0.1.0 shipped.
+OLD_BUILTINS = tuple(sorted(p.stem for p in DATA.glob("*.toml")))
+#: Keys of the core's configuration added since 0.1.0, with the values that
+#: keep 0.1.0's behaviour (the paper's robot and its clip allocation).
+NEW_CONTROLLER_KEYS = {
+    "allocation": "clip",
+    "allocation_regularisation": 1e-9,
+    "allocation_max_iterations": 32,
+}
 
 
 def _digest(value: Any) -> Any:
@@ -35,21 +44,25 @@ def _digest(value: Any) -> Any:
     return value
 
 
-def test_the_fixtures_cover_every_builtin() -> None:
-    assert sorted(p.stem for p in DATA.glob("*.toml")) == sorted(BUILTINS)
+def test_the_fixtures_are_builtins() -> None:
+    assert set(OLD_BUILTINS) <= set(BUILTINS) and len(OLD_BUILTINS) == 6
 
 
-@pytest.mark.parametrize("name", BUILTINS)
+@pytest.mark.parametrize("name", OLD_BUILTINS)
 def test_a_file_written_by_0_1_0_loads_as_the_builtin(name: str) -> None:
     old = load_scenario(DATA / f"{name}.toml")
     assert old == load_scenario(name)
     assert _digest(old.to_config()) == _digest(load_scenario(name).to_config())
 
 
-@pytest.mark.parametrize("name", BUILTINS)
+@pytest.mark.parametrize("name", OLD_BUILTINS)
 def test_to_config_is_what_0_1_0_gave_the_core(name: str) -> None:
     expected = json.loads((DATA / "to_config.json").read_text(encoding="utf-8"))[name]
-    assert _digest(load_scenario(name).to_config()) == expected
+    config = load_scenario(name).to_config()
+    assert "robot" not in config and "faults" not in config
+    for key, value in NEW_CONTROLLER_KEYS.items():
+        assert config["controller"].pop(key) == value
+    assert _digest(config) == expected
 
 
 @pytest.mark.parametrize("name", BUILTINS)

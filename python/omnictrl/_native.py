@@ -68,12 +68,29 @@ def convert_error(exc: BaseException) -> ConfigError:
     Returns
     -------
     ConfigError
-        With the same message and field.
+        With the same message and field; the core's names of a custom
+        robot's wheel fields (``robot.wheels.radius``) become the scenario
+        file's keys (``robot.radius``).
     """
     args = exc.args
     message = str(args[0]) if args else str(exc)
     field_name = str(args[1]) if len(args) > 1 else ""
+    if field_name == "robot.wheels":
+        text = f"robot: these wheels cannot drive x, y and yaw: {message}"
+        return ConfigError(text, "robot")
+    if field_name in _WHEEL_FIELDS:
+        key = _WHEEL_FIELDS[field_name]
+        return ConfigError(f"{key}: {message} (the core counts wheels from 0)", key)
     return ConfigError(message, field_name)
+
+
+#: The core's names of a custom robot's wheel fields -> the scenario file's keys.
+_WHEEL_FIELDS = {
+    "robot.wheels.position": "robot.position_x",
+    "robot.wheels.direction": "robot.drive_angle_deg",
+    "robot.wheels.radius": "robot.radius",
+    "robot.wheels.roller_angle_deg": "robot.roller_angle_deg",
+}
 
 
 def call(name: str, *args: Any, **kwargs: Any) -> Any:

@@ -330,6 +330,9 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     for block in blocks {
         c.update(block.cast::<PyDict>()?.as_mapping())?;
     }
+    for (key, value) in crate::robot::allocation_defaults(py)? {
+        c.set_item(key, value)?;
+    }
     cfg.set_item("controller", c)?;
     let s = Sinusoid::<f64>::paper();
     let r = PyDict::new(py);

@@ -93,6 +93,16 @@ pub fn allocation(cfg: &Bound<'_, PyDict>) -> PyResult<AllocationMode<f64>> {
     }
 }
 
+/// The allocation keys of `[controller]` with their defaults (the paper's clip;
+/// the optimal allocation's options), as `defaults()` writes them.
+pub fn allocation_defaults(py: Python<'_>) -> PyResult<[(&'static str, Bound<'_, PyAny>); 3]> {
+    Ok([
+        ("allocation", "clip".into_pyobject(py)?.into_any()),
+        ("allocation_regularisation", DEFAULT_REGULARISATION.into_pyobject(py)?.into_any()),
+        ("allocation_max_iterations", DEFAULT_MAX_ITERATIONS.into_pyobject(py)?.into_any()),
+    ])
+}
+
 /// `[faults.wheel]`.
 #[derive(Debug, Clone, Deserialize)]
 struct WheelFaultCfg {

@@ -234,31 +234,6 @@ def core_validate(config: dict[str, Any]) -> bool:
     try:
         core.validate(config)
     except core_error_type(core) as exc:
-        raise _robot_field(convert_core_error(exc)) from None
+        raise convert_core_error(exc) from None
     return True
 
-
-#: The core's names of the custom wheels' fields -> the file's keys.
-_WHEEL_FIELDS = {
-    "robot.wheels.position": "robot.position_x",
-    "robot.wheels.direction": "robot.drive_angle_deg",
-    "robot.wheels.radius": "robot.radius",
-    "robot.wheels.roller_angle_deg": "robot.roller_angle_deg",
-    "robot.wheels": "robot",
-}
-
-
-def _robot_field(error: ConfigError) -> ConfigError:
-    """A core error about the custom wheels, named by the file's keys.
-
-    The core numbers wheels from 0 (``robot.wheels.position[1]``); the
-    message says which wheel, from 1, and what the core found.
-    """
-    field = error.field
-    if field not in _WHEEL_FIELDS:
-        return error
-    message = str(error.args[0]) if error.args else str(error)
-    if field == "robot.wheels":
-        text = f"robot: the wheels do not make a robot the core can drive: {message}"
-        return ConfigError(text, "robot")
-    return ConfigError(f"{_WHEEL_FIELDS[field]}: {message}", _WHEEL_FIELDS[field])

@@ -26,6 +26,7 @@ from .reference import (
     SinusoidReference,
     WaypointsReference,
 )
+from .robot import Faults, Robot
 from .sections import (
     CONTROLLER_GROUPS,
     ControllerParams,
@@ -131,6 +132,8 @@ def render() -> str:
         prose.PLANT,
         _table(PlantParams),
         prose.MODEL_AND_CONTROLLER,
+        _table(Robot),
+        prose.ROBOT_AFTER_AND_MODEL,
         _controller(),
         prose.CONTROLLER_NOTES_AND_REFERENCE,
         _table(SinusoidReference),
@@ -148,6 +151,8 @@ def render() -> str:
         _table(InitialState),
         prose.INITIAL_AFTER_AND_SIM,
         _table(SimSettings),
+        prose.FAULTS,
+        _table(Faults),
         prose.SIM_AFTER_AND_REST,
     ]
     return "\n".join(str(p).strip("\n") + "\n" for p in pieces).replace("\n|", "\n|")

@@ -76,6 +76,25 @@ The model coefficients a1, a2, a3, b1, b2 and the input matrix B follow
 from these (see `docs/equations.md`); B must be invertible, which the core
 checks.
 
+### `[robot]`: the robot's wheels
+
+The paper's robot (`kiwi`: three omni wheels at 30°, 150° and 270°) unless
+said otherwise. `omni4` (four omni wheels at 45°, 135°, 225°, 315°) and
+`mecanum4` (four mecanum wheels at the corners of a square, rollers at ∓45°)
+are sized by `plant.L` (the distance from the centre of mass to every wheel)
+and `plant.r` (their radius). `preset = "custom"` takes the wheels one value
+per wheel from the arrays below (3 to 8 wheels, all arrays of one length);
+`plant.L` and `plant.r` are then unused. The core derives the body-frame
+model (B, the damping, the wheels' share of the inertia) from the wheels,
+and refuses a layout that cannot drive x, y and yaw (a B of rank < 3) or two
+wheels at one place. `docs/robots.md` has the sign conventions, the
+derivation and the figures. The `[controller]` keys with one value per
+wheel (`tau_min`, `tau_max`, `dtau_max`, `cascade_kp`, `cascade_ki`) take
+the robot's number of values; left out (or at their default), they follow
+its wheels.
+"""
+
+ROBOT_AFTER_AND_MODEL = r"""
 ### `[model]`: the controller's nominal model
 
 The same keys as `[plant]`, with the same ranges. The controller uses these
@@ -275,6 +294,16 @@ values inline, so it does not depend on the file.
 ### `[sim]`: simulation settings
 """
 
+FAULTS = r"""
+### `[faults]`: a wheel that loses torque
+
+From `wheel_start` on, wheel `wheel` (numbered from 1, in the order of the
+torques) delivers `wheel_effectiveness` times the torque it is given (0: a
+dead wheel). With `wheel_known = true` the controller's allocation is told
+of it from that time (it shares the demand over the weakened B); otherwise
+only the plant knows. `wheel = 0`: every wheel is sound.
+"""
+
 SIM_AFTER_AND_REST = r"""
 A run has `round(duration / dt)` controller periods (rounded half away from
 zero) and records one row more: row k is the time `t_k = k dt`. The
@@ -282,7 +311,7 @@ controller is sampled: it reads the state at `t_k`, computes the torque and
 holds it over `[t_k, t_k + dt)` while the plant is integrated by RK4 with
 `substeps` steps. The limit of 0.1 s on `dt` is a sanity check (the paper's
 setting is 1 ms); the limit on the number of periods guards memory (each
-row holds 63 float64 columns).
+row holds 66 float64 columns for three wheels, 3 more per extra wheel).
 
 `seed` is the only source of randomness. The noise signals are drawn from
 `numpy.random.default_rng` generators fed by

@@ -202,17 +202,33 @@ NonNegativeVec3 = Annotated[
 MIN_WHEELS: int = 3
 MAX_WHEELS: int = 8
 
+
+def _check_wheel_count(value: Any) -> Any:
+    """A per-wheel value: a list of MIN_WHEELS..MAX_WHEELS entries (each checked after)."""
+    what = f"a list of {MIN_WHEELS} to {MAX_WHEELS} numbers (one per wheel)"
+    if not isinstance(value, (list, tuple)):
+        raise FieldValueError(PATH, " = ", shown(value), f": expected {what}")
+    if not MIN_WHEELS <= len(value) <= MAX_WHEELS:
+        raise FieldValueError(
+            PATH, " = ", shown(value), f": expected {what}, got {len(value)} elements"
+        )
+    return value
+
+
+_WHEEL_COUNT = BeforeValidator(_check_wheel_count)
+
 #: One value per wheel: 3 to 8 numbers (the count must be the robot's).
-WheelValues = Annotated[
-    tuple[Real, ...], at.MinLen(MIN_WHEELS), at.MaxLen(MAX_WHEELS), _Marker("wheels")
-]
-PositiveWheelValues = Annotated[
-    tuple[PositiveReal, ...], at.MinLen(MIN_WHEELS), at.MaxLen(MAX_WHEELS), _Marker("wheels")
-]
-NonNegativeWheelValues = Annotated[
-    tuple[NonNegativeReal, ...],
-    at.MinLen(MIN_WHEELS),
-    at.MaxLen(MAX_WHEELS),
+WheelValues = Annotated[tuple[Real, ...], _WHEEL_COUNT, _Marker("wheels")]
+PositiveWheelValues = Annotated[tuple[PositiveReal, ...], _WHEEL_COUNT, _Marker("wheels")]
+NonNegativeWheelValues = Annotated[tuple[NonNegativeReal, ...], _WHEEL_COUNT, _Marker("wheels")]
+
+#: Largest angle of a wheel's rollers from its drive direction, degrees.
+MAX_ROLLER_ANGLE_DEG: float = 80.0
+
+#: One roller angle per wheel, degrees.
+RollerAngles = Annotated[
+    tuple[Annotated[Real, at.Ge(-MAX_ROLLER_ANGLE_DEG), at.Le(MAX_ROLLER_ANGLE_DEG)], ...],
+    _WHEEL_COUNT,
     _Marker("wheels"),
 ]
 

@@ -23,7 +23,7 @@ from .fields import (
     Integer,
     NonNegativeReal,
     PositiveWheelValues,
-    Real,
+    RollerAngles,
     WheelValues,
     shown,
     spec,
@@ -45,9 +45,6 @@ PRESET_WHEELS: dict[str, int] = {"kiwi": 3, "omni4": 4, "mecanum4": 4}
 
 #: The ``[controller]`` keys with one value per wheel.
 PER_WHEEL_KEYS: tuple[str, ...] = ("tau_min", "tau_max", "dtau_max", "cascade_kp", "cascade_ki")
-
-#: Largest roller angle, degrees (the kinematics grow as tan of it).
-MAX_ROLLER_ANGLE_DEG: float = 80.0
 
 _SQRT3_2 = math.sqrt(3.0) / 2.0
 
@@ -75,11 +72,7 @@ class Robot(Section):
         "deg",
     )
     radius: PositiveWheelValues = spec((0.05, 0.05, 0.05), "custom: wheel radius", "m")
-    roller_angle_deg: Annotated[
-        tuple[Annotated[Real, at.Ge(-MAX_ROLLER_ANGLE_DEG), at.Le(MAX_ROLLER_ANGLE_DEG)], ...],
-        at.MinLen(3),
-        at.MaxLen(MAX_WHEELS),
-    ] = spec(
+    roller_angle_deg: RollerAngles = spec(
         (0.0, 0.0, 0.0),
         "custom: angle of the rollers' axles from the drive direction (0 omni, ±45 mecanum)",
         "deg",

@@ -216,8 +216,9 @@ fn a_dead_wheel_is_delivered_as_zero_torque() {
 
 /// A wheel dead from t = 5 s: four wheels track as well as with every wheel
 /// sound (told of it or not); on three, the pose error grows ten-fold in x
-/// and eight-fold in yaw (measured 0.285 m and 0.215 rad against 0.026 m and
-/// 0.028 rad), though on this reference it stays inside the paper's bounds.
+/// and eight-fold in yaw within 15 s (measured 0.285 m and 0.215 rad against
+/// 0.026 m and 0.028 rad); over a longer run it leaves the constraint set
+/// (`docs/robots.md`).
 #[test]
 fn four_wheels_survive_a_dead_wheel_three_do_not() {
     let f = WheelFault { wheel: 0, effectiveness: 0.0, start: 5.0 };
