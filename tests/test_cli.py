@@ -109,7 +109,17 @@ def test_scenarios_lists_the_builtins(capsys: pytest.CaptureFixture[str]) -> Non
     assert code == 0 and err == ""
     lines = out.splitlines()
     names = [line.split()[0] for line in lines]
-    assert names == ["circle", "lemniscate", "mismatch", "noisy", "paper", "paper-tight"]
+    assert names == [
+        "circle",
+        "lemniscate",
+        "mecanum4",
+        "mismatch",
+        "noisy",
+        "omni4",
+        "omni4-wheel-fault",
+        "paper",
+        "paper-tight",
+    ]
     assert all(len(line.split(maxsplit=1)) == 2 for line in lines)  # every one described
 
 

@@ -14,8 +14,23 @@ class ConfigError(ValueError):
 def validate(config: Mapping[str, Any]) -> None:
     """Build plant and controller and check the initial state; raise ConfigError."""
 
-def columns() -> list[str]:
-    """Column names of a simulation log, in order (SI units)."""
+def columns(wheels: int = 3) -> list[str]:
+    """Column names of a simulation log of a robot of ``wheels`` wheels, in order (SI units).
+
+    The three-wheeled robot's 66 columns (``..., unmet_x, unmet_y,
+    unmet_theta`` last), then ``tau_cmd_4..N``, ``tau_4..N``, ``sat_4..N``.
+    """
+
+def robot_model(config: Mapping[str, Any], section: str = "plant") -> dict[str, Any]:
+    """The model the core derives for a config's ``robot`` and its ``plant`` (or ``model``).
+
+    Returns ``{"wheels": [{"position": [x, y] (m), "direction": [dx, dy]
+    (unit), "radius": r (m), "roller_angle": gamma (rad)}, ...], "n_wheels":
+    N, "preset": name or None, "B": ndarray (3, N), "B_inv": ndarray (N, 3)
+    (right inverse), "A": ndarray (3, 3) (damping, 1/s), "K": ndarray (3, 3)
+    (Coriolis coupling), "J": ndarray (N, 3) (wheel speeds = J V)}``. Raises
+    ConfigError naming the field for a layout the core refuses.
+    """
 
 def simulate(
     config: Mapping[str, Any],
@@ -110,6 +125,9 @@ class Controller:
 
     def __init__(self, config: Mapping[str, Any]) -> None: ...
     @property
+    def wheels(self) -> int:
+        """The robot's number of wheels: the length of ``tau``, ``tau_cmd``, ``dtau``, ``saturated``."""
+    @property
     def law(self) -> str:
         """``"blf-dsc"``, ``"computed-torque"``, ``"sliding-mode"`` or ``"cascade-pi"``."""
     def init_state(
@@ -132,7 +150,8 @@ class Controller:
         dt: float,
         qr_ddot: Sequence[float] | None = None,
     ) -> dict[str, Any]:
-        """One period: ``tau_cmd``, ``tau`` (saturated) and the report's terms."""
+        """One period: ``tau_cmd``, ``tau`` (within the limits, one per wheel), the
+        demand the wheels did not deliver ``unmet`` (3,) and the report's terms."""
 
 # --------------------------------------------------------------------------
 # The model's maths, exactly as the core computes it. Each function takes the
@@ -190,12 +209,17 @@ def plant_step(
     n: int = 1,
     t: float = 0.0,
     disturbance: Mapping[str, Any] | None = None,
+    robot: Mapping[str, Any] | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """``n`` RK4 steps of length ``h`` (s) of the core's plant with ``tau`` (N m) held.
 
     The disturbance is ``d`` held (zero if None) or, when ``disturbance`` (a
     config with a ``disturbance`` section) is given, that disturbance at the
-    stage times from ``t``. Returns ``(q, V)`` at ``t + n h``, shape (3,) each.
+    stage times from ``t``. ``robot`` (a config with ``robot`` and, for a
+    failing wheel, ``faults`` sections) gives the wheels (default the
+    paper's); ``tau`` has one torque per wheel, a failing wheel's share
+    applied from its start (at ``t``). Returns ``(q, V)`` at ``t + n h``,
+    shape (3,) each.
     """
 
 def eval_reference(

@@ -12,7 +12,7 @@ use omnictrl_core::linalg::det;
 use omnictrl_core::plant::{input_matrix as core_input_matrix, invert_input_matrix};
 use omnictrl_core::reference::{Disturbance, Sinusoid, SinusoidDisturbance, Trajectory};
 use omnictrl_core::sim::{rk4_step, Initial, SimSpec};
-use omnictrl_core::wheels::from3;
+use omnictrl_core::wheels::MAX_WHEELS;
 use omnictrl_core::{ControllerParams, ParamGroup, Plant, PlantParams, RefPoint};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -218,9 +218,14 @@ impl Disturbance<f64> for Held {
 /// not given) or, with `disturbance` (a config with a `disturbance`
 /// section), that disturbance evaluated at the stage times from `t`.
 ///
+/// `robot` (a config with a `robot` section, and a `faults` section if a
+/// wheel fails) gives the wheels (the paper's robot without it); `tau` has
+/// one torque per wheel, and a failing wheel delivers its share of it from
+/// its start time (evaluated at `t`, then held, as the simulator does).
+///
 /// Returns `(q, V)` at `t + n h`, arrays of shape (3,).
 #[pyfunction]
-#[pyo3(signature = (plant, q, v, tau, h, d=None, n=1, t=0.0, disturbance=None))]
+#[pyo3(signature = (plant, q, v, tau, h, d=None, n=1, t=0.0, disturbance=None, robot=None))]
 #[allow(clippy::too_many_arguments)]
 fn plant_step<'py>(
     py: Python<'py>,
@@ -233,15 +238,36 @@ fn plant_step<'py>(
     n: usize,
     t: f64,
     disturbance: Option<&Bound<'py, PyDict>>,
+    robot: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<PoseVelocity<'py>> {
-    let p = Plant::new(plant_section(plant)?, ParamGroup::Plant).map_err(core_error)?;
+    let params = plant_section(plant)?;
+    let mut p = match robot {
+        Some(cfg) => Plant::with_layout(params, &crate::robot::layout(cfg)?, ParamGroup::Plant),
+        None => Plant::new(params, ParamGroup::Plant),
+    }
+    .map_err(core_error)?;
+    if let Some((fault, _)) = robot.map(crate::robot::wheel_fault).transpose()?.flatten() {
+        p = p.with_fault(fault).map_err(core_error)?;
+    }
+    let wheels: Vec<f64> = tau
+        .extract()
+        .map_err(|_| config_error("tau", format!("tau: expected {} numbers (one per wheel)", p.n_wheels())))?;
+    if wheels.len() != p.n_wheels() {
+        return Err(config_error(
+            "tau",
+            format!("tau: {} numbers given for a robot of {} wheels", wheels.len(), p.n_wheels()),
+        ));
+    }
+    let mut held = [0.0; MAX_WHEELS];
+    held[..wheels.len()].copy_from_slice(&wheels);
+    let tau_wheels = p.delivered(t, &held); // a failing wheel delivers lambda tau_i
     let one = |obj: &Bound<'py, PyAny>, field: &str| -> PyResult<Vec3> {
         match rows(obj, field)? {
             (r, true) => Ok(r[0]),
             _ => Err(config_error(field, format!("{field}: expected 3 numbers"))),
         }
     };
-    let (mut qv, mut vv, tau) = (one(q, "q")?, one(v, "V")?, one(tau, "tau")?);
+    let (mut qv, mut vv) = (one(q, "q")?, one(v, "V")?);
     if !(h.is_finite() && h > 0.0) {
         return Err(config_error("h", format!("h = {h}: allowed range: > 0 and finite")));
     }
@@ -251,14 +277,14 @@ fn plant_step<'py>(
             let dist = data.get()?;
             let mut d = dist.eval(t); // d at the start of the step, then carried as the simulator does
             for k in 0..n {
-                d = rk4_step(&p, &dist, t + k as f64 * h, h, &mut qv, &mut vv, &from3(&tau), &d);
+                d = rk4_step(&p, &dist, t + k as f64 * h, h, &mut qv, &mut vv, &tau_wheels, &d);
             }
         }
         None => {
-            let held = Held(d.map(|d| one(d, "d")).transpose()?.unwrap_or([0.0; 3]));
-            check_finite3("plant_step", "d", &held.0)?;
+            let held_d = Held(d.map(|d| one(d, "d")).transpose()?.unwrap_or([0.0; 3]));
+            check_finite3("plant_step", "d", &held_d.0)?;
             for k in 0..n {
-                rk4_step(&p, &held, t + k as f64 * h, h, &mut qv, &mut vv, &from3(&tau), &held.0);
+                rk4_step(&p, &held_d, t + k as f64 * h, h, &mut qv, &mut vv, &tau_wheels, &held_d.0);
             }
         }
     }

@@ -148,25 +148,15 @@ class IdealStepper:
     ------
     ImportError
         If the native core is not built.
-    ValueError
-        If the config's robot is not the paper's kiwi (the core's
-        ``plant_step`` steps that robot only).
     """
 
     def __init__(self, config: Mapping[str, Any], *, substeps: int | None = None) -> None:
         core = _native.core()
         self._step = core.plant_step
         self._error = _native.core_error_type(core)
-        if config.get("robot"):
-            try:
-                robot = core.robot_model(dict(config))
-            except self._error as exc:
-                raise _native.convert_error(exc) from None
-            if robot["preset"] != "kiwi":
-                raise ValueError(
-                    f"IdealStepper: a robot of {robot['n_wheels']} wheels "
-                    f"({robot['preset'] or 'own layout'}); it steps the paper's kiwi only"
-                )
+        # the robot's wheels and a failing wheel, as the core's simulator has them
+        keys = ("robot", "faults")
+        self.robot = {k: config[k] for k in keys if config.get(k)} or None
         self.plant = dict(config["plant"])
         dist = config.get("disturbance")
         self.disturbance = {"disturbance": dist} if dist else None  # None: d = 0
@@ -196,6 +186,7 @@ class IdealStepper:
                 n=self.substeps,
                 t=t,
                 disturbance=self.disturbance,
+                robot=self.robot,
             )
         except self._error as exc:
             raise _native.convert_error(exc) from None
