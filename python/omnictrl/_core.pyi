@@ -126,7 +126,7 @@ class Controller:
     def __init__(self, config: Mapping[str, Any]) -> None: ...
     @property
     def wheels(self) -> int:
-        """The robot's number of wheels: the length of ``tau``, ``tau_cmd``, ``dtau``, ``saturated``."""
+        """The robot's number of wheels (the length of ``tau``, ``tau_cmd``, ``saturated``)."""
     @property
     def law(self) -> str:
         """``"blf-dsc"``, ``"computed-torque"``, ``"sliding-mode"`` or ``"cascade-pi"``."""

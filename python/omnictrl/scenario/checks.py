@@ -236,4 +236,3 @@ def core_validate(config: dict[str, Any]) -> bool:
     except core_error_type(core) as exc:
         raise convert_core_error(exc) from None
     return True
-
