@@ -76,69 +76,96 @@ mod tests {
     use crate::saturation::Saturation;
     use crate::sim::NoNoise;
 
+    /// What one 3 s run of the paper's reference gives, logged and streamed.
+    struct Both {
+        /// Every row, `n_columns(wheels)` values used.
+        log: std::vec::Vec<[f64; MAX_COLUMNS]>,
+        /// The simulator's summary, the metrics and error envelope accumulated from the rows.
+        logged: (crate::sim::Summary, RunMetrics, [[f64; 3]; 5]),
+        /// The same from `simulate_metrics`.
+        streamed: (crate::sim::Summary, RunMetrics, [[f64; 3]; 5]),
+    }
+
+    const BOUNDS: MetricsSpec = MetricsSpec { b1: [0.5; 3], b2: [0.5; 3], t_end: f64::NAN, rms_window: 1.0 };
+    const SPEC: SimSpec<f64> = SimSpec { dt: 1e-3, substeps: 1, n_steps: 3_000 };
+    const TIMES: [f64; 5] = [0.0, 0.0105, 1.5, 3.0, 4.0];
+
+    fn start(ctrl: &Controller<f64, 16>) -> ([f64; 3], [f64; 3], crate::controller::State<f64, 16>) {
+        let (q0, v0) = ([0.4, -0.4, 0.3], [0.1, 0.1, 0.1]);
+        (q0, v0, ctrl.init_state(&q0, &v0, &Sinusoid::paper().eval(0.0), &AuxState::default()))
+    }
+
+    fn both(plant: &Plant<f64>, ctrl: &Controller<f64, 16>) -> Both {
+        let (reference, dist) = (Sinusoid::paper(), SinusoidDisturbance::paper());
+        let (q0, v0, init) = start(ctrl);
+        let wheels = plant.n_wheels();
+        let width = n_columns(wheels);
+        let mut log = std::vec::Vec::new();
+        let summary = simulate(plant, ctrl, &reference, &dist, &NoNoise, &SPEC, &q0, &v0, &mut init.clone(), |r| {
+            let mut row = [f64::NAN; MAX_COLUMNS];
+            write_row(r, wheels, &mut row[..width]);
+            log.push(row);
+        });
+        let mut acc = Accumulator::with_wheels(MetricsSpec::for_run(&SPEC, BOUNDS.b1, BOUNDS.b2, 1.0), wheels).unwrap();
+        let mut env_rows = [[0.0; 3]; 5];
+        let mut sampler = ErrorSampler::new(&TIMES, &mut env_rows).unwrap();
+        for row in &log {
+            acc.push(&row[..width]);
+            sampler.push(&row[..width]);
+        }
+        sampler.finish();
+        let mut env = [[0.0; 3]; 5];
+        let mut streamed_sampler = ErrorSampler::new(&TIMES, &mut env).unwrap();
+        let (streamed_summary, m) = simulate_metrics(
+            plant,
+            ctrl,
+            &reference,
+            &dist,
+            &NoNoise,
+            &SPEC,
+            &q0,
+            &v0,
+            &mut init.clone(),
+            &BOUNDS,
+            Some(&mut streamed_sampler),
+        )
+        .unwrap();
+        Both { log, logged: (summary, acc.finish(), env_rows), streamed: (streamed_summary, m, env) }
+    }
+
     #[test]
     fn streamed_metrics_equal_those_of_the_recorded_rows() {
         let plant = Plant::new(PlantParams::paper(), ParamGroup::Plant).unwrap();
         let ctrl = Controller::<f64, 16>::new(ControllerParams::paper()).unwrap();
-        let reference = Sinusoid::paper();
-        let (q0, v0) = ([0.4, -0.4, 0.3], [0.1, 0.1, 0.1]);
-        let init = ctrl.init_state(&q0, &v0, &reference.eval(0.0), &AuxState::default());
-        let spec = SimSpec { dt: 1e-3, substeps: 1, n_steps: 3_000 };
-        let bounds = MetricsSpec { b1: [0.5; 3], b2: [0.5; 3], t_end: f64::NAN, rms_window: 1.0 };
-        let dist = SinusoidDisturbance::paper();
-        let mut acc = Accumulator::new(MetricsSpec::for_run(&spec, bounds.b1, bounds.b2, 1.0)).unwrap();
-        let times = [0.0, 0.0105, 1.5, 3.0, 4.0];
-        let (mut env, mut env_rows) = ([[0.0; 3]; 5], [[0.0; 3]; 5]);
-        let mut sampler = ErrorSampler::new(&times, &mut env_rows).unwrap();
-        let mut row = [0.0; N_COLUMNS];
-        let logged = simulate(&plant, &ctrl, &reference, &dist, &NoNoise, &spec, &q0, &v0, &mut init.clone(), |r| {
-            write_row(r, 3, &mut row);
-            acc.push(&row);
-            sampler.push(&row);
-        });
-        sampler.finish();
-        let mut streamed_sampler = ErrorSampler::new(&times, &mut env).unwrap();
-        let (summary, streamed) = simulate_metrics(
-            &plant,
-            &ctrl,
-            &reference,
-            &dist,
-            &NoNoise,
-            &spec,
-            &q0,
-            &v0,
-            &mut init.clone(),
-            &bounds,
-            Some(&mut streamed_sampler),
-        )
-        .unwrap();
-        assert_eq!(summary, logged);
-        assert_eq!(streamed, acc.finish());
-        assert_eq!(env, env_rows);
+        let run = both(&plant, &ctrl);
+        assert_eq!(run.streamed, run.logged);
+        let streamed = run.streamed.1;
         assert_eq!(streamed.rows, 3_001);
         assert_eq!(streamed.wheels, 3);
         assert!(streamed.tau_max_abs[3..].iter().all(|&x| x == 0.0));
         assert!(streamed.constraint_held && streamed.finite);
         assert!((streamed.rms_window_s - 1.0).abs() < 1e-12);
-        let bad = MetricsSpec { rms_window: 0.0, ..bounds };
-        let run = simulate_metrics(
+        let bad = MetricsSpec { rms_window: 0.0, ..BOUNDS };
+        let (q0, v0, init) = start(&ctrl);
+        let (reference, dist) = (Sinusoid::paper(), SinusoidDisturbance::paper());
+        let result = simulate_metrics(
             &plant,
             &ctrl,
             &reference,
             &dist,
             &NoNoise,
-            &spec,
+            &SPEC,
             &q0,
             &v0,
             &mut init.clone(),
             &bad,
             None,
         );
-        assert!(run.is_err());
+        assert!(result.is_err());
     }
 
     /// A four-wheeled robot: the streamed metrics are those of its logged
-    /// rows (all 75 columns), and wheel 4's figures are those of its columns.
+    /// rows (all 69 columns), and wheel 4's figures are those of its columns.
     #[test]
     fn four_wheels_stream_every_wheel() {
         let layout = Layout::Preset(Preset::Omni4);
@@ -151,48 +178,11 @@ mod tests {
             ..ControllerParams::paper()
         };
         let ctrl = Controller::<f64, 16>::new(params).unwrap();
-        let reference = Sinusoid::paper();
-        let (q0, v0) = ([0.4, -0.4, 0.3], [0.1, 0.1, 0.1]);
-        let init = ctrl.init_state(&q0, &v0, &reference.eval(0.0), &AuxState::default());
-        let spec = SimSpec { dt: 1e-3, substeps: 1, n_steps: 3_000 };
-        let bounds = MetricsSpec { b1: [0.5; 3], b2: [0.5; 3], t_end: f64::NAN, rms_window: 1.0 };
-        let dist = SinusoidDisturbance::paper();
-        let times = [0.0, 0.0105, 1.5, 3.0, 4.0];
         let width = n_columns(4);
         assert_eq!(width, N_COLUMNS + 3);
-        let mut log: std::vec::Vec<[f64; MAX_COLUMNS]> = std::vec::Vec::new();
-        let logged = simulate(&plant, &ctrl, &reference, &dist, &NoNoise, &spec, &q0, &v0, &mut init.clone(), |r| {
-            let mut row = [f64::NAN; MAX_COLUMNS];
-            write_row(r, 4, &mut row[..width]);
-            log.push(row);
-        });
-        let mut acc = Accumulator::with_wheels(MetricsSpec::for_run(&spec, bounds.b1, bounds.b2, 1.0), 4).unwrap();
-        let mut env_rows = [[0.0; 3]; 5];
-        let mut sampler = ErrorSampler::new(&times, &mut env_rows).unwrap();
-        for row in &log {
-            acc.push(&row[..width]);
-            sampler.push(&row[..width]);
-        }
-        sampler.finish();
-        let mut env = [[0.0; 3]; 5];
-        let mut streamed_sampler = ErrorSampler::new(&times, &mut env).unwrap();
-        let (summary, m) = simulate_metrics(
-            &plant,
-            &ctrl,
-            &reference,
-            &dist,
-            &NoNoise,
-            &spec,
-            &q0,
-            &v0,
-            &mut init.clone(),
-            &bounds,
-            Some(&mut streamed_sampler),
-        )
-        .unwrap();
-        assert_eq!(summary, logged);
-        assert_eq!(m, acc.finish());
-        assert_eq!(env, env_rows);
+        let run = both(&plant, &ctrl);
+        assert_eq!(run.streamed, run.logged);
+        let (log, m) = (&run.log, run.streamed.1);
         assert_eq!((m.rows, m.wheels), (3_001, 4));
         assert!(m.finite);
 
@@ -224,8 +214,8 @@ mod tests {
         assert!((m.control_energy - energy).abs() <= 1e-9 * energy);
         assert!((m.chattering - variation / span).abs() <= 1e-9 * (variation / span));
         // Rows of the three-wheeled layout would miss wheel 4's torque.
-        let mut three = Accumulator::new(MetricsSpec::for_run(&spec, bounds.b1, bounds.b2, 1.0)).unwrap();
-        for row in &log {
+        let mut three = Accumulator::new(MetricsSpec::for_run(&SPEC, BOUNDS.b1, BOUNDS.b2, 1.0)).unwrap();
+        for row in log {
             three.push(&row[..N_COLUMNS]);
         }
         assert!(three.finish().control_energy < m.control_energy);
