@@ -288,8 +288,12 @@ paper's `W_i(0) = zeros(11, 1)` by default. Give the values inline
 (`W = [[...], [...], [...]]`) or the name of a `.npy` file or a
 comma-separated `.csv` file holding an array of shape (3, `rbf_nodes`),
 relative to the scenario file's directory (to the current directory for a
-built-in scenario or `--set`). The `scenario.toml` of a run writes the
-values inline, so it does not depend on the file.
+built-in scenario or `--set`). The file must lie in that directory or below
+it, links followed: a scenario received from someone else cannot make
+omnictrl read a file elsewhere on the machine. A weights file of more than
+1 MiB and a scenario file of more than 1 MiB (or not UTF-8) are refused
+unread. The `scenario.toml` of a run writes the values inline, so it does
+not depend on the file.
 
 ### `[sim]`: simulation settings
 """

@@ -379,19 +379,39 @@ def _check_weights(value: Any, info: ValidationInfo) -> Any:
     )
 
 
+#: Largest weights file read, bytes (3 rows of MAX_RBF_NODES numbers take a
+#: few kilobytes; the limit keeps a wrong name from reading a huge file).
+MAX_WEIGHTS_BYTES: int = 1 << 20
+
+
 def _read_weights(text: str, base_dir: Path | None) -> tuple[tuple[float, ...], ...]:
-    """Initial weights read from a .npy or .csv file of shape (3, rbf_nodes)."""
+    """Initial weights read from a .npy or .csv file of shape (3, rbf_nodes).
+
+    The file must lie in the scenario file's folder or below it (the current
+    folder for a scenario that is not a file), once links are followed: a
+    scenario cannot make omnictrl read a file elsewhere on the machine.
+    """
+    folder = (base_dir if base_dir is not None else Path()).resolve()
     file = Path(text)
     if not file.is_absolute():
-        file = (base_dir if base_dir is not None else Path()) / file
+        file = folder / file
     head = (PATH, " = ", shown(text))
     suffix = file.suffix.lower()
     if suffix not in (".npy", ".csv"):
         raise FieldValueError(
             *head, f': expected "{ZEROS}", the name of a .npy or .csv file, or the values'
         )
+    if not file.resolve().is_relative_to(folder):
+        raise FieldValueError(
+            *head,
+            f": outside the scenario's folder ({folder}): allowed: a .npy or .csv file"
+            " in that folder or below it",
+        )
     if not file.is_file():
         raise FieldValueError(*head, f": no such file ({file.absolute()})")
+    size = file.stat().st_size
+    if size > MAX_WEIGHTS_BYTES:
+        raise FieldValueError(*head, f": {size} bytes: allowed: at most {MAX_WEIGHTS_BYTES} bytes")
     try:
         if suffix == ".npy":
             array = np.load(file, allow_pickle=False)

@@ -18,7 +18,17 @@ from .messages import suggest
 from .model import Scenario
 from .toml import parse_toml
 
-__all__ = ["builtin_scenarios", "list_scenarios", "load_scenario", "parse_toml"]
+__all__ = [
+    "MAX_SCENARIO_BYTES",
+    "builtin_scenarios",
+    "list_scenarios",
+    "load_scenario",
+    "parse_toml",
+]
+
+#: Largest scenario file read, bytes (the built-in files are under 2 kB; the
+#: limit keeps a wrong name from reading a huge file into memory).
+MAX_SCENARIO_BYTES: int = 1 << 20
 
 
 def scenario_dir() -> Any:
@@ -138,4 +148,17 @@ def locate(name_or_path: str | Path) -> tuple[str, str, str, Path | None]:
         raise ConfigError(f"scenario {text!r}: no such file", "scenario")
     if path.is_dir():
         raise ConfigError(f"scenario {str(path)!r}: is a directory, not a TOML file", "scenario")
-    return path.read_text(encoding="utf-8"), str(path), path.stem, path.parent
+    size = path.stat().st_size
+    if size > MAX_SCENARIO_BYTES:
+        raise ConfigError(
+            f"scenario {str(path)!r}: {size} bytes: allowed: at most {MAX_SCENARIO_BYTES} bytes"
+            " (a scenario file is a few kilobytes)",
+            "scenario",
+        )
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"scenario {str(path)!r}: not UTF-8 text ({exc.reason})", "scenario"
+        ) from None
+    return text, str(path), path.stem, path.parent
