@@ -28,7 +28,8 @@ def robot_model(config: Mapping[str, Any], section: str = "plant") -> dict[str, 
     (unit), "radius": r (m), "roller_angle": gamma (rad)}, ...], "n_wheels":
     N, "preset": name or None, "B": ndarray (3, N), "B_inv": ndarray (N, 3)
     (right inverse), "A": ndarray (3, 3) (damping, 1/s), "K": ndarray (3, 3)
-    (Coriolis coupling), "J": ndarray (N, 3) (wheel speeds = J V)}``. Raises
+    (Coriolis coupling), "J": ndarray (N, 3) (wheel speeds = J V), "M": ndarray
+    (3, 3) (mass matrix diag(m, m, Iv) + Iw J^T J)}``. Raises
     ConfigError naming the field for a layout the core refuses.
     """
 

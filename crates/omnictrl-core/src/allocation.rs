@@ -487,8 +487,8 @@ impl<T: Real> Allocator<T> {
 
 /// P and whether B has rank 3: `B^-1` for three wheels, `B^T (B B^T)^-1`
 /// for more, `B^T (B B^T + rho I)^-1` when B has rank < 3 (zero if even
-/// that is singular, as for B = 0).
-fn right_inverse<T: Real>(b: &InputMatrix<T>, n: usize, rho: T) -> (Allocation<T>, bool) {
+/// that is singular, as for B = 0). The plant's right inverse is this one.
+pub fn right_inverse<T: Real>(b: &InputMatrix<T>, n: usize, rho: T) -> (Allocation<T>, bool) {
     let mut p = [[T::zero(); 3]; MAX_WHEELS];
     if n == 3 {
         let b3: Mat3<T> = [[b[0][0], b[0][1], b[0][2]], [b[1][0], b[1][1], b[1][2]], [b[2][0], b[2][1], b[2][2]]];

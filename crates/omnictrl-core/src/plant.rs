@@ -1,6 +1,7 @@
 //! The robot: parameters, model coefficients, wheel kinematics and dynamics,
 //! paper eqs. (1)–(5) and (8), with the corrections listed in `docs/errata.md`.
 
+use crate::allocation::right_inverse;
 use crate::error::{positive, Error};
 use crate::linalg::{inverse, mat_vec, rotate, Mat3, Vec3};
 use crate::real::cast;
@@ -157,6 +158,8 @@ pub struct Plant<T> {
     params: PlantParams<T>,
     geometry: Geometry<T>,
     fault: Option<WheelFault<T>>,
+    /// The paper's robot, kept in the closed form of (5).
+    closed_form: bool,
     /// Translational damping, 1/s (negative): `A[0][0]`.
     pub a1: T,
     /// Coriolis coupling, dimensionless: `K[0][0]`.
@@ -292,7 +295,9 @@ impl<T: Real> Plant<T> {
         let geometry = layout.geometry(&p)?;
         let n = geometry.n();
         let zero = T::zero();
-        let mut plant = if *layout == Layout::Preset(Preset::Kiwi) {
+        // The paper's robot, however it was named: its wheels are the kiwi's for these L and r.
+        let closed_form = geometry == Geometry::kiwi(&p)?;
+        let plant = if closed_form {
             let Coefficients { a1, a2, a3, b1, b2 } = p.coefficients();
             #[allow(non_snake_case)]
             let B3 = input_matrix(b1, b2);
@@ -302,6 +307,7 @@ impl<T: Real> Plant<T> {
                 det: crate::linalg::det(&B3).to_f64_lossless(),
             })?;
             let mut plant = Self::blank(p, geometry);
+            plant.closed_form = true;
             plant.A = [[a1, zero, zero], [zero, a1, zero], [zero, zero, a3]];
             plant.K = [[a2, zero, zero], [zero, a2, zero], [zero, zero, zero]];
             (plant.a1, plant.a2, plant.a3, plant.b1, plant.b2) = (a1, a2, a3, b1, b2);
@@ -317,10 +323,13 @@ impl<T: Real> Plant<T> {
             let mut plant = Self::blank(p, geometry);
             (plant.A, plant.K, plant.B) = (model.a, model.k, model.b);
             (plant.a1, plant.a2, plant.a3) = (model.a[0][0], model.k[0][0], model.a[2][2]);
-            plant.B_inv = right_inverse(&plant.B, n).ok_or(Error::SingularInputMatrix { field: names[7], det: 0.0 })?;
+            let (p_inv, full_rank) = right_inverse(&plant.B, n, T::zero()); // the allocation's own right inverse
+            if !full_rank {
+                return Err(Error::SingularInputMatrix { field: names[7], det: 0.0 });
+            }
+            plant.B_inv = p_inv;
             plant
         };
-        plant.fault = None;
         Ok(plant)
     }
 
@@ -330,6 +339,7 @@ impl<T: Real> Plant<T> {
             params,
             geometry,
             fault: None,
+            closed_form: false,
             a1: z,
             a2: z,
             a3: z,
@@ -362,6 +372,13 @@ impl<T: Real> Plant<T> {
     /// The wheels.
     pub fn geometry(&self) -> &Geometry<T> {
         &self.geometry
+    }
+
+    /// Whether this is the paper's robot in the closed form of (5) (the kiwi
+    /// preset): its kinematics keep the paper's operations, bit for bit.
+    #[inline(always)]
+    fn closed_form(&self) -> bool {
+        self.closed_form
     }
 
     /// The number of wheels N.
@@ -440,7 +457,7 @@ impl<T: Real> Plant<T> {
     /// is not the inverse of this map).
     pub fn wheel_speeds(&self, v: &Vec3<T>) -> Wheels<T> {
         let mut w = [T::zero(); MAX_WHEELS];
-        if self.b1 != T::zero() {
+        if self.closed_form() {
             let p = &self.params;
             for (wi, di) in w.iter_mut().zip(drive_directions::<T>()) {
                 *wi = (di[0] * v[0] + di[1] * v[1] + p.l * v[2]) / p.r; // (3)
@@ -458,7 +475,7 @@ impl<T: Real> Plant<T> {
     /// wheels; for the paper's robot `V = r (2/3 Σ d_i w_i, 1/(3L) Σ w_i)`).
     pub fn body_velocity(&self, wheels: &Wheels<T>) -> Vec3<T> {
         let mut v = [T::zero(); 3];
-        if self.b1 != T::zero() {
+        if self.closed_form() {
             let p = &self.params;
             let k = T::lit(2.0 / 3.0) * p.r;
             for (wi, di) in wheels.iter().zip(drive_directions::<T>()) {
@@ -480,28 +497,6 @@ impl<T: Real> Plant<T> {
             None => v,
         }
     }
-}
-
-/// The right inverse `B^T (B B^T)^-1` of a 3 × N input matrix (its first `n`
-/// columns), or `None` when `B B^T` is singular (B of rank < 3).
-pub fn right_inverse<T: Real>(b: &InputMatrix<T>, n: usize) -> Option<Allocation<T>> {
-    let mut bbt = [[T::zero(); 3]; 3];
-    for (r, row) in bbt.iter_mut().enumerate() {
-        for (c, cell) in row.iter_mut().enumerate() {
-            let mut s = T::zero();
-            for k in 0..n.min(MAX_WHEELS) {
-                s = s + b[r][k] * b[c][k];
-            }
-            *cell = s;
-        }
-    }
-    let g = inverse(&bbt, T::epsilon())?;
-    let mut p = [[T::zero(); 3]; MAX_WHEELS];
-    for (k, row) in p.iter_mut().enumerate().take(n) {
-        let bk = [b[0][k], b[1][k], b[2][k]];
-        *row = mat_vec(&g, &bk); // (B^T (B B^T)^-1)_k = (B B^T)^-1 B_k, G symmetric
-    }
-    Some(p)
 }
 
 impl<T: Real> PlantParams<T> {

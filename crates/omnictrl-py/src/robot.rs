@@ -132,8 +132,8 @@ pub fn wheel_fault(cfg: &Bound<'_, PyDict>) -> PyResult<Option<(WheelFault<f64>,
 /// `[plant]` section, or `section`): the wheels (`position` (2,) m,
 /// `direction` (2,), `radius` m, `roller_angle` rad), `n_wheels`, `preset`
 /// (or `None`), the input matrix `B` (3, N), its right inverse `B_inv`
-/// (N, 3), the damping `A` and the Coriolis coupling `K` (3, 3), and the
-/// wheel-speed Jacobian `J` (N, 3).
+/// (N, 3), the damping `A` and the Coriolis coupling `K` (3, 3), the
+/// wheel-speed Jacobian `J` (N, 3) and the mass matrix `M` (3, 3).
 #[pyfunction]
 #[pyo3(signature = (config, section="plant"))]
 pub fn robot_model<'py>(py: Python<'py>, config: &Bound<'py, PyDict>, section: &str) -> PyResult<Bound<'py, PyDict>> {
@@ -161,5 +161,7 @@ pub fn robot_model<'py>(py: Python<'py>, config: &Bound<'py, PyDict>, section: &
     d.set_item("A", rows(p.A.iter().map(|r| r.to_vec()).collect())?)?;
     d.set_item("K", rows(p.K.iter().map(|r| r.to_vec()).collect())?)?;
     d.set_item("J", rows(g.jacobian()[..n].iter().map(|r| r.to_vec()).collect())?)?;
+    let mass = g.model(p.params()).map_err(core_error)?.mass;
+    d.set_item("M", rows(mass.iter().map(|r| r.to_vec()).collect())?)?;
     Ok(d)
 }

@@ -214,8 +214,36 @@ def config_wheels(config: Mapping[str, Any], *, section: str = "plant") -> tuple
     return wheels_from_model(model)
 
 
+#: Plant parameters for what depends on the wheels alone (``J``): any positive values do.
+_ANY_PLANT: dict[str, float] = dict.fromkeys(("m", "L", "r", "Iv", "Iw", "c", "n"), 1.0)
+
+
+def _core_model(wheels: Sequence[Wheel], plant: Mapping[str, float] | Any) -> dict[str, Any]:
+    """The native core's model of these wheels on this plant (``_core.robot_model``)."""
+    from .. import _native
+
+    def get(key: str) -> float:
+        return float(plant[key] if isinstance(plant, Mapping) else getattr(plant, key))
+
+    config = {
+        "plant": {k: get(k) for k in ("m", "L", "r", "Iv", "Iw", "c", "n")},
+        "robot": {
+            "wheels": [
+                {
+                    "position": list(w.position),
+                    "direction": list(w.direction),
+                    "radius": w.radius,
+                    "roller_angle_deg": math.degrees(w.roller_angle),
+                }
+                for w in wheels
+            ]
+        },
+    }
+    return dict(_native.call("robot_model", config))
+
+
 def wheel_matrix(wheels: Sequence[Wheel]) -> NDArray[np.float64]:
-    """The wheel Jacobian ``J``: wheel speeds ``w = J V``.
+    """The wheel Jacobian ``J``: wheel speeds ``w = J V``, as the native core derives it.
 
     Parameters
     ----------
@@ -227,23 +255,19 @@ def wheel_matrix(wheels: Sequence[Wheel]) -> NDArray[np.float64]:
     ndarray, shape (N, 3)
         Row i: ``(e_ix, e_iy, px e_iy - py e_ix) / r_i``, (1/m, 1/m, 1).
     """
-    rows = []
-    for w in wheels:
-        ex, ey = w.rolling_direction
-        px, py = w.position
-        rows.append([ex / w.radius, ey / w.radius, (px * ey - py * ex) / w.radius])
-    return np.array(rows, dtype=np.float64).reshape(len(rows), 3)
+    return np.asarray(_core_model(wheels, _ANY_PLANT)["J"], dtype=np.float64)
 
 
 def rigid_body_model(wheels: Sequence[Wheel], plant: Mapping[str, float] | Any) -> dict[str, Any]:
-    """The robot's velocity dynamics ``V' = A V + C (omega vy, -omega vx) + B tau``.
+    """The robot's velocity dynamics ``V' = A V + C (omega vy, -omega vx) + B tau``, from the core.
 
     Parameters
     ----------
     wheels : sequence of Wheel
         The N wheels.
     plant : Mapping or object
-        ``m, Iv, Iw, c, n`` (kg, kg m^2, kg m^2, N m s, -), as keys or attributes.
+        ``m, L, r, Iv, Iw, c, n`` (kg, m, m, kg m^2, kg m^2, N m s, -), as keys
+        or attributes (``L`` and ``r`` are not used: the wheels carry theirs).
 
     Returns
     -------
@@ -251,21 +275,14 @@ def rigid_body_model(wheels: Sequence[Wheel], plant: Mapping[str, float] | Any) 
         ``J`` (N x 3, :func:`wheel_matrix`), ``M`` (3 x 3, ``diag(m, m, Iv)
         + Iw J^T J``, kg and kg m^2), ``B = n M^-1 J^T`` (3 x N),
         ``A = -c M^-1 J^T J`` (3 x 3, 1/s) and ``C = m M^-1[:, :2]`` (3 x 2,
-        the Coriolis coefficients: ``V'`` gets ``C @ (omega vy, -omega vx)``).
+        the Coriolis coefficients: ``V'`` gets ``C @ (omega vy, -omega vx)``),
+        as the native core derives them (``omnictrl._core.robot_model``).
     """
-
-    def get(key: str) -> float:
-        return float(plant[key] if isinstance(plant, Mapping) else getattr(plant, key))
-
-    m, iv, iw, c, n = (get(k) for k in ("m", "Iv", "Iw", "c", "n"))
-    jac = wheel_matrix(wheels)
-    jtj = jac.T @ jac
-    mass = np.diag([m, m, iv]) + iw * jtj
-    inv = np.linalg.inv(mass)
+    model = _core_model(wheels, plant)
     return {
-        "J": jac,
-        "M": mass,
-        "B": n * inv @ jac.T,
-        "A": -c * inv @ jtj,
-        "C": m * inv[:, :2],
+        "J": np.asarray(model["J"], dtype=np.float64),
+        "M": np.asarray(model["M"], dtype=np.float64),
+        "B": np.asarray(model["B"], dtype=np.float64),
+        "A": np.asarray(model["A"], dtype=np.float64),
+        "C": np.asarray(model["K"], dtype=np.float64)[:, :2],
     }
