@@ -23,15 +23,15 @@
 //! ```
 //!
 //! hence `B = n M^-1 J^T`, the damping `A = -c M^-1 J^T J` and the Coriolis
-//! coupling `K = m M^-1` (its first two columns act on `w (vy, -vx)`). For
-//! the paper's three-wheeled robot this is its model (5), which the
-//! [`crate::Plant`] keeps in the paper's closed form, bit for bit.
+//! coupling `K = m M^-1` (its first two columns act on `w (vy, -vx)`), which
+//! [`crate::plant`] derives from the geometry here. For the paper's
+//! three-wheeled robot this is its model (5), which the [`crate::Plant`]
+//! keeps in the paper's closed form, bit for bit.
 
 use crate::error::{positive, Error};
-use crate::linalg::{det, inverse, Mat3};
-use crate::plant::PlantParams;
+use crate::linalg::{det, Mat3};
 use crate::real::{cast, Real};
-use crate::wheels::{InputMatrix, MAX_WHEELS, MIN_WHEELS};
+use crate::wheels::{MAX_WHEELS, MIN_WHEELS};
 
 /// One wheel of the robot (SI units, body frame).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -193,11 +193,6 @@ impl<T: Real> Geometry<T> {
         Ok(g)
     }
 
-    /// The paper's robot for the parameters' `L` and `r`.
-    pub fn kiwi(params: &PlantParams<T>) -> Result<Self, Error> {
-        Self::preset(Preset::Kiwi, params.l, params.r)
-    }
-
     /// The number of wheels.
     pub fn n(&self) -> usize {
         self.n
@@ -244,40 +239,6 @@ impl<T: Real> Geometry<T> {
         g
     }
 
-    /// The body-frame model of these wheels on a robot of the given mass,
-    /// inertias, friction and gear (`params.l` and `params.r` are not used:
-    /// the wheels carry their own positions and radii).
-    pub fn model(&self, params: &PlantParams<T>) -> Result<Model<T>, Error> {
-        let jtj = self.gram();
-        let mut mass = [[T::zero(); 3]; 3];
-        for (a, row) in mass.iter_mut().enumerate() {
-            for (b, cell) in row.iter_mut().enumerate() {
-                *cell = params.iw * jtj[a][b]; // Iw J^T J
-            }
-        }
-        mass[0][0] = mass[0][0] + params.m; // M = diag(m, m, Iv) + Iw J^T J
-        mass[1][1] = mass[1][1] + params.m;
-        mass[2][2] = mass[2][2] + params.iv;
-        let m_inv = inverse(&mass, T::epsilon())
-            .ok_or(Error::SingularInputMatrix { field: "robot.wheels", det: det(&mass).to_f64_lossless() })?;
-        let j = self.jacobian();
-        let mut b = [[T::zero(); MAX_WHEELS]; 3];
-        let mut a = [[T::zero(); 3]; 3];
-        let mut k = [[T::zero(); 3]; 3];
-        for r in 0..3 {
-            for (w, jw) in j.iter().enumerate().take(self.n) {
-                let mj = m_inv[r][0] * jw[0] + m_inv[r][1] * jw[1] + m_inv[r][2] * jw[2];
-                b[r][w] = params.n * mj; // B = n M^-1 J^T
-            }
-            for c in 0..3 {
-                let mg = m_inv[r][0] * jtj[0][c] + m_inv[r][1] * jtj[1][c] + m_inv[r][2] * jtj[2][c];
-                a[r][c] = -params.c * mg; // A = -c M^-1 J^T J
-                k[r][c] = params.m * m_inv[r][c]; // K = m M^-1
-            }
-        }
-        Ok(Model { mass, b, a, k })
-    }
-
     /// The same wheels in another float type.
     pub fn cast<U: Real>(&self) -> Geometry<U> {
         let mut wheels = [Wheel::default(); MAX_WHEELS];
@@ -291,23 +252,6 @@ impl<T: Real> Geometry<T> {
         }
         Geometry { wheels, n: self.n, preset: self.preset }
     }
-}
-
-/// The body-frame model derived from a [`Geometry`]:
-/// `V' = A V + K (w vy, -w vx, 0) + B tau + d`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[allow(non_snake_case)]
-pub struct Model<T> {
-    /// The mass matrix `M = diag(m, m, Iv) + Iw J^T J` (kg; kg m for the
-    /// cross terms; kg m² for yaw).
-    pub mass: Mat3<T>,
-    /// The input matrix `B = n M^-1 J^T`, 3 × N.
-    pub b: InputMatrix<T>,
-    /// The damping `A = -c M^-1 J^T J`, 1/s.
-    pub a: Mat3<T>,
-    /// The Coriolis coupling `K = m M^-1` (dimensionless in its
-    /// translational block).
-    pub k: Mat3<T>,
 }
 
 fn out_of_range<T: Real>(field: &'static str, i: usize, x: T, allowed: &'static str) -> Error {

@@ -1,6 +1,6 @@
 use super::*;
 use crate::controller::{Controller, ControllerParams};
-use crate::plant::{input_matrix, invert_input_matrix, Layout, ParamGroup, Plant, WheelFault};
+use crate::plant::{input_matrix, invert_input_matrix, Layout, ParamGroup, Plant, PlantParams, WheelFault};
 use crate::reference::{Sinusoid, SinusoidDisturbance, Trajectory};
 use crate::sim::{simulate, NoNoise, SimSpec};
 use crate::wheels::{apply, Wheels};
