@@ -53,6 +53,7 @@ fn paper_run(c: &mut Criterion) {
                 &reference,
                 &disturbance,
                 &NoNoise,
+                &omnictrl_core::faults::Faults::none(),
                 &spec,
                 &q0,
                 &v0,

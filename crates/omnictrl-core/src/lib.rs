@@ -46,6 +46,7 @@ pub mod batch;
 pub mod controller;
 pub mod differentiator;
 pub mod error;
+pub mod faults;
 #[cfg(feature = "serde")]
 mod keys;
 pub mod lanes;

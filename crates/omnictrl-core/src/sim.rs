@@ -9,6 +9,7 @@
 use crate::antiwindup::AuxState;
 use crate::controller::{RefPoint, StepOutput, TrackingController};
 use crate::error::{positive, Error};
+use crate::faults::{FaultFlags, FaultState, Faults};
 use crate::linalg::{rotate_t, Vec3};
 use crate::plant::Plant;
 use crate::real::{sin_cos_shifted, Real};
@@ -82,8 +83,14 @@ pub struct Record<T> {
     pub vr: Vec3<T>,
     /// Disturbance `d(t_k)`.
     pub d: Vec3<T>,
-    /// The controller's output at `t_k`.
+    /// The controller's output at `t_k` (the last one held when it missed the period).
     pub out: StepOutput<T>,
+    /// The pose the controller read (`q` unless noise or a fault changed it).
+    pub measured_q: Vec3<T>,
+    /// The body velocity the controller read.
+    pub measured_v: Vec3<T>,
+    /// The faults that acted on this row.
+    pub faults: FaultFlags,
 }
 
 /// What a run found, besides the rows.
@@ -204,6 +211,36 @@ pub fn simulate<T, C, R, D, M, F>(
     q0: &Vec3<T>,
     v0: &Vec3<T>,
     state: &mut C::State,
+    sink: F,
+) -> Summary
+where
+    T: Real,
+    C: TrackingController<T>,
+    R: Trajectory<T>,
+    D: Disturbance<T>,
+    M: MeasurementNoise<T>,
+    F: FnMut(&Record<T>),
+{
+    simulate_faulty(plant, controller, reference, disturbance, noise, &Faults::none(), spec, q0, v0, state, sink)
+}
+
+/// [`simulate`] with `faults` injected (see [`crate::faults`]): the
+/// reference jumps, the disturbance pulses, the sensors' faults change what
+/// the controller reads, a missed period holds the last output, jitter
+/// delivers the new torque late, and the drives and the payload change what
+/// moves the robot.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_faulty<T, C, R, D, M, F>(
+    plant: &Plant<T>,
+    controller: &C,
+    reference: &R,
+    disturbance: &D,
+    noise: &M,
+    faults: &Faults<T>,
+    spec: &SimSpec<T>,
+    q0: &Vec3<T>,
+    v0: &Vec3<T>,
+    state: &mut C::State,
     mut sink: F,
 ) -> Summary
 where
@@ -214,6 +251,9 @@ where
     M: MeasurementNoise<T>,
     F: FnMut(&Record<T>),
 {
+    let reference = faults.reference(reference);
+    let disturbance = faults.disturbance(disturbance);
+    let mut sensors = FaultState::new();
     let mut q = *q0;
     let mut v = *v0;
     let mut summary = Summary::default();
@@ -222,33 +262,51 @@ where
     // d at the current time: d(t_k) (carried over from the end of the last
     // RK4 step, which evaluated it at t_{k-1} + dt).
     let mut d = disturbance.eval(T::zero());
+    let mut out = StepOutput::default();
+    let mut applied = crate::faults::no_torque::<T>(); // what the wheels delivered last period
     for k in 0..=spec.n_steps {
         let t = T::lit(k as f64) * spec.dt;
         let r = reference.eval(t);
         let (nq, nv) = noise.at(k);
-        let qm = [q[0] + nq[0], q[1] + nq[1], q[2] + nq[2]];
-        let vm = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
-        let out = controller.step(state, t, &qm, &vm, &r, spec.dt);
+        let qn = [q[0] + nq[0], q[1] + nq[1], q[2] + nq[2]];
+        let vn = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
+        let (qm, vm, sensed) = faults.measure(&mut sensors, plant, k, t, spec.dt, &v, &qn, &vn);
+        let missed = faults.missed(k, t);
+        if !missed {
+            out = controller.step(state, t, &qm, &vm, &r, spec.dt);
+        }
         if !out.report.constraint_ok && summary.first_violation.is_none() {
             summary.first_violation = Some(k);
         }
         if !out.report.input_ok && summary.first_invalid.is_none() {
             summary.first_invalid = Some(k);
         }
+        let flags = FaultFlags(sensed.0 | faults.world_flags(t, plant).0).with(FaultFlags::MISSED, missed);
         let (s, c) = q[2].sin_cos_fast();
-        sink(&Record { k, t, q, v, reference: r, vr: rotate_t(s, c, &r.dq), d, out });
+        let vr = rotate_t(s, c, &r.dq);
+        sink(&Record { k, t, q, v, reference: r, vr, d, out, measured_q: qm, measured_v: vm, faults: flags });
         if k == spec.n_steps {
             break;
         }
-        let tau = plant.delivered(t, &out.tau); // a failing wheel delivers lambda tau_i
+        let moving = faults.plant_at(t, plant); // a payload changes m and Iv
+        let tau = faults.limit(t, &moving.delivered(t, &out.tau)); // a failing wheel, lowered limits
+        let late = t + faults.lateness(k, t); // the new torque arrives then
         for j in 0..subs {
             let tj = t + T::lit(f64::from(j)) * h;
+            if late > tj && late < tj + h {
+                // The sub-step the torque changes in: the old one up to `late`, the new one after.
+                let mid = rk4_step(moving, &disturbance, tj, late - tj, &mut q, &mut v, &applied, &d);
+                d = rk4_step(moving, &disturbance, late, tj + h - late, &mut q, &mut v, &tau, &mid);
+                continue;
+            }
+            let held = if late > tj { &applied } else { &tau };
             d = if j == 0 {
-                rk4_step_at(plant, disturbance, tj, h, &mut q, &mut v, &tau, &d, s, c)
+                rk4_step_at(moving, &disturbance, tj, h, &mut q, &mut v, held, &d, s, c)
             } else {
-                rk4_step(plant, disturbance, tj, h, &mut q, &mut v, &tau, &d)
+                rk4_step(moving, &disturbance, tj, h, &mut q, &mut v, held, &d)
             };
         }
+        applied = tau;
     }
     summary
 }

@@ -157,11 +157,15 @@ fn the_baselines_never_allocate() {
 
 #[test]
 fn a_run_streamed_to_its_metrics_never_allocates() {
+    use omnictrl_core::faults::{
+        Bias, Delay, Encoders, FaultSpec, Faults, Jitter, Outliers, Payload, Pulse, Random, ReferenceJump, Stuck,
+        StuckSensor, TorqueLimit, Window,
+    };
     use omnictrl_core::metrics::simulate_metrics;
     use omnictrl_core::metrics::{ErrorSampler, MetricsSpec};
     use omnictrl_core::reference::SinusoidDisturbance;
     use omnictrl_core::sim::{NoNoise, SimSpec};
-    use omnictrl_core::{ParamGroup, Plant};
+    use omnictrl_core::{ParamGroup, Plant, Saturation};
 
     let plant = Plant::new(PlantParams::paper(), ParamGroup::Plant).unwrap();
     let ctrl = Controller::<f64>::new(ControllerParams::paper()).unwrap();
@@ -172,6 +176,28 @@ fn a_run_streamed_to_its_metrics_never_allocates() {
     let bounds = MetricsSpec { b1: [0.5; 3], b2: [0.5; 3], t_end: 0.0, rms_window: 1.0 };
     let times = [0.0, 0.5, 1.0, 2.0];
     let mut envelope = [[0.0; 3]; 4];
+    // Every fault at once, from 0.5 s (built before the window: building may check, never allocates).
+    let w = Window { start: 0.5, duration: f64::INFINITY };
+    let faults = Faults::new(
+        FaultSpec {
+            seed: 1,
+            delay: Some(Delay { periods: 3, window: w }),
+            missed: Some(Random { rate: 0.1, window: w }),
+            jitter: Some(Jitter { max: 5e-4, window: w }),
+            encoders: Some(Encoders { counts_per_rev: 1e5, window: w }),
+            dropout: Some(Random { rate: 0.1, window: w }),
+            outliers: Some(Outliers { size: 0.01, events: Random { rate: 0.01, window: w } }),
+            stuck: Some(Stuck { sensor: StuckSensor::Velocity, window: Window { start: 1.0, duration: 0.01 } }),
+            bias: Some(Bias { q: [0.001; 3], v: [0.0; 3], window: w }),
+            torque_limit: Some(TorqueLimit { limits: Saturation::paper(), window: w }),
+            payload: Some(Payload { mass: 1.0, inertia: 1.0, window: w }),
+            pulse: Some(Pulse { d: [1.0, 0.0, 0.0], window: Window { start: 1.0, duration: 0.1 } }),
+            reference_jump: Some(ReferenceJump { q: [0.01, 0.0, 0.0], window: w }),
+        },
+        &plant,
+        spec.dt,
+    )
+    .unwrap();
     let mut held = false;
     let n = allocations_in(|| {
         let mut sampler = ErrorSampler::new(&times, &mut envelope).unwrap();
@@ -182,6 +208,7 @@ fn a_run_streamed_to_its_metrics_never_allocates() {
             &reference,
             &d,
             &NoNoise,
+            &faults,
             &spec,
             &q0,
             &v0,

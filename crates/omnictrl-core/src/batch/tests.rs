@@ -163,6 +163,7 @@ fn scalar_metrics<T: Real>(
         &reference,
         &SinusoidDisturbance::paper(),
         &NoNoise,
+        &crate::faults::Faults::none(),
         spec,
         &q0,
         &v0,

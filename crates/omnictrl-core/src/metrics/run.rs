@@ -3,14 +3,15 @@
 use super::{Accumulator, ErrorSampler, MetricsSpec, RunMetrics};
 use crate::controller::TrackingController;
 use crate::error::Error;
+use crate::faults::Faults;
 use crate::linalg::Vec3;
 use crate::log::{n_columns, write_row, MAX_COLUMNS};
 use crate::plant::Plant;
 use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
-use crate::sim::{simulate, MeasurementNoise, SimSpec, Summary};
+use crate::sim::{simulate_faulty, MeasurementNoise, SimSpec, Summary};
 
-/// Runs the closed loop as [`crate::sim::simulate`] does and returns the run's metrics
+/// Runs the closed loop as [`crate::sim::simulate_faulty`] does and returns the run's metrics
 /// instead of its rows: each row, as the log would record it
 /// ([`write_row`] for the plant's wheel count, [`Plant::n_wheels`]), goes
 /// to an [`Accumulator`] of that wheel count and, if given, to `sampler`
@@ -31,6 +32,7 @@ pub fn simulate_metrics<T, C, R, D, M>(
     reference: &R,
     disturbance: &D,
     noise: &M,
+    faults: &Faults<T>,
     spec: &SimSpec<T>,
     q0: &Vec3<T>,
     v0: &Vec3<T>,
@@ -50,14 +52,15 @@ where
     let mut acc = Accumulator::with_wheels(spec_run, wheels)?;
     let width = n_columns(wheels);
     let mut row = [0.0; MAX_COLUMNS];
-    let summary = simulate(plant, controller, reference, disturbance, noise, spec, q0, v0, state, |rec| {
-        let row = &mut row[..width];
-        write_row(rec, wheels, row);
-        acc.push(row);
-        if let Some(s) = sampler.as_deref_mut() {
-            s.push(row);
-        }
-    });
+    let summary =
+        simulate_faulty(plant, controller, reference, disturbance, noise, faults, spec, q0, v0, state, |rec| {
+            let row = &mut row[..width];
+            write_row(rec, wheels, row);
+            acc.push(row);
+            if let Some(s) = sampler.as_deref_mut() {
+                s.push(row);
+            }
+        });
     if let Some(s) = sampler {
         s.finish();
     }
@@ -74,7 +77,7 @@ mod tests {
     use crate::reference::{Sinusoid, SinusoidDisturbance};
     use crate::robot::Preset;
     use crate::saturation::Saturation;
-    use crate::sim::NoNoise;
+    use crate::sim::{simulate, NoNoise};
 
     /// What one 3 s run of the paper's reference gives, logged and streamed.
     struct Both {
@@ -122,6 +125,7 @@ mod tests {
             &reference,
             &dist,
             &NoNoise,
+            &Faults::none(),
             &SPEC,
             &q0,
             &v0,
@@ -154,6 +158,7 @@ mod tests {
             &reference,
             &dist,
             &NoNoise,
+            &Faults::none(),
             &SPEC,
             &q0,
             &v0,
