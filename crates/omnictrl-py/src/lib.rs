@@ -9,6 +9,7 @@
 
 mod config;
 mod controller;
+mod faults;
 mod maths;
 mod robot;
 mod streamed;
@@ -19,11 +20,12 @@ use config::{
 };
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use omnictrl_core::baselines::{BaselineCommon, BaselineSpec, CascadePi, CascadeState, ComputedTorque, SlidingMode};
+use omnictrl_core::faults::Faults;
 use omnictrl_core::log::{column, n_columns, write_row, MAX_COLUMNS};
 use omnictrl_core::precision::Cast;
 use omnictrl_core::reference::{PiecewiseCubic, Reference, SampledDisturbance, Sinusoid, SinusoidSum, Sum, Trajectory};
 use omnictrl_core::sim::Summary;
-use omnictrl_core::sim::{simulate as run_loop, SampledNoise, SimSpec};
+use omnictrl_core::sim::{simulate_faulty as run_loop, SampledNoise, SimSpec};
 use omnictrl_core::{AuxState, Controller, ControllerParams, Lyapunov, ParamGroup, Plant, State, TrackingController};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -301,6 +303,8 @@ struct Setup {
     reference: RefData,
     disturbance: DistData,
     noise: (Vec<Vec3>, Vec<Vec3>),
+    /// The faults injected (none without a `faults` section).
+    faults: Faults<f64>,
     spec: SimSpec<f64>,
     q0: Vec3,
     v0: Vec3,
@@ -388,7 +392,8 @@ fn setup(cfg: &Bound<'_, PyDict>) -> PyResult<Setup> {
             controller.check_inside(&state, &q0, &v0, &r0).map_err(core_error)?;
         }
     }
-    Ok(Setup { plant, law, reference, disturbance, noise, spec, q0, v0, state })
+    let faults = faults::faults(cfg, &plant, spec.dt)?;
+    Ok(Setup { plant, law, reference, disturbance, noise, faults, spec, q0, v0, state })
 }
 
 /// Checks a config dict completely (parameters, B, initial state) without running it.
@@ -425,7 +430,7 @@ where
     D: omnictrl_core::reference::Disturbance<f64>,
     F: FnMut(&omnictrl_core::sim::Record<f64>),
 {
-    run_loop(&s.plant, law, reference, disturbance, noise, &s.spec, &s.q0, &s.v0, state, sink)
+    run_loop(&s.plant, law, reference, disturbance, noise, &s.faults, &s.spec, &s.q0, &s.v0, state, sink)
 }
 
 /// `(data, columns, info)` of a run.

@@ -38,8 +38,21 @@ where
     R: Trajectory<f64>,
     D: Disturbance<f64>,
 {
-    run_streamed(&s.plant, law, reference, disturbance, noise, &s.spec, &s.q0, &s.v0, state, metrics, sampler)
-        .map(|(_, m)| m)
+    run_streamed(
+        &s.plant,
+        law,
+        reference,
+        disturbance,
+        noise,
+        &s.faults,
+        &s.spec,
+        &s.q0,
+        &s.v0,
+        state,
+        metrics,
+        sampler,
+    )
+    .map(|(_, m)| m)
 }
 
 /// Runs a config without a log: its metrics, and `|q - q_r|` at `t_grid` if given.
@@ -163,12 +176,12 @@ pub(crate) fn simulate_metrics_envelope<'py>(
 
 /// The paper's controller of `s` if the run can go on the lanes: the
 /// paper's law in f64 on the paper's three-wheeled robot (the kiwi preset),
-/// with the clip allocation and every wheel sound (what the core's batch
-/// takes; any other run goes alone, through the scalar simulator).
+/// with the clip allocation, every wheel sound and no other fault (what the
+/// core's batch takes; any other run goes alone, through the scalar simulator).
 fn on_lanes(s: &Setup) -> Option<&Controller<f64>> {
     let Law::Paper(c) = &s.law else { return None };
     let kiwi = s.plant.geometry().preset_kind() == Some(Preset::Kiwi);
-    (kiwi && s.plant.fault().is_none() && shareable(c, c)).then_some(c)
+    (kiwi && s.plant.fault().is_none() && s.faults.is_none() && shareable(c, c)).then_some(c)
 }
 
 /// Indices of `setups` in batches whose runs can share lanes ([`on_lanes`])

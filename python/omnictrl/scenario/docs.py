@@ -26,7 +26,8 @@ from .reference import (
     SinusoidReference,
     WaypointsReference,
 )
-from .robot import Faults, Robot
+from .faults import Faults
+from .robot import Robot
 from .sections import (
     CONTROLLER_GROUPS,
     ControllerParams,

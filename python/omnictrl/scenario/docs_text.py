@@ -299,13 +299,43 @@ not depend on the file.
 """
 
 FAULTS = r"""
-### `[faults]`: a wheel that loses torque
+### `[faults]`: what the robot meets that the model leaves out
 
-From `wheel_start` on, wheel `wheel` (numbered from 1, in the order of the
-torques) delivers `wheel_effectiveness` times the torque it is given (0: a
-dead wheel). With `wheel_known = true` the controller's allocation is told
-of it from that time (it shares the demand over the weakened B); otherwise
-only the plant knows. `wheel = 0`: every wheel is sound.
+Every fault is off by default. Each has a size and its own window,
+`<fault>_start` and `<fault>_duration` in seconds (`inf`, the default: to
+the end of the run). They act in the order a real loop meets them:
+
+- **the sensors**: the wheel encoders (`encoder_cpr` counts per
+  revolution; the controller's body velocity is then the change of the
+  counts over one period, through the wheels' least-squares inverse), a
+  bias (`bias_q`, `bias_V`), a spike on the measured position (`outlier_size`
+  m in a random direction, in a fraction `outlier_rate` of the periods), a
+  stuck sensor (`stuck`: its value at `stuck_start` held), a lost pose
+  (`dropout_rate`: the fraction of periods whose pose does not arrive; the
+  last one is held; 1 loses it for good) and a transport delay
+  (`delay_periods`: pose and velocity arrive that many periods late, up to
+  64);
+- **the timing**: missed periods (`missed_rate`: the controller does not
+  run, the last torque is held) and jitter (`jitter` s: each new torque
+  reaches the wheels up to that late within its period, uniformly);
+- **the robot**: a wheel that delivers only `wheel_effectiveness` of its
+  torque from `wheel_start` (`wheel` numbered from 1, in the order of the
+  torques; with `wheel_known = true` the controller's allocation is told
+  and shares the demand over the weakened B), drives that deliver only
+  `torque_limit_scale` of `controller.tau_min`/`tau_max` (the controller
+  is not told), a payload (`payload_mass` added to `plant.m`,
+  `payload_inertia` to `plant.Iv`) and a push (`pulse`, added to the
+  disturbance d, 0.2 s by default);
+- **the task**: a step of the reference pose (`reference_jump`; its
+  derivatives do not jump).
+
+`slip_friction` lowers the friction of the floor and acts on the MuJoCo
+plant only (the rigid-body plant has none, and refuses it); MuJoCo takes
+the failing wheel and the slip, and refuses the other faults. The random
+faults (missed periods, jitter, dropouts, outliers) draw from `sim.seed`
+through a counter-based generator keyed by the fault and the period: the
+same seed gives the same events, on every machine.
+`docs/failure-modes.md` has what each does to the paper's controller.
 """
 
 SIM_AFTER_AND_REST = r"""
@@ -323,7 +353,7 @@ row holds 66 float64 columns for three wheels, 3 more per extra wheel).
 the disturbance noise, the noise on q and the noise on V. The same seed
 gives the same signals, bit for bit; changing one of the three leaves the
 others as they were; and a shorter run sees the beginning of the signals
-of a longer one. A scenario without noise does not use the seed.
+of a longer one. A scenario without noise or random faults does not use the seed.
 
 ## Validation
 

@@ -23,7 +23,8 @@ from pydantic import ValidationError
 from ..errors import ConfigError
 from .fields import FieldSpec, FieldValueError, describe, shown
 from .reference import REFERENCE_TYPE_NAMES, REFERENCE_TYPES
-from .robot import Faults, Robot
+from .faults import Faults
+from .robot import Robot
 from .sections import (
     ControllerParams,
     Disturbance,
@@ -55,7 +56,7 @@ SECTIONS: dict[str, tuple[tuple[type[Any], ...], str]] = {
     "noise": ((MeasurementNoise,), "Measurement noise on what the controller reads."),
     "initial": ((InitialState,), "Initial state."),
     "sim": ((SimSettings,), "Simulation settings."),
-    "faults": ((Faults,), "A wheel that loses torque."),
+    "faults": ((Faults,), "Faults injected into the run: sensors, timing, robot, task."),
 }
 
 #: The top-level keys that are not sections.

@@ -15,10 +15,9 @@ from ..errors import ConfigError
 from . import checks, messages
 from .fields import shown
 from .reference import ReferenceField, SinusoidReference
+from .faults import Faults, core_faults
 from .robot import (
-    Faults,
     Robot,
-    core_faults,
     core_robot,
     default_per_wheel,
     per_wheel_errors,
@@ -80,7 +79,7 @@ class Scenario(Section):
     sim : SimSettings
         Duration, step, integration settings and seed.
     faults : Faults
-        A wheel that loses torque (none by default).
+        Faults injected into the run (none by default).
     """
 
     name: str = Field("custom", description="scenario name", strict=True)
@@ -464,7 +463,9 @@ class Scenario(Section):
             "initial": initial,
             "sim": section_table(self.sim, "seed"),
         }
-        robot, faults = core_robot(self.robot), core_faults(self.faults)
+        robot = core_robot(self.robot)
+        c = self.controller
+        faults = core_faults(self.faults, seed=self.sim.seed, tau_min=c.tau_min, tau_max=c.tau_max)
         if robot is not None:
             config["robot"] = robot
         if faults is not None:

@@ -1,4 +1,4 @@
-"""``[robot]`` and ``[faults]``: the robot's wheels and a wheel that fails.
+"""``[robot]``: the robot's wheels.
 
 A robot is a preset (``kiwi``, the paper's three omni wheels; ``omni4``;
 ``mecanum4``), sized by ``plant.L`` and ``plant.r``, or ``custom``: one value
@@ -11,17 +11,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
-import annotated_types as at
 from pydantic import model_validator
 
 from ..errors import ConfigError
+from .faults import Faults
 from .fields import (
-    MAX_WHEELS,
-    Flag,
-    Integer,
-    NonNegativeReal,
     PositiveWheelValues,
     RollerAngles,
     WheelValues,
@@ -33,9 +29,7 @@ from .sections import ControllerParams, Section
 __all__ = [
     "PER_WHEEL_KEYS",
     "PRESET_WHEELS",
-    "Faults",
     "Robot",
-    "core_faults",
     "core_robot",
     "wheel_count_of",
 ]
@@ -99,21 +93,6 @@ class Robot(Section):
                     f"robot.{key}",
                 )
         return self
-
-
-class Faults(Section):
-    """``[faults]``: a wheel that delivers only part of its torque from some time on."""
-
-    wheel: Annotated[Integer, at.Ge(0), at.Le(MAX_WHEELS)] = spec(
-        0, "failing wheel, from 1 (0: none)"
-    )
-    wheel_effectiveness: Annotated[NonNegativeReal, at.Le(1.0)] = spec(
-        1.0, "fraction of its torque the failing wheel delivers (0: dead)"
-    )
-    wheel_start: NonNegativeReal = spec(0.0, "time from which it fails", "s")
-    wheel_known: Flag = spec(
-        False, "whether the controller's allocation is told of the failing wheel"
-    )
 
 
 def wheel_count_of(raw: Any) -> int | None:
@@ -228,27 +207,3 @@ def core_robot(robot: Robot) -> dict[str, Any] | None:
             }
         )
     return {"wheels": wheels}
-
-
-def core_faults(faults: Faults) -> dict[str, Any] | None:
-    """The core's ``faults`` section (``None`` when no wheel fails).
-
-    Parameters
-    ----------
-    faults : Faults
-
-    Returns
-    -------
-    dict or None
-        ``{"wheel": {"wheel", "effectiveness", "start", "known"}}``.
-    """
-    if faults.wheel == 0:
-        return None
-    return {
-        "wheel": {
-            "wheel": faults.wheel,
-            "effectiveness": faults.wheel_effectiveness,
-            "start": faults.wheel_start,
-            "known": faults.wheel_known,
-        }
-    }

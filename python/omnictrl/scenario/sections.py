@@ -670,7 +670,7 @@ class SimSettings(Section):
         1, "RK4 steps of the plant per controller period"
     )
     seed: Annotated[Integer, at.Ge(0), at.Le(MAX_SEED)] = spec(
-        0, "seed of the disturbance noise and the measurement noise"
+        0, "seed of the disturbance noise, the measurement noise and the random faults"
     )
 
     @model_validator(mode="after")
