@@ -15,8 +15,11 @@ export PYO3_PYTHON := $(abspath $(PY))
 CBINDGEN_VERSION := 0.29.4
 FFI := crates/omnictrl-ffi
 HEADER := $(FFI)/include/omnictrl.h
+CPP := $(FFI)/cpp
+# The C++ test counts heap allocations, the static library's included.
+ALLOC_WRAP := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=posix_memalign,--wrap=aligned_alloc,--wrap=memalign
 
-.PHONY: all demo test develop rust-test rust-lint embedded cbindgen header header-check c-test py-lint py-test bench fmt clean
+.PHONY: all demo test develop rust-test rust-lint embedded cbindgen header header-check ffi-lib c-test cxx cpp-test py-lint py-test bench fmt clean
 
 all: develop
 
@@ -36,7 +39,7 @@ demo: develop
 	@echo "report: out/paper/report.html"
 
 ## test: every Rust and Python check CI runs
-test: rust-lint rust-test embedded header-check c-test develop py-lint py-test
+test: rust-lint rust-test embedded header-check c-test develop py-lint py-test cpp-test
 
 rust-lint: $(VENV)/.deps
 	cargo fmt --all -- --check
@@ -71,12 +74,26 @@ header-check: cbindgen
 	@diff -u $(HEADER) target/omnictrl.h \
 		|| (echo "$(HEADER) is out of date: run make header" && exit 1)
 
-## c-test: the C interface, from a C program linked against the static library
-c-test:
+## ffi-lib: the static (and shared) library of the C interface, target/release/libomnictrl.a
+ffi-lib:
 	cargo build -p omnictrl-ffi --release
+
+## c-test: the C interface, from a C program linked against the static library
+c-test: ffi-lib
 	$(CC) -std=c11 -Wall -Wextra -Werror -O2 -I crates/omnictrl-ffi/include \
 		crates/omnictrl-ffi/tests/c_loop.c target/release/libomnictrl.a -lm -lpthread -ldl -o target/c_loop
 	./target/c_loop
+
+# A C++17 compiler for cpp-test (g++ from the distribution when $(CXX) is missing).
+cxx:
+	@command -v $(CXX) >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq g++)
+
+## cpp-test: the C++ wrapper (a ros2_control-shaped controller, without ROS) on a fake hardware loop
+cpp-test: ffi-lib cxx
+	$(CXX) -std=c++17 -Wall -Wextra -Werror -O2 -I $(FFI)/include -I $(CPP)/include \
+		$(CPP)/src/controller.cpp $(CPP)/tests/fake_hardware.cpp target/release/libomnictrl.a \
+		$(ALLOC_WRAP) -lm -lpthread -ldl -o target/fake_hardware
+	./target/fake_hardware
 
 py-lint: develop
 	$(VENV)/bin/ruff check python tests benchmarks
