@@ -91,7 +91,7 @@ cxx:
 ## cpp-test: the C++ wrapper (a ros2_control-shaped controller, without ROS) on a fake hardware loop
 cpp-test: ffi-lib cxx
 	$(CXX) -std=c++17 -Wall -Wextra -Werror -O2 -I $(FFI)/include -I $(CPP)/include \
-		$(CPP)/src/controller.cpp $(CPP)/tests/fake_hardware.cpp target/release/libomnictrl.a \
+		$(wildcard $(CPP)/src/*.cpp) $(CPP)/tests/fake_hardware.cpp target/release/libomnictrl.a \
 		$(ALLOC_WRAP) -lm -lpthread -ldl -o target/fake_hardware
 	./target/fake_hardware
 

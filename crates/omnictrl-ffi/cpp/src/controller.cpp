@@ -51,7 +51,7 @@ Result parse(std::string_view name, E& out, const char* field,
 }  // namespace
 
 Result parse_robot(std::string_view name, Robot& out) {
-  return parse(name, out, "robot",
+  return parse(name, out, "robot.preset",
                {{"kiwi", Robot::kKiwi}, {"omni4", Robot::kOmni4}, {"mecanum4", Robot::kMecanum4},
                 {"custom", Robot::kCustom}});
 }

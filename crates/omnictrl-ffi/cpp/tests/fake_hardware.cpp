@@ -22,17 +22,24 @@
 // - configure refuses bad parameters naming the field; activate refuses a
 //   start outside the barrier bound; lifecycle order is enforced;
 // - update after deactivate gives zero effort;
+// - parameters loaded by name as a ROS node would (the YAML examples of
+//   docs/ros2.md, as maps: the loops above run them), and the loader's
+//   errors naming the parameter;
 // - the claimed interfaces, the reference hold and the yaw unwrapper.
 // Exit status 0 on success.
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <new>
 #include <string>
+#include <variant>
 
 #include "omnictrl/controller.hpp"
+#include "omnictrl/parameter_source.hpp"
 
 // ---- Allocation counting --------------------------------------------------
 // Linked with -Wl,--wrap=malloc,... so that the static library's calls land
@@ -206,6 +213,119 @@ std::vector<std::string> joint_names(std::size_t n) {
   return j;
 }
 
+// Named parameters as a ROS node holds them (YAML gives integers, doubles,
+// bools, strings and lists of them).
+class MapSource : public omnictrl::ParameterSource {
+ public:
+  using Value = std::variant<double, std::int64_t, bool, std::string, std::vector<double>, std::vector<std::int64_t>,
+                             std::vector<std::string>>;
+  MapSource(std::initializer_list<std::pair<const std::string, Value>> v) : values(v) {}
+
+  std::vector<std::string> names() const override {
+    std::vector<std::string> n;
+    for (const auto& kv : values) n.push_back(kv.first);
+    return n;
+  }
+  omnictrl::Lookup get(const std::string& name, double& out) const override {
+    const Value* v = find(name);
+    if (!v) return omnictrl::Lookup::kUnset;
+    if (const auto* d = std::get_if<double>(v)) return out = *d, omnictrl::Lookup::kFound;
+    if (const auto* i = std::get_if<std::int64_t>(v)) return out = static_cast<double>(*i), omnictrl::Lookup::kFound;
+    return omnictrl::Lookup::kWrongType;
+  }
+  omnictrl::Lookup get(const std::string& name, std::vector<double>& out) const override {
+    const Value* v = find(name);
+    if (!v) return omnictrl::Lookup::kUnset;
+    if (const auto* d = std::get_if<std::vector<double>>(v)) return out = *d, omnictrl::Lookup::kFound;
+    if (const auto* i = std::get_if<std::vector<std::int64_t>>(v)) {
+      out.assign(i->begin(), i->end());
+      return omnictrl::Lookup::kFound;
+    }
+    return omnictrl::Lookup::kWrongType;
+  }
+  omnictrl::Lookup get(const std::string& name, std::int64_t& out) const override { return get_as(name, out); }
+  omnictrl::Lookup get(const std::string& name, bool& out) const override { return get_as(name, out); }
+  omnictrl::Lookup get(const std::string& name, std::string& out) const override { return get_as(name, out); }
+  omnictrl::Lookup get(const std::string& name, std::vector<std::string>& out) const override {
+    return get_as(name, out);
+  }
+
+  std::map<std::string, Value> values;
+
+ private:
+  const Value* find(const std::string& name) const {
+    const auto it = values.find(name);
+    return it == values.end() ? nullptr : &it->second;
+  }
+  template <typename T>
+  omnictrl::Lookup get_as(const std::string& name, T& out) const {
+    const Value* v = find(name);
+    if (!v) return omnictrl::Lookup::kUnset;
+    if (const auto* t = std::get_if<T>(v)) return out = *t, omnictrl::Lookup::kFound;
+    return omnictrl::Lookup::kWrongType;
+  }
+};
+
+using Doubles = std::vector<double>;
+using Strings = std::vector<std::string>;
+
+// docs/ros2.md, "Parameters": the kiwi.
+MapSource kiwi_yaml() {
+  return {
+      {"joints", Strings{"wheel_1_joint", "wheel_2_joint", "wheel_3_joint"}},
+      {"odometry_prefix", std::string("odometry")},
+      {"dt", 0.001},
+      {"robot.preset", std::string("kiwi")},
+      {"model.m", 9.0}, {"model.L", 0.4}, {"model.r", 0.05}, {"model.Iv", 11.0},
+      {"model.Iw", 0.05}, {"model.c", 0.02}, {"model.n", 1.0},
+      {"controller.k1", Doubles{0.5, 0.5, 0.5}},
+      {"controller.k2", Doubles{0.1, 0.1, 0.1}},
+      {"controller.b1", Doubles{0.5, 0.5, 0.5}},
+      {"controller.b2", Doubles{0.5, 0.5, 0.5}},
+      {"controller.L1", Doubles{20.0, 20.0, 20.0}},
+      {"controller.L2", Doubles{20.0, 20.0, 20.0}},
+      {"controller.tau_min", Doubles{-1.5}},
+      {"controller.tau_max", Doubles{1.5}},
+      {"controller.allocation", std::string("clip")},
+  };
+}
+
+// docs/ros2.md, "Parameters": the omni4 (YAML reads `m: 9` as an integer).
+MapSource omni4_yaml() {
+  return {
+      {"joints", Strings{"front_left_wheel_joint", "rear_left_wheel_joint", "rear_right_wheel_joint",
+                         "front_right_wheel_joint"}},
+      {"robot.preset", std::string("omni4")},
+      {"model.m", std::int64_t{9}}, {"model.L", 0.4}, {"model.r", 0.05}, {"model.Iv", std::int64_t{11}},
+      {"controller.tau_min", Doubles{-1.2, -1.3, -1.4, -1.5}},
+      {"controller.tau_max", Doubles{1.5, 1.6, 1.7, 1.8}},
+      {"controller.allocation", std::string("optimal")},
+  };
+}
+
+// docs/ros2.md, "Parameters": a custom mecanum rectangle.
+MapSource mecanum_yaml() {
+  return {
+      {"joints", Strings{"fl", "fr", "rl", "rr"}},
+      {"robot.preset", std::string("custom")},
+      {"robot.wheels.position_x", Doubles{0.25, 0.25, -0.25, -0.25}},
+      {"robot.wheels.position_y", Doubles{0.18, -0.18, 0.18, -0.18}},
+      {"robot.wheels.direction_x", std::vector<std::int64_t>{1, 1, 1, 1}},
+      {"robot.wheels.direction_y", std::vector<std::int64_t>{0, 0, 0, 0}},
+      {"robot.wheels.radius", Doubles{0.04, 0.04, 0.04, 0.04}},
+      {"robot.wheels.roller_angle_deg", Doubles{-45.0, 45.0, 45.0, -45.0}},
+      {"controller.tau_min", Doubles{-2.0}},
+      {"controller.tau_max", Doubles{2.0}},
+  };
+}
+
+Parameters load(const MapSource& source) {
+  Parameters p;
+  const omnictrl::Result r = omnictrl::load_parameters(source, p);
+  if (!r) fail("load_parameters", r.message);
+  return p;
+}
+
 struct LoopOptions {
   const char* name = "";
   Parameters params;
@@ -242,7 +362,7 @@ const char* check_command(const Command& c, const Parameters& p) {
 
 // 20 s at 1 kHz of the paper's reference, on a ROS-like clock that does not start at zero.
 void closed_loop(const LoopOptions& o) {
-  static TrackingController ctrl;  // about 11 KB: static, as a controller member would be
+  static TrackingController ctrl;  // about 11 KB: static storage rather than the stack
   const Parameters& p = o.params;
   const omnictrl::Result configured = ctrl.configure(p);
   CHECK(configured, std::string(o.name) + ": configure: " + configured.message);
@@ -315,9 +435,7 @@ void tight_limits(Parameters& p) {
 void kiwi_loop() {
   LoopOptions o;
   o.name = "kiwi";
-  o.params = Parameters::paper();
-  o.params.joints = joint_names(3);
-  tight_limits(o.params);
+  o.params = load(kiwi_yaml());
   o.plant_wheels = o.params.wheels;  // the C interface fills in the kiwi's wheels
   o.drop_sample_at = 10000;
   closed_loop(o);
@@ -326,15 +444,89 @@ void kiwi_loop() {
 void omni4_loop() {
   LoopOptions o;
   o.name = "omni4 (optimal; 50 Hz reference, jittered period, plant 10 % heavier)";
-  o.params = Parameters::preset(Robot::kOmni4);
-  o.params.joints = joint_names(4);
-  o.params.allocation = omnictrl::Allocation::kOptimal;
-  tight_limits(o.params);
+  o.params = load(omni4_yaml());
   o.plant_wheels = omni4_wheels(o.params.model.L, o.params.model.r);
   o.plant_mass = 1.1 * kMass;
   o.reference_every = 20;
   o.jitter = 0.2;
   closed_loop(o);
+}
+
+void mecanum_loop() {
+  LoopOptions o;
+  o.name = "custom mecanum rectangle (clip)";
+  o.params = load(mecanum_yaml());
+  o.plant_wheels = o.params.wheels;
+  closed_loop(o);
+}
+
+// What the loader reads, and how it refuses.
+void loading() {
+  const Parameters k = load(kiwi_yaml());
+  Parameters expected = Parameters::paper();
+  CHECK(k.robot == Robot::kKiwi && k.n_wheels == 3 && k.joints.size() == 3 && k.dt == 1e-3, "kiwi: robot");
+  CHECK(k.k1 == expected.k1 && k.L2 == expected.L2 && k.model.Iv == expected.model.Iv, "kiwi: gains");
+  for (std::size_t i = 0; i < kMaxWheels; ++i) CHECK(k.tau_min[i] == -1.5 && k.tau_max[i] == 1.5, "kiwi: limits");
+  const Parameters o = load(omni4_yaml());
+  CHECK(o.robot == Robot::kOmni4 && o.n_wheels == 4 && o.model.m == 9.0 && o.model.Iv == 11.0, "omni4: robot, model");
+  CHECK(o.tau_min[3] == -1.5 && o.tau_max[3] == 1.8 && o.tau_max[7] == 1.8, "omni4: limits");
+  CHECK(o.allocation == omnictrl::Allocation::kOptimal, "omni4: allocation");
+  const Parameters m = load(mecanum_yaml());
+  CHECK(m.robot == Robot::kCustom && m.n_wheels == 4 && m.wheels[1].position[1] == -0.18 &&
+            m.wheels[3].roller_angle_deg == -45.0 && m.wheels[2].direction[0] == 1.0 && m.wheels[4].radius == 0.0,
+        "custom: wheels");
+  for (const MapSource& s : {kiwi_yaml(), omni4_yaml(), mecanum_yaml()}) {
+    for (const auto& kv : s.values) {
+      const std::vector<std::string> known = omnictrl::parameter_names();
+      CHECK(std::find(known.begin(), known.end(), kv.first) != known.end(), kv.first + " not in parameter_names");
+    }
+  }
+
+  struct Bad {
+    const char* what;
+    std::string name;
+    MapSource::Value value;
+    std::string field;
+  };
+  const Bad bad[] = {
+      {"two gains", "controller.k1", Doubles{0.5, 0.5}, "controller.k1"},
+      {"gain as a string", "controller.k2", std::string("0.1"), "controller.k2"},
+      {"joints as a string", "joints", std::string("wheel_1_joint"), "joints"},
+      {"a typo", "controller.kl", Doubles{0.5, 0.5, 0.5}, "controller.kl"},
+      {"a typo in faults", "faults.wheel.efficiency", 0.5, "faults.wheel.efficiency"},
+      {"unknown preset", "robot.preset", std::string("hexa6"), "robot.preset"},
+      {"unknown allocation", "controller.allocation", std::string("best"), "controller.allocation"},
+      {"two limits for three wheels", "controller.tau_min", Doubles{-1, -1}, "controller.tau_min"},
+      {"wheel list on a preset", "robot.wheels.radius", Doubles{0.05, 0.05, 0.05}, "robot.wheels.radius"},
+      {"nine wheels", "robot.n_wheels", std::int64_t{9}, "robot.n_wheels"},
+      {"negative node count", "controller.rbf_nodes", std::int64_t{-1}, "controller.rbf_nodes"},
+      {"a double for a count", "faults.wheel.wheel", 1.0, "faults.wheel.wheel"},
+  };
+  for (const Bad& b : bad) {
+    MapSource s = kiwi_yaml();
+    s.values[b.name] = b.value;
+    Parameters p;
+    const omnictrl::Result r = omnictrl::load_parameters(s, p);
+    CHECK(!r && r.field == b.field && r.message.compare(0, b.field.size(), b.field) == 0,
+          std::string(b.what) + ": " + (r ? "accepted" : r.message));
+  }
+  MapSource s = mecanum_yaml();
+  s.values.erase("robot.wheels.direction_y");
+  Parameters p;
+  omnictrl::Result r = omnictrl::load_parameters(s, p);
+  CHECK(!r && r.field == "robot.wheels.direction_y", "custom without directions: " + (r ? "accepted" : r.message));
+  s = mecanum_yaml();
+  s.values["robot.wheels.radius"] = Doubles{0.04, 0.04, 0.04};
+  r = omnictrl::load_parameters(s, p);
+  CHECK(!r && r.field == "robot.wheels.position_x", "custom, uneven lists: " + (r ? "accepted" : r.message));
+  // Values in range are configure's to judge: loaded, then refused with the C interface's field.
+  s = kiwi_yaml();
+  s.values["controller.b1"] = Doubles{0.5, 0.0, 0.5};
+  CHECK(omnictrl::load_parameters(s, p), "a zero bound is configure's to refuse");
+  static TrackingController ctrl;
+  r = ctrl.configure(p);
+  CHECK(!r && r.field == "controller.b1[1]", "zero bound: " + (r ? "accepted" : r.message));
+  std::printf("fake_hardware: parameters loaded by name (kiwi, omni4, custom), refused naming the parameter\n");
 }
 
 // Bad measurements, references, times and periods.
@@ -452,7 +644,7 @@ void bad_parameters() {
 
   Robot robot = Robot::kKiwi;
   omnictrl::Result r = omnictrl::parse_robot("hexa6", robot);
-  CHECK(!r && r.field == "robot", "parse_robot accepted hexa6: " + r.message);
+  CHECK(!r && r.field == "robot.preset", "parse_robot accepted hexa6: " + r.message);
   CHECK(omnictrl::parse_robot("mecanum4", robot) && robot == Robot::kMecanum4, "parse_robot mecanum4");
   omnictrl::Allocation a = omnictrl::Allocation::kClip;
   r = omnictrl::parse_allocation("best", a);
@@ -558,8 +750,10 @@ void counter_counts() {
 int main() {
   static_assert(sizeof(omnictrl_controller) == OMNICTRL_CONTROLLER_BYTES, "controller storage");
   counter_counts();
+  loading();
   kiwi_loop();
   omni4_loop();
+  mecanum_loop();
   bad_inputs();
   bad_parameters();
   lifecycle_and_interfaces();

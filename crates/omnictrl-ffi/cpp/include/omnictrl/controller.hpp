@@ -177,7 +177,7 @@ struct Result {
 
 /// Names to enums for ROS string parameters: "kiwi", "omni4", "mecanum4",
 /// "custom"; "clip", "optimal"; "non_singular", "paper"; "eq7", "eq21",
-/// "off". A failure names `robot`, `controller.allocation`,
+/// "off". A failure names `robot.preset`, `controller.allocation`,
 /// `controller.cross_term` or `controller.compensation`.
 Result parse_robot(std::string_view name, Robot& out);
 Result parse_allocation(std::string_view name, Allocation& out);

@@ -1,0 +1,77 @@
+// omnictrl: Parameters from named parameters (ROS 2 parameters, or a map in
+// a test), under the names the C interface's errors use.
+//
+// Names (all optional; unset ones keep Parameters::paper()'s value):
+//
+//   joints                          string[]  one per wheel, in wheel order
+//   odometry_prefix                 string    prefix of the odometry state interfaces
+//   dt                              double    nominal control period, s
+//   use_measured_period             bool      hand update's period to the controller
+//   robot.preset                    string    kiwi | omni4 | mecanum4 | custom
+//   robot.n_wheels                  int       the preset's count by default; a custom
+//                                             robot's: the length of robot.wheels.radius
+//   robot.wheels.position_x         double[]  custom robot only, n_wheels entries each:
+//   robot.wheels.position_y         double[]    contact points, m (body frame)
+//   robot.wheels.direction_x        double[]    drive directions
+//   robot.wheels.direction_y        double[]
+//   robot.wheels.radius             double[]    m
+//   robot.wheels.roller_angle_deg   double[]    degrees (default 0: omni wheels)
+//   model.m, .L, .r, .Iv, .Iw, .c, .n       double  the controller's nominal model
+//   controller.k1, .k2, .b1, .b2, .L1, .L2  double[3]  per axis (x, y, theta)
+//   controller.r1, .r2, .rho, .rho_w, .rbf_centre_lo, .rbf_centre_hi, .rbf_width,
+//     .cross_eps, .barrier_clip, .allocation_regularisation          double
+//   controller.rbf_nodes, .allocation_max_iterations                  int
+//   controller.tau_min, .tau_max    double[]  n_wheels entries, or one for every wheel
+//   controller.allocation           string    clip | optimal
+//   controller.cross_term           string    non_singular | paper
+//   controller.compensation         string    eq7 | eq21 | off
+//   faults.wheel.wheel              int       a wheel known to have lost torque, 1-based; 0 none
+//   faults.wheel.effectiveness      double    0..1
+//   faults.wheel.start              double    controller time, s
+//
+// An integer where a double is expected is taken (YAML reads `9` as an
+// integer). A name under robot., model., controller. or faults. that is
+// not above is refused, so that a typo does not pass unnoticed.
+
+#ifndef OMNICTRL_PARAMETER_SOURCE_HPP
+#define OMNICTRL_PARAMETER_SOURCE_HPP
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "omnictrl/controller.hpp"
+
+namespace omnictrl {
+
+/// What a lookup found.
+enum class Lookup { kUnset, kFound, kWrongType };
+
+/// Named parameters: a ROS node's (see docs/ros2.md) or a test's.
+class ParameterSource {
+ public:
+  virtual ~ParameterSource() = default;
+  /// Every name that is set.
+  virtual std::vector<std::string> names() const = 0;
+  /// A double (an integer converts), a list of doubles (a list of integers
+  /// converts), an integer, a bool, a string, a list of strings.
+  virtual Lookup get(const std::string& name, double& out) const = 0;
+  virtual Lookup get(const std::string& name, std::vector<double>& out) const = 0;
+  virtual Lookup get(const std::string& name, std::int64_t& out) const = 0;
+  virtual Lookup get(const std::string& name, bool& out) const = 0;
+  virtual Lookup get(const std::string& name, std::string& out) const = 0;
+  virtual Lookup get(const std::string& name, std::vector<std::string>& out) const = 0;
+};
+
+/// Every name load_parameters reads.
+std::vector<std::string> parameter_names();
+
+/// Parameters::paper() overridden by what `source` sets. Fails, naming the
+/// parameter, on a wrong type, a list of the wrong length, an unknown name
+/// in the omnictrl groups, an unknown preset or mode name, or wheel lists
+/// for a preset. Value ranges are configure's (the C interface's) to check.
+Result load_parameters(const ParameterSource& source, Parameters& out);
+
+}  // namespace omnictrl
+
+#endif  // OMNICTRL_PARAMETER_SOURCE_HPP
