@@ -14,7 +14,9 @@
 //   limits (at a limit when reported saturated) and zero past the wheel
 //   count, the demand met while nothing saturates; omni4 through a reference
 //   sampled at 50 Hz (second-order hold), a measured period with jitter and a
-//   plant 10 % heavier than the controller's model;
+//   plant 10 % heavier than the controller's model; a custom mecanum
+//   rectangle; and the kiwi whose reference messages stop at 10 s, brought
+//   to rest where the reference hold froze it, inside the constraint set;
 // - no heap allocation in update (malloc and operator new counted);
 // - a NaN or infinite measurement, reference or time, or a bad period gives
 //   finite efforts within the limits and report.input_ok false, and the loop
@@ -334,7 +336,11 @@ struct LoopOptions {
   int reference_every = 1;     // control periods per reference sample
   double jitter = 0.0;         // relative amplitude of the period's jitter
   long drop_sample_at = -1;    // a period whose pose measurement is NaN
+  double reference_stops_at = INFINITY;  // when the reference messages stop, s
 };
+
+// How old a reference sample may be before the hold freezes it, s.
+constexpr double kReferenceTimeout = 0.1;
 
 // Every per-period check of the efforts and the report; empty when fine.
 const char* check_command(const Command& c, const Parameters& p) {
@@ -380,8 +386,13 @@ void closed_loop(const LoopOptions& o) {
   const long allocations_before = g_allocations.load();
   for (long k = 0; k < steps; ++k) {
     const double t = time - clock0;
-    if (k % o.reference_every == 0) sample = paper_reference(t);  // a reference message arrives
-    const Reference ref = omnictrl::hold(sample, t);
+    // A reference message arrives (until they stop).
+    if (k % o.reference_every == 0 && t < o.reference_stops_at) sample = paper_reference(t);
+    bool stale = false;
+    const Reference ref = omnictrl::hold(sample, t, kReferenceTimeout, &stale);
+    // Fresh while messages flow; stale a timeout (and a message period) after they stop.
+    const double stale_from = o.reference_stops_at + kReferenceTimeout + o.reference_every * dt;
+    CHECK(stale ? t > o.reference_stops_at : t < stale_from, std::string(o.name) + ": stale at t = " + std::to_string(t));
     omnictrl::State measured{plant.q, plant.v};
     if (k == o.drop_sample_at) measured.pose[1] = std::nan("");
     const Command cmd = ctrl.update(time, period, measured, ref);
@@ -399,9 +410,12 @@ void closed_loop(const LoopOptions& o) {
     plant.advance(cmd.effort, next);
     time += next;
     period = next;
-    const ReferenceSample exact = paper_reference(time - clock0);
+    // The error from the paper's reference, or from where the hold froze it.
+    const Vec3 target = std::isinf(o.reference_stops_at)
+                            ? paper_reference(time - clock0).q
+                            : omnictrl::hold(sample, time - clock0, kReferenceTimeout).q;
     for (std::size_t a = 0; a < 3; ++a) {
-      const double e = std::fabs(plant.q[a] - exact.q[a]);
+      const double e = std::fabs(plant.q[a] - target[a]);
       err_all = std::fmax(err_all, e / p.b1[a]);
       if (time - clock0 > 15) err_last = std::fmax(err_last, e);
     }
@@ -411,6 +425,8 @@ void closed_loop(const LoopOptions& o) {
   CHECK(err_all < 1, std::string(o.name) + ": |q - q_r| reached the bound b1 (ratio " + std::to_string(err_all) + ")");
   CHECK(err_last < 0.1, std::string(o.name) + ": max |q - q_r| over the last 5 s = " + std::to_string(err_last));
   CHECK(saturated > 0, std::string(o.name) + ": the limits never saturated");
+  const double speed = std::fmax(std::fabs(plant.v[0]), std::fmax(std::fabs(plant.v[1]), std::fabs(plant.v[2])));
+  CHECK(std::isinf(o.reference_stops_at) || speed < 0.01, std::string(o.name) + ": not at rest: " + std::to_string(speed));
   std::printf(
       "fake_hardware: %s: max |q - q_r| over the last 5 s = %.4f, largest |q - q_r| / b1 = %.3f, "
       "%ld periods with a saturated wheel, peak |effort| %.3f N m, 0 allocations in %ld updates\n",
@@ -438,6 +454,16 @@ void kiwi_loop() {
   o.params = load(kiwi_yaml());
   o.plant_wheels = o.params.wheels;  // the C interface fills in the kiwi's wheels
   o.drop_sample_at = 10000;
+  closed_loop(o);
+}
+
+void stopping_reference_loop() {
+  LoopOptions o;
+  o.name = "kiwi, reference messages stop at 10 s";
+  o.params = load(kiwi_yaml());
+  o.plant_wheels = o.params.wheels;
+  o.reference_every = 20;
+  o.reference_stops_at = 10.0;
   closed_loop(o);
 }
 
@@ -719,6 +745,13 @@ void helpers() {
     CHECK(std::fabs(r.q[i] - (s.q[i] + h * s.q_dot[i] + 0.5 * h * h * s.q_ddot[i])) < 1e-15, "hold q");
     CHECK(std::fabs(r.q_dot[i] - (s.q_dot[i] + h * s.q_ddot[i])) < 1e-15, "hold q_dot");
   }
+  // A stale sample is frozen at stamp + timeout, at rest.
+  bool stale = true;
+  const Reference fresh = omnictrl::hold(s, 2.05, 0.1, &stale);
+  CHECK(!stale && fresh.q == omnictrl::hold(s, 2.05).q && fresh.q_dot == omnictrl::hold(s, 2.05).q_dot, "fresh hold");
+  const Reference frozen = omnictrl::hold(s, 9.0, 0.1, &stale);
+  CHECK(stale && frozen.q == omnictrl::hold(s, 2.1).q && frozen.q_dot == Vec3{}, "stale hold");
+  CHECK(omnictrl::hold(s, 1e9, INFINITY, &stale).q_dot[0] != 0.0 && !stale, "no timeout");
   // A yaw turning through +-pi several times comes out continuous.
   omnictrl::YawUnwrapper unwrap;
   const double pi = std::acos(-1.0);
@@ -731,7 +764,7 @@ void helpers() {
   }
   CHECK(std::isnan(unwrap(std::nan(""))), "unwrap passes NaN through");
   CHECK(std::fabs(unwrap(omnictrl::YawUnwrapper::wrap(truth)) - truth) < 1e-9, "unwrap after NaN");
-  std::printf("fake_hardware: reference hold and yaw unwrapping\n");
+  std::printf("fake_hardware: reference hold (and its timeout) and yaw unwrapping\n");
 }
 
 // The counters see an allocation (so that zero in the loops means something).
@@ -752,6 +785,7 @@ int main() {
   counter_counts();
   loading();
   kiwi_loop();
+  stopping_reference_loop();
   omni4_loop();
   mecanum_loop();
   bad_inputs();

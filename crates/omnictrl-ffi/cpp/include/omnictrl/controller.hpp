@@ -220,6 +220,20 @@ inline Reference hold(const ReferenceSample& s, double time) noexcept {
   return r;
 }
 
+/// As hold, for a reference source that may stop: a sample more than
+/// `timeout` s old is frozen, q_r where the hold had it at stamp + timeout
+/// and q_r' zero, so that the robot comes to rest there (`*stale`, when
+/// given, says so). The freeze steps the velocity error by up to |q_r'|:
+/// a safe stop needs the reference's speed well inside b2.
+inline Reference hold(const ReferenceSample& s, double time, double timeout, bool* stale = nullptr) noexcept {
+  const bool old = !(time - s.stamp <= timeout);
+  if (stale) *stale = old;
+  if (!old) return hold(s, time);
+  Reference r = hold(s, s.stamp + timeout);
+  r.q_dot = {0.0, 0.0, 0.0};
+  return r;
+}
+
 /// A continuous yaw from wrapped measurements (odometry gives an angle in
 /// (-pi, pi]; the controller needs theta continuous, as its reference is).
 class YawUnwrapper {
