@@ -308,7 +308,7 @@ inline constexpr std::array<std::string_view, 6> kOdometryInterfaces = {"x", "y"
 
 class TrackingController {
  public:
-  TrackingController() noexcept = default;
+  TrackingController() = default;
   // The C storage is opaque: the object is neither copied nor moved.
   TrackingController(const TrackingController&) = delete;
   TrackingController& operator=(const TrackingController&) = delete;
