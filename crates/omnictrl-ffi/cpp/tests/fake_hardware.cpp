@@ -736,7 +736,7 @@ void lifecycle_and_interfaces() {
               cmd[0].c_str(), st[5].c_str());
 }
 
-void helpers() {
+void hold_and_unwrap() {
   // The hold is exact for a quadratic reference.
   ReferenceSample s{2.0, {1, 2, 3}, {0.5, -0.5, 0.1}, {0.2, 0.4, -0.6}};
   const Reference r = omnictrl::hold(s, 2.5);
@@ -791,7 +791,7 @@ int main() {
   bad_inputs();
   bad_parameters();
   lifecycle_and_interfaces();
-  helpers();
+  hold_and_unwrap();
   if (g_failures != 0) {
     std::fprintf(stderr, "fake_hardware: %d failure(s)\n", g_failures);
     return 1;
