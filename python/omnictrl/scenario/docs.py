@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from . import docs_text as prose
+from .faults import Faults
 from .fields import FieldSpec, toml_text
 from .messages import specs
 from .reference import (
@@ -26,7 +27,6 @@ from .reference import (
     SinusoidReference,
     WaypointsReference,
 )
-from .faults import Faults
 from .robot import Robot
 from .sections import (
     CONTROLLER_GROUPS,

@@ -21,9 +21,9 @@ from typing import Any
 from pydantic import ValidationError
 
 from ..errors import ConfigError
+from .faults import Faults
 from .fields import FieldSpec, FieldValueError, describe, shown
 from .reference import REFERENCE_TYPE_NAMES, REFERENCE_TYPES
-from .faults import Faults
 from .robot import Robot
 from .sections import (
     ControllerParams,

@@ -13,9 +13,9 @@ from pydantic import Field, PrivateAttr, ValidationError, model_validator
 from .. import noise as _noise
 from ..errors import ConfigError
 from . import checks, messages
+from .faults import Faults, core_faults
 from .fields import shown
 from .reference import ReferenceField, SinusoidReference
-from .faults import Faults, core_faults
 from .robot import (
     Robot,
     core_robot,
