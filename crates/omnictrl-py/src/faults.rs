@@ -3,7 +3,9 @@
 //! by [`Faults::new`] against the plant and the controller period.
 //!
 //! Each fault is a table of the `faults` section with its size, `start` and
-//! `duration` (s); absent, the fault does not act.
+//! `duration` (s); absent, the fault does not act. The `slip` table is the
+//! MuJoCo plant's (the rigid-body plant has no floor): it is not read here,
+//! and the Python layer refuses it for a run on the rigid-body plant.
 
 use crate::config::{config_error, core_error, from_py, Num, Text, V3};
 use omnictrl_core::faults::{
@@ -106,14 +108,6 @@ fn table<T: serde::de::DeserializeOwned>(faults: &Bound<'_, PyAny>, key: &str) -
 /// The config's faults for `plant` at the period `dt` (no fault without a `faults` section).
 pub fn faults(cfg: &Bound<'_, PyDict>, plant: &Plant<f64>, dt: f64) -> PyResult<Faults<f64>> {
     let Some(f) = cfg.get_item("faults")?.filter(|f| !f.is_none()) else { return Ok(Faults::none()) };
-    if f.get_item("slip").ok().is_some_and(|s| !s.is_none()) {
-        return Err(config_error(
-            "faults.slip_friction",
-            "faults.slip_friction: the rigid-body plant has no floor to slip on: allowed: 1 (none), \
-             or run on MuJoCo (--plant mujoco)"
-                .into(),
-        ));
-    }
     let seed: Option<u64> = table(&f, "seed")?;
     let stuck = match table::<StuckCfg>(&f, "stuck")? {
         None => None,

@@ -37,6 +37,7 @@ from ..format import format_value
 from ..output.files import write_json
 from ..run.simulate import SimResult, simulate
 from ..scenario import Scenario, load_scenario
+from ..scenario.faults import TABLE_KEYS
 from .comparison import (
     CAPTION_COMPARISON,
     compare,
@@ -246,12 +247,62 @@ def wheel_fault(config: Mapping[str, Any], n_wheels: int) -> tuple[int, float, f
     return wheel - 1, lam, start
 
 
+def slip(config: Mapping[str, Any]) -> tuple[float, float, float] | None:
+    """The floor's slip of a config (``faults.slip``), if any.
+
+    Parameters
+    ----------
+    config : Mapping
+        Resolved core configuration.
+
+    Returns
+    -------
+    tuple of (float, float, float) or None
+        ``(fraction, start, duration)``: the fraction of the contacts'
+        sliding friction left, and its window, s.
+    """
+    faults = config.get("faults") or {}
+    table = faults.get("slip") if isinstance(faults, Mapping) else None
+    if not table:
+        return None
+    return float(table["friction"]), float(table["start"]), float(table["duration"])
+
+
+def rigid_body_faults(config: Mapping[str, Any]) -> list[str]:
+    """The faults of a config the MuJoCo loop does not take (their scenario keys).
+
+    It takes the failing wheel and the slip; the sensor, timing, robot and
+    task faults are injected by the core's simulator only.
+
+    Parameters
+    ----------
+    config : Mapping
+        Resolved core configuration.
+
+    Returns
+    -------
+    list of str
+        ``faults.<key>`` of each, in the order of the section.
+    """
+    faults = config.get("faults") or {}
+    if not isinstance(faults, Mapping):
+        return []
+    return [
+        f"faults.{key}"
+        for table, key in TABLE_KEYS.items()
+        if table in faults and table not in ("wheel", "slip")
+    ]
+
+
 class _Stepper:
     """:class:`~omnictrl.mujoco.loop.PlantStepper` over a :class:`MujocoRobot`.
 
     A wheel fault ``(i, lambda, start)`` scales the torque of wheel ``i``
     by ``lambda`` over every controller period that starts at or after
-    ``start``, as the core's simulator does.
+    ``start``, as the core's simulator does. A slip ``(fraction, start,
+    duration)`` scales the sliding friction of every geom (MuJoCo takes the
+    larger of a contact's two, so the floor's alone would not do) over the
+    periods that start in its window.
     """
 
     def __init__(
@@ -262,10 +313,14 @@ class _Stepper:
         dt: float,
         *,
         fault: tuple[int, float, float] | None = None,
+        slip: tuple[float, float, float] | None = None,
     ) -> None:
         self.robot = robot
         self.n_wheels = int(robot.n_wheels)
         self.fault = fault
+        self.floor_slip = slip
+        self.friction = np.array(robot.model.geom_friction[:, 0])  # as built
+        self.friction_scale = 1.0
         self.substeps = round(dt / robot.model.opt.timestep)
         if self.substeps < 1 or abs(self.substeps * robot.model.opt.timestep - dt) > 1e-9 * dt:
             raise ValueError(
@@ -297,9 +352,21 @@ class _Stepper:
                 out[wheel] *= lam
         return out
 
+    def _friction_at(self, t: float) -> None:
+        """Set the contacts' friction for the period from ``t``."""
+        scale = 1.0
+        if self.floor_slip is not None:
+            fraction, start, duration = self.floor_slip
+            if start <= t and t - start < duration:
+                scale = fraction
+        if scale != self.friction_scale:
+            self.robot.model.geom_friction[:, 0] = self.friction * scale
+            self.friction_scale = scale
+
     def advance(self, t: float, dt: float, tau: Sequence[float]) -> None:
         robot = self.robot
         step = robot.step
+        self._friction_at(t)
         if self.index % (self.every * self.substeps) == 0:
             self.height.append(robot.height())
             self.tilt.append(robot.tilt())
@@ -368,6 +435,13 @@ def check_runnable(config: Mapping[str, Any], options: ModelOptions) -> None:
     except error as exc:
         raise _native.convert_error(exc) from None
     wheel_fault(config, n_wheels)
+    others = rigid_body_faults(config)
+    if others:
+        raise ConfigError(
+            f"{others[0]}: the MuJoCo loop takes the failing wheel (faults.wheel*) and the"
+            " slip (faults.slip_*) only; the other faults run on the rigid-body plant",
+            others[0],
+        )
     if config["initial"].get("W") is not None:
         raise ConfigError("initial.W: the MuJoCo loop starts the RBF weights at zero", "initial.W")
     dt = float(config["sim"]["dt"])
@@ -428,7 +502,7 @@ def simulate_mujoco(
     fault = wheel_fault(config, robot.n_wheels)
     robot.place(config["initial"]["q"], config["initial"]["V"], settle_time=settle_time)
     start = time.perf_counter()
-    log = closed_loop(config, _Stepper(robot, config, n_steps, dt, fault=fault))
+    log = closed_loop(config, _Stepper(robot, config, n_steps, dt, fault=fault, slip=slip(config)))
     info = {
         "n_steps": n_steps,
         "dt": dt,
@@ -531,7 +605,9 @@ def run_mujoco(
     dt = float(config["sim"]["dt"])
     n_steps = round(float(config["sim"]["duration"]) / dt)
     robot.place(config["initial"]["q"], config["initial"]["V"], settle_time=settle_time)
-    stepper = _Stepper(robot, config, n_steps, dt, fault=wheel_fault(config, n_wheels))
+    stepper = _Stepper(
+        robot, config, n_steps, dt, fault=wheel_fault(config, n_wheels), slip=slip(config)
+    )
     recorder = None
     if render_wanted and backend is not None:
         from .render import FrameRecorder

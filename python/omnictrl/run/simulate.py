@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from .._native import convert_error, core_error_type, load_core
 from ..analysis.integrals import DEFAULT_RMS_WINDOW
 from ..scenario import Scenario, load_scenario
+from ..scenario.faults import check_rigid_body
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -348,6 +349,7 @@ def run_in_core(scenario: Scenario, *, repeat: int = 1) -> tuple[SimResult, floa
         If the native core ``omnictrl._core`` is not built.
     """
     core = _require_core()
+    check_rigid_body(scenario.faults)  # no floor to slip on
     signals = scenario.signals()
     config = scenario.to_config(signals=signals)
     best = math.inf
@@ -420,6 +422,7 @@ def metrics_in_core(
         msg = f"rms_window must be > 0 s, got {rms_window!r}"
         raise ValueError(msg)
     core = _require_core()
+    check_rigid_body(scenario.faults)  # no floor to slip on
     grid = None if t_grid is None else np.ascontiguousarray(t_grid, dtype=np.float64)
     config = scenario.to_config(signals=scenario.signals())
     best = math.inf
@@ -486,6 +489,8 @@ def metrics_in_lanes(
         If the native core ``omnictrl._core`` is not built.
     """
     core = _require_core()
+    for scenario in scenarios:
+        check_rigid_body(scenario.faults)  # no floor to slip on
     grid = None if t_grid is None else np.ascontiguousarray(t_grid, dtype=np.float64)
     configs = [s.to_config(signals=s.signals()) for s in scenarios]
     start = time.perf_counter()

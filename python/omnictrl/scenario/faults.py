@@ -19,7 +19,8 @@ from typing import Annotated, Any, Literal
 import annotated_types as at
 from pydantic import AllowInfNan, Strict
 
-from .fields import MAX_WHEELS, Flag, Integer, NonNegativeReal, RealVec3, Vec3, spec
+from ..errors import ConfigError
+from .fields import MAX_WHEELS, Flag, Integer, NonNegativeReal, RealVec3, Vec3, num, spec
 from .sections import Section
 
 __all__ = [
@@ -232,6 +233,26 @@ TABLE_KEYS: dict[str, str] = {
     "reference_jump": "reference_jump",
     "slip": "slip_friction",
 }
+
+
+def check_rigid_body(faults: Faults) -> None:
+    """Refuse a slip for a run on the rigid-body plant (it has no floor to slip on).
+
+    Parameters
+    ----------
+    faults : Faults
+
+    Raises
+    ------
+    ConfigError
+        Naming ``faults.slip_friction`` when it is below 1.
+    """
+    if faults.slip_friction != 1.0:
+        raise ConfigError(
+            f"faults.slip_friction = {num(faults.slip_friction)}: the rigid-body plant has no"
+            " floor to slip on: allowed: 1 (none), or run on MuJoCo (--plant mujoco)",
+            "faults.slip_friction",
+        )
 
 
 def _window(faults: Faults, prefix: str) -> dict[str, float]:
