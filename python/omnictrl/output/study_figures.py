@@ -13,7 +13,13 @@ if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
-__all__ = ["plot_envelope", "plot_histograms", "plot_scatter", "plot_sweep"]
+__all__ = [
+    "plot_envelope",
+    "plot_fault_heatmaps",
+    "plot_histograms",
+    "plot_scatter",
+    "plot_sweep",
+]
 
 _AXES = ("x", "y", "theta")
 
@@ -222,4 +228,62 @@ def plot_scatter(study: StudyLike) -> Figure:
     axes[0].legend(fontsize=8)
     if not drawn:
         axes[0].text(0.5, 0.5, "no varied parameter", ha="center", transform=axes[0].transAxes)
+    return fig
+
+
+def plot_fault_heatmaps(cells: pd.DataFrame) -> Figure:
+    """Hold rate and peak error of a fault study: fault and size down, controller across.
+
+    Parameters
+    ----------
+    cells : pandas.DataFrame
+        :meth:`~omnictrl.experiments.faults.FaultStudy.cells`: one row per
+        (fault, size, controller) with ``hold_rate`` and ``peak_error_m``.
+
+    Returns
+    -------
+    Figure
+        Two heat maps, each cell annotated with its value.
+    """
+    from matplotlib.colors import LogNorm
+    from matplotlib.figure import Figure
+
+    controllers = list(dict.fromkeys(cells["controller"]))
+    rows = list(dict.fromkeys(zip(cells["fault"], cells["size"], cells["unit"], strict=True)))
+    labels = [f"{f} {s:g} {u}".strip() if f != "none" else "none" for f, s, u in rows]
+    hold = np.full((len(rows), len(controllers)), math.nan)
+    peak = np.full_like(hold, math.nan)
+    index = {r: i for i, r in enumerate(rows)}
+    for r in cells.itertuples():
+        i, j = index[(r.fault, r.size, r.unit)], controllers.index(r.controller)
+        hold[i, j], peak[i, j] = r.hold_rate, r.peak_error_m
+    height = max(4.0, 0.28 * len(rows) + 1.5)
+    fig = Figure(figsize=(4.0 + 2.6 * len(controllers), height), layout="constrained")
+    left, right = fig.subplots(1, 2)
+    shown_peak = np.clip(peak, 1e-4, 1e3)
+    for ax, z, title, kw in (
+        (
+            left,
+            hold,
+            "share of runs that held the bounds",
+            {"cmap": "RdYlGn", "vmin": 0, "vmax": 1},
+        ),
+        (
+            right,
+            shown_peak,
+            "peak true error |q - q_r|, m (median)",
+            {"cmap": "magma_r", "norm": LogNorm(1e-3, 1e2)},
+        ),
+    ):
+        image = ax.imshow(z, aspect="auto", **kw)
+        fig.colorbar(image, ax=ax, shrink=0.8)
+        ax.set_xticks(range(len(controllers)), controllers, rotation=30, ha="right")
+        ax.set_yticks(range(len(rows)), labels, fontsize=7)
+        ax.set_title(title, fontsize=9)
+        for i in range(len(rows)):
+            for j in range(len(controllers)):
+                v = z[i, j]
+                if math.isfinite(v):
+                    text = f"{v:.0%}" if z is hold else f"{peak[i, j]:.2g}"
+                    ax.text(j, i, text, ha="center", va="center", fontsize=6)
     return fig

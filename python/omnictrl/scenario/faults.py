@@ -145,7 +145,7 @@ class FaultKind:
     name : str
         Its name (``"delay"``, ...).
     key : str
-        The ``[faults]`` key of its size.
+        The ``[faults]`` key its size sets (for a stuck sensor: its duration).
     unit : str
         The size's unit.
     doc : str
@@ -153,9 +153,16 @@ class FaultKind:
     window : str
         The prefix of its ``*_start`` and ``*_duration`` keys.
     vector : bool
-        Whether the size is a 3-vector (the study sets its first component).
+        The key is a 3-vector: the size is its x component.
+    integer : bool
+        The size is a whole number.
+    fixed : tuple of (str, Any)
+        Other ``[faults]`` keys it sets (which wheel fails, which sensor sticks).
     mujoco : bool
-        Whether it acts on the MuJoCo plant only.
+        It acts on the MuJoCo plant only.
+    duration : float or None
+        Its own duration, s, whatever the study's (a push lasts 0.2 s);
+        ``0`` for a fault that has no duration key (a failing wheel stays failed).
     """
 
     name: str
@@ -164,7 +171,10 @@ class FaultKind:
     doc: str
     window: str
     vector: bool = False
+    integer: bool = False
+    fixed: tuple[tuple[str, Any], ...] = ()
     mujoco: bool = False
+    duration: float | None = None
 
     def changes(self, size: float, *, start: float, duration: float) -> dict[str, Any]:
         """The ``faults.*`` changes that give this fault of ``size`` over a window.
@@ -172,24 +182,23 @@ class FaultKind:
         Parameters
         ----------
         size : float
-            Its size, in :attr:`unit` (for a vector: its x component).
+            Its size, in :attr:`unit`.
         start, duration : float
-            Its window, s.
+            Its window, s (a key that is the duration itself overrides ``duration``).
 
         Returns
         -------
         dict of str to Any
         """
-        value: Any = (float(size), 0.0, 0.0) if self.vector else size
-        if self.key == "delay_periods" or self.key == "encoder_cpr":
-            value = int(size)
-        out: dict[str, Any] = {
-            f"faults.{self.key}": value,
-            f"faults.{self.window}_start": start,
-            f"faults.{self.window}_duration": duration,
-        }
-        if self.key == "wheel_effectiveness":
-            out["faults.wheel"] = 1
+        value: Any = int(size) if self.integer else float(size)
+        if self.vector:
+            value = (value, 0.0, 0.0)
+        out: dict[str, Any] = {f"faults.{self.window}_start": start}
+        if self.duration != 0:
+            lasting = duration if self.duration is None else self.duration
+            out[f"faults.{self.window}_duration"] = lasting
+        out.update({f"faults.{k}": v for k, v in self.fixed})
+        out[f"faults.{self.key}"] = value
         return out
 
 
@@ -197,22 +206,62 @@ class FaultKind:
 FAULT_KINDS: dict[str, FaultKind] = {
     k.name: k
     for k in (
-        FaultKind("delay", "delay_periods", "periods", "measurements k periods late", "delay"),
-        FaultKind("missed", "missed_rate", "", "controller periods missed", "missed"),
+        FaultKind(
+            "delay", "delay_periods", "periods", "pose and V k periods late", "delay", integer=True
+        ),
+        FaultKind("missed", "missed_rate", "", "share of periods missed", "missed"),
         FaultKind("jitter", "jitter", "s", "torques late within the period", "jitter"),
-        FaultKind("encoders", "encoder_cpr", "counts/rev", "V from quantised encoders", "encoder"),
-        FaultKind("dropout", "dropout_rate", "", "poses lost, last held", "dropout"),
-        FaultKind("outliers", "outlier_size", "m", "spikes on the position", "outlier"),
+        FaultKind(
+            "encoders",
+            "encoder_cpr",
+            "counts/rev",
+            "V from quantised encoders",
+            "encoder",
+            integer=True,
+        ),
+        FaultKind("dropout", "dropout_rate", "", "share of poses lost", "dropout"),
+        FaultKind("outliers", "outlier_size", "m", "spikes on the position (1 %)", "outlier"),
         FaultKind("bias", "bias_q", "m", "offset on the measured x", "bias", vector=True),
-        FaultKind("stuck", "stuck", "", "pose sensor frozen", "stuck"),
-        FaultKind("torque_limit", "torque_limit_scale", "", "drives deliver less", "torque_limit"),
+        FaultKind(
+            "stuck",
+            "stuck_duration",
+            "s",
+            "pose sensor frozen",
+            "stuck",
+            fixed=(("stuck", "pose"),),
+        ),
+        FaultKind(
+            "torque_limit",
+            "torque_limit_scale",
+            "",
+            "share of the limits delivered",
+            "torque_limit",
+        ),
         FaultKind("payload", "payload_mass", "kg", "mass added", "payload"),
-        FaultKind("pulse", "pulse", "m/s^2", "a push along x", "pulse", vector=True),
+        FaultKind(
+            "pulse",
+            "pulse",
+            "m/s^2",
+            "a push along x for 0.2 s",
+            "pulse",
+            vector=True,
+            duration=0.2,
+        ),
         FaultKind(
             "reference_jump", "reference_jump", "m", "q_r steps in x", "reference_jump", vector=True
         ),
-        FaultKind("wheel", "wheel_effectiveness", "", "wheel 1 delivers this fraction", "wheel"),
-        FaultKind("slip", "slip_friction", "", "floor friction left", "slip", mujoco=True),
+        FaultKind(
+            "wheel",
+            "wheel_effectiveness",
+            "",
+            "share of torque wheel 1 delivers",
+            "wheel",
+            fixed=(("wheel", 1),),
+            duration=0,
+        ),
+        FaultKind(
+            "slip", "slip_friction", "", "share of the floor's friction left", "slip", mujoco=True
+        ),
     )
 }
 
