@@ -12,6 +12,8 @@ Subcommands (one module each)::
     omnictrl montecarlo NAME_OR_FILE --vary FIELD=SPREAD ... [--samples N] [--seed S]
                         [--fixed-noise-seed] [--out DIR] [--set ...] [EXECUTOR]
     omnictrl sweep NAME_OR_FILE --grid FIELD=[V1,V2] ... [--out DIR] [--set ...] [EXECUTOR]
+    omnictrl faults NAME_OR_FILE [--fault NAME[=S1,S2]] ... [--controllers a,b] [--samples N]
+                    [--start S] [--band M] [--plant {ideal,mujoco}] [--out DIR] [EXECUTOR]
     omnictrl tune NAME_OR_FILE --param FIELD=LO:HI ... [--objective METRIC ...]
                   [--robust FIELD=SPREAD ...] [--trials N] [--out DIR] [--resume] [EXECUTOR]
     omnictrl identify --plant mujoco [NAME_OR_FILE] [--duration S] [--set ...]
@@ -47,7 +49,7 @@ from collections.abc import Callable, Sequence
 
 from ..errors import ConfigError
 from ..output.files import OutputError
-from . import compare, identify, montecarlo, run, scenarios, sweep, tune
+from . import compare, faults, identify, montecarlo, run, scenarios, sweep, tune
 from .common import EXIT_CONFIG, EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, error, flag_message
 
 __all__ = ["SUBCOMMANDS", "main"]
@@ -61,6 +63,7 @@ SUBCOMMANDS: tuple[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]
     compare.add,
     montecarlo.add,
     sweep.add,
+    faults.add,
     tune.add,
     identify.add,
 )

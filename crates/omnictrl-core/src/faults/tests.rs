@@ -267,11 +267,11 @@ impl Run {
             .fold(0.0, f64::max)
     }
 
-    /// Whether the true errors stayed inside the paper's bounds `|e1| < 0.5`, `|e2| < 1`.
+    /// Whether the true errors stayed inside the paper's bounds `|e1| < 0.5`, `|e2| < 0.5`.
     fn held(&self) -> bool {
         self.rows
             .iter()
-            .all(|r| (0..3).all(|i| (r.q[i] - r.reference.q[i]).abs() < 0.5 && (r.v[i] - r.vr[i]).abs() < 1.0))
+            .all(|r| (0..3).all(|i| (r.q[i] - r.reference.q[i]).abs() < 0.5 && (r.v[i] - r.vr[i]).abs() < 0.5))
     }
 
     fn finite(&self) -> bool {
@@ -318,7 +318,7 @@ fn lost_at(spec: FaultSpec<f64>) -> Option<f64> {
     assert!(run.rows.iter().all(|r| r.out.tau.iter().all(|x| x.abs() <= 300.0)));
     run.rows
         .iter()
-        .find(|x| (0..3).any(|i| (x.q[i] - x.reference.q[i]).abs() >= 0.5 || (x.v[i] - x.vr[i]).abs() >= 1.0))
+        .find(|x| (0..3).any(|i| (x.q[i] - x.reference.q[i]).abs() >= 0.5 || (x.v[i] - x.vr[i]).abs() >= 0.5))
         .map(|r| r.t)
 }
 
@@ -359,7 +359,7 @@ fn closed_loop_missed_periods_and_jitter() {
 fn closed_loop_quantised_encoders() {
     // At 1 kHz one count of a 1024-count encoder is 6.1 rad/s of wheel
     // speed (0.3 m/s of the robot's): the velocity error leaves its bound of
-    // 1 m/s within a second. 4096 counts hold.
+    // 0.5 m/s within a second. 4096 counts hold.
     let encoders =
         |c| FaultSpec { encoders: Some(Encoders { counts_per_rev: c, window: FROM_10S }), ..Default::default() };
     let run = Run::of(encoders(4096.0));
