@@ -117,17 +117,17 @@ def parse_fault(text: str) -> tuple[str, tuple[float, ...]]:
     name = name.strip()
     if name not in FAULT_KINDS:
         known = ", ".join(FAULT_KINDS)
-        raise ConfigError(f"fault {name!r}: allowed values: {known}", "faults")
+        raise ConfigError(f"faults {name!r}: allowed values: {known}", "faults")
     if not eq:
         return name, tuple(DEFAULT_SIZES[name])
     try:
         values = tuple(float(s) for s in sizes.split(",") if s.strip())
     except ValueError:
         raise ConfigError(
-            f"fault {text!r}: sizes must be numbers separated by commas", "faults"
+            f"faults {text!r}: sizes must be numbers separated by commas", "faults"
         ) from None
     if not values or not all(math.isfinite(v) for v in values):
-        raise ConfigError(f"fault {text!r}: allowed: one or more finite sizes", "faults")
+        raise ConfigError(f"faults {text!r}: allowed: one or more finite sizes", "faults")
     return name, values
 
 
@@ -450,6 +450,7 @@ def _variants(
                             "size": size,
                             "controller": controller.name,
                             "sample": i,
+                            "sim.seed": int(s),
                         },
                     )
                 )
@@ -539,11 +540,11 @@ def fault_study(
         kind = FAULT_KINDS[name]
         if kind.mujoco and not on_mujoco:
             raise ConfigError(
-                f"fault {name!r}: acts on the MuJoCo plant only (plant = mujoco)", "faults"
+                f"faults {name!r}: acts on the MuJoCo plant only (plant = mujoco)", "faults"
             )
         if on_mujoco and not (kind.mujoco or name == "wheel"):
             raise ConfigError(
-                f"fault {name!r}: the MuJoCo plant takes the wheel and slip faults only", "faults"
+                f"faults {name!r}: the MuJoCo plant takes the wheel and slip faults only", "faults"
             )
     duration = base.sim.duration
     start = duration / 3.0 if start is None else float(start)
