@@ -16,7 +16,7 @@ CBINDGEN_VERSION := 0.29.4
 FFI := crates/omnictrl-ffi
 HEADER := $(FFI)/include/omnictrl.h
 
-.PHONY: all demo test develop rust-test rust-lint embedded cbindgen header header-check c-test py-lint py-test bench fmt clean
+.PHONY: all demo test develop rust-test rust-lint embedded firmware-deps firmware-test firmware-report cbindgen header header-check c-test py-lint py-test bench fmt clean
 
 all: develop
 
@@ -36,7 +36,7 @@ demo: develop
 	@echo "report: out/paper/report.html"
 
 ## test: every Rust and Python check CI runs
-test: rust-lint rust-test embedded header-check c-test develop py-lint py-test
+test: rust-lint rust-test embedded header-check c-test develop py-lint py-test firmware-test
 
 rust-lint: $(VENV)/.deps
 	cargo fmt --all -- --check
@@ -55,6 +55,41 @@ embedded:
 	rustup target add thumbv7em-none-eabihf
 	cargo build -p omnictrl-core --no-default-features --release --target thumbv7em-none-eabihf
 	cargo build -p omnictrl-core --no-default-features --features serde --release --target thumbv7em-none-eabihf
+
+# The firmware example (examples/firmware, its own crate and lock file): the
+# paper's loop with Controller<f32, 16> on an emulated Cortex-M4F (QEMU's
+# netduinoplus2, an STM32F405) against the same loop on the host.
+FIRMWARE := examples/firmware
+FIRMWARE_ELF := $(FIRMWARE)/target/thumbv7em-none-eabihf/release/omnictrl-firmware
+HOST_TRIPLE := $(shell rustc -vV | sed -n 's/^host: //p')
+# As the crate's .cargo/config.toml runner: output and exit status through
+# semihosting; -icount shift=3 makes SysTick count instructions.
+QEMU_FLAGS := -M netduinoplus2 -display none -monitor none -serial none \
+	-semihosting-config enable=on,target=native -icount shift=3
+
+firmware-deps:
+	rustup target add thumbv7em-none-eabihf
+	@command -v qemu-system-arm >/dev/null || { apt-get update -q && \
+		DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends qemu-system-arm; }
+
+## firmware-test: build the firmware (release, opt-level "s"), run it under QEMU and require its torques, pose and checksum to equal the host's bit for bit
+firmware-test: firmware-deps
+	cd $(FIRMWARE) && cargo fmt -- --check
+	cd $(FIRMWARE) && cargo build --locked --release
+	cd $(FIRMWARE) && cargo clippy --locked --release --bins -- -D warnings
+	cd $(FIRMWARE) && cargo clippy --locked --all-targets --target $(HOST_TRIPLE) -- -D warnings
+	cd $(FIRMWARE) && cargo test --locked --target $(HOST_TRIPLE)
+	cd $(FIRMWARE) && cargo run --locked --target $(HOST_TRIPLE) > target/host.txt
+	timeout 300 qemu-system-arm $(QEMU_FLAGS) -kernel $(FIRMWARE_ELF) > $(FIRMWARE)/target/qemu.txt
+	@cat $(FIRMWARE)/target/qemu.txt
+	@cd $(FIRMWARE)/target && grep -E '^(tau|q_end|fnv1a|violations) ' host.txt > host.cmp && \
+		grep -E '^(tau|q_end|fnv1a|violations) ' qemu.txt > qemu.cmp && grep -q '^fnv1a ' host.cmp && \
+		{ diff -u host.cmp qemu.cmp && echo "firmware-test: target and host agree bit for bit ($$(grep -c '^tau ' qemu.cmp) torque samples, checksum of every step)"; } \
+		|| { echo "firmware-test: the target's torques differ from the host's"; exit 1; }
+
+## firmware-report: the firmware's flash, RAM, stack and instructions per step (opt-level "s" and 3), as in docs/embedded.md
+firmware-report: firmware-deps
+	$(PYTHON) benchmarks/firmware.py
 
 cbindgen:
 	@cbindgen --version 2>/dev/null | grep -qx "cbindgen $(CBINDGEN_VERSION)" \

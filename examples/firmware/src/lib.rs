@@ -1,0 +1,264 @@
+//! The paper's closed loop with the `f32` controller, written once for the
+//! Cortex-M4F firmware and for the host run it is compared with.
+//!
+//! [`run`] builds `Controller<f32, 16>` from `ControllerParams::paper()` and
+//! the paper's plant, reference, disturbance and initial state, then steps
+//! the controller every `dt = 1 ms` and integrates the plant over the period
+//! by one RK4 step with the torque held, exactly as `omnictrl_core::sim`
+//! does (a host test checks it bit for bit). It records the torques of every
+//! [`SAMPLE_EVERY`]-th step as bit patterns and an FNV-1a checksum of every
+//! step's torque bits; [`Record::write`] prints them in the format both
+//! runs share. Nothing is read and nothing is allocated.
+#![cfg_attr(not(test), no_std)]
+#![forbid(unsafe_code)]
+
+use core::fmt;
+
+use omnictrl_core::linalg::Vec3;
+use omnictrl_core::reference::{Sinusoid, SinusoidDisturbance, Trajectory};
+use omnictrl_core::sim::{rk4_step, Initial};
+use omnictrl_core::{Controller, ControllerParams, Error, ParamGroup, Plant, PlantParams, RefPoint, State, StepOutput};
+
+/// The RBF capacity of the firmware's controller (the paper uses 11 nodes).
+pub const NODES: usize = 16;
+/// The firmware's controller.
+pub type Ctrl = Controller<f32, NODES>;
+/// Its state.
+pub type CtrlState = State<f32, NODES>;
+
+/// Controller periods run: the first 20 s of the paper's 60 s scenario at
+/// 1 kHz (the reference's slowest axis a third of its period).
+pub const STEPS: usize = 20_000;
+/// The torques of every `SAMPLE_EVERY`-th step are recorded.
+pub const SAMPLE_EVERY: usize = 2_000;
+/// How many steps are recorded.
+pub const SAMPLES: usize = STEPS.div_ceil(SAMPLE_EVERY);
+/// Wheels of the paper's robot.
+pub const WHEELS: usize = 3;
+/// Controller period, s.
+pub const DT: f32 = 1e-3;
+
+/// FNV-1a, 32 bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Fnv1a(pub u32);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Fnv1a(0x811c_9dc5)
+    }
+}
+
+impl Fnv1a {
+    /// Hashes the four little-endian bytes of `word`.
+    pub fn word(&mut self, word: u32) {
+        for b in word.to_le_bytes() {
+            self.0 = (self.0 ^ u32::from(b)).wrapping_mul(0x0100_0193);
+        }
+    }
+}
+
+/// The loop's plant, reference, disturbance, controller and state.
+#[derive(Debug, Clone)]
+pub struct PaperLoop {
+    /// The simulated robot.
+    pub plant: Plant<f32>,
+    /// The controller (never changes after construction).
+    pub ctrl: Ctrl,
+    /// Everything of the controller that evolves.
+    pub state: CtrlState,
+    /// The paper's reference `q_r(t)`.
+    pub reference: Sinusoid<f32>,
+    /// The paper's disturbance `d(t)`.
+    pub disturbance: SinusoidDisturbance<f32>,
+    /// Pose (m, m, rad).
+    pub q: Vec3<f32>,
+    /// Body velocity (m/s, m/s, rad/s).
+    pub v: Vec3<f32>,
+    /// `d(t_k)`, carried over from the last RK4 step.
+    pub d: Vec3<f32>,
+    /// The next step's index.
+    pub k: usize,
+}
+
+impl PaperLoop {
+    /// The paper's run at `t = 0`.
+    pub fn new() -> Result<Self, Error> {
+        let plant = Plant::new(PlantParams::paper(), ParamGroup::Plant)?;
+        let ctrl = Ctrl::new(ControllerParams::paper())?;
+        let reference = Sinusoid::paper();
+        let disturbance = SinusoidDisturbance::paper();
+        let init = Initial::paper();
+        let state = ctrl.init_state(&init.q, &init.v, &reference.eval(0.0), &init.aux);
+        let d = omnictrl_core::reference::Disturbance::eval(&disturbance, 0.0);
+        Ok(PaperLoop { plant, ctrl, state, reference, disturbance, q: init.q, v: init.v, d, k: 0 })
+    }
+
+    /// One controller period: the controller at `t_k` (through `control`,
+    /// which the firmware times), then the plant over `[t_k, t_k + dt)`.
+    pub fn step<F>(&mut self, control: F) -> StepOutput<f32>
+    where
+        F: FnOnce(&Ctrl, &mut CtrlState, f32, &Vec3<f32>, &Vec3<f32>, &RefPoint<f32>, f32) -> StepOutput<f32>,
+    {
+        // t_k = k dt, computed as the core's simulator does.
+        let t = self.k as f32 * DT;
+        let r = self.reference.eval(t);
+        let out = control(&self.ctrl, &mut self.state, t, &self.q, &self.v, &r, DT);
+        let tau = self.plant.delivered(t, &out.tau);
+        self.d = rk4_step(&self.plant, &self.disturbance, t, DT, &mut self.q, &mut self.v, &tau, &self.d);
+        self.k += 1;
+        out
+    }
+}
+
+/// One controller step, kept out of line so that the firmware's timing
+/// brackets it and its code shows as one symbol.
+#[inline(never)]
+pub fn control(
+    ctrl: &Ctrl,
+    state: &mut CtrlState,
+    t: f32,
+    q: &Vec3<f32>,
+    v: &Vec3<f32>,
+    r: &RefPoint<f32>,
+    dt: f32,
+) -> StepOutput<f32> {
+    ctrl.step(state, t, q, v, r, dt)
+}
+
+/// What a run leaves to compare.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Record {
+    /// The torque bits of steps 0, `SAMPLE_EVERY`, 2 `SAMPLE_EVERY`, ...
+    pub samples: [[u32; WHEELS]; SAMPLES],
+    /// FNV-1a of every step's torque bits, wheel by wheel.
+    pub checksum: Fnv1a,
+    /// The pose bits after the last step.
+    pub q_end: [u32; 3],
+    /// Steps whose state was outside the constraint set.
+    pub violations: usize,
+    /// Steps whose torque was not finite.
+    pub non_finite: usize,
+}
+
+impl Default for Record {
+    fn default() -> Self {
+        Record {
+            samples: [[0; WHEELS]; SAMPLES],
+            checksum: Fnv1a::default(),
+            q_end: [0; 3],
+            violations: 0,
+            non_finite: 0,
+        }
+    }
+}
+
+impl Record {
+    /// Records the output of step `k`.
+    pub fn push(&mut self, k: usize, out: &StepOutput<f32>) {
+        let bits: [u32; WHEELS] = core::array::from_fn(|i| out.tau[i].to_bits());
+        for b in bits {
+            self.checksum.word(b);
+        }
+        if k.is_multiple_of(SAMPLE_EVERY) {
+            if let Some(s) = self.samples.get_mut(k / SAMPLE_EVERY) {
+                *s = bits;
+            }
+        }
+        if !out.report.constraint_ok {
+            self.violations += 1;
+        }
+        if !out.tau[..WHEELS].iter().all(|x| x.is_finite()) {
+            self.non_finite += 1;
+        }
+    }
+
+    /// The lines both runs print and the comparison reads: `tau` (step,
+    /// then one torque bit pattern per wheel), `q_end`, `fnv1a`, and the
+    /// constraint and finiteness counts.
+    pub fn write<W: fmt::Write>(&self, w: &mut W) -> fmt::Result {
+        for (i, s) in self.samples.iter().enumerate() {
+            writeln!(w, "tau {:5} {:#010x} {:#010x} {:#010x}", i * SAMPLE_EVERY, s[0], s[1], s[2])?;
+        }
+        let q = self.q_end;
+        writeln!(w, "q_end {:#010x} {:#010x} {:#010x}", q[0], q[1], q[2])?;
+        writeln!(w, "fnv1a {:#010x} over {} steps x {} wheels", self.checksum.0, STEPS, WHEELS)?;
+        writeln!(w, "violations {} non_finite {}", self.violations, self.non_finite)
+    }
+}
+
+/// Runs the loop for [`STEPS`] periods, the controller called through
+/// `control` (which must call [`control`] or `Controller::step`).
+pub fn run<F>(lp: &mut PaperLoop, mut control: F) -> Record
+where
+    F: FnMut(&Ctrl, &mut CtrlState, f32, &Vec3<f32>, &Vec3<f32>, &RefPoint<f32>, f32) -> StepOutput<f32>,
+{
+    let mut rec = Record::default();
+    for k in 0..STEPS {
+        let out = lp.step(&mut control);
+        rec.push(k, &out);
+    }
+    rec.q_end = lp.q.map(f32::to_bits);
+    rec
+}
+
+/// The sizes both runs print (the target's are the ones that count: `usize`
+/// is 4 bytes there).
+pub fn write_sizes<W: fmt::Write>(w: &mut W) -> fmt::Result {
+    use core::mem::size_of;
+    writeln!(w, "size Controller<f32,16> {}", size_of::<Ctrl>())?;
+    writeln!(w, "size State<f32,16> {}", size_of::<CtrlState>())?;
+    writeln!(w, "size StepOutput<f32> {}", size_of::<StepOutput<f32>>())?;
+    writeln!(w, "size Plant<f32> {}", size_of::<Plant<f32>>())?;
+    writeln!(w, "size PaperLoop {}", size_of::<PaperLoop>())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use omnictrl_core::sim::{simulate, NoNoise, SimSpec};
+
+    /// The loop above is the core's simulator, step for step and bit for bit.
+    #[test]
+    fn matches_the_core_simulator() -> Result<(), Error> {
+        let mut lp = PaperLoop::new()?;
+        let rec = run(&mut lp, control);
+
+        let fresh = PaperLoop::new()?;
+        let init = Initial::paper();
+        let mut state = fresh.ctrl.init_state(&init.q, &init.v, &fresh.reference.eval(0.0), &init.aux);
+        let spec = SimSpec { dt: DT, substeps: 1, n_steps: STEPS };
+        let mut sim = Record::default();
+        let mut q_end = [0.0_f32; 3];
+        simulate(
+            &fresh.plant,
+            &fresh.ctrl,
+            &fresh.reference,
+            &fresh.disturbance,
+            &NoNoise,
+            &spec,
+            &init.q,
+            &init.v,
+            &mut state,
+            |row| {
+                if row.k < STEPS {
+                    sim.push(row.k, &row.out);
+                } else {
+                    q_end = row.q;
+                }
+            },
+        );
+        sim.q_end = q_end.map(f32::to_bits);
+        assert_eq!(rec, sim);
+        assert_eq!(rec.violations, 0);
+        assert_eq!(rec.non_finite, 0);
+        Ok(())
+    }
+
+    #[test]
+    fn fnv1a_of_known_input() {
+        // FNV-1a of the bytes "a", "b", "c", "d" is 0xce3479bd.
+        let mut h = Fnv1a::default();
+        h.word(u32::from_le_bytes(*b"abcd"));
+        assert_eq!(h.0, 0xce34_79bd);
+    }
+}
