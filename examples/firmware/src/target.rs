@@ -14,6 +14,9 @@
 //!   (controller, reference and the simulated plant's RK4 step) and of an
 //!   empty bracket, as mean (x1000), min and max over the run.
 //! - `instructions control`: the step's ticks less the bracket's, converted.
+//! - `instructions sincosf|sinf|tanf|expf|sqrtf`: one call of each libm
+//!   function the step uses (mean, min and max over eight arguments),
+//!   indirect call and all.
 //! - `cyccnt control`: the DWT cycle counter around the same call (on a
 //!   board, cycles; QEMU does not emulate it and reads 0).
 //! - `stack setup`: bytes of stack used from reset through the loop's
@@ -159,6 +162,36 @@ fn setup() -> Option<PaperLoop> {
     PaperLoop::new().ok()
 }
 
+/// The libm functions the step calls, timed one call at a time over eight
+/// arguments in [-1.75, 1.75] (for `expf`, `-x^2`; for `sqrtf`, `x^2`):
+/// name and the calls' ticks.
+fn kernels() -> [(&'static str, Stats); 5] {
+    type Kernel = fn(f32) -> f32;
+    let sincosf: Kernel = |x| {
+        let (s, c) = libm::sincosf(x);
+        s + c
+    };
+    let list: [(&'static str, Kernel); 5] = [
+        ("sincosf", sincosf),
+        ("sinf", libm::sinf),
+        ("tanf", libm::tanf),
+        ("expf", |x| libm::expf(-x * x)),
+        ("sqrtf", |x| libm::sqrtf(x * x)),
+    ];
+    list.map(|(name, f)| {
+        let mut st = Stats::new();
+        for i in 0..8_u8 {
+            let x = core::hint::black_box(-1.75 + 0.5 * f32::from(i));
+            let a = now();
+            let y = f(x);
+            let b = now();
+            core::hint::black_box(y);
+            st.add(elapsed(a, b));
+        }
+        (name, st)
+    })
+}
+
 /// The run, every controller step timed.
 #[inline(never)]
 fn closed_loop(lp: &mut PaperLoop, timing: &mut Timing) -> Record {
@@ -246,6 +279,10 @@ fn report() -> Result<bool, core::fmt::Error> {
     )?;
     writeln!(w, "instructions period mean {}", insns(timing.period.mean_milli()))?;
     writeln!(w, "instructions setup {}", insns(u64::from(setup_ticks) * 1000))?;
+    for (name, st) in kernels() {
+        let (lo, hi) = (u64::from(st.min) * 1000, u64::from(st.max) * 1000);
+        writeln!(w, "instructions {name} mean {} min {} max {}", insns(st.mean_milli()), insns(lo), insns(hi))?;
+    }
     writeln!(w, "cyccnt control mean {} max {}", cyc.mean_milli() / 1000, cyc.max)?;
     rec.write(&mut w)?;
     Ok(rec.violations == 0 && rec.non_finite == 0)
