@@ -7,8 +7,9 @@ checksum equal the host's run of the same loop bit for bit, and prints, as
 Markdown tables for ``docs/embedded.md``:
 
 - the sections of the firmware (``llvm-size``) and the code reachable from
-  one controller step and from the construction, by direct calls in the
-  disassembly (``llvm-objdump``, ``llvm-nm``), grouped by crate;
+  one controller step and from the construction of the controller and its
+  state, by direct calls in the disassembly (``llvm-objdump``, ``llvm-nm``),
+  grouped by crate;
 - the sizes of ``Controller<f32, 16>`` and ``State<f32, 16>`` and the
   stack's high-water marks, as the firmware measured them;
 - instructions per controller step (emulated instructions, not cycles) and
@@ -60,6 +61,13 @@ RATE_HZ = 1_000
 SECTIONS = (".vector_table", ".text", ".rodata", ".data", ".bss", ".uninit")
 GROUPS = ("omnictrl_firmware", "omnictrl_core", "libm", "compiler_builtins", "core (panic, fmt)")
 STATS = ("mean", "min", "max")
+STEP = "omnictrl_firmware::control"
+CONSTRUCTION = "omnictrl_firmware::paper_controller"
+ROOTS = {
+    "one step (`control`)": (STEP,),
+    "construction (`paper_controller`)": (CONSTRUCTION,),
+    "the controller (both)": (STEP, CONSTRUCTION),
+}
 
 
 def run(cmd: list[str], env: dict[str, str] | None = None, timeout: float = 900) -> str:
@@ -143,7 +151,7 @@ def group_of(name: str) -> str:
     return "core (panic, fmt)"
 
 
-def read_reachable(b: Build, roots: dict[str, str]) -> None:
+def read_reachable(b: Build, roots: dict[str, tuple[str, ...]]) -> None:
     """Bytes of the functions reachable from each root by direct calls and
     tail calls (``bl``, ``b``), grouped by crate."""
     symbols: dict[int, tuple[int, str]] = {}
@@ -173,10 +181,10 @@ def read_reachable(b: Build, roots: dict[str, str]) -> None:
             if dest in symbols and dest != current:
                 calls[current].add(dest)
     b.vfp = f"{vfp} of {all_insns}"
-    for label, root in roots.items():
-        found = [a for a, (_, n) in symbols.items() if re.sub(r"::h[0-9a-f]{16}$", "", n) == root]
-        if not found:
-            raise SystemExit(f"opt-level {b.opt}: no symbol {root}")
+    for label, names in roots.items():
+        found = [a for a, (_, n) in symbols.items() if re.sub(r"::h[0-9a-f]{16}$", "", n) in names]
+        if len(found) != len(names):
+            raise SystemExit(f"opt-level {b.opt}: not all of {names} found")
         seen, todo = set(found), list(found)
         while todo:
             for dest in calls.get(todo.pop(), ()):
@@ -248,6 +256,7 @@ def report(builds: list[Build], host: str) -> None:
         ("stack, reset to the end of construction", "setup"),
         ("stack, during the loop (from the top)", "loop"),
         ("stack of one step (below its caller)", "step"),
+        ("stack of the construction (below its caller)", "construction"),
     ):
         rows.append(row(what, builds, lambda b, key=key: b.value("stack", key)[0]))
     region = builds[0].value("stack", "setup")[1]
@@ -329,13 +338,7 @@ def main() -> None:
         if compared(b.output) != reference:
             raise SystemExit(f"opt-level {opt}: the target's torques differ from the host's")
         read_sections(b)
-        read_reachable(
-            b,
-            {
-                "one step (`control`)": "omnictrl_firmware::control",
-                "construction (`setup`)": "omnictrl_firmware::target::setup",
-            },
-        )
+        read_reachable(b, ROOTS)
         builds.append(b)
     print(f"target and host agree bit for bit at every opt-level ({', '.join(opts)})")
     report(builds, host)

@@ -84,11 +84,10 @@ impl PaperLoop {
     /// The paper's run at `t = 0`.
     pub fn new() -> Result<Self, Error> {
         let plant = Plant::new(PlantParams::paper(), ParamGroup::Plant)?;
-        let ctrl = Ctrl::new(ControllerParams::paper())?;
         let reference = Sinusoid::paper();
         let disturbance = SinusoidDisturbance::paper();
         let init = Initial::paper();
-        let state = ctrl.init_state(&init.q, &init.v, &reference.eval(0.0), &init.aux);
+        let (ctrl, state) = paper_controller(&init, &reference.eval(0.0))?;
         let d = omnictrl_core::reference::Disturbance::eval(&disturbance, 0.0);
         Ok(PaperLoop { plant, ctrl, state, reference, disturbance, q: init.q, v: init.v, d, k: 0 })
     }
@@ -108,6 +107,16 @@ impl PaperLoop {
         self.k += 1;
         out
     }
+}
+
+/// The paper's controller and its state at the start `init` with the
+/// reference `r` there: what a robot's firmware does once, at start-up.
+/// Kept out of line, so that its code and its stack show as one function's.
+#[inline(never)]
+pub fn paper_controller(init: &Initial<f32>, r: &RefPoint<f32>) -> Result<(Ctrl, CtrlState), Error> {
+    let ctrl = Ctrl::new(ControllerParams::paper())?;
+    let state = ctrl.init_state(&init.q, &init.v, r, &init.aux);
+    Ok((ctrl, state))
 }
 
 /// One controller step, kept out of line so that the firmware's timing

@@ -23,8 +23,9 @@
 //!   construction (of the whole stack region); `stack loop`: bytes used
 //!   from the top of the stack down to the deepest point of the run (the
 //!   frames of `main`, of the one holding the loop's objects and of the
-//!   step); `stack step`: bytes one controller step uses below its caller's
-//!   stack pointer.
+//!   step); `stack step` and `stack construction`: bytes one controller
+//!   step, and the construction of the controller and its state, use below
+//!   their caller's stack pointer.
 
 use core::fmt::Write;
 use core::panic::PanicInfo;
@@ -33,7 +34,9 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::{DWT, SYST};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
-use omnictrl_firmware::{control, run, write_sizes, PaperLoop, Record};
+use omnictrl_core::reference::Sinusoid;
+use omnictrl_core::sim::Initial;
+use omnictrl_firmware::{control, paper_controller, run, write_sizes, PaperLoop, Record};
 
 /// What cortex-m-rt's `paint-stack` writes over the stack at reset.
 const PAINT: u32 = 0xcccc_cccc;
@@ -212,6 +215,18 @@ fn closed_loop(lp: &mut PaperLoop, timing: &mut Timing) -> Record {
     })
 }
 
+/// Bytes the construction of the controller and its state uses below its
+/// caller's stack pointer, measured as [`step_stack`] does.
+#[inline(never)]
+fn construction_stack() -> usize {
+    let init = Initial::paper();
+    let r = omnictrl_core::reference::Trajectory::eval(&Sinusoid::<f32>::paper(), 0.0);
+    let sp = repaint();
+    let built = paper_controller(&init, &r);
+    core::hint::black_box(&built);
+    sp - lowest_used(sp)
+}
+
 fn report() -> Result<bool, core::fmt::Error> {
     let mut cp = cortex_m::Peripherals::take().ok_or(core::fmt::Error)?;
     cp.SYST.set_clock_source(SystClkSource::Core);
@@ -251,6 +266,7 @@ fn report() -> Result<bool, core::fmt::Error> {
     // The loop: this frame (which holds the loop's objects) and below.
     let high_water = top - lowest_used(top);
     let step_bytes = step_stack(&lp);
+    let construction_bytes = construction_stack();
 
     let mut w = hio::hstdout().map_err(|()| core::fmt::Error)?;
     writeln!(w, "target thumbv7em-none-eabihf")?;
@@ -259,6 +275,7 @@ fn report() -> Result<bool, core::fmt::Error> {
     writeln!(w, "stack setup {high_water_setup} of {}", top - bottom)?;
     writeln!(w, "stack loop {high_water}")?;
     writeln!(w, "stack step {step_bytes}")?;
+    writeln!(w, "stack construction {construction_bytes}")?;
     writeln!(w, "calibration {cal} ticks per {} instructions", 2 * CAL_ITERATIONS)?;
     let (ctl, cyc) = (&timing.control, &timing.cycles);
     for (name, s) in [("bracket", &bracket), ("control", ctl), ("period", &timing.period)] {
