@@ -251,7 +251,11 @@ def report(builds: list[Build], host: str) -> None:
     print()
 
     names = ("Controller<f32,16>", "State<f32,16>", "StepOutput<f32>", "Plant<f32>", "PaperLoop")
-    rows = [row(f"`{n}`", builds, lambda b, n=n: b.value("size", n)[-1]) for n in names]
+    notes = {"Plant<f32>": " (the simulated robot)", "PaperLoop": " (the loop's objects)"}
+    rows = [
+        row(f"`{n}`{notes.get(n, '')}", builds, lambda b, n=n: b.value("size", n)[-1])
+        for n in names
+    ]
     for what, key in (
         ("stack, reset to the end of construction", "setup"),
         ("stack, during the loop (from the top)", "loop"),
@@ -283,14 +287,17 @@ def report(builds: list[Build], host: str) -> None:
             lambda b: b.value("instructions", "setup")[0],
         )
     )
-    for fn in ("sincosf", "sinf", "tanf", "expf", "sqrtf"):
-        words = ("instructions", fn)
+    for fn in ("sincosf", "expf", "sqrtf"):
+        line = next(x for x in builds[0].output.splitlines() if x.startswith(f"instructions {fn} "))
+        args = re.findall(r"at (\S+)", line)
+        label = "expf(-x)" if fn == "expf" else f"{fn}(x)"
 
-        def call(b: Build, w: tuple[str, ...] = words) -> str:
-            return f"{b.field_of(w, 'mean')} ({b.field_of(w, 'min')}-{b.field_of(w, 'max')})"
+        def call(b: Build, fn: str = fn) -> str:
+            line = next(x for x in b.output.splitlines() if x.startswith(f"instructions {fn} "))
+            return " / ".join(re.findall(r"at \S+ (\d+)", line))
 
-        rows.append(row(f"one `{fn}` call, mean (min-max)", builds, call))
-    rows.append(row("VFP instructions in `control` (of all)", builds, lambda b: b.vfp))
+        rows.append(row(f"one `{label}` call, x = {' / '.join(args)}", builds, call))
+    rows.append(row("VFP instructions in the code of `control` (of all)", builds, lambda b: b.vfp))
     steps = builds[0].value("ticks", "control")[0]
     cal = builds[0].value("calibration")
     print(

@@ -87,8 +87,10 @@ def main() -> None:
     print()
     print("| | " + " | ".join(COLUMNS) + " |")
     print("|---" * (len(COLUMNS) + 1) + "|")
+    labels = {"timer": "timer (empty bracket)"}
     for row in ROWS:
-        print(f"| {row} | " + " | ".join(f"{x:.0f}" for x in med[row]) + " |")
+        cells = " | ".join(f"{x:.0f}" for x in med[row])
+        print(f"| {labels.get(row, row)} | {cells} |")
     ratio = [a / b for a, b in zip(med["f64"], med["f32"], strict=True)]
     print("| f64 / f32 | " + " | ".join(f"{x:.2f}" for x in ratio) + " |")
     print()

@@ -14,9 +14,9 @@
 //!   (controller, reference and the simulated plant's RK4 step) and of an
 //!   empty bracket, as mean (x1000), min and max over the run.
 //! - `instructions control`: the step's ticks less the bracket's, converted.
-//! - `instructions sincosf|sinf|tanf|expf|sqrtf`: one call of each libm
-//!   function the step uses (mean, min and max over eight arguments),
-//!   indirect call and all.
+//! - `instructions sincosf|expf|sqrtf`: one call of each libm
+//!   function the step uses, at a tiny argument, at one inside
+//!   [-pi/4, pi/4] and at one outside, indirect call and all.
 //! - `cyccnt control`: the DWT cycle counter around the same call (on a
 //!   board, cycles; QEMU does not emulate it and reads 0).
 //! - `stack setup`: bytes of stack used from reset through the loop's
@@ -165,33 +165,34 @@ fn setup() -> Option<PaperLoop> {
     PaperLoop::new().ok()
 }
 
-/// The libm functions the step calls, timed one call at a time over eight
-/// arguments in [-1.75, 1.75] (for `expf`, `-x^2`; for `sqrtf`, `x^2`):
-/// name and the calls' ticks.
-fn kernels() -> [(&'static str, Stats); 5] {
+/// Arguments at which the libm functions are timed: below libm's threshold
+/// for a tiny argument (2^-12), inside [-pi/4, pi/4], and outside it.
+/// Their names are printed as given (formatting an `f32` would bring in
+/// `core`'s float formatting, some 10 KB of flash).
+const KERNEL_ARGS: [(f32, &str); 3] = [(1e-4, "0.0001"), (0.5, "0.5"), (1.5, "1.5")];
+
+/// The libm functions the step calls (`sincosf`: the heading and the two
+/// barriers' terms of each axis; `expf`: the RBF basis; `sqrtf`: the
+/// differentiator), one call timed at each of
+/// [`KERNEL_ARGS`] (`expf` of the argument's negative): name and ticks.
+fn kernels() -> [(&'static str, [u32; 3]); 3] {
     type Kernel = fn(f32) -> f32;
     let sincosf: Kernel = |x| {
         let (s, c) = libm::sincosf(x);
         s + c
     };
-    let list: [(&'static str, Kernel); 5] = [
-        ("sincosf", sincosf),
-        ("sinf", libm::sinf),
-        ("tanf", libm::tanf),
-        ("expf", |x| libm::expf(-x * x)),
-        ("sqrtf", |x| libm::sqrtf(x * x)),
-    ];
+    let list: [(&'static str, Kernel); 3] =
+        [("sincosf", sincosf), ("expf", |x| libm::expf(-x)), ("sqrtf", libm::sqrtf)];
     list.map(|(name, f)| {
-        let mut st = Stats::new();
-        for i in 0..8_u8 {
-            let x = core::hint::black_box(-1.75 + 0.5 * f32::from(i));
+        let ticks = KERNEL_ARGS.map(|(x, _)| {
+            let x = core::hint::black_box(x);
             let a = now();
             let y = f(x);
             let b = now();
             core::hint::black_box(y);
-            st.add(elapsed(a, b));
-        }
-        (name, st)
+            elapsed(a, b)
+        });
+        (name, ticks)
     })
 }
 
@@ -296,9 +297,10 @@ fn report() -> Result<bool, core::fmt::Error> {
     )?;
     writeln!(w, "instructions period mean {}", insns(timing.period.mean_milli()))?;
     writeln!(w, "instructions setup {}", insns(u64::from(setup_ticks) * 1000))?;
-    for (name, st) in kernels() {
-        let (lo, hi) = (u64::from(st.min) * 1000, u64::from(st.max) * 1000);
-        writeln!(w, "instructions {name} mean {} min {} max {}", insns(st.mean_milli()), insns(lo), insns(hi))?;
+    for (name, ticks) in kernels() {
+        let n = ticks.map(|t| insns(u64::from(t) * 1000));
+        let [x0, x1, x2] = KERNEL_ARGS.map(|(_, name)| name);
+        writeln!(w, "instructions {name} at {x0} {} at {x1} {} at {x2} {}", n[0], n[1], n[2])?;
     }
     writeln!(w, "cyccnt control mean {} max {}", cyc.mean_milli() / 1000, cyc.max)?;
     rec.write(&mut w)?;
