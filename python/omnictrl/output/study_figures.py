@@ -285,5 +285,7 @@ def plot_fault_heatmaps(cells: pd.DataFrame) -> Figure:
                 v = z[i, j]
                 if math.isfinite(v):
                     text = f"{v:.0%}" if z is hold else f"{peak[i, j]:.2g}"
-                    ax.text(j, i, text, ha="center", va="center", fontsize=6)
+                    dark = z is not hold and v > 1.0  # the darkest third of the scale
+                    colour = "white" if dark else "black"
+                    ax.text(j, i, text, ha="center", va="center", fontsize=6, color=colour)
     return fig
