@@ -43,9 +43,21 @@ fn alone<T: Real>(setups: &[Setup<T>], spec: &SimSpec<T>) -> f64 {
     for (plant, ctrl, q0, v0) in setups {
         let mut state = ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default());
         let d = SinusoidDisturbance::paper();
-        let (_, out) =
-            metrics::simulate_metrics(plant, ctrl, &reference, &d, &NoNoise, spec, q0, v0, &mut state, &m, None)
-                .unwrap();
+        let (_, out) = metrics::simulate_metrics(
+            plant,
+            ctrl,
+            &reference,
+            &d,
+            &NoNoise,
+            &omnictrl_core::faults::Faults::none(),
+            spec,
+            q0,
+            v0,
+            &mut state,
+            &m,
+            None,
+        )
+        .unwrap();
         total += out.iae_total;
     }
     total
