@@ -3,7 +3,7 @@
 use super::*;
 use crate::antiwindup::AuxState;
 use crate::controller::{Controller, ControllerParams};
-use crate::reference::{Sinusoid, SinusoidDisturbance};
+use crate::reference::{Disturbance as _, Sinusoid, SinusoidDisturbance, Trajectory as _};
 use crate::sim::{simulate_faulty, NoNoise, Record, SimSpec};
 
 const DT: f64 = 1e-3;
@@ -168,6 +168,66 @@ fn a_stuck_sensor_freezes_and_a_bias_offsets() {
         assert!((v[1] - 0.5 * on).abs() < 1e-15);
         assert_eq!(flags.has(FaultFlags::BIAS), on == 1.0);
     }
+}
+
+#[test]
+fn missed_periods_jitter_limits_and_payload_alone() {
+    let w = Window { start: 1.0, duration: 1.0 };
+    let f = faults(FaultSpec {
+        seed: 4,
+        missed: Some(Random { rate: 0.25, window: w }),
+        jitter: Some(Jitter { max: 0.5 * DT, window: w }),
+        torque_limit: Some(TorqueLimit { limits: Saturation::uniform(3, -2.0, 1.0), window: w }),
+        ..Default::default()
+    });
+    // Missed: about a quarter of the periods inside the window, none outside, never the first.
+    let t = |k: usize| k as f64 * DT;
+    let missed = (0..3_000).filter(|&k| f.missed(k, t(k))).collect::<std::vec::Vec<_>>();
+    assert!(missed.iter().all(|&k| (1_000..2_000).contains(&k)));
+    assert!((200..300).contains(&missed.len()), "{}", missed.len());
+    let always =
+        faults(FaultSpec { missed: Some(Random { rate: 1.0, window: Window::from(0.0) }), ..Default::default() });
+    assert!(!always.missed(0, 0.0) && always.missed(1, DT));
+    // Jitter: late by [0, max) inside the window, on time outside.
+    let late: std::vec::Vec<f64> = (1_000..2_000).map(|k| f.lateness(k, t(k))).collect();
+    assert!(late.iter().all(|&d| (0.0..0.5 * DT).contains(&d)));
+    assert!(late.iter().sum::<f64>() / 1_000.0 > 0.2 * DT);
+    assert_eq!(f.lateness(500, t(500)), 0.0);
+    // Lowered limits clip what the drives deliver, inside the window only.
+    let tau = crate::wheels::from3(&[5.0, -5.0, 0.5]);
+    assert_eq!(&f.limit(1.5, &tau)[..3], &[1.0, -2.0, 0.5]);
+    assert_eq!(f.limit(2.5, &tau), tau);
+    // A payload: the loaded plant in its window, the same wheels and B scaled by the mass.
+    let p = plant();
+    let loaded =
+        faults(FaultSpec { payload: Some(Payload { mass: 9.0, inertia: 0.0, window: w }), ..Default::default() });
+    let heavy = loaded.plant_at(1.5, &p);
+    assert_eq!(heavy.params().m, 18.0);
+    assert_eq!(heavy.geometry(), p.geometry());
+    assert!(heavy.B[0][0].abs() < p.B[0][0].abs());
+    assert_eq!(loaded.plant_at(0.5, &p), &p);
+}
+
+#[test]
+fn a_pulse_adds_to_the_disturbance_and_a_jump_to_the_reference() {
+    let w = Window { start: 2.0, duration: 0.5 };
+    let f = faults(FaultSpec {
+        pulse: Some(Pulse { d: [1.0, -2.0, 3.0], window: w }),
+        reference_jump: Some(ReferenceJump { q: [0.1, 0.0, -0.2], window: w }),
+        ..Default::default()
+    });
+    let d = SinusoidDisturbance::paper();
+    let r = Sinusoid::paper();
+    let (pulsed, jumped) = (f.disturbance(&d), f.reference(&r));
+    for t in [1.9, 2.0, 2.2, 2.5] {
+        let on = if w.contains(t) { 1.0 } else { 0.0 };
+        let (base, with) = (d.eval(t), pulsed.eval(t));
+        assert_eq!(with, [base[0] + on, base[1] - 2.0 * on, base[2] + 3.0 * on]);
+        let (base, with) = (r.eval(t), jumped.eval(t));
+        assert_eq!(with.q, [base.q[0] + 0.1 * on, base.q[1], base.q[2] - 0.2 * on]);
+        assert_eq!((with.dq, with.ddq), (base.dq, base.ddq), "the derivatives do not jump");
+    }
+    assert!(!w.contains(2.5) && Window::from(0.0).contains(1e9));
 }
 
 #[test]
