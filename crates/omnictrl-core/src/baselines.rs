@@ -89,8 +89,9 @@ impl<T: Real> BaselineCommon<T> {
 
     /// Valid input, or the zero-torque output the paper's controller also
     /// gives (with the law's terms `law`).
-    fn guard(&self, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T, law: LawTerms<T>) -> Option<StepOutput<T>> {
-        let ok = all_finite(q)
+    fn guard(&self, t: T, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T, law: LawTerms<T>) -> Option<StepOutput<T>> {
+        let ok = t.is_finite()
+            && all_finite(q)
             && all_finite(v)
             && all_finite(&r.q)
             && all_finite(&r.dq)
@@ -109,10 +110,13 @@ impl<T: Real> BaselineCommon<T> {
     /// and fills the report.
     fn finish_demand(&self, u: Vec3<T>, e1: Vec3<T>, e2: Vec3<T>, law: LawTerms<T>) -> StepOutput<T> {
         let a = self.allocator.allocate(&u, &self.sat.min, &self.sat.max); // tau = B^-1 u, then (6)
-        let finite_ok = a.tau_cmd.iter().all(|x| x.is_finite());
-        let tau_cmd = if finite_ok { a.tau_cmd } else { [T::zero(); MAX_WHEELS] };
-        let unmet = if finite_ok { a.unmet } else { [T::zero(); 3] };
-        self.report(tau_cmd, a.tau, a.saturated, unmet, finite_ok, e1, e2, law)
+        if !a.tau_cmd.iter().all(|x| x.is_finite()) {
+            // As the paper's controller: zero torque clamped into the limits,
+            // not the allocation of a demand whose command overflowed.
+            let (tau, saturated) = self.sat.apply(&[T::zero(); MAX_WHEELS]);
+            return self.report([T::zero(); MAX_WHEELS], tau, saturated, [T::zero(); 3], false, e1, e2, law);
+        }
+        self.report(a.tau_cmd, a.tau, a.saturated, a.unmet, true, e1, e2, law)
     }
 
     /// Clips the wheel torques `tau_cmd` and fills the report.
@@ -154,8 +158,10 @@ impl<T: Real> BaselineCommon<T> {
     /// asks `law(e, e', q_r'')` for a world-frame pose acceleration (and a
     /// 3-vector of its own, e.g. a sliding variable), inverts the nominal
     /// model and fills the report; `terms(V_r, q'', own)` makes the law's terms.
+    #[allow(clippy::too_many_arguments)]
     fn accelerate(
         &self,
+        t: T,
         q: &Vec3<T>,
         v: &Vec3<T>,
         r: &RefPoint<T>,
@@ -164,7 +170,7 @@ impl<T: Real> BaselineCommon<T> {
         terms: impl Fn(Vec3<T>, Vec3<T>, Vec3<T>) -> LawTerms<T>,
     ) -> StepOutput<T> {
         let zero = [T::zero(); 3];
-        if let Some(out) = self.guard(q, v, r, dt, terms(zero, zero, zero)) {
+        if let Some(out) = self.guard(t, q, v, r, dt, terms(zero, zero, zero)) {
             return out;
         }
         let (sin, cos) = q[2].sin_cos_fast();
@@ -249,8 +255,9 @@ impl<T: Real> ComputedTorque<T> {
 impl<T: Real> TrackingController<T> for ComputedTorque<T> {
     type State = ();
     fn init_state(&self, _: &Vec3<T>, _: &Vec3<T>, _: &RefPoint<T>, _: &AuxState<T>) {}
-    fn step(&self, _: &mut (), _t: T, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T) -> StepOutput<T> {
+    fn step(&self, _: &mut (), t: T, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T) -> StepOutput<T> {
         self.common.accelerate(
+            t,
             q,
             v,
             r,
@@ -328,8 +335,9 @@ impl<T: Real> SlidingMode<T> {
 impl<T: Real> TrackingController<T> for SlidingMode<T> {
     type State = ();
     fn init_state(&self, _: &Vec3<T>, _: &Vec3<T>, _: &RefPoint<T>, _: &AuxState<T>) {}
-    fn step(&self, _: &mut (), _t: T, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T) -> StepOutput<T> {
+    fn step(&self, _: &mut (), t: T, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T) -> StepOutput<T> {
         self.common.accelerate(
+            t,
             q,
             v,
             r,
@@ -436,9 +444,9 @@ impl<T: Real> TrackingController<T> for CascadePi<T> {
     fn init_state(&self, _: &Vec3<T>, _: &Vec3<T>, _: &RefPoint<T>, _: &AuxState<T>) -> CascadeState<T> {
         CascadeState::default()
     }
-    fn step(&self, s: &mut CascadeState<T>, _t: T, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T) -> StepOutput<T> {
+    fn step(&self, s: &mut CascadeState<T>, t: T, q: &Vec3<T>, v: &Vec3<T>, r: &RefPoint<T>, dt: T) -> StepOutput<T> {
         let c = &self.common;
-        if let Some(out) = c.guard(q, v, r, dt, LawTerms::CascadePi(CascadePiTerms::default())) {
+        if let Some(out) = c.guard(t, q, v, r, dt, LawTerms::CascadePi(CascadePiTerms::default())) {
             return out;
         }
         let (sin, cos) = q[2].sin_cos_fast();
@@ -459,6 +467,9 @@ impl<T: Real> TrackingController<T> for CascadePi<T> {
         }
         let terms = LawTerms::CascadePi(CascadePiTerms { v_cmd, w_cmd, w_err: err });
         let out = c.finish(tau, e, [v[0] - v_cmd[0], v[1] - v_cmd[1], v[2] - v_cmd[2]], terms);
+        if !out.report.finite_ok {
+            return out; // the integrators stay as they were, as the report says
+        }
         for i in 0..n {
             let pushing_out =
                 (tau[i] > c.sat.max[i] && err[i] > T::zero()) || (tau[i] < c.sat.min[i] && err[i] < T::zero());
@@ -539,6 +550,48 @@ mod tests {
         let mut st = pi.init_state(&[0.0; 3], &[0.0; 3], &r, &AuxState::default());
         let out = pi.step(&mut st, 0.0, &[0.0; 3], &[0.0; 3], &r, 1e-3);
         assert!(matches!(out.report.law, LawTerms::CascadePi(c) if c.w_err == c.w_cmd));
+    }
+
+    #[test]
+    fn baselines_flag_a_non_finite_time() {
+        // Found by fuzzing: the time was not checked.
+        let ct = ComputedTorque::new(common(), ComputedTorqueGains::paper()).unwrap();
+        let out = ct.step(&mut (), f64::NAN, &[0.0; 3], &[0.0; 3], &RefPoint::default(), 1e-3);
+        assert!(!out.report.input_ok && out.tau == [0.0; MAX_WHEELS]);
+        let pi = CascadePi::new(common(), CascadePiGains::paper()).unwrap();
+        let mut s = CascadeState::<f64>::default();
+        let out = pi.step(&mut s, f64::INFINITY, &[0.0; 3], &[0.0; 3], &RefPoint::default(), 1e-3);
+        assert!(!out.report.input_ok && out.tau == [0.0; MAX_WHEELS]);
+    }
+
+    #[test]
+    fn an_overflowing_demand_gives_zero_torque() {
+        // Found by fuzzing: when `B^-1 u` overflowed, the report said so and
+        // zeroed the command, but the wheels got the allocation of the
+        // overflowed demand (here +300 N m on two wheels).
+        let smc = SlidingMode::new(common(), SlidingModeGains::paper()).unwrap();
+        let r = RefPoint { q: [0.0; 3], dq: [0.15, 0.2, 0.1], ddq: [-f64::MAX, 0.0, 0.0] };
+        let out = smc.step(&mut (), 0.0, &[1e45, -0.4, 0.3], &[0.0, 0.1, 0.1], &r, 1e-3);
+        assert!(out.report.input_ok && !out.report.finite_ok);
+        assert_eq!((out.tau_cmd, out.tau, out.report.unmet), ([0.0; MAX_WHEELS], [0.0; MAX_WHEELS], [0.0; 3]));
+    }
+
+    #[test]
+    fn a_refused_cascade_step_keeps_the_integrators() {
+        // Found by fuzzing: a step whose wheel speeds overflowed reported
+        // `finite_ok = false` but still moved the integrators.
+        let spec = BaselineSpec {
+            robot: Layout::Preset(crate::Preset::Omni4),
+            saturation: Saturation::uniform(4, -300.0, 300.0),
+            ..BaselineSpec::paper([0.5f32; 3], [0.5; 3])
+        };
+        let gains = CascadePiGains::uniform(4, [0.5; 3], 2.0, 4.0);
+        let pi = CascadePi::new(BaselineCommon::new(spec).unwrap(), gains).unwrap();
+        let mut s = CascadeState::<f32> { integral: [0.5; MAX_WHEELS] };
+        // The wheel speeds of this pose error overflow to inf - inf = NaN.
+        let out = pi.step(&mut s, 0.0, &[1.7e38, -0.4, 0.3], &[0.1; 3], &RefPoint::default(), 1e-3);
+        assert!(out.report.input_ok && !out.report.finite_ok);
+        assert_eq!(s.integral, [0.5; MAX_WHEELS]);
     }
 
     #[test]

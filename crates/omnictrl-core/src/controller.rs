@@ -552,7 +552,9 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// derivative taken at `t`.
     ///
     /// Never panics, allocates or returns a non-finite torque: a non-finite
-    /// input (or `dt <= 0`) gives zero torque with `report.input_ok = false`;
+    /// input (`t`, `q`, `V`, any term of the reference, `q_r''` included
+    /// even where the surface does not read it, or `dt`), or `dt <= 0`, gives
+    /// zero torque with `report.input_ok = false`;
     /// a state outside the constraint set gives a bounded torque (barrier
     /// terms at the clipped error) with `report.constraint_ok = false`.
     #[inline]
@@ -565,10 +567,12 @@ impl<T: Real, const N: usize> Controller<T, N> {
         reference: &RefPoint<T>,
         dt: T,
     ) -> StepOutput<T> {
-        let valid = all_finite(q)
+        let valid = t.is_finite()
+            && all_finite(q)
             && all_finite(v)
             && all_finite(&reference.q)
             && all_finite(&reference.dq)
+            && all_finite(&reference.ddq)
             && dt.is_finite()
             && dt > T::zero();
         if !valid {

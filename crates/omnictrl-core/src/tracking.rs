@@ -79,8 +79,9 @@ pub struct Report<T> {
     pub margin2: Vec3<T>,
     /// `|e1| < b1` and `|e2| < b2` on every axis.
     pub constraint_ok: bool,
-    /// The measurement, reference and `dt` were finite (and `dt > 0`). When
-    /// false the step output zero torque and left the state unchanged.
+    /// The time, measurement, reference (`q_r''` included) and `dt` were
+    /// finite (and `dt > 0`). When false the step output zero torque and
+    /// left the state unchanged.
     pub input_ok: bool,
     /// The law produced finite values. When false (a corrupted state) the
     /// step output zero torque and left the state unchanged.

@@ -176,7 +176,7 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
     for k in 0..=spec.n_steps {
         let t = S::<L>::lit(k as f64) * dt_s;
         let r = reference.eval(t);
-        let r_ok = r.q.iter().chain(r.dq.iter()).all(|x| x.is_finite());
+        let r_ok = r.q.iter().chain(&r.dq).chain(&r.ddq).all(|x| x.is_finite());
         let rl = RefPoint { q: splat3(like, &r.q), dq: splat3(like, &r.dq), ddq: splat3(like, &r.ddq) };
         let (nq, nv) = (noise_at(k, 0), noise_at(k, 1));
         let qm = [q[0] + nq[0], q[1] + nq[1], q[2] + nq[2]];

@@ -50,6 +50,24 @@ fn nan_measurement_gives_zero_torque_and_keeps_the_state() {
     assert!(!out.report.input_ok);
 }
 
+#[test]
+fn a_non_finite_time_or_reference_acceleration_is_flagged() {
+    // Found by fuzzing: a NaN `t` or `q_r''` was used as it was (and, with
+    // the exact surface, reported as a corrupted state, not a bad input).
+    for surface in [Surface::paper(), Surface::Exact] {
+        let c = Controller::<f64, 16>::new(ControllerParams { surface, ..ControllerParams::paper() }).unwrap();
+        let (q, v) = ([0.4, -0.4, 0.3], [0.1, 0.1, 0.1]);
+        let mut s = c.init_state(&q, &v, &reference(0.0), &AuxState::default());
+        let before = s;
+        let r = RefPoint { ddq: [0.0, f64::NAN, 0.0], ..reference(0.0) };
+        for (t, r) in [(0.0, r), (f64::NAN, reference(0.0)), (f64::INFINITY, reference(0.0))] {
+            let out = c.step(&mut s, t, &q, &v, &r, 1e-3);
+            assert!(!out.report.input_ok && out.report.finite_ok, "{surface:?} t = {t}");
+            assert_eq!((out.tau, s), ([0.0; MAX_WHEELS], before));
+        }
+    }
+}
+
 mod properties {
     use super::*;
     use proptest::prelude::*;
