@@ -16,7 +16,7 @@ CBINDGEN_VERSION := 0.29.4
 FFI := crates/omnictrl-ffi
 HEADER := $(FFI)/include/omnictrl.h
 
-.PHONY: all demo test develop rust-test rust-lint embedded cbindgen header header-check c-test py-lint py-test bench fmt clean
+.PHONY: all demo test develop rust-test rust-lint embedded cbindgen header header-check c-test fuzz-test fuzz py-lint py-test bench fmt clean
 
 all: develop
 
@@ -36,7 +36,7 @@ demo: develop
 	@echo "report: out/paper/report.html"
 
 ## test: every Rust and Python check CI runs
-test: rust-lint rust-test embedded header-check c-test develop py-lint py-test
+test: rust-lint rust-test embedded header-check c-test fuzz-test develop py-lint py-test
 
 rust-lint: $(VENV)/.deps
 	cargo fmt --all -- --check
@@ -44,6 +44,8 @@ rust-lint: $(VENV)/.deps
 	cargo clippy -p omnictrl-core --no-default-features -- -D warnings
 	cargo clippy -p omnictrl-core --no-default-features --features serde -- -D warnings
 	cargo clippy -p omnictrl-core --no-default-features --features simd -- -D warnings
+	cargo fmt --manifest-path fuzz/Cargo.toml -- --check
+	cargo clippy --manifest-path fuzz/Cargo.toml --all-targets -- -D warnings
 
 rust-test: $(VENV)/.deps
 	cargo test -p omnictrl-core
@@ -79,10 +81,19 @@ c-test:
 	./target/c_loop
 
 py-lint: develop
-	$(VENV)/bin/ruff check python tests benchmarks
-	$(VENV)/bin/ruff format --check python tests benchmarks
+	$(VENV)/bin/ruff check python tests benchmarks fuzz
+	$(VENV)/bin/ruff format --check python tests benchmarks fuzz
 	@# every module must run on the oldest Python the package claims (requires-python)
-	$(VENV)/bin/vermin -q --no-tips --violations --eval-annotations -t=3.10- python tests benchmarks
+	$(VENV)/bin/vermin -q --no-tips --violations --eval-annotations -t=3.10- python tests benchmarks fuzz
+
+## fuzz-test: the Rust fuzz targets on stable: every corpus and regression input, then seeded random and mutated ones (the scenario loader's are in py-test)
+fuzz-test:
+	cargo test --manifest-path fuzz/Cargo.toml --lib
+
+## fuzz: coverage-guided fuzzing of every target for FUZZ_SECONDS each (nightly, cargo-fuzz, atheris; installed on first use), keeping the corpus: see docs/fuzzing.md
+FUZZ_SECONDS ?= 60
+fuzz: develop
+	PY=$(abspath $(PY)) FUZZ_SECONDS=$(FUZZ_SECONDS) fuzz/run.sh
 
 py-test: develop
 	$(PY) -m pytest -q -n auto
@@ -97,7 +108,8 @@ bench: develop
 
 fmt:
 	cargo fmt --all
-	$(VENV)/bin/ruff format python tests benchmarks
+	$(VENV)/bin/ruff format python tests benchmarks fuzz
+	cargo fmt --manifest-path fuzz/Cargo.toml
 
 clean:
-	rm -rf target out $(VENV)
+	rm -rf target out $(VENV) fuzz/target fuzz/artifacts

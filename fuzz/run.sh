@@ -1,20 +1,24 @@
 #!/usr/bin/env bash
-# Bounded coverage-guided fuzzing of the Rust targets with libFuzzer
-# (cargo-fuzz, nightly), keeping each target's corpus.
+# Bounded coverage-guided fuzzing of every target, keeping each corpus.
 #
 #   fuzz/run.sh [TARGET...]          # default: every target
 #
+# Rust targets (libFuzzer through cargo-fuzz, nightly; both are installed if
+# missing): controller_step, controller_new, ffi_init.
+# Python targets (atheris, in the Python $PY): scenario_bytes, scenario_toml.
+#
 # FUZZ_SECONDS   time per target (default 60)
 # FUZZ_JOBS      targets fuzzed at once (default 1)
-# FUZZ_MAX_LEN   largest input, bytes (default 1024)
-# FUZZ_SANITIZER address (default) or none
+# FUZZ_SANITIZER address (default) or none, for the Rust targets
+# PY             the Python with omnictrl and atheris (default .venv/bin/python)
 #
-# Each target starts from fuzz/corpus/<target> and fuzz/regressions/<target>
-# and writes the inputs that find new coverage back into fuzz/corpus/<target>,
-# which is then minimised (cargo fuzz cmin) so that what is checked in stays
-# small. A failing input is saved in fuzz/artifacts/<target>/ and the script
-# exits non-zero: add the input to fuzz/regressions/<target>/ with the fix.
-# One line per target, with the executions run, goes to fuzz/artifacts/runs.log.
+# Each target starts from fuzz/corpus/<target> and fuzz/regressions/<target>,
+# writes the inputs that reach new code back into fuzz/corpus/<target>, which
+# is then minimised (cargo fuzz cmin, or libFuzzer's merge) so that what is
+# checked in stays small. A failing input is saved in fuzz/artifacts/<target>/
+# and the script exits non-zero: fix the code at fault and add the input to
+# fuzz/regressions/<target>/. One line per target, with the executions run,
+# is appended to fuzz/artifacts/runs.log.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -23,27 +27,50 @@ cd "$root"
 
 seconds="${FUZZ_SECONDS:-60}"
 jobs="${FUZZ_JOBS:-1}"
-max_len="${FUZZ_MAX_LEN:-1024}"
 sanitizer="${FUZZ_SANITIZER:-address}"
-all=(controller_step controller_new ffi_init)
+py="${PY:-.venv/bin/python}"
+rust_targets=(controller_step controller_new ffi_init)
+python_targets=(scenario_bytes scenario_toml)
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=("${all[@]}")
-
-rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
-cargo fuzz --version >/dev/null 2>&1 || cargo install cargo-fuzz --locked
+[ ${#targets[@]} -eq 0 ] && targets=("${rust_targets[@]}" "${python_targets[@]}")
 
 fuzz=(cargo +nightly fuzz)
 opts=(--fuzz-dir fuzz --features libfuzzer -O -s "$sanitizer")
-"${fuzz[@]}" build "${opts[@]}"
+is_rust() { [[ " ${rust_targets[*]} " == *" $1 "* ]]; }
+is_python() { [[ " ${python_targets[*]} " == *" $1 "* ]]; }
+
+need_rust=0
+for t in "${targets[@]}"; do
+    if is_rust "$t"; then
+        need_rust=1
+    elif ! is_python "$t"; then
+        echo "unknown target $t (targets: ${rust_targets[*]} ${python_targets[*]})" >&2
+        exit 2
+    fi
+done
+if [ "$need_rust" -eq 1 ]; then
+    rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
+    cargo fuzz --version >/dev/null 2>&1 || cargo install cargo-fuzz --locked
+    "${fuzz[@]}" build "${opts[@]}"
+fi
 mkdir -p fuzz/artifacts
 
+# Libfuzzer options common to both kinds of target.
+common=(-max_total_time="$seconds" -print_final_stats=1 -timeout=20 -rss_limit_mb=4096)
+
 run_one() {
-    local t="$1" log="fuzz/artifacts/$1.log"
+    local t="$1" log="fuzz/artifacts/$1.log" status=0
     mkdir -p "fuzz/corpus/$t" "fuzz/regressions/$t" "fuzz/artifacts/$t"
-    local status=0
-    "${fuzz[@]}" run "${opts[@]}" "$t" "fuzz/corpus/$t" "fuzz/regressions/$t" -- \
-        -max_total_time="$seconds" -max_len="$max_len" -print_final_stats=1 \
-        -timeout=10 -rss_limit_mb=2048 -artifact_prefix="fuzz/artifacts/$t/" >"$log" 2>&1 || status=$?
+    if is_rust "$t"; then
+        "${fuzz[@]}" run "${opts[@]}" "$t" "fuzz/corpus/$t" "fuzz/regressions/$t" -- \
+            "${common[@]}" -max_len=1024 -artifact_prefix="fuzz/artifacts/$t/" >"$log" 2>&1 || status=$?
+    else
+        if [ "$t" = scenario_bytes ] && [ -z "$(ls -A "fuzz/corpus/$t")" ]; then
+            cp python/omnictrl/scenarios/*.toml "fuzz/corpus/$t/"
+        fi
+        "$py" fuzz/scenario_fuzz.py "$t" "fuzz/corpus/$t" "fuzz/regressions/$t" \
+            "${common[@]}" -max_len=4096 -artifact_prefix="fuzz/artifacts/$t/" >"$log" 2>&1 || status=$?
+    fi
     local execs
     execs="$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)"
     if [ "$status" -ne 0 ]; then
@@ -51,7 +78,14 @@ run_one() {
             | tee -a fuzz/artifacts/runs.log
         return 1
     fi
-    "${fuzz[@]}" cmin "${opts[@]}" "$t" "fuzz/corpus/$t" -- -max_len="$max_len" >>"$log" 2>&1
+    if is_rust "$t"; then
+        "${fuzz[@]}" cmin "${opts[@]}" "$t" "fuzz/corpus/$t" -- -max_len=1024 >>"$log" 2>&1
+    else
+        local merged="fuzz/artifacts/$t/merged"
+        rm -rf "$merged" && mkdir -p "$merged"
+        "$py" fuzz/scenario_fuzz.py "$t" -merge=1 "$merged" "fuzz/corpus/$t" >>"$log" 2>&1
+        rm -rf "fuzz/corpus/$t" && mv "$merged" "fuzz/corpus/$t"
+    fi
     local files
     files="$(find "fuzz/corpus/$t" -type f | wc -l)"
     echo "$(date -u +%FT%TZ) $t: ${execs:-?} executions in ${seconds} s, no failure; corpus $files inputs" \

@@ -110,24 +110,30 @@ impl<T: Real> BaselineCommon<T> {
     /// and fills the report.
     fn finish_demand(&self, u: Vec3<T>, e1: Vec3<T>, e2: Vec3<T>, law: LawTerms<T>) -> StepOutput<T> {
         let a = self.allocator.allocate(&u, &self.sat.min, &self.sat.max); // tau = B^-1 u, then (6)
-        if !a.tau_cmd.iter().all(|x| x.is_finite()) {
-            // As the paper's controller: zero torque clamped into the limits,
-            // not the allocation of a demand whose command overflowed.
-            let (tau, saturated) = self.sat.apply(&[T::zero(); MAX_WHEELS]);
-            return self.report([T::zero(); MAX_WHEELS], tau, saturated, [T::zero(); 3], false, e1, e2, law);
+        if !a.tau_cmd.iter().chain(&a.unmet).all(|x| x.is_finite()) {
+            return self.refused(e1, e2, law);
         }
         self.report(a.tau_cmd, a.tau, a.saturated, a.unmet, true, e1, e2, law)
     }
 
     /// Clips the wheel torques `tau_cmd` and fills the report.
     fn finish(&self, tau_cmd: Wheels<T>, e1: Vec3<T>, e2: Vec3<T>, law: LawTerms<T>) -> StepOutput<T> {
-        let finite_ok = tau_cmd.iter().all(|x| x.is_finite());
-        let tau_cmd = if finite_ok { tau_cmd } else { [T::zero(); MAX_WHEELS] };
         let (tau, saturated) = self.sat.apply(&tau_cmd); // (6)
         let n = self.model.n_wheels();
         let lost: Wheels<T> = core::array::from_fn(|i| tau_cmd[i] - tau[i]);
         let unmet = apply(&self.model.B, &lost, n); // B (tau_cmd - sat(tau_cmd))
-        self.report(tau_cmd, tau, saturated, unmet, finite_ok, e1, e2, law)
+        if !tau_cmd.iter().chain(&unmet).all(|x| x.is_finite()) {
+            return self.refused(e1, e2, law);
+        }
+        self.report(tau_cmd, tau, saturated, unmet, true, e1, e2, law)
+    }
+
+    /// The output of a law whose values were not finite (its command, or the
+    /// demand left unmet, overflowed), as the paper's controller gives it:
+    /// zero torque clamped into the limits, nothing reported unmet.
+    fn refused(&self, e1: Vec3<T>, e2: Vec3<T>, law: LawTerms<T>) -> StepOutput<T> {
+        let (tau, saturated) = self.sat.apply(&[T::zero(); MAX_WHEELS]);
+        self.report([T::zero(); MAX_WHEELS], tau, saturated, [T::zero(); 3], false, e1, e2, law)
     }
 
     /// The output with the report's errors, margins and the law's terms.
@@ -592,6 +598,21 @@ mod tests {
         let out = pi.step(&mut s, 0.0, &[1.7e38, -0.4, 0.3], &[0.1; 3], &RefPoint::default(), 1e-3);
         assert!(out.report.input_ok && !out.report.finite_ok);
         assert_eq!(s.integral, [0.5; MAX_WHEELS]);
+    }
+
+    #[test]
+    fn an_overflowing_unmet_demand_gives_zero_torque() {
+        // Found by fuzzing: a finite command near the float range (f32, a
+        // reference rate of 1.9e37 rad/s) left B (tau_cmd - sat(tau_cmd))
+        // infinite in the report.
+        let c = BaselineCommon::new(BaselineSpec::paper([0.5f32; 3], [0.5; 3])).unwrap();
+        let pi = CascadePi::new(c, CascadePiGains::paper()).unwrap();
+        let mut s = CascadeState::<f32>::default();
+        let r = RefPoint { q: [0.0; 3], dq: [0.15, 0.2, 1.89e37], ddq: [0.0; 3] };
+        let out = pi.step(&mut s, 0.0, &[0.4, -0.4, 0.3], &[0.1; 3], &r, 1e-3);
+        assert!(out.report.input_ok && !out.report.finite_ok);
+        assert_eq!((out.tau, out.report.unmet), ([0.0; MAX_WHEELS], [0.0; 3]));
+        assert_eq!(s.integral, [0.0; MAX_WHEELS]);
     }
 
     #[test]

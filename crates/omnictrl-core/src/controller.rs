@@ -526,7 +526,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
             margin2,
             constraint_ok: inside,
             input_ok: true,
-            finite_ok: tau_cmd.iter().all(|x| x.is_finite()),
+            // The unmet demand too: with limits near the float range, `B tau` overflows.
+            finite_ok: tau_cmd.iter().chain(&a.unmet).all(|x| x.is_finite()),
             saturated,
             unmet: a.unmet,
             law: LawTerms::Paper(paper),

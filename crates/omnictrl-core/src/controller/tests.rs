@@ -68,6 +68,21 @@ fn a_non_finite_time_or_reference_acceleration_is_flagged() {
     }
 }
 
+#[test]
+fn an_overflowing_unmet_demand_gives_zero_torque() {
+    // Found by fuzzing (on a baseline; the paper's law shares the check):
+    // with limits near the float range, `u - B tau` overflows (here every
+    // wheel is held at f64::MAX and the yaw row of B sums three of them).
+    let p = ControllerParams { saturation: Saturation::uniform(3, f64::MAX, f64::MAX), ..ControllerParams::paper() };
+    let c = Controller::<f64, 16>::new(p).unwrap();
+    let (q, v) = ([0.4, -0.4, 0.3], [0.1, 0.1, 0.1]);
+    let mut s = c.init_state(&q, &v, &reference(0.0), &AuxState::default());
+    let before = s;
+    let out = c.step(&mut s, 0.0, &q, &v, &reference(0.0), 1e-3);
+    assert!(out.report.input_ok && !out.report.finite_ok);
+    assert_eq!((&out.tau[..3], out.report.unmet, s), (&[f64::MAX; 3][..], [0.0; 3], before));
+}
+
 mod properties {
     use super::*;
     use proptest::prelude::*;
