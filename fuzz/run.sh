@@ -72,7 +72,7 @@ run_one() {
             "${common[@]}" -max_len=4096 -artifact_prefix="fuzz/artifacts/$t/" >"$log" 2>&1 || status=$?
     fi
     local execs
-    execs="$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)"
+    execs="$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1 || true)"
     if [ "$status" -ne 0 ]; then
         echo "$(date -u +%FT%TZ) $t: FAILED after ${execs:-?} executions (see $log and fuzz/artifacts/$t/)" \
             | tee -a fuzz/artifacts/runs.log

@@ -31,6 +31,7 @@ ordinary tests (``tests/test_fuzz_scenarios.py``), without atheris.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import struct
 import sys
@@ -477,6 +478,14 @@ def _build_and_run(scenario: Any) -> None:
     assert np.all((lo <= run_tau) & (run_tau <= hi)), "run: torque outside the limits"
 
 
+def _has_empty_key(value: Any) -> bool:
+    if isinstance(value, dict):
+        return any(k == "" or _has_empty_key(v) for k, v in value.items())
+    if isinstance(value, list):
+        return any(_has_empty_key(v) for v in value)
+    return False
+
+
 def check_file(path: Path) -> str:
     """Load the scenario file ``path`` and build and run what it describes.
 
@@ -495,7 +504,7 @@ def check_file(path: Path) -> str:
     ------
     AssertionError
         If a torque is not finite or not within the limits, or an error
-        names no field.
+        names no field although the file is TOML (with no key named "").
     Exception
         Anything else the loader or the core raised: a finding.
     """
@@ -507,6 +516,15 @@ def check_file(path: Path) -> str:
     except ConfigError as exc:
         assert isinstance(exc.field, str), f"ConfigError.field is {exc.field!r}"
         assert str(exc), "ConfigError without a message"
+        if not exc.field:
+            # Only a file that is no TOML (or no UTF-8 text) names no field,
+            # or one whose offending key is itself named "".
+            try:
+                doc = tomllib.loads(path.read_bytes().decode("utf-8"))
+            except (UnicodeDecodeError, tomllib.TOMLDecodeError):
+                pass
+            else:
+                assert _has_empty_key(doc), f"a ConfigError naming no field: {exc}"
         return "refused"
     return "accepted"
 
@@ -565,9 +583,18 @@ def main(argv: list[str]) -> None:
         seeds()  # loads the scenario modules the loader imports lazily
         check_text(b'name = "warm-up"\n[sim]\nduration = 0.01\n')
     folder = Path(tempfile.mkdtemp(prefix="omnictrl-fuzz-"))
+    prefixes = [a.split("=", 1)[1] for a in argv if a.startswith("-artifact_prefix=")]
+    prefix = prefixes[-1] if prefixes else "./"
 
     def one(data: bytes) -> None:
-        target(data, folder)
+        try:
+            target(data, folder)
+        except BaseException:
+            # Saved here too: a Python exception can end the process before
+            # libFuzzer writes its own copy.
+            name = hashlib.sha1(data).hexdigest()
+            Path(f"{prefix}crash-{name}").write_bytes(data)
+            raise
 
     atheris.Setup([argv[0], *argv[2:]], one)
     atheris.Fuzz()

@@ -89,3 +89,32 @@ def test_random_bytes_load_or_are_refused(tmp_path: Path) -> None:
         data = rng.randbytes(rng.randrange(1, 300))
         assert scenario_fuzz.scenario_bytes(data, tmp_path) == "refused"
     assert scenario_fuzz.scenario_bytes(b"", tmp_path) == "accepted"  # the defaults
+
+
+# -- what fuzzing found ---------------------------------------------------------
+
+
+def test_a_tiny_noise_bandwidth_needs_no_endless_warm_up() -> None:
+    from omnictrl.noise import MAX_WARMUP, warmup_samples
+
+    assert warmup_samples(2.0, 1e-3) == 5000
+    for bandwidth in (1e-6, 1.4496e-319, 5e-324):
+        assert warmup_samples(bandwidth, 1e-3) == MAX_WARMUP
+
+
+@pytest.mark.parametrize("bandwidth", ["1.4496e-319", "1e-300"])
+def test_a_noise_bandwidth_too_small_to_filter_is_refused(bandwidth: str, tmp_path: Path) -> None:
+    # Found by fuzzing: a subnormal bandwidth passed the checks (> 0), then
+    # the noise generator raised OverflowError (10 / (bandwidth dt) = inf);
+    # 1e-300 gave a filter of zero gain, hence infinite noise, refused only
+    # when the run started.
+    from omnictrl import ConfigError, load_scenario
+
+    path = tmp_path / "s.toml"
+    path.write_text(
+        f"[disturbance]\nnoise_std = [0.01, 0.01, 0.01]\nnoise_bandwidth = {bandwidth}\n",
+        encoding="utf-8",
+    )
+    with pytest.raises(ConfigError) as info:
+        load_scenario(path)
+    assert info.value.field == "disturbance.noise_bandwidth"

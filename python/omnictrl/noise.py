@@ -135,9 +135,14 @@ def warmup_samples(bandwidth: float, dt: float) -> int:
     Returns
     -------
     int
-        ``ceil(WARMUP_PERIODS / (bandwidth dt))``, at most :data:`MAX_WARMUP`.
+        ``ceil(WARMUP_PERIODS / (bandwidth dt))``, at most :data:`MAX_WARMUP`
+        (also when ``bandwidth dt`` is so small that the quotient overflows
+        or the product is zero).
     """
-    return min(math.ceil(WARMUP_PERIODS / (bandwidth * dt)), MAX_WARMUP)
+    periods = bandwidth * dt
+    if not periods * MAX_WARMUP > WARMUP_PERIODS:
+        return MAX_WARMUP
+    return min(math.ceil(WARMUP_PERIODS / periods), MAX_WARMUP)
 
 
 def filter_gain(bandwidth: float, dt: float) -> float:

@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -92,7 +93,30 @@ def cross_section_errors(
                 "disturbance.noise_bandwidth",
             )
         )
+    elif any(x > 0.0 for x in disturbance.noise_std) and not _filter_works(
+        disturbance.noise_bandwidth, sim.dt
+    ):
+        out.append(
+            ConfigError(
+                f"disturbance.noise_bandwidth = {num(disturbance.noise_bandwidth)}: allowed"
+                f" range: a bandwidth whose low-pass filter has a finite, positive gain at"
+                f" sim.dt = {num(sim.dt)} (this one is too small to design in float64)",
+                "disturbance.noise_bandwidth",
+            )
+        )
     return out
+
+
+def _filter_works(bandwidth: float, dt: float) -> bool:
+    """Whether the disturbance noise's filter can be designed and normalised."""
+    from .. import noise
+
+    try:
+        with np.errstate(all="ignore"):
+            gain = noise.filter_gain(bandwidth, dt)
+    except (ValueError, ArithmeticError):
+        return False
+    return math.isfinite(gain) and gain > 0.0
 
 
 def initial_errors(s: ScenarioLike) -> tuple[NDArray[np.float64], ...]:
