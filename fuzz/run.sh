@@ -84,7 +84,11 @@ run_one() {
         local merged="fuzz/artifacts/$t/merged"
         rm -rf "$merged" && mkdir -p "$merged"
         "$py" fuzz/scenario_fuzz.py "$t" -merge=1 "$merged" "fuzz/corpus/$t" >>"$log" 2>&1
-        rm -rf "fuzz/corpus/$t" && mv "$merged" "fuzz/corpus/$t"
+        if [ -n "$(ls -A "$merged")" ]; then
+            rm -rf "fuzz/corpus/$t" && mv "$merged" "fuzz/corpus/$t"
+        else
+            echo "$t: the merge kept nothing; the corpus is left as it was" >>"$log"
+        fi
     fi
     local files
     files="$(find "fuzz/corpus/$t" -type f | wc -l)"

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import shlex
 import struct
 import sys
 import tempfile
@@ -596,7 +597,11 @@ def main(argv: list[str]) -> None:
             Path(f"{prefix}crash-{name}").write_bytes(data)
             raise
 
-    atheris.Setup([argv[0], *argv[2:]], one)
+    # libFuzzer runs argv[0] again through the shell (to merge, to fork): a
+    # command that starts this Python on this file for this target.
+    command = (sys.executable, str(Path(__file__).resolve()), argv[1])
+    again = " ".join(shlex.quote(a) for a in command)
+    atheris.Setup([again, *argv[2:]], one)
     atheris.Fuzz()
 
 

@@ -118,3 +118,18 @@ def test_a_noise_bandwidth_too_small_to_filter_is_refused(bandwidth: str, tmp_pa
     with pytest.raises(ConfigError) as info:
         load_scenario(path)
     assert info.value.field == "disturbance.noise_bandwidth"
+
+
+def test_a_custom_robot_without_wheels_is_refused(tmp_path: Path) -> None:
+    # Found by fuzzing: position_x = [] made the per-wheel defaults empty,
+    # and filling the controller's per-wheel keys raised IndexError.
+    from omnictrl import ConfigError, load_scenario
+
+    path = tmp_path / "s.toml"
+    path.write_text(
+        '[robot]\npreset = "custom"\nposition_x = []\n[controller]\ntau_min = [-5.0, -5.0]\n',
+        encoding="utf-8",
+    )
+    with pytest.raises(ConfigError) as info:
+        load_scenario(path)
+    assert info.value.field == "robot.position_x"

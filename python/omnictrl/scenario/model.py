@@ -543,7 +543,8 @@ def build(
         full["model"] = {**plant, **model}
     n = wheel_count_of(full.get("robot"))
     controller = full.get("controller", {})
-    if n is not None and isinstance(controller, Mapping):
+    # (a robot of no wheels, position_x = [], is refused by the schema below)
+    if n and isinstance(controller, Mapping):
         # per-wheel keys left out, or at their default, follow the robot's wheel count
         defaults = default_per_wheel(n)
         fitted = dict(controller)
