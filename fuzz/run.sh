@@ -14,8 +14,8 @@
 #
 # Each target starts from fuzz/corpus/<target> and fuzz/regressions/<target>,
 # writes the inputs that reach new code back into fuzz/corpus/<target>, which
-# is then minimised (cargo fuzz cmin, or libFuzzer's merge) so that what is
-# checked in stays small. A failing input is saved in fuzz/artifacts/<target>/
+# is then minimised (libFuzzer's merge: the fewest inputs reaching the same
+# edges) so that what is checked in stays small. A failing input is saved in fuzz/artifacts/<target>/
 # and the script exits non-zero: fix the code at fault and add the input to
 # fuzz/regressions/<target>/. One line per target, with the executions run,
 # is appended to fuzz/artifacts/runs.log.
@@ -35,6 +35,7 @@ targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=("${rust_targets[@]}" "${python_targets[@]}")
 
 fuzz=(cargo +nightly fuzz)
+host="$(rustc -vV | sed -n 's/^host: //p')"
 opts=(--fuzz-dir fuzz --features libfuzzer -O -s "$sanitizer")
 is_rust() { [[ " ${rust_targets[*]} " == *" $1 "* ]]; }
 is_python() { [[ " ${python_targets[*]} " == *" $1 "* ]]; }
@@ -78,17 +79,20 @@ run_one() {
             | tee -a fuzz/artifacts/runs.log
         return 1
     fi
+    # Minimise: the fewest inputs that reach every edge the corpus reaches
+    # (hit counts and comparison operands ignored, which keeps it small).
+    local merged="fuzz/artifacts/$t/merged"
+    rm -rf "$merged" && mkdir -p "$merged"
     if is_rust "$t"; then
-        "${fuzz[@]}" cmin "${opts[@]}" "$t" "fuzz/corpus/$t" -- -max_len=1024 >>"$log" 2>&1
+        "fuzz/target/$host/release/$t" -set_cover_merge=1 -use_counters=0 -use_cmp=0 -max_len=1024 \
+            "$merged" "fuzz/corpus/$t" >>"$log" 2>&1
     else
-        local merged="fuzz/artifacts/$t/merged"
-        rm -rf "$merged" && mkdir -p "$merged"
         "$py" fuzz/scenario_fuzz.py "$t" -merge=1 "$merged" "fuzz/corpus/$t" >>"$log" 2>&1
-        if [ -n "$(ls -A "$merged")" ]; then
-            rm -rf "fuzz/corpus/$t" && mv "$merged" "fuzz/corpus/$t"
-        else
-            echo "$t: the merge kept nothing; the corpus is left as it was" >>"$log"
-        fi
+    fi
+    if [ -n "$(ls -A "$merged")" ]; then
+        rm -rf "fuzz/corpus/$t" && mv "$merged" "fuzz/corpus/$t"
+    else
+        echo "$t: the merge kept nothing; the corpus is left as it was" >>"$log"
     fi
     local files
     files="$(find "fuzz/corpus/$t" -type f | wc -l)"
