@@ -19,7 +19,7 @@ CPP := $(FFI)/cpp
 # The C++ test counts heap allocations, the static library's included.
 ALLOC_WRAP := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=posix_memalign,--wrap=aligned_alloc,--wrap=memalign
 
-.PHONY: all demo test develop rust-test rust-lint embedded firmware-deps firmware-test firmware-report cbindgen header header-check ffi-lib c-test cxx cpp-test py-lint py-test bench fmt clean
+.PHONY: all demo test develop rust-test rust-lint embedded firmware-deps firmware-test firmware-report cbindgen header header-check ffi-lib c-test cxx cpp-test fuzz-test fuzz py-lint py-test bench fmt clean
 
 all: develop
 
@@ -39,7 +39,7 @@ demo: develop
 	@echo "report: out/paper/report.html"
 
 ## test: every Rust and Python check CI runs
-test: rust-lint rust-test embedded header-check c-test develop py-lint py-test cpp-test firmware-test
+test: rust-lint rust-test embedded header-check c-test fuzz-test develop py-lint py-test cpp-test firmware-test
 
 rust-lint: $(VENV)/.deps
 	cargo fmt --all -- --check
@@ -47,6 +47,8 @@ rust-lint: $(VENV)/.deps
 	cargo clippy -p omnictrl-core --no-default-features -- -D warnings
 	cargo clippy -p omnictrl-core --no-default-features --features serde -- -D warnings
 	cargo clippy -p omnictrl-core --no-default-features --features simd -- -D warnings
+	cargo fmt --manifest-path fuzz/Cargo.toml -- --check
+	cargo clippy --manifest-path fuzz/Cargo.toml --all-targets -- -D warnings
 
 rust-test: $(VENV)/.deps
 	cargo test -p omnictrl-core
@@ -131,10 +133,19 @@ cpp-test: ffi-lib cxx
 	./target/fake_hardware
 
 py-lint: develop
-	$(VENV)/bin/ruff check python tests benchmarks
-	$(VENV)/bin/ruff format --check python tests benchmarks
+	$(VENV)/bin/ruff check python tests benchmarks fuzz
+	$(VENV)/bin/ruff format --check python tests benchmarks fuzz
 	@# every module must run on the oldest Python the package claims (requires-python)
-	$(VENV)/bin/vermin -q --no-tips --violations --eval-annotations -t=3.10- python tests benchmarks
+	$(VENV)/bin/vermin -q --no-tips --violations --eval-annotations -t=3.10- python tests benchmarks fuzz
+
+## fuzz-test: the Rust fuzz targets on stable: every corpus and regression input, then seeded random and mutated ones (the scenario loader's are in py-test)
+fuzz-test:
+	cargo test --manifest-path fuzz/Cargo.toml --lib
+
+## fuzz: coverage-guided fuzzing of every target for FUZZ_SECONDS each (nightly, cargo-fuzz, atheris; installed on first use), keeping the corpus: see docs/fuzzing.md
+FUZZ_SECONDS ?= 60
+fuzz: develop
+	PY=$(abspath $(PY)) FUZZ_SECONDS=$(FUZZ_SECONDS) fuzz/run.sh
 
 py-test: develop
 	$(PY) -m pytest -q -n auto
@@ -149,7 +160,8 @@ bench: develop
 
 fmt:
 	cargo fmt --all
-	$(VENV)/bin/ruff format python tests benchmarks
+	$(VENV)/bin/ruff format python tests benchmarks fuzz
+	cargo fmt --manifest-path fuzz/Cargo.toml
 
 clean:
-	rm -rf target out $(VENV)
+	rm -rf target out $(VENV) fuzz/target fuzz/artifacts

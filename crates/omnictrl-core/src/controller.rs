@@ -526,7 +526,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
             margin2,
             constraint_ok: inside,
             input_ok: true,
-            finite_ok: tau_cmd.iter().all(|x| x.is_finite()),
+            // The unmet demand too: with limits near the float range, `B tau` overflows.
+            finite_ok: tau_cmd.iter().chain(&a.unmet).all(|x| x.is_finite()),
             saturated,
             unmet: a.unmet,
             law: LawTerms::Paper(paper),
@@ -552,7 +553,9 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// derivative taken at `t`.
     ///
     /// Never panics, allocates or returns a non-finite torque: a non-finite
-    /// input (or `dt <= 0`) gives zero torque with `report.input_ok = false`;
+    /// input (`t`, `q`, `V`, any term of the reference, `q_r''` included
+    /// even where the surface does not read it, or `dt`), or `dt <= 0`, gives
+    /// zero torque with `report.input_ok = false`;
     /// a state outside the constraint set gives a bounded torque (barrier
     /// terms at the clipped error) with `report.constraint_ok = false`.
     #[inline]
@@ -565,10 +568,12 @@ impl<T: Real, const N: usize> Controller<T, N> {
         reference: &RefPoint<T>,
         dt: T,
     ) -> StepOutput<T> {
-        let valid = all_finite(q)
+        let valid = t.is_finite()
+            && all_finite(q)
             && all_finite(v)
             && all_finite(&reference.q)
             && all_finite(&reference.dq)
+            && all_finite(&reference.ddq)
             && dt.is_finite()
             && dt > T::zero();
         if !valid {

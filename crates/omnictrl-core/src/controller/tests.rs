@@ -50,6 +50,39 @@ fn nan_measurement_gives_zero_torque_and_keeps_the_state() {
     assert!(!out.report.input_ok);
 }
 
+#[test]
+fn a_non_finite_time_or_reference_acceleration_is_flagged() {
+    // Found by fuzzing: a NaN `t` or `q_r''` was used as it was (and, with
+    // the exact surface, reported as a corrupted state, not a bad input).
+    for surface in [Surface::paper(), Surface::Exact] {
+        let c = Controller::<f64, 16>::new(ControllerParams { surface, ..ControllerParams::paper() }).unwrap();
+        let (q, v) = ([0.4, -0.4, 0.3], [0.1, 0.1, 0.1]);
+        let mut s = c.init_state(&q, &v, &reference(0.0), &AuxState::default());
+        let before = s;
+        let r = RefPoint { ddq: [0.0, f64::NAN, 0.0], ..reference(0.0) };
+        for (t, r) in [(0.0, r), (f64::NAN, reference(0.0)), (f64::INFINITY, reference(0.0))] {
+            let out = c.step(&mut s, t, &q, &v, &r, 1e-3);
+            assert!(!out.report.input_ok && out.report.finite_ok, "{surface:?} t = {t}");
+            assert_eq!((out.tau, s), ([0.0; MAX_WHEELS], before));
+        }
+    }
+}
+
+#[test]
+fn an_overflowing_unmet_demand_gives_zero_torque() {
+    // Found by fuzzing (on a baseline; the paper's law shares the check):
+    // with limits near the float range, `u - B tau` overflows (here every
+    // wheel is held at f64::MAX and the yaw row of B sums three of them).
+    let p = ControllerParams { saturation: Saturation::uniform(3, f64::MAX, f64::MAX), ..ControllerParams::paper() };
+    let c = Controller::<f64, 16>::new(p).unwrap();
+    let (q, v) = ([0.4, -0.4, 0.3], [0.1, 0.1, 0.1]);
+    let mut s = c.init_state(&q, &v, &reference(0.0), &AuxState::default());
+    let before = s;
+    let out = c.step(&mut s, 0.0, &q, &v, &reference(0.0), 1e-3);
+    assert!(out.report.input_ok && !out.report.finite_ok);
+    assert_eq!((&out.tau[..3], out.report.unmet, s), (&[f64::MAX; 3][..], [0.0; 3], before));
+}
+
 mod properties {
     use super::*;
     use proptest::prelude::*;
