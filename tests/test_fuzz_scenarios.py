@@ -50,6 +50,9 @@ def test_a_scenario_file_loads_or_is_refused(path: Path, tmp_path: Path) -> None
     assert scenario_fuzz.scenario_bytes(path.read_bytes(), tmp_path) in ("accepted", "refused")
 
 
+# A noise std near the float range overflows numpy's scaling (the run then
+# refuses the infinite noise with a ConfigError): see docs/fuzzing.md.
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
 @pytest.mark.parametrize("path", CHOICES, ids=_ids(CHOICES))
 def test_a_mutated_scenario_loads_or_is_refused(path: Path, tmp_path: Path) -> None:
     assert scenario_fuzz.scenario_toml(path.read_bytes(), tmp_path) in ("accepted", "refused")
@@ -67,6 +70,7 @@ def test_the_command_line_validates_or_refuses_a_regression(
     assert status == 0 or err.strip()
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
 @pytest.mark.parametrize("chunk", range(4))
 def test_seeded_mutations_load_or_are_refused(chunk: int, tmp_path: Path) -> None:
     rng = random.Random(20_240_601 + chunk)
