@@ -424,7 +424,7 @@ impl<T: Real> Faults<T> {
 
     /// Whether the random fault of `stream` with probability `rate` fires at period `k`.
     #[inline(always)]
-    fn fires(&self, events: &Option<Random<T>>, stream: u64, k: usize, t: T) -> bool {
+    fn fires(&self, events: Option<&Random<T>>, stream: u64, k: usize, t: T) -> bool {
         match events {
             Some(e) if e.window.contains(t) => unit(self.spec.seed, stream, k as u64) < e.rate.to_f64_lossless(),
             _ => false,
@@ -434,7 +434,7 @@ impl<T: Real> Faults<T> {
     /// Whether the controller misses period `k` (never the first).
     #[inline(always)]
     pub fn missed(&self, k: usize, t: T) -> bool {
-        k > 0 && self.fires(&self.spec.missed, stream::MISSED, k, t)
+        k > 0 && self.fires(self.spec.missed.as_ref(), stream::MISSED, k, t)
     }
 
     /// How late the torque of period `k` reaches the wheels, s (0 without jitter).
@@ -492,14 +492,14 @@ impl<T: Real> Faults<T> {
     /// Whether the random pose dropout fires at period `k`.
     #[inline(always)]
     pub(crate) fn dropout(&self, k: usize, t: T) -> bool {
-        self.fires(&self.spec.dropout, stream::DROPOUT, k, t)
+        self.fires(self.spec.dropout.as_ref(), stream::DROPOUT, k, t)
     }
 
     /// The spike on the position at period `k` (zero when none fires).
     #[inline(always)]
     pub(crate) fn outlier(&self, k: usize, t: T) -> Option<[T; 2]> {
         let o = self.spec.outliers.as_ref()?;
-        if !self.fires(&Some(o.events), stream::OUTLIER, k, t) {
+        if !self.fires(Some(&o.events), stream::OUTLIER, k, t) {
             return None;
         }
         let phi = T::lit(core::f64::consts::TAU * unit(self.spec.seed, stream::OUTLIER_DIRECTION, k as u64));

@@ -28,6 +28,7 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -59,24 +60,10 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: Sizes of each fault when a study names none: from one the paper's
-#: controller shrugs off to one that breaks it (on the ``paper`` scenario).
-DEFAULT_SIZES: Mapping[str, tuple[float, ...]] = {
-    "delay": (10, 30, 64),
-    "missed": (0.5, 0.9, 1.0),
-    "jitter": (5e-4, 9e-4),
-    "encoders": (4096, 2048, 1024),
-    "dropout": (0.9, 0.99, 1.0),
-    "outliers": (0.2, 0.45, 1.0),
-    "bias": (0.05, 0.2, 0.45),
-    "stuck": (1.0, 3.0, 10.0),
-    "torque_limit": (1e-3, 3e-4, 1e-4),
-    "payload": (9.0, 27.0, 81.0),
-    "pulse": (10.0, 30.0, 50.0),
-    "reference_jump": (0.2, 0.45, 0.6),
-    "wheel": (0.5, 0.2, 0.0),
-    "slip": (0.1, 0.01, 0.001),
-}
+#: Sizes of each fault when a study names none (:attr:`FaultKind.sizes`).
+DEFAULT_SIZES: Mapping[str, tuple[float, ...]] = MappingProxyType(
+    {name: kind.sizes for name, kind in FAULT_KINDS.items()}
+)
 
 #: The controllers of a study that names none: the paper's, the ablation
 #: that drops its barrier, and the three baselines.

@@ -163,6 +163,9 @@ class FaultKind:
     duration : float or None
         Its own duration, s, whatever the study's (a push lasts 0.2 s);
         ``0`` for a fault that has no duration key (a failing wheel stays failed).
+    sizes : tuple of float
+        The sizes a study takes when it names none: from one the paper's
+        controller shrugs off to one that breaks it (on ``paper``).
     """
 
     name: str
@@ -175,6 +178,7 @@ class FaultKind:
     fixed: tuple[tuple[str, Any], ...] = ()
     mujoco: bool = False
     duration: float | None = None
+    sizes: tuple[float, ...] = ()
 
     def changes(self, size: float, *, start: float, duration: float) -> dict[str, Any]:
         """The ``faults.*`` changes that give this fault of ``size`` over a window.
@@ -207,10 +211,20 @@ FAULT_KINDS: dict[str, FaultKind] = {
     k.name: k
     for k in (
         FaultKind(
-            "delay", "delay_periods", "periods", "pose and V k periods late", "delay", integer=True
+            "delay",
+            "delay_periods",
+            "periods",
+            "pose and V k periods late",
+            "delay",
+            integer=True,
+            sizes=(10, 30, 64),
         ),
-        FaultKind("missed", "missed_rate", "", "share of periods missed", "missed"),
-        FaultKind("jitter", "jitter", "s", "torques late within the period", "jitter"),
+        FaultKind(
+            "missed", "missed_rate", "", "share of periods missed", "missed", sizes=(0.5, 0.9, 1.0)
+        ),
+        FaultKind(
+            "jitter", "jitter", "s", "torques late within the period", "jitter", sizes=(5e-4, 9e-4)
+        ),
         FaultKind(
             "encoders",
             "encoder_cpr",
@@ -218,10 +232,28 @@ FAULT_KINDS: dict[str, FaultKind] = {
             "V from quantised encoders",
             "encoder",
             integer=True,
+            sizes=(4096, 2048, 1024),
         ),
-        FaultKind("dropout", "dropout_rate", "", "share of poses lost", "dropout"),
-        FaultKind("outliers", "outlier_size", "m", "spikes on the position (1 %)", "outlier"),
-        FaultKind("bias", "bias_q", "m", "offset on the measured x", "bias", vector=True),
+        FaultKind(
+            "dropout", "dropout_rate", "", "share of poses lost", "dropout", sizes=(0.9, 0.99, 1.0)
+        ),
+        FaultKind(
+            "outliers",
+            "outlier_size",
+            "m",
+            "spikes on the position (1 %)",
+            "outlier",
+            sizes=(0.2, 0.45, 1.0),
+        ),
+        FaultKind(
+            "bias",
+            "bias_q",
+            "m",
+            "offset on the measured x",
+            "bias",
+            vector=True,
+            sizes=(0.05, 0.2, 0.45),
+        ),
         FaultKind(
             "stuck",
             "stuck_duration",
@@ -229,6 +261,7 @@ FAULT_KINDS: dict[str, FaultKind] = {
             "pose sensor frozen",
             "stuck",
             fixed=(("stuck", "pose"),),
+            sizes=(1.0, 3.0, 10.0),
         ),
         FaultKind(
             "torque_limit",
@@ -236,8 +269,11 @@ FAULT_KINDS: dict[str, FaultKind] = {
             "",
             "share of the limits delivered",
             "torque_limit",
+            sizes=(1e-3, 3e-4, 1e-4),
         ),
-        FaultKind("payload", "payload_mass", "kg", "mass added", "payload"),
+        FaultKind(
+            "payload", "payload_mass", "kg", "mass added", "payload", sizes=(9.0, 27.0, 81.0)
+        ),
         FaultKind(
             "pulse",
             "pulse",
@@ -246,9 +282,16 @@ FAULT_KINDS: dict[str, FaultKind] = {
             "pulse",
             vector=True,
             duration=0.2,
+            sizes=(10.0, 30.0, 50.0),
         ),
         FaultKind(
-            "reference_jump", "reference_jump", "m", "q_r steps in x", "reference_jump", vector=True
+            "reference_jump",
+            "reference_jump",
+            "m",
+            "q_r steps in x",
+            "reference_jump",
+            vector=True,
+            sizes=(0.2, 0.45, 0.6),
         ),
         FaultKind(
             "wheel",
@@ -258,9 +301,16 @@ FAULT_KINDS: dict[str, FaultKind] = {
             "wheel",
             fixed=(("wheel", 1),),
             duration=0,
+            sizes=(0.5, 0.2, 0.0),
         ),
         FaultKind(
-            "slip", "slip_friction", "", "share of the floor's friction left", "slip", mujoco=True
+            "slip",
+            "slip_friction",
+            "",
+            "share of the floor's friction left",
+            "slip",
+            mujoco=True,
+            sizes=(0.1, 0.01, 0.001),
         ),
     )
 }
