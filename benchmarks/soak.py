@@ -5,9 +5,8 @@ through the core's streamed simulator (no log), and a MuJoCo run of
 ``paper`` (300 s by default). For each it checks that nothing became
 non-finite and that the states stayed bounded (the true errors against the
 scenario's bounds), and it measures the process's memory: the resident set
-before the run (the scenario's inputs built, the sampled noise tables
-included) and at its peak during the run, read from the kernel
-(``/proc/self/status``: ``VmRSS``, ``VmHWM``).
+before the scenario is built and at its peak during the run, read from the
+kernel (``/proc/self/status``: ``VmRSS``, ``VmHWM``).
 
 Usage::
 
@@ -56,11 +55,11 @@ def reset_peak() -> None:
 
 def core_soak(name: str, duration: float) -> dict[str, Any]:
     """One streamed run of ``duration`` s of a built-in scenario: its health and memory."""
-    scenario = omnictrl.load_scenario(name, overrides=[f"sim.duration={duration:g}"])
-    config = scenario.to_config()  # the sampled noise tables are built here
     core = _native.core()
     before, _ = memory_mib()
     reset_peak()
+    scenario = omnictrl.load_scenario(name, overrides=[f"sim.duration={duration:g}"])
+    config = scenario.to_config()
     start = time.perf_counter()
     metrics = core.simulate_metrics(config)
     wall = time.perf_counter() - start
@@ -79,18 +78,7 @@ def core_soak(name: str, duration: float) -> dict[str, Any]:
         "held": bool(metrics["constraint_held"]),
         "error": [float(x) for x in err],
         "bound": [float(x) for x in b1],
-        "noise_mib": _noise_mib(config),
     }
-
-
-def _noise_mib(config: dict[str, Any]) -> float:
-    """Size of the sampled noise tables of a config, MiB."""
-    total = 0
-    for table in (config.get("measurement_noise") or {}).values():
-        total += getattr(table, "nbytes", 0)
-    noise = (config.get("disturbance") or {}).get("noise") or {}
-    total += getattr(noise.get("values"), "nbytes", 0)
-    return total / 2**20
 
 
 def mujoco_soak(duration: float) -> dict[str, Any] | None:
@@ -138,16 +126,14 @@ def page(core_runs: Sequence[dict[str, Any]], mj: dict[str, Any] | None) -> str:
         " `paper` and on `noisy` (measurement noise and a noisy disturbance); and on the MuJoCo"
         " robot of [mujoco.md](mujoco.md). Regenerate with `python benchmarks/soak.py`.",
         "",
-        "Memory is this process's resident set before the run (the scenario built, its sampled"
-        " noise tables included) and its peak during the run, from the kernel (`VmRSS`,"
-        " `VmHWM`). A step allocates nothing: without noise the hour's peak is where the run"
-        " started. What grows with the duration is the noisy scenario's input, its noise drawn"
-        " for every period before the run (the `noise tables` column), and, once, its copy:"
-        " the binding copies the tables into the core's layout, so the peak rises by about"
-        " their size and then stays flat.",
+        "Memory is this process's resident set before the scenario is built and its peak"
+        " during the run, from the kernel (`VmRSS`, `VmHWM`). A step allocates nothing, and"
+        " the core generates the noise as the loop runs (nothing is tabulated), so with noise"
+        " or without it the hour's peak is where the run started: the `added` column is the"
+        " peak less the resident set before.",
         "",
         "| scenario | simulated | periods | wall (s) | periods/s | RSS before (MiB) |"
-        " peak during (MiB) | noise tables (MiB) | finite | bounds held |"
+        " peak during (MiB) | added (MiB) | finite | bounds held |"
         " max abs(q − q_r) (x / y / θ) | b1 |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---|---|---:|---:|",
     ]
@@ -155,7 +141,7 @@ def page(core_runs: Sequence[dict[str, Any]], mj: dict[str, Any] | None) -> str:
         lines.append(
             f"| `{r['name']}` | {r['duration']:g} s | {r['periods']:,} | {r['wall']:.1f} |"
             f" {r['rate'] / 1e6:.2f} M | {r['before']:.0f} | {r['peak']:.0f} |"
-            f" {r['noise_mib']:.0f} | {'yes' if r['finite'] else 'NO'} |"
+            f" {r['peak'] - r['before']:.0f} | {'yes' if r['finite'] else 'NO'} |"
             f" {'yes' if r['held'] else 'NO'} |"
             f" {' / '.join(f'{x:.4g}' for x in r['error'])} |"
             f" {' / '.join(f'{x:g}' for x in r['bound'])} |"

@@ -98,20 +98,13 @@ def test_random_bytes_load_or_are_refused(tmp_path: Path) -> None:
 # -- what fuzzing found ---------------------------------------------------------
 
 
-def test_a_tiny_noise_bandwidth_needs_no_endless_warm_up() -> None:
-    from omnictrl.noise import MAX_WARMUP, warmup_samples
-
-    assert warmup_samples(2.0, 1e-3) == 5000
-    for bandwidth in (1e-6, 1.4496e-319, 5e-324):
-        assert warmup_samples(bandwidth, 1e-3) == MAX_WARMUP
-
-
-@pytest.mark.parametrize("bandwidth", ["1.4496e-319", "1e-300"])
+@pytest.mark.parametrize("bandwidth", ["1.4496e-319", "1e-300", "5e-324", "1e-6"])
 def test_a_noise_bandwidth_too_small_to_filter_is_refused(bandwidth: str, tmp_path: Path) -> None:
     # Found by fuzzing: a subnormal bandwidth passed the checks (> 0), then
     # the noise generator raised OverflowError (10 / (bandwidth dt) = inf);
     # 1e-300 gave a filter of zero gain, hence infinite noise, refused only
-    # when the run started.
+    # when the run started. The core now refuses any cut-off below 1e-5
+    # cycles per sample, and the checks ask it.
     from omnictrl import ConfigError, load_scenario
 
     path = tmp_path / "s.toml"
@@ -122,6 +115,7 @@ def test_a_noise_bandwidth_too_small_to_filter_is_refused(bandwidth: str, tmp_pa
     with pytest.raises(ConfigError) as info:
         load_scenario(path)
     assert info.value.field == "disturbance.noise_bandwidth"
+    assert "allowed range: >= 1e-5 / sim.dt" in str(info.value)
 
 
 def test_a_custom_robot_without_wheels_is_refused(tmp_path: Path) -> None:

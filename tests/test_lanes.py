@@ -137,7 +137,7 @@ def test_sixty_seconds_of_every_lane_agree_with_the_scalar_simulator(name: str) 
     ]
     core = load_core()
     assert core is not None
-    configs = [s.to_config(signals=s.signals()) for s in scenarios]
+    configs = [s.to_config() for s in scenarios]
     trace, width = core.simulate_batch_trace(configs)
     assert trace.shape == (5, base.n_steps + 1, 6) and width >= 1
     for i, scenario in enumerate(scenarios):

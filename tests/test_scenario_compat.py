@@ -3,7 +3,10 @@
 ``tests/data/v0_1_0`` holds the six built-in scenarios as 0.1.0 shipped them
 (every field written out) and ``to_config.json``, the configuration of the
 native core each resolved to then (arrays by shape and SHA-256 of their
-float64 bytes).
+float64 bytes). Since then the core generates the noise itself: a noisy
+scenario's configuration carries the noise's parameters where 0.1.0 gave
+the core tables drawn by numpy and filtered by scipy, which are not
+compared (their bits were never numpy's or scipy's promise).
 """
 
 from __future__ import annotations
@@ -62,6 +65,16 @@ def test_to_config_is_what_0_1_0_gave_the_core(name: str) -> None:
     assert "robot" not in config and "faults" not in config
     for key, value in NEW_CONTROLLER_KEYS.items():
         assert config["controller"].pop(key) == value
+    scenario = load_scenario(name)
+    noise = config["disturbance"].pop("noise", None), config.pop("measurement_noise", None)
+    old_noise = expected["disturbance"].pop("noise", None), expected.pop("measurement_noise", None)
+    assert (noise[0] is None) == (old_noise[0] is None) and (noise[1] is None) == (old_noise[1] is None)
+    if noise[0] is not None:
+        d = scenario.disturbance
+        assert noise[0] == {"std": list(d.noise_std), "bandwidth": d.noise_bandwidth, "seed": 1}
+    if noise[1] is not None:
+        m = scenario.noise
+        assert noise[1] == {"q_std": list(m.q_std), "V_std": list(m.V_std), "seed": 1}
     assert _digest(config) == expected
 
 

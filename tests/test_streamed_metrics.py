@@ -251,7 +251,7 @@ def test_a_variant_the_core_refuses_is_the_same_invalid_outcome(
     scenario = load_scenario("paper", overrides=["sim.duration=0.1"])
     config = scenario.to_config()
     config["initial"]["V"] = [5.0, 0.0, 0.0]
-    monkeypatch.setattr(Scenario, "to_config", lambda self, signals=None: config)
+    monkeypatch.setattr(Scenario, "to_config", lambda self: config)
     streamed = evaluate(scenario)
     logged = evaluate(scenario, stream=False)
     assert (streamed.status, streamed.note) == (logged.status, logged.note)

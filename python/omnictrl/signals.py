@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import noise
 from .references import evaluate_all
 
 __all__ = ["disturbance", "reference", "reference_with_acceleration"]
@@ -102,9 +103,10 @@ def disturbance(config: Mapping[str, Any], t: FloatArray) -> FloatArray:
     """The disturbance ``d(t)`` (body-frame acceleration) on a time grid.
 
     ``sum_k amplitude_k * sin(omega_k t + phase_k) + bias`` (one row of
-    ``amplitude``, ``omega``, ``phase`` per sinusoid) plus the optional sampled
-    table ``noise = {"dt", "values"}`` (linear interpolation, held after the
-    last sample).
+    ``amplitude``, ``omega``, ``phase`` per sinusoid) plus, when the
+    configuration has it (``disturbance.noise``), the core's band-limited
+    noise: its samples at the controller period, interpolated linearly as the
+    core does (held after the last sample).
 
     Parameters
     ----------
@@ -125,11 +127,9 @@ def disturbance(config: Mapping[str, Any], t: FloatArray) -> FloatArray:
     rows = {key: _rows(dist, key) for key in ("amplitude", "omega", "phase")}
     for amp, omega, phase in zip(rows["amplitude"], rows["omega"], rows["phase"], strict=True):
         d += amp * np.sin(t[:, None] * omega[None, :] + phase[None, :])
-    noise = dist.get("noise")
-    if noise:
-        step = float(noise["dt"])
-        values = np.asarray(noise["values"], dtype=np.float64).reshape(-1, 3)
-        grid = np.arange(values.shape[0]) * step
+    if dist.get("noise"):
+        values = noise.signals(config)["disturbance_noise"]
+        grid = np.arange(values.shape[0]) * float(config["sim"]["dt"])
         for i in range(3):
             d[:, i] += np.interp(np.maximum(t, 0.0), grid, values[:, i])
     return np.asarray(d, dtype=np.float64)

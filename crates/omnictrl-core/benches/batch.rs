@@ -77,7 +77,7 @@ fn lanes<T: BatchReal>(isa: Isa, setups: &[Setup<T>], spec: &SimSpec<T>, out: &m
         })
         .collect();
     let bounds = vec![BOUNDS; runs.len()];
-    let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), spec };
+    let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), noise: None, spec };
     let m = BatchMetrics { bounds: &bounds, rms_window: 10.0, envelope_times: &[] };
     batch::simulate_metrics(isa, &runs, shared, m, out, &mut []).unwrap();
     out.iter().map(|r| r.metrics.iae_total).sum()

@@ -19,7 +19,7 @@
 //!
 //! The random faults (missed periods, jitter, dropouts, outliers) draw from
 //! a counter-based generator keyed by the seed, the fault and the period
-//! ([`unit`]): a run is the same every time, on every target, and nothing
+//! ([`crate::random`]): a run is the same every time, on every target, and nothing
 //! here allocates. [`Faults`] never changes after [`Faults::new`]; what
 //! evolves (the delay line, held values, wheel counts) is a [`FaultState`].
 
@@ -30,6 +30,7 @@ mod tests;
 use crate::error::{finite, non_negative, Error};
 use crate::linalg::Vec3;
 use crate::plant::{Layout, ParamGroup, Plant, PlantParams};
+use crate::random::{streams as stream, unit};
 use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
 use crate::saturation::Saturation;
@@ -280,32 +281,6 @@ impl<T: Real> Default for Faults<T> {
     fn default() -> Self {
         Self::none()
     }
-}
-
-/// Streams of the counter-based generator, one per random fault.
-mod stream {
-    pub const MISSED: u64 = 1;
-    pub const JITTER: u64 = 2;
-    pub const DROPOUT: u64 = 3;
-    pub const OUTLIER: u64 = 4;
-    pub const OUTLIER_DIRECTION: u64 = 5;
-}
-
-/// SplitMix64's finaliser: a bijective mix of 64 bits.
-#[inline(always)]
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// A uniform number on `[0, 1)` for `(seed, stream, k)`: the same on every
-/// target, with no state to carry.
-#[inline(always)]
-pub fn unit(seed: u64, stream: u64, k: u64) -> f64 {
-    let z = mix(seed ^ mix(stream.wrapping_mul(0xD1B5_4A32_D192_ED03) ^ mix(k)));
-    (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 impl<T: Real> Faults<T> {

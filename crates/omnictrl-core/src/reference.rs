@@ -288,57 +288,6 @@ impl<T: Real, const K: usize> Disturbance<T> for SinusoidSum<T, K> {
     }
 }
 
-/// A sampled disturbance `values[k]` at `t = k dt`, linearly interpolated
-/// and held after the last sample (e.g. seeded band-limited noise generated
-/// by a front end).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SampledDisturbance<'a, T> {
-    dt: T,
-    values: &'a [Vec3<T>],
-}
-
-impl<'a, T: Real> SampledDisturbance<'a, T> {
-    /// `dt > 0`, at least one sample, all finite.
-    pub fn new(dt: T, values: &'a [Vec3<T>]) -> Result<Self, Error> {
-        crate::error::positive("disturbance.noise", None, dt.to_f64_lossless())?;
-        if values.is_empty() {
-            return Err(Error::OutOfRange {
-                field: "disturbance.noise",
-                index: None,
-                value: 0.0,
-                allowed: "at least one sample",
-            });
-        }
-        for (k, v) in values.iter().enumerate() {
-            for &x in v {
-                finite("disturbance.noise", Some(k), x.to_f64_lossless())?;
-            }
-        }
-        Ok(SampledDisturbance { dt, values })
-    }
-}
-
-impl<T: Real> Disturbance<T> for SampledDisturbance<'_, T> {
-    #[inline(always)]
-    fn eval(&self, t: T) -> Vec3<T> {
-        let last = self.values.len() - 1;
-        let x = (t / self.dt).max(T::zero());
-        let k = x.floor();
-        let kf = k.to_f64_lossless();
-        if !(kf < last as f64) {
-            return self.values[last];
-        }
-        let k = kf as usize;
-        let w = x - k_as::<T>(k);
-        let (a, b) = (self.values[k], self.values[k + 1]);
-        [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2])]
-    }
-}
-
-fn k_as<T: Real>(k: usize) -> T {
-    T::lit(k as f64)
-}
-
 /// The sum of two disturbances.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sum<A, B>(pub A, pub B);
@@ -407,19 +356,6 @@ mod tests {
         assert_eq!(err.field(), "disturbance.omega");
         assert_eq!(SinusoidSum::<f64, 1>::new(&a, &w, &p, [0.0; 3]).unwrap_err().field(), "disturbance.amplitude");
         assert_eq!(SinusoidSum::<f64, 8>::new(&[], &[], &[], [0.0; 3]).unwrap_err().field(), "disturbance.amplitude");
-    }
-
-    #[test]
-    fn sampled_disturbance_interpolates_and_holds() {
-        let v = [[0.0, 1.0, 2.0], [1.0, 1.0, 0.0]];
-        let d = SampledDisturbance::new(0.5, &v).unwrap();
-        assert_eq!(d.eval(0.25), [0.5, 1.0, 1.0]);
-        assert_eq!(d.eval(0.0), [0.0, 1.0, 2.0]);
-        assert_eq!(d.eval(10.0), [1.0, 1.0, 0.0]);
-        assert_eq!(d.eval(-1.0), [0.0, 1.0, 2.0]);
-        let sum = Sum(d, Some(d));
-        assert_eq!(sum.eval(0.25), [1.0, 2.0, 2.0]);
-        assert!(SampledDisturbance::<f64>::new(0.5, &[]).is_err());
     }
 
     #[test]

@@ -11,6 +11,7 @@ use crate::controller::{RefPoint, StepOutput, TrackingController};
 use crate::error::{positive, Error};
 use crate::faults::{FaultFlags, FaultState, Faults};
 use crate::linalg::{rotate_t, Vec3};
+use crate::noise::{Segment, WithNoise};
 use crate::plant::Plant;
 use crate::real::{sin_cos_shifted, Real};
 use crate::reference::{Disturbance, Trajectory};
@@ -162,38 +163,40 @@ fn rk4_step_at<T: Real, D: Disturbance<T>>(
     d_end
 }
 
-/// Measurement noise added to what the controller reads at row k.
-pub trait MeasurementNoise<T> {
+/// The noise of a run (see [`crate::noise`]): what is added to the
+/// measurements the controller reads and to the disturbance. It never
+/// changes; what evolves is its [`Noise::State`], which the loop keeps.
+pub trait Noise<T> {
+    /// What evolves from period to period.
+    type State;
+    /// The state at `t = 0`.
+    fn start(&self) -> Self::State;
     /// `(noise on q, noise on V)` at row `k`.
-    fn at(&self, k: usize) -> (Vec3<T>, Vec3<T>);
+    fn measurement(&self, k: usize) -> (Vec3<T>, Vec3<T>);
+    /// The disturbance noise over the period `[t, t + dt]` that starts now
+    /// (`None` without one); advances `state` by one period. Called once per
+    /// period, in order.
+    fn segment(&self, state: &mut Self::State, t: T, dt: T) -> Option<Segment<T>>;
 }
 
-/// No measurement noise.
+/// No noise.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct NoNoise;
 
-impl<T: Real> MeasurementNoise<T> for NoNoise {
+impl<T: Real> Noise<T> for NoNoise {
+    type State = ();
+
     #[inline(always)]
-    fn at(&self, _k: usize) -> (Vec3<T>, Vec3<T>) {
+    fn start(&self) {}
+
+    #[inline(always)]
+    fn measurement(&self, _k: usize) -> (Vec3<T>, Vec3<T>) {
         ([T::zero(); 3], [T::zero(); 3])
     }
-}
 
-/// Tabulated measurement noise, one row per controller period (zero past
-/// the end of the tables).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SampledNoise<'a, T> {
-    /// Noise on q, per row.
-    pub q: &'a [Vec3<T>],
-    /// Noise on V, per row.
-    pub v: &'a [Vec3<T>],
-}
-
-impl<T: Real> MeasurementNoise<T> for SampledNoise<'_, T> {
     #[inline(always)]
-    fn at(&self, k: usize) -> (Vec3<T>, Vec3<T>) {
-        let z = [T::zero(); 3];
-        (self.q.get(k).copied().unwrap_or(z), self.v.get(k).copied().unwrap_or(z))
+    fn segment(&self, _state: &mut (), _t: T, _dt: T) -> Option<Segment<T>> {
+        None
     }
 }
 
@@ -218,7 +221,7 @@ where
     C: TrackingController<T>,
     R: Trajectory<T>,
     D: Disturbance<T>,
-    M: MeasurementNoise<T>,
+    M: Noise<T>,
     F: FnMut(&Record<T>),
 {
     simulate_faulty(plant, controller, reference, disturbance, noise, &Faults::none(), spec, q0, v0, state, sink)
@@ -248,11 +251,13 @@ where
     C: TrackingController<T>,
     R: Trajectory<T>,
     D: Disturbance<T>,
-    M: MeasurementNoise<T>,
+    M: Noise<T>,
     F: FnMut(&Record<T>),
 {
     let reference = faults.reference(reference);
-    let disturbance = faults.disturbance(disturbance);
+    let faulted = faults.disturbance(disturbance);
+    let mut noise_state = noise.start();
+    let mut disturbance = WithNoise { base: &faulted, noise: noise.segment(&mut noise_state, T::zero(), spec.dt) };
     let mut sensors = FaultState::new();
     let mut q = *q0;
     let mut v = *v0;
@@ -267,7 +272,7 @@ where
     for k in 0..=spec.n_steps {
         let t = T::lit(k as f64) * spec.dt;
         let r = reference.eval(t);
-        let (nq, nv) = noise.at(k);
+        let (nq, nv) = noise.measurement(k);
         let qn = [q[0] + nq[0], q[1] + nq[1], q[2] + nq[2]];
         let vn = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
         let (qm, vm, sensed) = faults.measure(&mut sensors, plant, k, t, spec.dt, &v, &qn, &vn);
@@ -307,6 +312,7 @@ where
             };
         }
         applied = tau;
+        disturbance.noise = noise.segment(&mut noise_state, T::lit((k + 1) as f64) * spec.dt, spec.dt);
     }
     summary
 }

@@ -156,15 +156,16 @@ fn the_baselines_never_allocate() {
 }
 
 #[test]
-fn a_run_streamed_to_its_metrics_never_allocates() {
+fn a_noisy_faulty_run_streamed_to_its_metrics_never_allocates() {
     use omnictrl_core::faults::{
         Bias, Delay, Encoders, FaultSpec, Faults, Jitter, Outliers, Payload, Pulse, Random, ReferenceJump, Stuck,
         StuckSensor, TorqueLimit, Window,
     };
     use omnictrl_core::metrics::simulate_metrics;
     use omnictrl_core::metrics::{ErrorSampler, MetricsSpec};
+    use omnictrl_core::noise::{BandLimited, Signals, White};
     use omnictrl_core::reference::SinusoidDisturbance;
-    use omnictrl_core::sim::{NoNoise, SimSpec};
+    use omnictrl_core::sim::SimSpec;
     use omnictrl_core::{ParamGroup, Plant, Saturation};
 
     let plant = Plant::new(PlantParams::paper(), ParamGroup::Plant).unwrap();
@@ -198,6 +199,11 @@ fn a_run_streamed_to_its_metrics_never_allocates() {
         spec.dt,
     )
     .unwrap();
+    // And both noises, generated as the loop runs.
+    let noise = Signals {
+        measurement: Some(White::new(1, [1e-4; 3], [1e-3; 3]).unwrap()),
+        disturbance: Some(BandLimited::new(1, [0.05; 3], 2.0, spec.dt).unwrap()),
+    };
     let mut held = false;
     let n = allocations_in(|| {
         let mut sampler = ErrorSampler::new(&times, &mut envelope).unwrap();
@@ -207,7 +213,7 @@ fn a_run_streamed_to_its_metrics_never_allocates() {
             &ctrl,
             &reference,
             &d,
-            &NoNoise,
+            &noise,
             &faults,
             &spec,
             &q0,

@@ -11,21 +11,23 @@ mod config;
 mod controller;
 mod faults;
 mod maths;
+mod noise;
 mod robot;
 mod streamed;
 
 use config::{
-    config_error, core_error, from_py, model_section, plant_params, section, BaselineCfg, ConfigError, DisturbanceCfg,
-    InitialCfg, LawCfg, Num, ReferenceCfg, SimCfg, Vec3,
+    config_error, core_error, model_section, plant_params, section, BaselineCfg, ConfigError, DisturbanceCfg,
+    InitialCfg, LawCfg, ReferenceCfg, SimCfg, Vec3,
 };
-use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
 use omnictrl_core::baselines::{BaselineCommon, BaselineSpec, CascadePi, CascadeState, ComputedTorque, SlidingMode};
 use omnictrl_core::faults::Faults;
 use omnictrl_core::log::{column, n_columns, write_row, MAX_COLUMNS};
+use omnictrl_core::noise::Signals;
 use omnictrl_core::precision::Cast;
-use omnictrl_core::reference::{PiecewiseCubic, Reference, SampledDisturbance, Sinusoid, SinusoidSum, Sum, Trajectory};
+use omnictrl_core::reference::{PiecewiseCubic, Reference, Sinusoid, SinusoidSum, Trajectory};
 use omnictrl_core::sim::Summary;
-use omnictrl_core::sim::{simulate_faulty as run_loop, SampledNoise, SimSpec};
+use omnictrl_core::sim::{simulate_faulty as run_loop, SimSpec};
 use omnictrl_core::{AuxState, Controller, ControllerParams, Lyapunov, ParamGroup, Plant, State, TrackingController};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -207,56 +209,8 @@ fn reference(cfg: &Bound<'_, PyDict>) -> PyResult<RefData> {
     }
 }
 
-/// A `(rows, 3)` table from a float64 numpy array or nested lists.
-fn table3(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<Vec3>> {
-    if let Ok(arr) = obj.extract::<PyReadonlyArray2<'_, f64>>() {
-        let view = arr.as_array();
-        if view.ncols() != 3 {
-            return Err(config_error(
-                field,
-                format!("{field}: expected shape (rows, 3), got (rows, {})", view.ncols()),
-            ));
-        }
-        return Ok(view.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect());
-    }
-    let rows: Vec<Vec<f64>> =
-        obj.extract().map_err(|_| config_error(field, format!("{field}: expected a (rows, 3) array of numbers")))?;
-    rows.iter()
-        .enumerate()
-        .map(|(k, r)| {
-            <[f64; 3]>::try_from(r.as_slice())
-                .map_err(|_| config_error(field, format!("{field}[{k}]: expected 3 numbers, got {}", r.len())))
-        })
-        .collect()
-}
-
-fn check_table(field: &str, t: &[Vec3]) -> PyResult<()> {
-    for (k, r) in t.iter().enumerate() {
-        if !r.iter().all(|x| x.is_finite()) {
-            return Err(config_error(field, format!("{field}[{k}] = {r:?}: allowed range: finite")));
-        }
-    }
-    Ok(())
-}
-
-/// The disturbance: a sum of sinusoids plus bias, and an optional sampled table.
-#[derive(PartialEq)]
-struct DistData {
-    sinusoid: SinusoidSum<f64>,
-    table: Option<(f64, Vec<Vec3>)>,
-}
-
-impl DistData {
-    fn get(&self) -> PyResult<Sum<SinusoidSum<f64>, Option<SampledDisturbance<'_, f64>>>> {
-        let table = match &self.table {
-            Some((dt, values)) => Some(SampledDisturbance::new(*dt, values).map_err(core_error)?),
-            None => None,
-        };
-        Ok(Sum(self.sinusoid, table))
-    }
-}
-
-fn disturbance(cfg: &Bound<'_, PyDict>) -> PyResult<DistData> {
+/// The disturbance: a sum of sinusoids plus bias (its noise is part of the run's [`Signals`]).
+fn disturbance(cfg: &Bound<'_, PyDict>) -> PyResult<SinusoidSum<f64>> {
     let name = "disturbance";
     let s: DisturbanceCfg = section(cfg, name)?;
     for (key, rows) in [("amplitude", &s.amplitude.0), ("omega", &s.omega.0), ("phase", &s.phase.0)] {
@@ -265,25 +219,7 @@ fn disturbance(cfg: &Bound<'_, PyDict>) -> PyResult<DistData> {
         }
     }
     check_finite3(name, "bias", &s.bias.0)?;
-    let d = SinusoidSum::new(&s.amplitude.0, &s.omega.0, &s.phase.0, s.bias.0).map_err(core_error)?;
-    let field = "disturbance.noise";
-    let noise = cfg.get_item(name)?.and_then(|sec| sec.get_item("noise").ok()).filter(|n| !n.is_none());
-    let table = match noise {
-        Some(n) => {
-            let n = n.cast_into::<PyDict>().map_err(|_| config_error(field, format!("{field}: expected a table")))?;
-            let dt = from_py::<Num>(&item(&n, field, "dt")?, &format!("{field}.dt"))?.0;
-            let values = table3(&item(&n, field, "values")?, field)?;
-            Some((dt, values))
-        }
-        None => None,
-    };
-    let data = DistData { sinusoid: d, table };
-    data.get()?;
-    Ok(data)
-}
-
-fn item<'py>(sec: &Bound<'py, PyDict>, name: &str, key: &str) -> PyResult<Bound<'py, PyAny>> {
-    sec.get_item(key)?.ok_or_else(|| config_error(&format!("{name}.{key}"), format!("{name}.{key}: missing")))
+    SinusoidSum::new(&s.amplitude.0, &s.omega.0, &s.phase.0, s.bias.0).map_err(core_error)
 }
 
 fn check_finite3(name: &str, key: &str, v: &Vec3) -> PyResult<()> {
@@ -301,8 +237,9 @@ struct Setup {
     plant: Plant<f64>,
     law: Law,
     reference: RefData,
-    disturbance: DistData,
-    noise: (Vec<Vec3>, Vec<Vec3>),
+    disturbance: SinusoidSum<f64>,
+    /// The measurement and disturbance noise, generated as the loop runs.
+    noise: Signals,
     /// The faults injected (none without a `faults` section).
     faults: Faults<f64>,
     spec: SimSpec<f64>,
@@ -345,26 +282,7 @@ fn setup(cfg: &Bound<'_, PyDict>) -> PyResult<Setup> {
         ));
     }
     let spec = SimSpec { n_steps: steps as usize, ..spec };
-    let noise = match cfg.get_item("measurement_noise")?.filter(|n| !n.is_none()) {
-        Some(n) => {
-            let n = n
-                .cast_into::<PyDict>()
-                .map_err(|_| config_error("measurement_noise", "measurement_noise: expected a table".to_owned()))?;
-            let q = table3(&item(&n, "measurement_noise", "q")?, "measurement_noise.q")?;
-            let v = table3(&item(&n, "measurement_noise", "V")?, "measurement_noise.V")?;
-            for (field, t) in [("measurement_noise.q", &q), ("measurement_noise.V", &v)] {
-                check_table(field, t)?;
-                if t.len() != spec.n_steps + 1 {
-                    return Err(config_error(
-                        field,
-                        format!("{field}: {} rows given, the run has n_steps + 1 = {} rows", t.len(), spec.n_steps + 1),
-                    ));
-                }
-            }
-            (q, v)
-        }
-        None => (Vec::new(), Vec::new()),
-    };
+    let noise = noise::signals(cfg, spec.dt)?;
     let r0 = reference.get()?.eval(0.0);
     let mut state = match law.paper_f64() {
         Some(c) => c.init_state(&q0, &v0, &r0, &aux),
@@ -420,7 +338,7 @@ fn run<C, R, D, F>(
     law: &C,
     reference: &R,
     disturbance: &D,
-    noise: &SampledNoise<'_, f64>,
+    noise: &Signals,
     state: &mut C::State,
     sink: F,
 ) -> Summary
@@ -442,8 +360,7 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
     let s = setup(config)?;
     let rows = s.spec.n_steps + 1;
     let reference = s.reference.get()?;
-    let disturbance = s.disturbance.get()?;
-    let noise = SampledNoise { q: &s.noise.0, v: &s.noise.1 };
+    let (disturbance, noise) = (s.disturbance, s.noise);
     let wheels = s.plant.n_wheels();
     let width = n_columns(wheels);
     let (data, summary) = py.detach(|| {
@@ -500,6 +417,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(streamed::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(streamed::simulate_batch_trace, m)?)?;
     m.add_function(wrap_pyfunction!(columns, m)?)?;
+    m.add_function(wrap_pyfunction!(noise::noise_signals, m)?)?;
+    m.add_function(wrap_pyfunction!(noise::noise_filter_gain, m)?)?;
     m.add_function(wrap_pyfunction!(robot::robot_model, m)?)?;
     maths::register(m)?;
     m.add_class::<controller::PyController>()?;

@@ -9,6 +9,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReado
 use omnictrl_core::barrier::{self, BarrierParams};
 use omnictrl_core::baselines::{CascadePiGains, ComputedTorqueGains, SlidingModeGains};
 use omnictrl_core::linalg::det;
+use omnictrl_core::noise::{Segment, WithNoise};
 use omnictrl_core::plant::{input_matrix as core_input_matrix, invert_input_matrix};
 use omnictrl_core::reference::{Disturbance, Sinusoid, SinusoidDisturbance, Trajectory};
 use omnictrl_core::sim::{rk4_step, Initial, SimSpec};
@@ -216,7 +217,9 @@ impl Disturbance<f64> for Held {
 /// `n` RK4 steps of length `h` of the core's plant (a plant section) from
 /// `(q, V)` with the torque `tau` held: the disturbance is `d` held (zero if
 /// not given) or, with `disturbance` (a config with a `disturbance`
-/// section), that disturbance evaluated at the stage times from `t`.
+/// section), that disturbance evaluated at the stage times from `t`, plus,
+/// with `noise = (start, end)`, the disturbance noise's samples at `t` and
+/// `t + n h`, interpolated linearly as the simulator does.
 ///
 /// `robot` (a config with a `robot` section, and a `faults` section if a
 /// wheel fails) gives the wheels (the paper's robot without it); `tau` has
@@ -225,7 +228,7 @@ impl Disturbance<f64> for Held {
 ///
 /// Returns `(q, V)` at `t + n h`, arrays of shape (3,).
 #[pyfunction]
-#[pyo3(signature = (plant, q, v, tau, h, d=None, n=1, t=0.0, disturbance=None, robot=None))]
+#[pyo3(signature = (plant, q, v, tau, h, d=None, n=1, t=0.0, disturbance=None, robot=None, noise=None))]
 #[allow(clippy::too_many_arguments)]
 fn plant_step<'py>(
     py: Python<'py>,
@@ -239,6 +242,7 @@ fn plant_step<'py>(
     t: f64,
     disturbance: Option<&Bound<'py, PyDict>>,
     robot: Option<&Bound<'py, PyDict>>,
+    noise: Option<(Vec3, Vec3)>,
 ) -> PyResult<PoseVelocity<'py>> {
     let params = plant_section(plant)?;
     let mut p = match robot {
@@ -273,8 +277,13 @@ fn plant_step<'py>(
     }
     match disturbance {
         Some(cfg) => {
-            let data = crate::disturbance(cfg)?;
-            let dist = data.get()?;
+            let base = crate::disturbance(cfg)?;
+            if let Some((a, b)) = &noise {
+                check_finite3("plant_step", "noise", a)?;
+                check_finite3("plant_step", "noise", b)?;
+            }
+            let segment = noise.map(|(start, end)| Segment { t0: t, dt: n as f64 * h, start, end });
+            let dist = WithNoise { base: &base, noise: segment };
             let mut d = dist.eval(t); // d at the start of the step, then carried as the simulator does
             for k in 0..n {
                 d = rk4_step(&p, &dist, t + k as f64 * h, h, &mut qv, &mut vv, &tau_wheels, &d);

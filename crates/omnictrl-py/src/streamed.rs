@@ -9,9 +9,10 @@ use omnictrl_core::batch::{
 };
 use omnictrl_core::metrics::simulate_metrics as run_streamed;
 use omnictrl_core::metrics::{Accumulator, ErrorSampler, MetricsSpec, RunMetrics, DEFAULT_RMS_WINDOW};
-use omnictrl_core::reference::{Disturbance, Reference, SampledDisturbance, SinusoidSum, Sum, Trajectory};
+use omnictrl_core::noise::Signals;
+use omnictrl_core::reference::{Disturbance, Reference, SinusoidSum, Trajectory};
 use omnictrl_core::robot::Preset;
-use omnictrl_core::sim::{SampledNoise, Summary};
+use omnictrl_core::sim::Summary;
 use omnictrl_core::wheels::MAX_WHEELS;
 use omnictrl_core::{Controller, TrackingController};
 use pyo3::exceptions::PyValueError;
@@ -28,7 +29,7 @@ fn run_metrics<C, R, D>(
     law: &C,
     reference: &R,
     disturbance: &D,
-    noise: &SampledNoise<'_, f64>,
+    noise: &Signals,
     state: &mut C::State,
     metrics: &MetricsSpec,
     sampler: Option<&mut ErrorSampler<'_>>,
@@ -69,8 +70,7 @@ fn streamed(
     let bounds: BoundsCfg = section(config, "controller")?;
     let spec = MetricsSpec::for_run(&s.spec, bounds.b1.0, bounds.b2.0, rms_window);
     let reference = s.reference.get()?;
-    let disturbance = s.disturbance.get()?;
-    let noise = SampledNoise { q: &s.noise.0, v: &s.noise.1 };
+    let (disturbance, noise) = (s.disturbance, s.noise);
     let times = t_grid.unwrap_or(&[]);
     let mut envelope = vec![[f64::NAN; 3]; times.len()];
     let mut sampler = ErrorSampler::new(times, &mut envelope).map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -185,7 +185,7 @@ fn on_lanes(s: &Setup) -> Option<&Controller<f64>> {
 }
 
 /// Indices of `setups` in batches whose runs can share lanes ([`on_lanes`])
-/// with the same law variants, reference, disturbance and timing. Every
+/// with the same law variants, reference, disturbance (and its noise) and timing. Every
 /// other run is a batch of its own.
 fn batches(setups: &[Setup]) -> Vec<Vec<usize>> {
     let mut groups: Vec<Vec<usize>> = Vec::new();
@@ -199,6 +199,7 @@ fn batches(setups: &[Setup]) -> Vec<Vec<usize>> {
             on_lanes(r).is_some_and(|rc| shareable(rc, c))
                 && r.reference == s.reference
                 && r.disturbance == s.disturbance
+                && r.noise.disturbance == s.noise.disturbance
                 && r.spec == s.spec
         };
         match groups.iter_mut().find(|g| joins(g)) {
@@ -210,29 +211,36 @@ fn batches(setups: &[Setup]) -> Vec<Vec<usize>> {
 }
 
 /// The disturbance of a config, as the core evaluates it.
-type BatchDisturbance<'a> = Sum<SinusoidSum<f64>, Option<SampledDisturbance<'a, f64>>>;
+type BatchDisturbance = SinusoidSum<f64>;
 
 /// Calls `f` with the lanes' inputs of one batch of [`batches`] (its runs of
 /// the paper's law in f64) and what they share.
 fn with_batch<R>(
     setups: &[Setup],
     batch: &[usize],
-    f: impl FnOnce(&[BatchInput<'_, f64>], Shared<'_, f64, Reference<'_, f64>, BatchDisturbance<'_>>) -> R,
+    f: impl FnOnce(&[BatchInput<'_, f64>], Shared<'_, f64, Reference<'_, f64>, BatchDisturbance>) -> R,
 ) -> PyResult<R> {
     let s0 = &setups[batch[0]];
     let reference = s0.reference.get()?;
-    let disturbance = s0.disturbance.get()?;
+    let disturbance = s0.disturbance;
     let runs: Vec<BatchInput<'_, f64>> = batch
         .iter()
         .filter_map(|&i| {
             let s = &setups[i];
             let c = on_lanes(s)?;
-            let noise = (!s.noise.0.is_empty() || !s.noise.1.is_empty())
-                .then_some(SampledNoise { q: &s.noise.0, v: &s.noise.1 });
+            let noise = s.noise.measurement;
             Some(BatchInput { plant: &s.plant, controller: c, q0: s.q0, v0: s.v0, state: s.state, noise })
         })
         .collect();
-    Ok(f(&runs, Shared { reference: &reference, disturbance: &disturbance, spec: &s0.spec }))
+    Ok(f(
+        &runs,
+        Shared {
+            reference: &reference,
+            disturbance: &disturbance,
+            noise: s0.noise.disturbance.as_ref(),
+            spec: &s0.spec,
+        },
+    ))
 }
 
 /// The instruction set named `isa`, if this CPU and build have it.

@@ -24,7 +24,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import _native, signals
+from .. import _native, noise, signals
 
 __all__ = ["IdealStepper", "LoopLog", "PlantStepper", "closed_loop", "columns"]
 
@@ -160,6 +160,8 @@ class IdealStepper:
         self.plant = dict(config["plant"])
         dist = config.get("disturbance")
         self.disturbance = {"disturbance": dist} if dist else None  # None: d = 0
+        # the core's disturbance noise, sample k at t_k = k dt (None without any)
+        self.noise = noise.signals(config)["disturbance_noise"] if dist and dist.get("noise") else None
         self.substeps = int(substeps if substeps is not None else config["sim"].get("substeps", 1))
         self.q = np.asarray(config["initial"]["q"], dtype=np.float64).copy()
         self.v = np.asarray(config["initial"]["V"], dtype=np.float64).copy()
@@ -176,6 +178,11 @@ class IdealStepper:
         ConfigError
             If the core refuses the plant, the disturbance or the step.
         """
+        segment = None
+        if self.noise is not None:  # the noise's samples at t and t + dt, as the core interpolates them
+            last = self.noise.shape[0] - 1
+            k = min(round(t / dt), last)
+            segment = (self.noise[k].tolist(), self.noise[min(k + 1, last)].tolist())
         try:
             self.q, self.v = self._step(
                 self.plant,
@@ -187,9 +194,20 @@ class IdealStepper:
                 t=t,
                 disturbance=self.disturbance,
                 robot=self.robot,
+                noise=segment,
             )
         except self._error as exc:
             raise _native.convert_error(exc) from None
+
+
+def _measurement_noise(
+    config: Mapping[str, Any], n_rows: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The core's measurement noise on q and V, shape (n_rows, 3) each (zeros without any)."""
+    if not config.get("measurement_noise"):
+        return np.zeros((n_rows, 3)), np.zeros((n_rows, 3))
+    generated = noise.signals(config)
+    return generated["measurement_noise_q"][:n_rows], generated["measurement_noise_V"][:n_rows]
 
 
 class LoopLog:
@@ -265,15 +283,7 @@ def closed_loop(
     t_grid = np.arange(n_rows, dtype=np.float64) * dt
     q_ref, dq_ref, ddq_ref = signals.reference_with_acceleration(config, t_grid)
     d_grid = signals.disturbance(config, t_grid)
-    noise = config.get("measurement_noise") or {}
-    noise_q = np.zeros((n_rows, 3))
-    noise_v = np.zeros((n_rows, 3))
-    if noise:
-        for key, target in (("q", noise_q), ("V", noise_v)):
-            if noise.get(key) is not None:
-                table = np.asarray(noise[key], dtype=np.float64).reshape(-1, 3)
-                rows = min(n_rows, table.shape[0])
-                target[:rows] = table[:rows]
+    noise_q, noise_v = _measurement_noise(config, n_rows)
     has_noise = bool(np.any(noise_q) or np.any(noise_v))
 
     q, v = plant.state()

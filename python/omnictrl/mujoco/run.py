@@ -590,8 +590,7 @@ def run_mujoco(
     from .gl import gl_backend
 
     resolved = _resolve(scenario, overrides)
-    signals_in = resolved.signals()
-    config = resolved.to_config(signals=signals_in)
+    config = resolved.to_config()
     opts = options if options is not None else ModelOptions()
     if changes:
         opts = opts.with_(**changes)
@@ -698,7 +697,6 @@ def run_mujoco(
         name=resolved.name,
         info=info,
         scenario=resolved,
-        inputs=signals_in,
     )
     ideal = simulate(resolved) if compare_ideal else None
     comparison = compare(base, ideal) if ideal is not None else {}
@@ -748,7 +746,6 @@ def run_mujoco(
         name=base.name,
         info=base.info,
         scenario=resolved,
-        inputs=signals_in,
         ideal=ideal,
         comparison=comparison,
         diagnostics=diagnostics,

@@ -49,10 +49,8 @@ class SimResult:
     columns : tuple of str, length n_cols
         Column names (SI units), see ``omnictrl._core.columns()``.
     params : dict
-        The configuration the core ran, with any generated noise table
-        replaced by the parameters that generate it
-        (``Scenario.parameters()``; equal to ``Scenario.to_config()`` for a
-        scenario without noise).
+        The configuration the core ran (``Scenario.to_config()``; the noise
+        by the parameters the core generates it from).
     name : str
         Scenario name.
     info : dict
@@ -61,10 +59,6 @@ class SimResult:
         ``first_invalid_t`` (NaN when none).
     scenario : Scenario or None
         The scenario that was run, when known.
-    inputs : dict of str to ndarray
-        The seeded signals the core was given (``Scenario.signals()``), when
-        the scenario has them: ``"disturbance_noise"``, ``"measurement_noise_q"``,
-        ``"measurement_noise_V"``, each of shape (n_rows, 3). Read-only.
 
     Examples
     --------
@@ -79,7 +73,6 @@ class SimResult:
     name: str
     info: dict[str, Any]
     scenario: Scenario | None = field(default=None, repr=False)
-    inputs: dict[str, NDArray[np.float64]] = field(default_factory=dict, repr=False)
     _index: dict[str, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -95,12 +88,6 @@ class SimResult:
         object.__setattr__(self, "data", view)
         object.__setattr__(self, "columns", columns)
         object.__setattr__(self, "_index", index)
-        inputs = {}
-        for key, value in self.inputs.items():
-            array = np.array(value, dtype=np.float64)
-            array.flags.writeable = False
-            inputs[str(key)] = array
-        object.__setattr__(self, "inputs", inputs)
 
     # -- access -------------------------------------------------------------
 
@@ -350,8 +337,7 @@ def run_in_core(scenario: Scenario, *, repeat: int = 1) -> tuple[SimResult, floa
     """
     core = _require_core()
     check_rigid_body(scenario.faults)  # no floor to slip on
-    signals = scenario.signals()
-    config = scenario.to_config(signals=signals)
+    config = scenario.to_config()
     best = math.inf
     out: Any = None
     try:
@@ -369,7 +355,6 @@ def run_in_core(scenario: Scenario, *, repeat: int = 1) -> tuple[SimResult, floa
         name=scenario.name,
         info=dict(info),
         scenario=scenario,
-        inputs=signals,
     )
     return result, best
 
@@ -424,7 +409,7 @@ def metrics_in_core(
     core = _require_core()
     check_rigid_body(scenario.faults)  # no floor to slip on
     grid = None if t_grid is None else np.ascontiguousarray(t_grid, dtype=np.float64)
-    config = scenario.to_config(signals=scenario.signals())
+    config = scenario.to_config()
     best = math.inf
     metrics: dict[str, Any] = {}
     envelope: NDArray[np.float64] | None = None
@@ -492,7 +477,7 @@ def metrics_in_lanes(
     for scenario in scenarios:
         check_rigid_body(scenario.faults)  # no floor to slip on
     grid = None if t_grid is None else np.ascontiguousarray(t_grid, dtype=np.float64)
-    configs = [s.to_config(signals=s.signals()) for s in scenarios]
+    configs = [s.to_config() for s in scenarios]
     start = time.perf_counter()
     try:
         metrics, envelope, width = core.simulate_batch(

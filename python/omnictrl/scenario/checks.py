@@ -13,7 +13,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -93,30 +92,22 @@ def cross_section_errors(
                 "disturbance.noise_bandwidth",
             )
         )
-    elif any(x > 0.0 for x in disturbance.noise_std) and not _filter_works(
-        disturbance.noise_bandwidth, sim.dt
-    ):
-        out.append(
-            ConfigError(
-                f"disturbance.noise_bandwidth = {num(disturbance.noise_bandwidth)}: allowed"
-                f" range: a bandwidth whose low-pass filter has a finite, positive gain at"
-                f" sim.dt = {num(sim.dt)} (this one is too small to design in float64)",
-                "disturbance.noise_bandwidth",
-            )
-        )
+    elif any(x > 0.0 for x in disturbance.noise_std):
+        refused = _filter_refusal(disturbance.noise_bandwidth, sim.dt)
+        if refused is not None:
+            out.append(refused)
     return out
 
 
-def _filter_works(bandwidth: float, dt: float) -> bool:
-    """Whether the disturbance noise's filter can be designed and normalised."""
+def _filter_refusal(bandwidth: float, dt: float) -> ConfigError | None:
+    """The core's refusal of the disturbance noise's filter at ``dt``, if it refuses it."""
     from .. import noise
 
     try:
-        with np.errstate(all="ignore"):
-            gain = noise.filter_gain(bandwidth, dt)
-    except (ValueError, ArithmeticError):
-        return False
-    return math.isfinite(gain) and gain > 0.0
+        noise.filter_gain(bandwidth, dt)
+    except ConfigError as exc:
+        return exc
+    return None
 
 
 def initial_errors(s: ScenarioLike) -> tuple[NDArray[np.float64], ...]:

@@ -29,11 +29,12 @@ use crate::lanes::simd::{F64s, M64s};
 use crate::lanes::{Lane, LaneMask, V3};
 use crate::linalg::Vec3;
 use crate::metrics::{LaneAccumulator, LaneErrorSampler, LaneRow, MetricsSpec, RunMetrics};
+use crate::noise::{BandLimited, White};
 use crate::plant::Plant;
 use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
+use crate::sim::SimSpec;
 use crate::sim::Summary;
-use crate::sim::{SampledNoise, SimSpec};
 
 use run::{run_chunk, LaneRecord};
 
@@ -53,8 +54,8 @@ pub struct Run<'a, T, const N: usize = 64> {
     pub v0: Vec3<T>,
     /// The controller's initial state (`Controller::init_state`).
     pub state: State<T, N>,
-    /// Noise on what the controller reads, one row per period.
-    pub noise: Option<SampledNoise<'a, T>>,
+    /// Noise on what the controller reads.
+    pub noise: Option<White>,
 }
 
 /// The instruction set the lanes run on.
@@ -384,6 +385,8 @@ pub struct Shared<'a, T, R, D> {
     pub reference: &'a R,
     /// The disturbance every run meets.
     pub disturbance: &'a D,
+    /// The band-limited noise added to it, the same for every run.
+    pub noise: Option<&'a BandLimited>,
     /// The timing.
     pub spec: &'a SimSpec<T>,
 }

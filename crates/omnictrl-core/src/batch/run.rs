@@ -7,6 +7,8 @@ use super::law::{gather, gather3, gather33, mat_vec, rotate, rotate_t, LaneLaw, 
 use super::{ChunkSink, Run, Shared, MAX_WIDTH};
 use crate::controller::RefPoint;
 use crate::lanes::{Lane, LaneMask, V3};
+use crate::linalg::Vec3;
+use crate::noise::WithNoise;
 use crate::real::{Real, SMALL_ANGLE};
 use crate::reference::{Disturbance, Trajectory};
 use num_traits::{Float, Zero};
@@ -156,29 +158,37 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
     let mut v = gather3(like, n, |r| runs[r].v0);
     let noisy = runs.iter().any(|r| r.noise.is_some());
     let zero3 = [like.lit(0.0); 3];
-    let noise_at = |k: usize, which: usize| -> V3<L> {
+    // The measurement noise of period k on every lane: (on q, on V).
+    let noise_at = |k: usize| -> (V3<L>, V3<L>) {
         if !noisy {
-            return zero3;
+            return (zero3, zero3);
         }
-        let at = |r: usize, i: usize| -> S<L> {
-            runs[r]
-                .noise
-                .and_then(|nz| if which == 0 { nz.q.get(k) } else { nz.v.get(k) })
-                .map_or(S::<L>::zero(), |x| x[i])
-        };
-        [gather(like, n, |r| at(r, 0)), gather(like, n, |r| at(r, 1)), gather(like, n, |r| at(r, 2))]
+        let mut on_q = [[S::<L>::zero(); 3]; MAX_WIDTH];
+        let mut on_v = on_q;
+        for (r, run) in runs.iter().enumerate().take(MAX_WIDTH) {
+            if let Some(nz) = run.noise {
+                (on_q[r], on_v[r]) = nz.at(k);
+            }
+        }
+        let lanes =
+            |drawn: &[Vec3<S<L>>; MAX_WIDTH]| -> V3<L> { core::array::from_fn(|i| gather(like, n, |r| drawn[r][i])) };
+        (lanes(&on_q), lanes(&on_v))
     };
     let subs = spec.substeps.max(1);
     let dt_s = spec.dt;
     let h_s = dt_s / S::<L>::lit(f64::from(subs));
     let (dt, h) = (like.splat(dt_s), like.splat(h_s));
+    // The shared disturbance noise, one period at a time (as the scalar loop has it).
+    let mut band = shared.noise.map(|b| (b, b.start()));
+    let mut noise_over = |t: S<L>| band.as_mut().map(|(b, st)| b.segment(st, t, dt_s));
+    let mut disturbance = WithNoise { base: disturbance, noise: noise_over(S::<L>::zero()) };
     let mut d_now = disturbance.eval(S::<L>::zero());
     for k in 0..=spec.n_steps {
         let t = S::<L>::lit(k as f64) * dt_s;
         let r = reference.eval(t);
         let r_ok = r.q.iter().chain(&r.dq).chain(&r.ddq).all(|x| x.is_finite());
         let rl = RefPoint { q: splat3(like, &r.q), dq: splat3(like, &r.dq), ddq: splat3(like, &r.ddq) };
-        let (nq, nv) = (noise_at(k, 0), noise_at(k, 1));
+        let (nq, nv) = noise_at(k);
         let qm = [q[0] + nq[0], q[1] + nq[1], q[2] + nq[2]];
         let vm = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
         let out = law.step(&mut state, &qm, &vm, &rl, dt, r_ok);
@@ -196,5 +206,6 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
             rk4_step_at(&plant, h, &mut q, &mut v, &out.tau, [&ds[0], &ds[1], &ds[2]], s0, c0);
             d_now = d_end;
         }
+        disturbance.noise = noise_over(S::<L>::lit((k + 1) as f64) * dt_s);
     }
 }

@@ -55,7 +55,7 @@ fn batch_trace<T: BatchReal>(isa: Isa, k: usize, spec: &SimSpec<T>) -> (usize, s
     let reference = Sinusoid::paper();
     let runs = runs_of(&setups, &reference);
     let mut out = std::vec![[0.0; 6]; k * (spec.n_steps + 1)];
-    let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), spec };
+    let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), noise: None, spec };
     let w = simulate_trace(isa, &runs, shared, &mut out).unwrap();
     (w, out)
 }
@@ -185,7 +185,7 @@ fn batch_metrics<T: BatchReal>(
     let runs = runs_of(&setups, &reference);
     let empty = crate::metrics::RunMetrics { ..scalar_metrics::<T>(0, &SimSpec { n_steps: 1, ..*spec }, bounds[0]).1 };
     let mut out = std::vec![BatchRun { summary: Default::default(), metrics: empty }; k];
-    let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), spec };
+    let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), noise: None, spec };
     let metrics = BatchMetrics { bounds, rms_window: 2.0, envelope_times: &[] };
     simulate_metrics(isa, &runs, shared, metrics, &mut out, &mut []).unwrap();
     out

@@ -231,16 +231,6 @@ fn a_pulse_adds_to_the_disturbance_and_a_jump_to_the_reference() {
 }
 
 #[test]
-fn the_generator_is_uniform_and_keyed() {
-    let n = 100_000;
-    let mean = (0..n).map(|k| unit(1, 1, k)).sum::<f64>() / n as f64;
-    assert!((mean - 0.5).abs() < 0.005, "{mean}");
-    assert!((0..n).all(|k| (0.0..1.0).contains(&unit(1, 1, k))));
-    assert_ne!(unit(1, 1, 5), unit(2, 1, 5));
-    assert_ne!(unit(1, 1, 5), unit(1, 2, 5));
-}
-
-#[test]
 fn bad_sizes_are_refused_with_their_key() {
     let p = plant();
     let w = Window::from(0.0);

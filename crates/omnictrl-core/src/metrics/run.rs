@@ -9,7 +9,7 @@ use crate::log::{n_columns, write_row, MAX_COLUMNS};
 use crate::plant::Plant;
 use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
-use crate::sim::{simulate_faulty, MeasurementNoise, SimSpec, Summary};
+use crate::sim::{simulate_faulty, Noise, SimSpec, Summary};
 
 /// Runs the closed loop as [`crate::sim::simulate_faulty`] does and returns the run's metrics
 /// instead of its rows: each row, as the log would record it
@@ -45,7 +45,7 @@ where
     C: TrackingController<T>,
     R: Trajectory<T>,
     D: Disturbance<T>,
-    M: MeasurementNoise<T>,
+    M: Noise<T>,
 {
     let wheels = plant.n_wheels();
     let spec_run = MetricsSpec::for_run(spec, metrics.b1, metrics.b2, metrics.rms_window);
