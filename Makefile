@@ -87,9 +87,9 @@ firmware-test: firmware-deps
 	cd $(FIRMWARE) && cargo run --locked --target $(HOST_TRIPLE) > target/host.txt
 	timeout 300 qemu-system-arm $(QEMU_FLAGS) -kernel $(FIRMWARE_ELF) > $(FIRMWARE)/target/qemu.txt
 	@cat $(FIRMWARE)/target/qemu.txt
-	@cd $(FIRMWARE)/target && grep -E '^(tau|q_end|fnv1a|violations) ' host.txt > host.cmp && \
-		grep -E '^(tau|q_end|fnv1a|violations) ' qemu.txt > qemu.cmp && grep -q '^fnv1a ' host.cmp && \
-		{ diff -u host.cmp qemu.cmp && echo "firmware-test: target and host agree bit for bit ($$(grep -c '^tau ' qemu.cmp) torque samples, checksum of every step)"; } \
+	@cd $(FIRMWARE)/target && grep -E '^(tau|q_end|fnv1a|violations|noise|noisy_tau) ' host.txt > host.cmp && \
+		grep -E '^(tau|q_end|fnv1a|violations|noise|noisy_tau) ' qemu.txt > qemu.cmp && grep -q '^fnv1a ' host.cmp && grep -q '^noise ' host.cmp && \
+		{ diff -u host.cmp qemu.cmp && echo "firmware-test: target and host agree bit for bit ($$(grep -c '^tau ' qemu.cmp) torque samples, checksum of every step, the seeded noise and a noisy step)"; } \
 		|| { echo "firmware-test: the target's torques differ from the host's"; exit 1; }
 
 ## firmware-report: the firmware's flash, RAM, stack and instructions per step (opt-level "s" and 3), as in docs/embedded.md

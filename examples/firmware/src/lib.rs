@@ -8,13 +8,17 @@
 //! does (a host test checks it bit for bit). It records the torques of every
 //! [`SAMPLE_EVERY`]-th step as bit patterns and an FNV-1a checksum of every
 //! step's torque bits; [`Record::write`] prints them in the format both
-//! runs share. Nothing is read and nothing is allocated.
+//! runs share. [`noise_check`] does the same for the core's seeded noise
+//! (the `noisy` scenario's signals, generated in `f64`, and one controller
+//! step that reads a noisy measurement). Nothing is read and nothing is
+//! allocated.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 
 use core::fmt;
 
 use omnictrl_core::linalg::Vec3;
+use omnictrl_core::noise::{BandLimited, White};
 use omnictrl_core::reference::{Sinusoid, SinusoidDisturbance, Trajectory};
 use omnictrl_core::sim::{rk4_step, Initial};
 use omnictrl_core::{Controller, ControllerParams, Error, ParamGroup, Plant, PlantParams, RefPoint, State, StepOutput};
@@ -210,6 +214,62 @@ where
     rec
 }
 
+/// Periods of the noise [`noise_check`] generates.
+pub const NOISE_PERIODS: usize = 1_000;
+
+/// The seed of the `noisy` scenario.
+const NOISE_SEED: u64 = 1;
+
+/// What [`noise_check`] leaves to compare.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NoiseRecord {
+    /// FNV-1a of the bits of every sample of the disturbance noise and the
+    /// measurement noise on q and V over [`NOISE_PERIODS`] periods.
+    pub checksum: Fnv1a,
+    /// The torque bits of the controller's first step on the noisy measurement.
+    pub tau: [u32; WHEELS],
+}
+
+/// The `noisy` scenario's noise on this target: its band-limited
+/// disturbance noise (0.2 per axis, 2 Hz) and its measurement noise (5 mm,
+/// 5 mrad and 0.02 m/s, rad/s) over [`NOISE_PERIODS`] periods, hashed bit by
+/// bit; then the paper's controller's first step reading the initial state
+/// plus the measurement noise of period 0.
+#[inline(never)]
+pub fn noise_check() -> Result<NoiseRecord, Error> {
+    let band = BandLimited::new(NOISE_SEED, [0.2; 3], 2.0, f64::from(DT))?;
+    let white = White::new(NOISE_SEED, [0.005; 3], [0.02; 3])?;
+    let mut checksum = Fnv1a::default();
+    let mut state = band.start();
+    for k in 0..NOISE_PERIODS {
+        let d = band.next(&mut state);
+        let (q, v) = white.at::<f64>(k);
+        for x in d.iter().chain(&q).chain(&v) {
+            let bits = x.to_bits();
+            checksum.word(bits as u32); // low word, then high word
+            checksum.word((bits >> 32) as u32);
+        }
+    }
+    let init = Initial::paper();
+    let reference = Sinusoid::<f32>::paper();
+    let r = reference.eval(0.0);
+    let (ctrl, mut ctrl_state) = paper_controller(&init, &r)?;
+    let (nq, nv) = white.at::<f32>(0);
+    let q: Vec3<f32> = core::array::from_fn(|i| init.q[i] + nq[i]);
+    let v: Vec3<f32> = core::array::from_fn(|i| init.v[i] + nv[i]);
+    let out = control(&ctrl, &mut ctrl_state, 0.0, &q, &v, &r, DT);
+    Ok(NoiseRecord { checksum, tau: core::array::from_fn(|i| out.tau[i].to_bits()) })
+}
+
+impl NoiseRecord {
+    /// The lines both runs print: `noise` (the checksum) and `noisy_tau`.
+    pub fn write<W: fmt::Write>(&self, w: &mut W) -> fmt::Result {
+        writeln!(w, "noise fnv1a {:#010x} over {} periods x 9 signals", self.checksum.0, NOISE_PERIODS)?;
+        let t = self.tau;
+        writeln!(w, "noisy_tau {:#010x} {:#010x} {:#010x}", t[0], t[1], t[2])
+    }
+}
+
 /// The sizes both runs print (the target's are the ones that count: `usize`
 /// is 4 bytes there).
 pub fn write_sizes<W: fmt::Write>(w: &mut W) -> fmt::Result {
@@ -260,6 +320,38 @@ mod tests {
         assert_eq!(rec, sim);
         assert_eq!(rec.violations, 0);
         assert_eq!(rec.non_finite, 0);
+        Ok(())
+    }
+
+    /// The noisy step is the core's simulator's first row with that noise.
+    #[test]
+    fn the_noisy_step_is_the_core_simulators() -> Result<(), Error> {
+        use omnictrl_core::noise::Signals;
+        let rec = noise_check()?;
+        let lp = PaperLoop::new()?;
+        let init = Initial::paper();
+        let mut state = lp.ctrl.init_state(&init.q, &init.v, &lp.reference.eval(0.0), &init.aux);
+        let noise = Signals { measurement: Some(White::new(NOISE_SEED, [0.005; 3], [0.02; 3])?), disturbance: None };
+        let spec = SimSpec { dt: DT, substeps: 1, n_steps: 1 };
+        let mut first = [0_u32; WHEELS];
+        simulate(
+            &lp.plant,
+            &lp.ctrl,
+            &lp.reference,
+            &lp.disturbance,
+            &noise,
+            &spec,
+            &init.q,
+            &init.v,
+            &mut state,
+            |row| {
+                if row.k == 0 {
+                    first = core::array::from_fn(|i| row.out.tau[i].to_bits());
+                }
+            },
+        );
+        assert_eq!(rec.tau, first);
+        assert_ne!(rec.checksum, Fnv1a::default());
         Ok(())
     }
 

@@ -36,7 +36,7 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
 use omnictrl_core::reference::Sinusoid;
 use omnictrl_core::sim::Initial;
-use omnictrl_firmware::{control, paper_controller, run, write_sizes, PaperLoop, Record};
+use omnictrl_firmware::{control, noise_check, paper_controller, run, write_sizes, PaperLoop, Record};
 
 /// What cortex-m-rt's `paint-stack` writes over the stack at reset.
 const PAINT: u32 = 0xcccc_cccc;
@@ -304,6 +304,8 @@ fn report() -> Result<bool, core::fmt::Error> {
     }
     writeln!(w, "cyccnt control mean {} max {}", cyc.mean_milli() / 1000, cyc.max)?;
     rec.write(&mut w)?;
+    let noise = noise_check().map_err(|_| core::fmt::Error)?;
+    noise.write(&mut w)?;
     Ok(rec.violations == 0 && rec.non_finite == 0)
 }
 
