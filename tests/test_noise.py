@@ -117,3 +117,12 @@ def test_the_noise_is_given_to_the_core_by_its_parameters() -> None:
         "V_std": [0.02, 0.02, 0.02],
         "seed": 1,
     }
+
+
+def test_a_study_ships_the_noise_by_its_parameters() -> None:
+    # The 60 s `noisy` is a few kilobytes to send to a worker, not 60 001
+    # rows of each of its 9 signals (4.3 MB).
+    import pickle
+
+    config = load_scenario("noisy").to_config()
+    assert len(pickle.dumps(config)) < 20_000
