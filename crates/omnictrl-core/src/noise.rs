@@ -28,7 +28,7 @@ mod tests;
 
 use crate::error::{non_negative, Error};
 use crate::linalg::Vec3;
-use crate::random::{normal, streams};
+use crate::random::{normal_pair, streams};
 use crate::real::Real;
 use crate::reference::Disturbance;
 use crate::sim::Noise;
@@ -57,18 +57,21 @@ impl White {
     }
 
     /// `(noise on q, noise on V)` at period `k`; an axis of zero standard
-    /// deviation is exactly zero.
+    /// deviation is exactly zero. Axis i of q and of V are the two halves of
+    /// one Box–Muller pair keyed by `(seed, measurement, i, k)`.
     #[inline]
     pub fn at<T: Real>(&self, k: usize) -> (Vec3<T>, Vec3<T>) {
-        let draw = |base: u64, std: &Vec3<f64>| -> Vec3<T> {
-            core::array::from_fn(|i| {
-                if std[i] == 0.0 {
-                    return T::zero();
-                }
-                T::lit(std[i] * normal(self.seed, base + i as u64, k as u64))
-            })
-        };
-        (draw(streams::MEASUREMENT_Q, &self.q_std), draw(streams::MEASUREMENT_V, &self.v_std))
+        let mut q = [T::zero(); 3];
+        let mut v = [T::zero(); 3];
+        for i in 0..3 {
+            if self.q_std[i] == 0.0 && self.v_std[i] == 0.0 {
+                continue;
+            }
+            let (zq, zv) = normal_pair(self.seed, streams::MEASUREMENT + i as u64, k as u64);
+            q[i] = if self.q_std[i] == 0.0 { T::zero() } else { T::lit(self.q_std[i] * zq) };
+            v[i] = if self.v_std[i] == 0.0 { T::zero() } else { T::lit(self.v_std[i] * zv) };
+        }
+        (q, v)
     }
 }
 
@@ -84,13 +87,17 @@ pub struct BandLimited {
 }
 
 /// What evolves in a [`BandLimited`] noise: the filter's registers per axis,
-/// the next period's sample and its index.
+/// the next period's sample and its index, and the second halves of the
+/// white input's last Box–Muller pairs (periods `2j` and `2j + 1` share the
+/// pair `j`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BandLimitedState {
     registers: [Registers; 3],
     /// The sample of period `k`, not yet handed out.
     next: Vec3<f64>,
     k: u64,
+    /// The white input of the odd period `2j + 1`, drawn with period `2j`'s.
+    odd: Vec3<f64>,
 }
 
 impl BandLimited {
@@ -117,10 +124,13 @@ impl BandLimited {
         let mut registers = [[0.0; STATES]; 3];
         for (i, r) in registers.iter_mut().enumerate() {
             let stream = streams::DISTURBANCE_START + i as u64;
-            let z: [f64; STATES] = core::array::from_fn(|j| normal(self.seed, stream, j as u64));
+            let mut z = [0.0; STATES];
+            for (j, pair) in z.chunks_exact_mut(2).enumerate() {
+                (pair[0], pair[1]) = normal_pair(self.seed, stream, j as u64);
+            }
             *r = self.filter.stationary_registers(&z);
         }
-        let mut state = BandLimitedState { registers, next: [0.0; 3], k: 0 };
+        let mut state = BandLimitedState { registers, next: [0.0; 3], k: 0, odd: [0.0; 3] };
         state.next = self.sample(&mut state);
         state
     }
@@ -145,11 +155,18 @@ impl BandLimited {
     /// The filter's output for period `state.k` (registers advanced).
     #[inline]
     fn sample(&self, state: &mut BandLimitedState) -> Vec3<f64> {
+        let (pair, even) = (state.k / 2, state.k.is_multiple_of(2));
         core::array::from_fn(|i| {
             if self.scale[i] == 0.0 {
                 return 0.0;
             }
-            let x = normal(self.seed, streams::DISTURBANCE + i as u64, state.k);
+            let x = if even {
+                let (now, later) = normal_pair(self.seed, streams::DISTURBANCE + i as u64, pair);
+                state.odd[i] = later;
+                now
+            } else {
+                state.odd[i]
+            };
             self.scale[i] * self.filter.step(&mut state.registers[i], x)
         })
     }

@@ -27,10 +27,9 @@ pub mod streams {
     pub const DISTURBANCE: u64 = 0x100;
     /// The disturbance noise filter's stationary initial state, axes `+0..+3`.
     pub const DISTURBANCE_START: u64 = 0x200;
-    /// Measurement noise on the pose q, axes `+0..+3`.
-    pub const MEASUREMENT_Q: u64 = 0x300;
-    /// Measurement noise on the body velocity V, axes `+0..+3`.
-    pub const MEASUREMENT_V: u64 = 0x400;
+    /// Measurement noise, axes `+0..+3`: each draw is a pair, one number
+    /// for the pose q and one for the body velocity V.
+    pub const MEASUREMENT: u64 = 0x300;
 }
 
 /// SplitMix64's finaliser: a bijective mix of 64 bits.
@@ -55,18 +54,19 @@ pub fn unit(seed: u64, stream: u64, k: u64) -> f64 {
     (bits(seed, stream, k) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// A standard normal number for `(seed, stream, k)`, by the Box–Muller
-/// transform of the uniforms at counters `2k` and `2k + 1`:
-/// `z = sqrt(-2 ln(1 - u1)) cos(2 pi u2)`.
+/// Two independent standard normal numbers for `(seed, stream, k)`, by
+/// the Box–Muller transform of the uniforms at counters `2k` and `2k + 1`:
+/// `r = sqrt(-2 ln(1 - u1))`, `(r cos(2 pi u2), r sin(2 pi u2))`.
 ///
-/// `1 - u1` lies in `(0, 1]`, so the logarithm is finite and `|z| <=
-/// sqrt(-2 ln 2⁻⁵³) ≈ 8.57`.
+/// `1 - u1` lies in `(0, 1]`, so the logarithm is finite and both numbers
+/// are at most `sqrt(-2 ln 2⁻⁵³) ≈ 8.57` in magnitude.
 #[inline]
-pub fn normal(seed: u64, stream: u64, k: u64) -> f64 {
+pub fn normal_pair(seed: u64, stream: u64, k: u64) -> (f64, f64) {
     let u1 = unit(seed, stream, k.wrapping_mul(2));
     let u2 = unit(seed, stream, k.wrapping_mul(2).wrapping_add(1));
     let radius = libm::sqrt(-2.0 * libm::log(1.0 - u1));
-    radius * libm::cos(core::f64::consts::TAU * u2)
+    let (s, c) = libm::sincos(core::f64::consts::TAU * u2);
+    (radius * c, radius * s)
 }
 
 #[cfg(test)]
@@ -87,13 +87,19 @@ mod tests {
     fn normal_draws_have_unit_moments() {
         let n = 200_000u64;
         let (mut s1, mut s2, mut s4) = (0.0, 0.0, 0.0);
-        for k in 0..n {
-            let z = normal(7, streams::DISTURBANCE, k);
-            s1 += z;
-            s2 += z * z;
-            s4 += z * z * z * z;
+        let mut s12 = 0.0;
+        for k in 0..n / 2 {
+            let (a, b) = normal_pair(7, streams::DISTURBANCE, k);
+            for z in [a, b] {
+                s1 += z;
+                s2 += z * z;
+                s4 += z * z * z * z;
+            }
+            s12 += a * b;
         }
         let (m1, m2, m4) = (s1 / n as f64, s2 / n as f64, s4 / n as f64);
+        // The two halves of a pair are uncorrelated: standard error 1/sqrt(n/2) = 3.2e-3.
+        assert!((s12 / (n / 2) as f64).abs() < 1.5e-2, "pair correlation {}", s12 / (n / 2) as f64);
         // Standard errors: 1/sqrt(n) = 2.2e-3 for the mean, sqrt(2/n) = 3.2e-3 for the variance.
         assert!(m1.abs() < 1e-2, "mean {m1}");
         assert!((m2 - 1.0).abs() < 1.5e-2, "variance {m2}");
@@ -104,6 +110,9 @@ mod tests {
     fn the_largest_normal_draw_is_bounded() {
         let worst = libm::sqrt(-2.0 * libm::log(1.0 / (1u64 << 53) as f64));
         assert!((worst - 8.5717).abs() < 1e-3);
-        assert!((0..100_000).all(|k| normal(3, 9, k).abs() <= worst));
+        assert!((0..100_000).all(|k| {
+            let (a, b) = normal_pair(3, 9, k);
+            a.abs() <= worst && b.abs() <= worst
+        }));
     }
 }

@@ -59,6 +59,11 @@ fn white_noise_is_keyed_and_zero_where_its_std_is() {
     assert_ne!(White::new(6, [0.1, 0.0, 0.2], [0.0; 3]).unwrap().at::<f64>(17).0, q);
     // The streams of q's axes are not the same stream scaled.
     assert_ne!(q[0] / 0.1, q[2] / 0.2);
+    // q and V of one axis are the two halves of one pair: independent, each
+    // the same whatever the other's std.
+    let both = White::new(5, [0.1, 0.0, 0.2], [0.3, 0.3, 0.0]).unwrap().at::<f64>(17);
+    assert_eq!(both.0, q);
+    assert_eq!(both.1[1], v[1]);
     let f32_q = w.at::<f32>(17).0;
     assert_eq!(f32_q[0], q[0] as f32, "f32 reads the f64 draw, rounded");
     assert_eq!(White::new(1, [-0.1, 0.0, 0.0], [0.0; 3]).unwrap_err().field(), "noise.q_std");
@@ -150,4 +155,4 @@ fn the_first_samples_are_the_same_on_every_target() {
 }
 
 /// See [`the_first_samples_are_the_same_on_every_target`].
-const GOLDEN_FNV1A: u64 = 0xcf87_eba2_db16_1b2d;
+const GOLDEN_FNV1A: u64 = 0x851c_99f5_72f1_cad5;
