@@ -15,9 +15,9 @@ Importing this package does not import MuJoCo; the functions do.
 
 from __future__ import annotations
 
+from ..run.loop import IdealStepper, closed_loop
 from .gl import RenderingUnavailableError, gl_backend, import_mujoco, mujoco_available
 from .identify import Identification, excitation, fit_coefficients, identify
-from .loop import IdealStepper, closed_loop
 from .model import (
     DRIVE_DIRECTIONS,
     ROLLER_SHAPES,

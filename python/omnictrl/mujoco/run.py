@@ -35,6 +35,7 @@ from .. import _native, signals
 from ..errors import ConfigError
 from ..format import format_value
 from ..output.files import write_json
+from ..run.loop import closed_loop
 from ..run.simulate import SimResult, simulate
 from ..scenario import Scenario, load_scenario
 from ..scenario.faults import TABLE_KEYS
@@ -46,7 +47,6 @@ from .comparison import (
     plot_comparison,
 )
 from .layout import config_wheels
-from .loop import closed_loop
 from .model import ModelOptions, plant_coefficients
 
 __all__ = ["MujocoResult", "check_runnable", "compare", "run_mujoco", "simulate_mujoco"]
@@ -295,7 +295,7 @@ def rigid_body_faults(config: Mapping[str, Any]) -> list[str]:
 
 
 class _Stepper:
-    """:class:`~omnictrl.mujoco.loop.PlantStepper` over a :class:`MujocoRobot`.
+    """:class:`~omnictrl.run.loop.PlantStepper` over a :class:`MujocoRobot`.
 
     A wheel fault ``(i, lambda, start)`` scales the torque of wheel ``i``
     by ``lambda`` over every controller period that starts at or after

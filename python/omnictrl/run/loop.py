@@ -8,11 +8,13 @@ the N wheels of the config's robot: 66 for the kiwi, 3 more per further
 wheel), by name, so that the metrics, figures and report work on the
 result unchanged. Row ``k`` holds the plant state at
 ``t_k``, the controller's terms at ``t_k`` and the torque applied over
-``[t_k, t_k + dt)``.
+``[t_k, t_k + dt)``. The measurement noise added to what the controller
+sees comes from :func:`measurement_noise`.
 
 :class:`IdealStepper` is the ideal plant (paper eq. 5), stepped by the
-native core's RK4, used to check the loop against the native simulator
-(the paper's three-wheeled robot only).
+native core's RK4, used to check the loop against the native simulator;
+the MuJoCo robot (:mod:`omnictrl.mujoco`) is another stepper of the same
+loop.
 """
 
 from __future__ import annotations
@@ -26,7 +28,14 @@ from numpy.typing import NDArray
 
 from .. import _native, signals
 
-__all__ = ["IdealStepper", "LoopLog", "PlantStepper", "closed_loop", "columns"]
+__all__ = [
+    "IdealStepper",
+    "LoopLog",
+    "PlantStepper",
+    "closed_loop",
+    "columns",
+    "measurement_noise",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -219,6 +228,40 @@ class LoopLog:
         self.first_invalid_t = first_invalid_t
 
 
+def measurement_noise(config: Mapping[str, Any], n_rows: int) -> tuple[FloatArray, FloatArray]:
+    """The noise added to the measured pose and velocity at each row of the loop.
+
+    The one place :func:`closed_loop` reads measurement noise from: the
+    config's ``measurement_noise`` tables (``q`` and ``V``, one row per
+    controller period), zero where a table is missing or shorter than the
+    run.
+
+    Parameters
+    ----------
+    config : Mapping
+        Resolved scenario configuration (``Scenario.to_config()``).
+    n_rows : int
+        Rows of the loop, ``n_steps + 1``.
+
+    Returns
+    -------
+    noise_q : ndarray, shape (n_rows, 3)
+        Added to the measured pose, m, m, rad.
+    noise_v : ndarray, shape (n_rows, 3)
+        Added to the measured body velocity, m/s, m/s, rad/s.
+    """
+    noise = config.get("measurement_noise") or {}
+    noise_q = np.zeros((n_rows, 3))
+    noise_v = np.zeros((n_rows, 3))
+    if noise:
+        for key, target in (("q", noise_q), ("V", noise_v)):
+            if noise.get(key) is not None:
+                table = np.asarray(noise[key], dtype=np.float64).reshape(-1, 3)
+                rows = min(n_rows, table.shape[0])
+                target[:rows] = table[:rows]
+    return noise_q, noise_v
+
+
 def closed_loop(
     config: Mapping[str, Any],
     plant: PlantStepper,
@@ -265,15 +308,7 @@ def closed_loop(
     t_grid = np.arange(n_rows, dtype=np.float64) * dt
     q_ref, dq_ref, ddq_ref = signals.reference_with_acceleration(config, t_grid)
     d_grid = signals.disturbance(config, t_grid)
-    noise = config.get("measurement_noise") or {}
-    noise_q = np.zeros((n_rows, 3))
-    noise_v = np.zeros((n_rows, 3))
-    if noise:
-        for key, target in (("q", noise_q), ("V", noise_v)):
-            if noise.get(key) is not None:
-                table = np.asarray(noise[key], dtype=np.float64).reshape(-1, 3)
-                rows = min(n_rows, table.shape[0])
-                target[:rows] = table[:rows]
+    noise_q, noise_v = measurement_noise(config, n_rows)
     has_noise = bool(np.any(noise_q) or np.any(noise_v))
 
     q, v = plant.state()
