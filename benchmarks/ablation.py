@@ -44,6 +44,7 @@ import omnictrl
 from omnictrl.experiments.compare import ComparisonResult, ControllerRun, compare
 from omnictrl.experiments.controllers import CONTROLLERS, PAPER_CROSS_EPS, ControllerSpec
 from omnictrl.output.compare_figures import plot_errors, plot_torques
+from omnictrl.output.compare_report import comparison_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -141,11 +142,11 @@ def run_study(*, timing_runs: int, log: Callable[[str], None]) -> Study:
     cases[harsh_name()] = compare(
         "paper", overrides=limits(HARSH_LIMIT), name=harsh_name(), timing_runs=timing_runs
     )
-    from omnictrl.mujoco import mujoco_available
+    from omnictrl.mujoco import MujocoPlant, mujoco_available
 
     if mujoco_available():
         log(f"case {MUJOCO_CASE}")
-        cases[MUJOCO_CASE] = compare("paper", name=MUJOCO_CASE, plant="mujoco")
+        cases[MUJOCO_CASE] = compare("paper", name=MUJOCO_CASE, plant=MujocoPlant())
     sweep: dict[float, ComparisonResult] = {}
     for value in SWEEP_LIMITS:
         log(f"sweep tau limit {value:g} N·m")
@@ -677,7 +678,7 @@ def document(study: Study, figures: Sequence[tuple[str, str]], *, timing_runs: i
         lines += [finding(study), ""]
     for name, result in study.cases.items():
         lines += [f"## `{name}`" if name in SCENARIOS else f"## {name}", ""]
-        lines += [result.to_markdown(full=False).rstrip("\n"), ""]
+        lines += [comparison_markdown(result, full=False).rstrip("\n"), ""]
     lines += [
         "## Compensators against the torque limit",
         "",

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import pandas as pd
 from omnictrl.experiments.faults import DEFAULT_FAULT_CONTROLLERS, FaultStudy, fault_study
+from omnictrl.output.study_reports import write_faults
 from omnictrl.scenario.faults import FAULT_KINDS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -218,6 +219,8 @@ def slip_section(samples: int) -> tuple[str, FaultStudy | None]:
         import mujoco  # noqa: F401
     except ImportError:
         return "MuJoCo is not installed: the slip was not measured.\n", None
+    from omnictrl.mujoco import MujocoPlant
+
     study = fault_study(
         "paper",
         faults={"slip": (0.1, 0.01, 0.001)},
@@ -225,7 +228,7 @@ def slip_section(samples: int) -> tuple[str, FaultStudy | None]:
         samples=1,
         start=0.0,
         overrides=["sim.duration=10"],
-        plant="mujoco",
+        plant=MujocoPlant(),
     )
     cells = Cells(study)
     lines = [
@@ -362,7 +365,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     slip, _ = slip_section(args.samples)
     figure = "img/failure_modes.png"
     with tempfile.TemporaryDirectory() as tmp:
-        study.write(Path(tmp))
+        write_faults(study, Path(tmp))
         target = args.out.parent / figure
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(Path(tmp) / "heatmaps.png", target)

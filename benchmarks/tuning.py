@@ -46,6 +46,7 @@ from omnictrl.experiments.tuning import TuneResult, load_tune, tune
 from omnictrl.format import format_number
 from omnictrl.output.files import write_output
 from omnictrl.output.tune_figures import plot_front
+from omnictrl.output.tune_report import write_tune
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -158,7 +159,7 @@ def run_studies(
                 folder: Path, study: TuneResult = study, journal: Path = journals[stem]
             ) -> None:
                 shutil.copy2(journal, folder / "study.journal")
-                study.write(folder)
+                write_tune(study, folder)
 
             write_output(
                 ROOT / "out" / "tuning" / f"{name}-{stem}",

@@ -12,7 +12,6 @@ from omnictrl import _core
 from omnictrl.cli import main
 from omnictrl.errors import ConfigError
 from omnictrl.experiments.compare import (
-    OUTPUT_FILES,
     ComparisonResult,
     compare,
     run_controller,
@@ -24,6 +23,7 @@ from omnictrl.experiments.controllers import (
     resolve_controllers,
 )
 from omnictrl.experiments.engine import apply_changes
+from omnictrl.output.compare_report import OUTPUT_FILES, write_comparison
 from omnictrl.output.files import MARKER
 from omnictrl.scenario import Scenario, load_scenario
 
@@ -233,7 +233,7 @@ def test_a_refused_configuration_is_a_note_not_a_crash(tmp_path: Path) -> None:
     assert "controller.tau_f" in run.note
     out = tmp_path / "out"
     out.mkdir()
-    result.write(out)
+    write_comparison(result, out)
     md = (out / "comparison.md").read_text(encoding="utf-8")
     assert "bad-tau-f — invalid: controller.tau_f" in md
 

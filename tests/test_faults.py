@@ -19,6 +19,7 @@ from omnictrl.experiments.faults import (
     parse_fault,
     recovery_time,
 )
+from omnictrl.mujoco import MujocoPlant
 from omnictrl.run.simulate import metrics_in_core
 from omnictrl.scenario.faults import FAULT_KINDS
 
@@ -199,7 +200,7 @@ def test_fault_study_refuses_what_its_plant_does_not_take() -> None:
         fault_study("paper", faults=["slip"], samples=1, overrides=BASE)
     assert info.value.field == "faults"
     with pytest.raises(ConfigError) as info:
-        fault_study("paper", faults=["delay"], samples=1, plant="mujoco", overrides=BASE)
+        fault_study("paper", faults=["delay"], samples=1, plant=MujocoPlant(), overrides=BASE)
     assert info.value.field == "faults"
     with pytest.raises(ConfigError) as info:
         fault_study("paper", faults=["delay"], samples=1, start=31.0, overrides=BASE)

@@ -307,10 +307,13 @@ def test_compare_runs_every_controller_on_the_mujoco_robot(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     from omnictrl.experiments.compare import compare
+    from omnictrl.mujoco import MujocoPlant
 
     controllers = ["blf-dsc", "computed-torque", "cascade-pi"]
-    result = compare("paper", controllers=controllers, overrides=["sim.duration=3"], plant="mujoco")
-    assert result.plant == "mujoco" and result.names == controllers
+    result = compare(
+        "paper", controllers=controllers, overrides=["sim.duration=3"], plant=MujocoPlant()
+    )
+    assert result.plant.name == "mujoco" and result.names == controllers
     ideal = compare("paper", controllers=controllers, overrides=["sim.duration=3"])
     for name in controllers:
         mj, id_ = result[name], ideal[name]

@@ -26,6 +26,7 @@ from omnictrl.experiments.tuning.result import pareto_mask
 from omnictrl.experiments.tuning.scoring import score_trial
 from omnictrl.experiments.tuning.spec import CMAES_PENALTY, trial_changes
 from omnictrl.output.files import MARKER
+from omnictrl.output.tune_report import write_tune
 
 pytest.importorskip("optuna")
 
@@ -303,7 +304,7 @@ def test_cmaes_tells_infeasible_trials_a_value_behind_every_feasible_one() -> No
 
 
 def test_a_pareto_scenario_reproduces_its_trial_bit_for_bit(small_study, tmp_path) -> None:
-    small_study.write(tmp_path)
+    write_tune(small_study, tmp_path)
     pareto = pd.read_csv(tmp_path / "pareto.csv")
     assert len(pareto) >= 1 and pareto["feasible"].all()
     for k, row in pareto.iterrows():
@@ -353,7 +354,7 @@ def test_resume_adds_trials_without_repeating_any(tmp_path) -> None:
 
 
 def test_write_gives_every_file(small_study, tmp_path) -> None:
-    names = small_study.write(tmp_path)
+    names = write_tune(small_study, tmp_path)
     for name in (
         "trials.csv",
         "trials.parquet",

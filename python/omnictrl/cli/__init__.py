@@ -79,9 +79,10 @@ def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="omnictrl",
         description=(
-            "Constrained trajectory-tracking control of a three-wheeled "
-            "omnidirectional robot: run, show and validate scenarios, compare "
-            "controllers, Monte Carlo studies, sweeps and robust tuning."
+            "Constrained trajectory-tracking control of omnidirectional robots of "
+            "3 to 8 wheels (the paper's kiwi, four omni or mecanum wheels, or your "
+            "own layout): run, show and validate scenarios, compare controllers, "
+            "Monte Carlo studies, sweeps, fault studies and robust tuning."
         ),
     )
     parser.add_argument("--version", action="version", version=f"omnictrl {_version()}")

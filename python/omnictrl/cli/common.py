@@ -3,7 +3,10 @@
 Only the :mod:`omnictrl.cli` package parses arguments or names a flag; the
 library below it raises :class:`~omnictrl.ConfigError` naming its own
 parameters (``samples``, ``grid``), which :func:`flag_message` turns into the
-flag the user typed.
+flag the user typed. Likewise a command that runs on a chosen plant offers
+``--plant`` with the names of :data:`PLANTS`, and :func:`plant_named` turns
+the name into the :class:`~omnictrl.run.plants.Plant` object the library
+takes (the only place that knows which object a name stands for).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from ..errors import ConfigError
+from ..run.plants import RIGID_BODY, Plant
 from ..scenario import Scenario, load_scenario
 
 __all__ = [
@@ -23,6 +27,7 @@ __all__ = [
     "EXIT_INTERRUPTED",
     "EXIT_OK",
     "LOG_CHOICES",
+    "PLANTS",
     "add_output_arguments",
     "add_overrides_argument",
     "add_scenario_arguments",
@@ -31,6 +36,7 @@ __all__ = [
     "flag_message",
     "load_scenario_args",
     "parse_log",
+    "plant_named",
     "progress_bar",
     "scenario_inputs",
     "warn",
@@ -44,6 +50,9 @@ EXIT_INTERRUPTED = 130
 
 #: ``--log`` values besides a whole number k (every k-th row).
 LOG_CHOICES = ("full", "none")
+
+#: The values of ``--plant``: the core's rigid-body model, the MuJoCo robot.
+PLANTS: tuple[str, ...] = ("ideal", "mujoco")
 
 _SCENARIO_HELP = "built-in scenario name or TOML file"
 
@@ -168,6 +177,35 @@ def parse_log(text: str) -> int:
             f"--log {text!r}: allowed values: full, none, or a whole number >= 1", "--log"
         )
     return stride
+
+
+def plant_named(name: str) -> Plant:
+    """The plant a ``--plant`` value names.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`PLANTS`.
+
+    Returns
+    -------
+    Plant
+        :data:`~omnictrl.run.plants.RIGID_BODY` for ``"ideal"``,
+        ``omnictrl.mujoco.MujocoPlant()`` (default model options) for
+        ``"mujoco"``; MuJoCo itself is imported only when a run starts.
+
+    Raises
+    ------
+    ConfigError
+        With field ``"plant"`` for any other name.
+    """
+    if name == "ideal":
+        return RIGID_BODY
+    if name == "mujoco":
+        from ..mujoco.loop_plant import MujocoPlant
+
+        return MujocoPlant()
+    raise ConfigError(f"plant {name!r}: allowed values: {', '.join(PLANTS)}", "plant")
 
 
 def default_out(scenario: Scenario, suffix: str = "") -> Path:

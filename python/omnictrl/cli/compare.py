@@ -8,12 +8,14 @@ import sys
 from ..errors import ConfigError
 from ..experiments.compare import compare
 from ..experiments.controllers import CONTROLLERS, resolve_controllers
-from ..experiments.engine import PLANTS
+from ..output.compare_report import comparison_markdown, write_comparison
 from .common import (
     EXIT_OK,
+    PLANTS,
     add_output_arguments,
     add_scenario_arguments,
     load_scenario_args,
+    plant_named,
     progress_bar,
 )
 from .studies import EXECUTOR_FLAGS, add_executor_arguments, executor_from_args, prepare, write
@@ -79,14 +81,20 @@ def _compare(args: argparse.Namespace) -> int:
             scenario,
             controllers=specs,
             timing_runs=args.timing_runs,
-            plant=args.plant,
+            plant=plant_named(args.plant),
             executor=executor,
             progress=update,
         )
-    write(args, out, inputs, result.write, command="omnictrl compare")
+    write(
+        args,
+        out,
+        inputs,
+        lambda folder: write_comparison(result, folder),
+        command="omnictrl compare",
+    )
     held = len(result.runs) - len(result.failed)
     sys.stdout.write(
-        f"{result.to_markdown(full=False)}\n{held}/{len(result.runs)} controllers held the bounds; "
-        f"wrote {out}\n"
+        f"{comparison_markdown(result, full=False)}\n"
+        f"{held}/{len(result.runs)} controllers held the bounds; wrote {out}\n"
     )
     return EXIT_OK

@@ -5,12 +5,15 @@ from __future__ import annotations
 import argparse
 
 from ..experiments.faults import DEFAULT_FAULT_CONTROLLERS, DEFAULT_SIZES, fault_study
+from ..output.study_reports import write_faults
 from ..scenario.faults import FAULT_KINDS
 from .common import (
     EXIT_OK,
+    PLANTS,
     add_output_arguments,
     add_scenario_arguments,
     load_scenario_args,
+    plant_named,
     progress_bar,
 )
 from .studies import EXECUTOR_FLAGS, add_executor_arguments, executor_from_args, prepare, write
@@ -83,7 +86,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument(
         "--plant",
-        choices=("ideal", "mujoco"),
+        choices=PLANTS,
         default="ideal",
         help="the rigid-body plant (all but slip) or MuJoCo (wheel and slip)",
     )
@@ -104,11 +107,11 @@ def _faults(args: argparse.Namespace) -> int:
             seed=args.seed,
             start=args.start,
             band=args.band,
-            plant=args.plant,
+            plant=plant_named(args.plant),
             executor=executor,
             progress=update,
         )
-    write(args, out, inputs, study.write, command="omnictrl faults")
+    write(args, out, inputs, lambda folder: write_faults(study, folder), command="omnictrl faults")
     counts = ", ".join(f"{k} {v}" for k, v in study.counts().items() if v)
     cells = study.cells()
     print(f"{len(study.results)} runs in {len(cells)} cells of {scenario.name}: {counts}")

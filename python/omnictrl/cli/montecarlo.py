@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..experiments.montecarlo import monte_carlo, parse_variation, spread_warnings
+from ..output.study_reports import write_monte_carlo
 from .common import (
     EXIT_OK,
     add_output_arguments,
@@ -75,7 +76,13 @@ def _montecarlo(args: argparse.Namespace) -> int:
             vary_noise_seed=not args.fixed_noise_seed,
             progress=update,
         )
-    write(args, out, inputs, study.write, command="omnictrl montecarlo")
+    write(
+        args,
+        out,
+        inputs,
+        lambda folder: write_monte_carlo(study, folder),
+        command="omnictrl montecarlo",
+    )
     counts = ", ".join(f"{k} {v}" for k, v in study.counts().items() if v)
     frac, low, high = study.held_fraction()
     print(

@@ -10,12 +10,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError
-from ..experiments.engine import PLANTS
 from ..output.files import write_output
 from ..scenario import Scenario, feasibility
 from .common import (
     EXIT_FAILURE,
     EXIT_OK,
+    PLANTS,
     add_output_arguments,
     add_scenario_arguments,
     default_out,

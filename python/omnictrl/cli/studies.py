@@ -1,4 +1,4 @@
-"""What the study commands (compare, montecarlo, sweep) share: the executor, the run, the writing.
+"""What the study commands share: the executor, the run, the writing.
 
 A study command adds the executor options with :func:`add_executor_arguments`,
 merges :data:`EXECUTOR_FLAGS` into its flag names, and runs inside

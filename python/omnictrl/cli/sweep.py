@@ -6,6 +6,7 @@ import argparse
 import math
 
 from ..experiments.sweep import parse_grid_axis, sweep
+from ..output.study_reports import write_sweep
 from .common import (
     EXIT_OK,
     add_output_arguments,
@@ -59,7 +60,7 @@ def _sweep(args: argparse.Namespace) -> int:
     total = math.prod(len(axis.values) for axis in grid)
     with executor_from_args(args) as executor, progress_bar("points", max(total, 1)) as update:
         result = sweep(scenario, grid=grid, executor=executor, progress=update)
-    write(args, out, inputs, result.write, command="omnictrl sweep")
+    write(args, out, inputs, lambda folder: write_sweep(result, folder), command="omnictrl sweep")
     counts = ", ".join(f"{k} {v}" for k, v in result.counts().items() if v)
     print(f"{len(result.results)} points of {scenario.name}: {counts}")
     print(f"wrote {out}")

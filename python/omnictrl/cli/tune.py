@@ -13,6 +13,7 @@ from ..experiments.tuning import parse_objective, parse_param, plan_tune
 from ..experiments.tuning.spec import AGGREGATES, SAMPLERS
 from ..experiments.variations import parse_variation
 from ..output.files import MARKER, check_destination, write_output
+from ..output.tune_report import write_tune
 from ..scenario import feasibility
 from .common import (
     EXIT_INTERRUPTED,
@@ -241,7 +242,7 @@ def _tune(args: argparse.Namespace) -> int:
 
     def write(folder: Path) -> None:
         shutil.copy2(out / JOURNAL, folder / JOURNAL)
-        result.write(folder)
+        write_tune(result, folder)
 
     print(f"writing {out} …", file=sys.stderr)
     write_output(out, write, force=True, inputs=inputs, command="omnictrl tune")

@@ -3,7 +3,8 @@
 A study is a base :class:`~omnictrl.Scenario` and a list of
 :class:`Variant` (typed changes of scenario fields: ``{"plant.m": 9.5}``,
 never TOML text). The engine applies each variant, validates it, runs it on
-an :class:`Executor`, scores it with the one metrics module
+an :class:`Executor` and closes its loop on a :class:`~omnictrl.run.plants.Plant`
+(the core's rigid-body model unless told otherwise), scores it with the one metrics module
 (:func:`omnictrl.analysis.metrics.compute`, or the same metrics streamed in
 the core when the study keeps no trajectory) and classifies it with the one
 status vocabulary (:data:`omnictrl.analysis.claims.STATUSES`). A variant
@@ -19,7 +20,6 @@ New studies (tuning, faults) are new lists of variants. The executors
 
 from __future__ import annotations
 
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from ..analysis.claims import STATUSES, outcome
 from ..analysis.metrics import DEFAULT_RMS_WINDOW, compute, violation_mask
 from ..errors import ConfigError
+from ..run.plants import Plant, as_plant
 from ..scenario import Scenario
 from .executors import Executor, Progress, ThreadExecutor
 from .results import Outcome, Results, Variant
@@ -38,7 +39,6 @@ if TYPE_CHECKING:
     from ..run.simulate import SimResult
 
 __all__ = [
-    "PLANTS",
     "STATUSES",
     "Executor",
     "Outcome",
@@ -52,9 +52,6 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-
-#: Where a run can close its loop.
-PLANTS: tuple[str, ...] = ("ideal", "mujoco")
 
 # ----------------------------------------------------------------------------
 # one run
@@ -170,7 +167,7 @@ def evaluate(
     scenario: Scenario,
     *,
     variant: Variant | None = None,
-    plant: str = "ideal",
+    plant: Plant | None = None,
     timing_runs: int = 1,
     rms_window: float = DEFAULT_RMS_WINDOW,
     keep_result: bool = False,
@@ -185,10 +182,12 @@ def evaluate(
         A validated scenario.
     variant : Variant, optional
         Recorded in the outcome (default a variant labelled by the scenario).
-    plant : {"ideal", "mujoco"}, optional
-        The native simulator's model, or the MuJoCo robot.
+    plant : Plant, optional
+        Where the loop closes (default the core's rigid-body model,
+        :data:`~omnictrl.run.plants.RIGID_BODY`).
     timing_runs : int, optional
-        Simulations (>= 1); the fastest gives the wall time.
+        Runs (>= 1); the fastest gives the wall time (a plant whose runs
+        are costly may run once).
     rms_window : float, optional
         Trailing window of the RMS error, s.
     keep_result : bool, optional
@@ -206,44 +205,28 @@ def evaluate(
 
     Notes
     -----
-    On the ideal plant, without ``keep_result``, the run writes no log: the
+    On a plant that streams (the core's), without ``keep_result``, the run writes no log: the
     core streams the metrics (and the envelope at a finite, non-decreasing
     ``t_grid``) while it runs (:func:`omnictrl.run.simulate.metrics_in_core`);
     ``wall_s`` is then the time of that run. A run that does not hold is run
     again with its log for the note, which names the row and the values.
     The metrics, statuses and notes equal those of the logged path.
     """
-    from ..run.simulate import SimResult, metrics_in_core, run_in_core
+    from ..run.simulate import metrics_in_core
 
     variant = variant or Variant(scenario.name)
-    if plant not in PLANTS:
-        raise ConfigError(f'plant = {plant!r}: allowed values: "ideal", "mujoco"', "plant")
+    plant = as_plant(plant)
     if timing_runs < 1:
         raise ConfigError(f"timing_runs = {timing_runs}: allowed range: >= 1", "timing_runs")
     envelope: FloatArray | None = None
     try:
-        if stream and plant == "ideal" and not keep_result and _streamable(t_grid):
+        if stream and plant.streams and not keep_result and _streamable(t_grid):
             # No log: the core streams the metrics (and the envelope).
             metrics, envelope, best = metrics_in_core(
                 scenario, repeat=timing_runs, rms_window=rms_window, t_grid=t_grid
             )
             return _streamed_outcome(scenario, variant, metrics, envelope, best)
-        if plant == "mujoco":
-            from ..mujoco.run import simulate_mujoco
-
-            config = scenario.to_config()
-            start = time.perf_counter()
-            data, columns, info = simulate_mujoco(config)  # one run: it includes the physics
-            best = time.perf_counter() - start
-            result = SimResult(
-                data=np.asarray(data, dtype=np.float64),
-                columns=tuple(columns),
-                params=config,
-                name=scenario.name,
-                info=dict(info),
-            )
-        else:
-            result, best = run_in_core(scenario, repeat=timing_runs)
+        result, best = plant.run(scenario, repeat=timing_runs)
         metrics = compute(result, rms_window=rms_window)
     except ConfigError as exc:
         return Outcome(
@@ -301,7 +284,7 @@ def _lanes_apply(options: Mapping[str, Any]) -> bool:
     """Whether runs with these :func:`evaluate` options can share the core's lanes."""
     return (
         bool(options.get("stream", True))
-        and options.get("plant", "ideal") == "ideal"
+        and as_plant(options.get("plant")).streams
         and not options.get("keep_result", False)
         and int(options.get("timing_runs", 1)) == 1
         and _streamable(options.get("t_grid"))
@@ -415,8 +398,8 @@ def run_variants(
     progress : callable, optional
         ``progress(done, total)``.
     **options
-        Passed to :func:`evaluate` (``plant``, ``timing_runs``,
-        ``rms_window``, ``keep_result``, ``t_grid``, ``stream``).
+        Passed to :func:`evaluate` (``plant``, a :class:`~omnictrl.run.plants.Plant`;
+        ``timing_runs``, ``rms_window``, ``keep_result``, ``t_grid``, ``stream``).
 
     Returns
     -------

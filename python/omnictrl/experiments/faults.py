@@ -8,18 +8,24 @@ module; a cell reports whether the true bounds held (the share of runs and
 its 95 % Wilson interval), the peak true error, the time to recover into a
 band around the reference, and what the controller flagged (runs whose own
 constraint flag was raised, periods at a torque limit). The fault-free runs
-of each controller are the table's first rows.
+of each controller are the table's first rows. The runs close their loops
+on a :class:`~omnictrl.run.plants.Plant` (the core's rigid-body model unless
+told otherwise), which says which faults it takes. The study is data: it
+writes no file and draws no figure.
 
 Examples
 --------
->>> study = fault_study(
+>>> import omnictrl
+>>> study = omnictrl.faults(
 ...     "paper",
-...     faults={"delay": (10,)},
+...     {"delay": (10,)},
 ...     controllers=["blf-dsc"],
 ...     samples=1,
 ...     overrides=["sim.duration=3"],
 ...     start=1.0,
-... )  # doctest: +SKIP
+... )
+>>> list(study.cells()["fault"]), study.counts()["held"]
+(['none', 'delay'], 2)
 """
 
 from __future__ import annotations
@@ -36,18 +42,16 @@ from numpy.typing import NDArray
 
 from ..analysis.stats import wilson_interval
 from ..errors import ConfigError
-from ..format import format_value
+from ..run.plants import Plant, as_plant
 from ..scenario import Scenario, load_scenario
 from ..scenario.faults import FAULT_KINDS, FaultKind
 from .controllers import ControllerSpec, resolve_controllers
-from .engine import PLANTS, run_variants
+from .engine import run_variants
 from .executors import Executor
 from .results import Outcome, Results, Variant
 
 if TYPE_CHECKING:
     import pandas as pd
-
-    from ..output.page import Page
 
 __all__ = [
     "DEFAULT_FAULT_CONTROLLERS",
@@ -180,8 +184,8 @@ class FaultStudy:
         When every fault starts, s.
     band : float
         The recovery band, m (and rad).
-    plant : str
-        ``"ideal"`` or ``"mujoco"``.
+    plant : Plant
+        Where the loops closed.
     t : ndarray, shape (m,)
         The envelope's time grid, s.
     results : Results
@@ -195,7 +199,7 @@ class FaultStudy:
     seed: int
     start: float
     band: float
-    plant: str
+    plant: Plant
     t: FloatArray
     results: Results
 
@@ -288,7 +292,8 @@ class FaultStudy:
         names = ",".join(c.name for c in self.controllers)
         return (
             f"omnictrl faults scenario.toml {faults} --controllers {names} --samples {self.samples}"
-            f" --seed {self.seed} --start {self.start:g} --band {self.band:g} --plant {self.plant}"
+            f" --seed {self.seed} --start {self.start:g} --band {self.band:g}"
+            f" --plant {self.plant.name}"
             " --out DIR"
         )
 
@@ -305,102 +310,10 @@ class FaultStudy:
             "seed": self.seed,
             "start_s": self.start,
             "band_m": self.band,
-            "plant": self.plant,
+            "plant": self.plant.name,
             "counts": self.counts(),
             "command": self.command(),
         }
-
-    def page(self, figures: Mapping[str, Path] | None = None) -> Page:
-        """The study's report page (also its Markdown summary)."""
-        from ..output.page import Card, Figures, Page, Table, Text
-
-        cells = self.cells()
-        headers = [
-            "fault",
-            "size",
-            "controller",
-            "held",
-            "95 % interval",
-            "peak error, m",
-            "recovery, s",
-            "flagged",
-            "at a limit",
-        ]
-        rows = []
-        for r in cells.itertuples():
-            size = f"{format_value(r.size)} {r.unit}".strip() if r.fault != NO_FAULT else "—"
-            rows.append(
-                [
-                    r.fault,
-                    size,
-                    r.controller,
-                    f"{r.held}/{r.runs - r.not_run}",
-                    f"{100 * r.hold_low:.0f}–{100 * r.hold_high:.0f} %",
-                    format_value(r.peak_error_m),
-                    "never" if r.recovery_s == math.inf else format_value(r.recovery_s),
-                    f"{r.flagged}/{r.runs - r.not_run}",
-                    f"{100 * r.sat_fraction:.1f} %",
-                ]
-            )
-        kinds = ["mono", "num", "mono", "num", "num", "num", "num", "num", "num"]
-        notes = [f"{o.label} ({o.status}): {o.note}" for o in self.results.outcomes if o.note][:40]
-        counts = self.counts()
-        page = Page(
-            title=f"Faults on “{self.base.name}”",
-            subtitle=(
-                f"{len(self.faults)} faults × {len(self.controllers)} controllers, "
-                f"{self.samples} runs per cell, from t = {self.start:g} s, "
-                f"on the {self.plant} plant"
-            ),
-            cards=[Card(s, str(n), s == "held" if n else None) for s, n in counts.items() if n],
-            footer=self.command(),
-        )
-        page.add(
-            "How to read it",
-            Text(
-                "held: runs whose true errors stayed inside the bounds |q - q_r| < b1 and "
-                "|V - V_r| < b2 all along, with the 95 % Wilson interval of the share. "
-                "peak error: the median over the runs of the largest |q_i - q_r,i| from "
-                "the fault's start on. "
-                f"recovery: the median time from the fault's start until every axis "
-                f"stays within {self.band:g} of the reference for good (never: still "
-                "outside at the end). flagged: runs whose controller raised its own "
-                "constraint flag (on what it measured). at a limit: the share of periods "
-                "with a wheel at its torque limit."
-            ),
-        )
-        page.add("Cells", Table(headers, rows, kinds=kinds))
-        if notes:
-            page.add("Notes", Text(bullets=notes))
-        if figures:
-            page.add("Figures", Figures(dict(figures)))
-        return page
-
-    def to_markdown(self) -> str:
-        """The summary as Markdown (the content of the report page)."""
-        return self.page().to_markdown()
-
-    def write(self, folder: Path) -> None:
-        """Write the study's files into an existing (temporary) folder.
-
-        ``faults.csv`` and ``.parquet`` (one row per cell), ``runs.csv`` and
-        ``.parquet`` (one row per run), ``faults.md``, ``faults.json``,
-        ``scenario.toml``, ``heatmaps.png`` and ``report.html``.
-
-        Parameters
-        ----------
-        folder : Path
-        """
-        from ..output.files import save_figures, write_json, write_table
-        from ..output.study_figures import plot_fault_heatmaps
-
-        write_table(self.cells(), folder, "faults")
-        write_table(self.runs(), folder, "runs")
-        (folder / "faults.md").write_text(self.to_markdown(), encoding="utf-8")
-        write_json(folder / "faults.json", self.definition())
-        (folder / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
-        figures = save_figures(folder, {"heatmaps": lambda: plot_fault_heatmaps(self.cells())})
-        self.page(figures).write(folder)
 
 
 def _variants(
@@ -446,14 +359,14 @@ def _variants(
 
 def fault_study(
     scenario: Scenario | str | Path,
-    *,
     faults: Mapping[str, Sequence[float]] | Sequence[str] | None = None,
+    *,
     controllers: Sequence[str] | str | None = None,
     samples: int = 8,
     seed: int = 0,
     start: float | None = None,
     band: float | None = None,
-    plant: str = "ideal",
+    plant: Plant | None = None,
     executor: Executor | None = None,
     overrides: Sequence[str] = (),
     progress: Callable[[int, int], None] | None = None,
@@ -464,26 +377,31 @@ def fault_study(
     ----------
     scenario : Scenario, str or Path
         The base scenario (loaded, a built-in name or a file).
-    faults : mapping of name to sizes, sequence of names, or None
+    faults : mapping of name to sizes, sequence of str, or None
         The faults (:data:`~omnictrl.scenario.faults.FAULT_KINDS`) and their
-        sizes; a bare name takes :data:`DEFAULT_SIZES`; ``None``: every fault
-        the plant takes, at its default sizes.
+        sizes, in each fault's unit (:attr:`FaultKind.unit`): a mapping
+        ``{"delay": (10, 30)}``, or texts ``"delay=10,30"`` (a bare name
+        takes :data:`DEFAULT_SIZES`); ``None``: every fault the plant takes,
+        at its default sizes.
     controllers : sequence of str, str or None
         Registry names (:data:`~omnictrl.experiments.controllers.CONTROLLERS`);
         default :data:`DEFAULT_FAULT_CONTROLLERS`.
-    samples : int
+    samples : int, optional
         Runs per cell, 1..1000, each with its own ``sim.seed``.
-    seed : int
+    seed : int, optional
         Seed of the study, 0..2**63 - 1.
     start : float, optional
         When the faults start, s (default: a third of the run).
     band : float, optional
         Recovery band, m and rad (default: a tenth of the smallest ``b1``).
-    plant : {"ideal", "mujoco"}
-        Where the loops run; MuJoCo takes the wheel and slip faults only.
+    plant : Plant, optional
+        Where the loops close: default the core's rigid-body model, which
+        takes every fault but the slip, or any other
+        :class:`~omnictrl.run.plants.Plant` (its :attr:`Plant.faults` are
+        those it takes).
     executor : Executor, optional
         Where the runs go (default: threads on every CPU).
-    overrides : sequence of str
+    overrides : sequence of str, optional
         ``section.key=value`` overrides of the base scenario.
     progress : callable, optional
         ``progress(done, total)``.
@@ -503,20 +421,14 @@ def fault_study(
         raise ConfigError(f"samples {samples!r}: allowed range: 1..1000", "samples")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
         raise ConfigError(f"seed {seed!r}: allowed range: 0..{2**63 - 1}", "seed")
-    if plant not in PLANTS:
-        raise ConfigError(f"plant {plant!r}: allowed values: {', '.join(PLANTS)}", "plant")
+    plant = as_plant(plant)
     base = (
         scenario.with_overrides(list(overrides))
         if isinstance(scenario, Scenario)
         else load_scenario(scenario, overrides=list(overrides))
     )
-    on_mujoco = plant == "mujoco"
     if faults is None:
-        chosen = [
-            (n, DEFAULT_SIZES[n])
-            for n, k in FAULT_KINDS.items()
-            if k.mujoco == on_mujoco or (on_mujoco and n == "wheel")
-        ]
+        chosen = [(n, DEFAULT_SIZES[n]) for n in FAULT_KINDS if plant.takes_fault(n)]
     elif isinstance(faults, Mapping):
         chosen = [
             (parse_fault(n)[0], tuple(float(s) for s in sizes)) for n, sizes in faults.items()
@@ -524,15 +436,7 @@ def fault_study(
     else:
         chosen = [parse_fault(text) for text in faults]
     for name, _ in chosen:
-        kind = FAULT_KINDS[name]
-        if kind.mujoco and not on_mujoco:
-            raise ConfigError(
-                f"faults {name!r}: acts on the MuJoCo plant only (plant = mujoco)", "faults"
-            )
-        if on_mujoco and not (kind.mujoco or name == "wheel"):
-            raise ConfigError(
-                f"faults {name!r}: the MuJoCo plant takes the wheel and slip faults only", "faults"
-            )
+        plant.check_fault(name)
     duration = base.sim.duration
     start = duration / 3.0 if start is None else float(start)
     if not 0.0 <= start < duration:

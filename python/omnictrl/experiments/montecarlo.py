@@ -15,14 +15,13 @@ so a sample does not depend on how many samples are drawn nor on the
 executor; when ``vary_noise_seed`` is set (the default) each sample's
 ``sim.seed`` is drawn too, so seeded noise differs between samples.
 
+The study is data: it writes no file and draws no figure.
+
 Example
 -------
->>> from omnictrl.experiments.montecarlo import monte_carlo, parse_variation
->>> study = monte_carlo(  # doctest: +SKIP
-...     "paper",
-...     samples=50,
-...     variations=[parse_variation("plant.m=30%"), parse_variation("initial.q=0.05")],
-...     seed=1,
+>>> import omnictrl
+>>> study = omnictrl.monte_carlo(  # doctest: +SKIP
+...     "paper", ["plant.m=30%", "initial.q=0.05"], samples=50, seed=1
 ... )
 >>> study.summary()  # doctest: +SKIP
 """
@@ -39,8 +38,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
-from ..format import format_number
-from ..output.page import Card, Figures, Page, Table, Text
 from ..scenario import Scenario, load_scenario
 from .engine import Executor, Outcome, Results, Variant, apply_changes, run_variants
 from .results import flat_metrics
@@ -267,9 +264,9 @@ def sample_scenario(
 
 def monte_carlo(
     scenario: Scenario | str | Path,
+    variations: Sequence[Variation | str] | str = (),
     *,
-    samples: int,
-    variations: Sequence[Variation],
+    samples: int = 100,
     seed: int = 0,
     executor: Executor | None = None,
     vary_noise_seed: bool = True,
@@ -282,19 +279,23 @@ def monte_carlo(
     ----------
     scenario : Scenario, str or Path
         The nominal scenario (loaded, a built-in name or a file).
-    samples : int
+    variations : sequence of Variation or str, or str, optional
+        The perturbed fields, as :class:`Variation` or in the ``--vary``
+        syntax of :func:`parse_variation` (``"plant.m=30%"``: uniform within
+        ±30 % of nominal; ``"plant.Iv=normal:10%"``; ``"initial.q=0.05"``:
+        ±0.05 in the field's unit, m and rad); empty when only the noise
+        seed varies.
+    samples : int, optional
         Number of perturbed runs, 1..100000.
-    variations : sequence of Variation
-        The perturbed fields (may be empty when only the noise seed varies).
-    seed : int
+    seed : int, optional
         Seed of the study, 0..2**63 - 1.
     executor : Executor, optional
         Where the samples run (default: threads on every CPU).
-    vary_noise_seed : bool
+    vary_noise_seed : bool, optional
         Give each sample its own ``sim.seed``.
-    overrides : sequence of str
+    overrides : sequence of str, optional
         ``section.key=value`` overrides applied to the nominal scenario first.
-    progress : callable or None
+    progress : callable or None, optional
         Called as ``progress(done, samples)`` after each finished sample.
 
     Returns
@@ -306,7 +307,18 @@ def monte_carlo(
     ConfigError
         If the nominal scenario, a variation or an argument is invalid
         (invalid perturbed samples are recorded, not raised).
+
+    Examples
+    --------
+    >>> import omnictrl
+    >>> study = omnictrl.monte_carlo(
+    ...     "paper", ["plant.m=10%"], samples=3, seed=1, overrides=["sim.duration=2"]
+    ... )
+    >>> study.n, study.counts()["held"]
+    (3, 3)
     """
+    given = [variations] if isinstance(variations, str) else variations
+    varied = tuple(parse_variation(v) if isinstance(v, str) else v for v in given)
     if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= 100_000:
         raise ConfigError(f"samples {samples!r}: allowed range: 1..100000", "samples")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
@@ -318,20 +330,20 @@ def monte_carlo(
     )
     pinned = pin_model(base)
     fields_seen: set[str] = set()
-    for variation in variations:
+    for variation in varied:
         if variation.field in fields_seen:
             raise ConfigError(f"variation {variation.field}: given twice", "variation")
         fields_seen.add(variation.field)
         check_variation(pinned, variation)
     t_grid = np.linspace(0.0, base.sim.duration, ENVELOPE_POINTS)
     variants = [
-        sample_variant(pinned, variations, seed=seed, index=i, vary_noise_seed=vary_noise_seed)
+        sample_variant(pinned, varied, seed=seed, index=i, vary_noise_seed=vary_noise_seed)
         for i in range(samples)
     ]
     results = run_variants(pinned, variants, executor=executor, progress=progress, t_grid=t_grid)
     return StudyResult(
         base=base,
-        variations=tuple(variations),
+        variations=varied,
         seed=seed,
         vary_noise_seed=vary_noise_seed,
         t=t_grid,
@@ -515,84 +527,3 @@ class StudyResult:
             "variations": [v.describe() for v in self.variations],
             "command": self.command(),
         }
-
-    def page(self, figures: Mapping[str, Path] | None = None) -> Page:
-        """The study's report page (also its Markdown summary)."""
-        frac, low, high = self.held_fraction()
-        varied = ", ".join(v.describe() for v in self.variations) or "noise seed only"
-        page = Page(
-            title=f"Monte Carlo study of “{self.base.name}”",
-            subtitle=f"{self.n} samples, seed {self.seed}; varied: {varied}",
-            cards=[
-                Card(
-                    "held the bounds",
-                    f"{100 * frac:.1f} % ({100 * low:.1f}–{100 * high:.1f} %, 95 % Wilson)",
-                    frac == 1.0,
-                ),
-                *(Card(s, str(n)) for s, n in self.counts().items() if n),
-            ],
-            footer=self.command(),
-        )
-        page.add(
-            "Outcomes",
-            Table(["status", "samples"], [[s, str(n)] for s, n in self.counts().items()]),
-        )
-        stats = ("mean", "std", "min", "p05", "p50", "p95", "max")
-        rows = [
-            [str(key), *(format_number(row[c]) for c in stats), str(int(row["n"]))]
-            for key, row in self.summary().iterrows()
-        ]
-        page.add(
-            "Metrics over the samples that ran",
-            Table(["metric", *stats, "n"], rows, kinds=("mono", *["num"] * 8)),
-        )
-        failures = [o for o in self.results.outcomes if o.metrics is None][:20]
-        if failures:
-            page.add(
-                "Samples that did not run",
-                Text(bullets=[f"sample {o.label} ({o.status}): {o.note}" for o in failures]),
-            )
-        if figures:
-            page.add("Figures", Figures(figures))
-        return page
-
-    def to_markdown(self) -> str:
-        """The outcome counts and the metric distribution as Markdown."""
-        return self.page().to_markdown()
-
-    def write(self, folder: Path) -> list[str]:
-        """Write the study's files into an existing (temporary) folder.
-
-        ``samples.csv``, ``samples.parquet``, ``summary.csv``, ``summary.md``,
-        ``study.json``, ``scenario.toml`` (the nominal scenario, resolved),
-        ``envelope.png``, ``histograms.png``, ``scatter.png`` and
-        ``report.html``.
-
-        Parameters
-        ----------
-        folder : Path
-            Where to write.
-
-        Returns
-        -------
-        list of str
-            The names of the files written.
-        """
-        from ..output.files import save_figures, write_json, write_table
-        from ..output.study_figures import plot_envelope, plot_histograms, plot_scatter
-
-        write_table(self.samples(), folder, "samples")
-        self.summary().to_csv(folder / "summary.csv", index_label="metric")
-        (folder / "summary.md").write_text(self.to_markdown(), encoding="utf-8")
-        write_json(folder / "study.json", self.definition() | {"counts": self.counts()})
-        (folder / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
-        figures = save_figures(
-            folder,
-            {
-                "envelope": lambda: plot_envelope(self),
-                "histograms": lambda: plot_histograms(self),
-                "scatter": lambda: plot_scatter(self),
-            },
-        )
-        self.page(figures).write(folder)
-        return sorted(p.name for p in folder.iterdir())

@@ -6,15 +6,14 @@ runs the cartesian product of its axes on the experiment engine, each point
 a :class:`~omnictrl.experiments.engine.Variant` of the base scenario (typed
 values, validated like any scenario). A point whose scenario is invalid, or
 whose run leaves its bounds or fails, is a row of the table with its
-outcome, not an error.
+outcome, not an error. The result is data: it writes no file and draws no
+figure.
 
 Example
 -------
->>> from omnictrl.experiments.sweep import parse_grid_axis, sweep
->>> result = sweep(  # doctest: +SKIP
-...     "paper-tight",
-...     grid=[parse_grid_axis("controller.k1=[0.25, 0.5, 1]"),
-...           parse_grid_axis("controller.k2=[0.05, 0.1, 0.2]")],
+>>> import omnictrl
+>>> result = omnictrl.sweep(  # doctest: +SKIP
+...     "paper-tight", ["controller.k1=[0.25, 0.5, 1]", "controller.k2=[0.05, 0.1, 0.2]"]
 ... )
 >>> result.table()  # doctest: +SKIP
 """
@@ -23,14 +22,13 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError
-from ..format import format_number, format_param, format_value
-from ..output.page import Card, Figures, Page, Table, Text
+from ..format import format_number, format_param
 from ..scenario import Scenario, load_scenario, parse_override
 from .engine import Executor, Results, Variant, run_variants
 from .results import flat_metrics
@@ -38,20 +36,10 @@ from .results import flat_metrics
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["MAX_POINTS", "SHOWN_METRICS", "GridAxis", "SweepResult", "parse_grid_axis", "sweep"]
+__all__ = ["MAX_POINTS", "GridAxis", "SweepResult", "parse_grid_axis", "sweep"]
 
 #: Most grid points one sweep runs.
 MAX_POINTS = 10_000
-
-#: Metrics shown in the table and the figures, with their labels.
-SHOWN_METRICS: dict[str, str] = {
-    "rms_error_last_x": "RMS error x, last window (m)",
-    "rms_error_last_y": "RMS error y, last window (m)",
-    "rms_error_last_theta": "RMS error θ, last window (rad)",
-    "margin_min": "smallest barrier margin",
-    "sat_fraction": "time saturated (fraction)",
-    "control_energy": "control energy (N²m²s)",
-}
 
 
 @dataclass(frozen=True)
@@ -143,10 +131,27 @@ def parse_grid_axis(text: str) -> GridAxis:
     return GridAxis(field=name.strip(), values=tuple(values))
 
 
+def _axes(grid: Sequence[GridAxis | str] | Mapping[str, Sequence[Any]] | str) -> list[GridAxis]:
+    """The grid's axes, from axes, ``FIELD=[...]`` texts or a mapping field -> values."""
+    if isinstance(grid, str):
+        return [parse_grid_axis(grid)]
+    if isinstance(grid, Mapping):
+        axes = []
+        for name, values in grid.items():
+            section, dot, key = str(name).partition(".")
+            if not dot or not section.isidentifier() or not key.isidentifier():
+                raise ConfigError(f"grid {name!r}: expected a field SECTION.KEY", "grid")
+            if isinstance(values, str | bytes) or not 1 <= len(values) <= 1000:
+                raise ConfigError(f"grid {name}: give a sequence of 1..1000 values", "grid")
+            axes.append(GridAxis(field=str(name), values=tuple(values)))
+        return axes
+    return [parse_grid_axis(a) if isinstance(a, str) else a for a in grid]
+
+
 def sweep(
     scenario: Scenario | str | Path,
+    grid: Sequence[GridAxis | str] | Mapping[str, Sequence[Any]] | str,
     *,
-    grid: Sequence[GridAxis],
     executor: Executor | None = None,
     overrides: Sequence[str] = (),
     progress: Callable[[int, int], None] | None = None,
@@ -157,12 +162,17 @@ def sweep(
     ----------
     scenario : Scenario, str or Path
         The base scenario (loaded, a built-in name or a file).
-    grid : sequence of GridAxis
+    grid : sequence of GridAxis or str, mapping of str to sequence, or str
         The axes, 1 or more, each field at most once; their product has at
-        most :data:`MAX_POINTS` points.
+        most :data:`MAX_POINTS` points. An axis is a :class:`GridAxis`, a
+        ``--grid`` text (``"controller.k1=[0.25, 0.5, 1]"``, see
+        :func:`parse_grid_axis`), or an entry ``field -> values`` of a
+        mapping (``{"controller.k1": [0.25, 0.5, 1]}``); values are in the
+        field's own unit, and a number stands for all three components of
+        a 3-vector field.
     executor : Executor, optional
         Where the points run (default: threads on every CPU).
-    overrides : sequence of str
+    overrides : sequence of str, optional
         Overrides applied to the base scenario first.
     progress : callable, optional
         ``progress(done, total)`` after each point.
@@ -176,13 +186,23 @@ def sweep(
     ConfigError
         If the base scenario or the grid is invalid (invalid points are
         recorded, not raised).
+
+    Examples
+    --------
+    >>> import omnictrl
+    >>> result = omnictrl.sweep(
+    ...     "paper", {"controller.k1": [0.5, 1.0]}, overrides=["sim.duration=2"]
+    ... )
+    >>> list(result.table()["controller.k1"]), result.counts()["held"]
+    ([0.5, 1.0], 2)
     """
-    if not grid:
+    axes = _axes(grid)
+    if not axes:
         raise ConfigError("grid: give at least one grid axis", "grid")
-    fields = [axis.field for axis in grid]
+    fields = [axis.field for axis in axes]
     if len(set(fields)) != len(fields):
         raise ConfigError(f"grid: a field is given twice ({', '.join(fields)})", "grid")
-    n_points = math.prod(len(axis.values) for axis in grid)
+    n_points = math.prod(len(axis.values) for axis in axes)
     if n_points > MAX_POINTS:
         raise ConfigError(f"grid: {n_points} points: allowed range: at most {MAX_POINTS}", "grid")
     base = (
@@ -193,30 +213,30 @@ def sweep(
     from .engine import apply_changes
 
     raw = base.to_dict()
-    for axis in grid:  # an unknown field is the user's typo, not an outcome of the sweep
+    for axis in axes:  # an unknown field is the user's typo, not an outcome of the sweep
         section, _, key = axis.field.partition(".")
         table = raw.get("plant" if section == "model" and "model" not in raw else section)
         if not isinstance(table, dict) or key not in table:
             # the scenario loader names it, with the nearest valid name
             apply_changes(base, {axis.field: axis.value_for(axis.values[0], base)})
     variants = []
-    for index in itertools.product(*(range(len(axis.values)) for axis in grid)):
-        values = [axis.values[i] for axis, i in zip(grid, index, strict=True)]
+    for index in itertools.product(*(range(len(axis.values)) for axis in axes)):
+        values = [axis.values[i] for axis, i in zip(axes, index, strict=True)]
         variants.append(
             Variant(
                 label=", ".join(
-                    f"{a.field}={a.label(v)}" for a, v in zip(grid, values, strict=True)
+                    f"{a.field}={a.label(v)}" for a, v in zip(axes, values, strict=True)
                 ),
-                changes={a.field: a.value_for(v, base) for a, v in zip(grid, values, strict=True)},
+                changes={a.field: a.value_for(v, base) for a, v in zip(axes, values, strict=True)},
                 columns={
                     a.field: a.label(v) if isinstance(v, list) else v
-                    for a, v in zip(grid, values, strict=True)
+                    for a, v in zip(axes, values, strict=True)
                 }
                 | {f"_index{k}": i for k, i in enumerate(index)},
             )
         )
     results = run_variants(base, variants, executor=executor, progress=progress)
-    return SweepResult(axes=tuple(grid), results=results)
+    return SweepResult(axes=tuple(axes), results=results)
 
 
 @dataclass(frozen=True)
@@ -284,63 +304,14 @@ class SweepResult:
         grid = " ".join(f"--grid '{a.argument()}'" for a in self.axes)
         return f"omnictrl sweep scenario.toml {grid} --out DIR"
 
-    def page(self, figures: dict[str, Path] | None = None) -> Page:
-        """The sweep's report page (also its Markdown summary)."""
-        counts = self.counts()
-        headers = [a.field for a in self.axes] + ["status", *SHOWN_METRICS.values()]
-        rows = []
-        for o in self.results.outcomes:
-            cells = [a.label(o.variant.columns[a.field]) for a in self.axes] + [o.status]
-            flat = flat_metrics(o.metrics)
-            cells += [format_value(flat.get(k)) for k in SHOWN_METRICS]
-            rows.append(cells)
-        kinds = ["mono"] * len(self.axes) + ["verdict"] + ["num"] * len(SHOWN_METRICS)
-        notes = [f"{o.label} ({o.status}): {o.note}" for o in self.results.outcomes if o.note][:50]
-        page = Page(
-            title=f"Sweep of “{self.base.name}”",
-            subtitle=f"{len(self.results)} points over "
-            + " × ".join(f"{a.field} ({len(a.values)})" for a in self.axes),
-            cards=[Card(s, str(n), s == "held" if n else None) for s, n in counts.items() if n],
-            footer=self.command(),
-        )
-        page.add("Points", Table(headers, rows, kinds=kinds))
-        if notes:
-            page.add("Notes", Text(bullets=notes))
-        if figures:
-            page.add("Figures", Figures(figures))
-        return page
-
-    def to_markdown(self) -> str:
-        """The summary as Markdown (the same content as the report page)."""
-        return self.page().to_markdown()
-
-    def write(self, folder: Path) -> None:
-        """Write the sweep's files into an existing (temporary) folder.
-
-        ``sweep.csv``, ``sweep.parquet``, ``sweep.md``, ``sweep.json``,
-        ``scenario.toml``, ``sweep.png`` and ``report.html``.
-
-        Parameters
-        ----------
-        folder : Path
-            Where to write.
-        """
+    def definition(self) -> dict[str, Any]:
+        """What defines the sweep (``sweep.json``): enough to run it again."""
         from .._version import __version__
-        from ..output.files import save_figures, write_json, write_table
-        from ..output.study_figures import plot_sweep
 
-        write_table(self.table(), folder, "sweep")
-        (folder / "sweep.md").write_text(self.to_markdown(), encoding="utf-8")
-        write_json(
-            folder / "sweep.json",
-            {
-                "omnictrl_version": __version__,
-                "scenario": self.base.name,
-                "grid": {a.field: list(a.values) for a in self.axes},
-                "counts": self.counts(),
-                "command": self.command(),
-            },
-        )
-        (folder / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
-        figures = save_figures(folder, {"sweep": lambda: plot_sweep(self, SHOWN_METRICS)})
-        self.page(figures).write(folder)
+        return {
+            "omnictrl_version": __version__,
+            "scenario": self.base.name,
+            "grid": {a.field: list(a.values) for a in self.axes},
+            "counts": self.counts(),
+            "command": self.command(),
+        }

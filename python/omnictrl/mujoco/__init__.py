@@ -8,7 +8,12 @@ Needs the optional dependency MuJoCo (``pip install "omnictrl[mujoco]"`` or
 * :func:`run_mujoco`: a scenario closed on the MuJoCo robot, compared with
   the ideal plant, written out like ``omnictrl run`` plus pictures;
 * :func:`identify`: least-squares identification of ``a1, a2, a3, B`` from
-  MuJoCo data, against the corrected model's formulas.
+  MuJoCo data, against the corrected model's formulas;
+* :class:`MujocoPlant`: the MuJoCo robot as the plant of a study
+  (``omnictrl.compare(..., plant=MujocoPlant())``).
+
+The stepped closed loop it runs (:func:`closed_loop`, :class:`IdealStepper`)
+lives in :mod:`omnictrl.run.loop` and is re-exported here.
 
 Importing this package does not import MuJoCo; the functions do.
 """
@@ -18,6 +23,7 @@ from __future__ import annotations
 from ..run.loop import IdealStepper, closed_loop
 from .gl import RenderingUnavailableError, gl_backend, import_mujoco, mujoco_available
 from .identify import Identification, excitation, fit_coefficients, identify
+from .loop_plant import MujocoPlant
 from .model import (
     DRIVE_DIRECTIONS,
     ROLLER_SHAPES,
@@ -40,6 +46,7 @@ __all__ = [
     "Identification",
     "ModelGeometry",
     "ModelOptions",
+    "MujocoPlant",
     "MujocoResult",
     "MujocoRobot",
     "RenderingUnavailableError",

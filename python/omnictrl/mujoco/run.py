@@ -49,9 +49,21 @@ from .comparison import (
 from .layout import config_wheels
 from .model import ModelOptions, plant_coefficients
 
-__all__ = ["MujocoResult", "check_runnable", "compare", "run_mujoco", "simulate_mujoco"]
+__all__ = [
+    "LOOP_FAULTS",
+    "MujocoResult",
+    "check_runnable",
+    "compare",
+    "run_mujoco",
+    "simulate_mujoco",
+]
 
 FloatArray = NDArray[np.float64]
+
+#: The faults the MuJoCo loop takes (their ``[faults]`` tables, and their
+#: names in :data:`omnictrl.scenario.faults.FAULT_KINDS`): a failing wheel
+#: and the floor's slip; the others are injected by the core's simulator.
+LOOP_FAULTS: tuple[str, ...] = ("wheel", "slip")
 
 #: Files :func:`run_mujoco` writes besides the six figures (``video`` adds ``robot.gif``).
 OUTPUT_FILES: tuple[str, ...] = (
@@ -290,7 +302,7 @@ def rigid_body_faults(config: Mapping[str, Any]) -> list[str]:
     return [
         f"faults.{key}"
         for table, key in TABLE_KEYS.items()
-        if table in faults and table not in ("wheel", "slip")
+        if table in faults and table not in LOOP_FAULTS
     ]
 
 

@@ -1,11 +1,13 @@
-"""The outcome of a tuning study: its trials, its Pareto front, its report."""
+"""The outcome of a tuning study: its trials, its Pareto front, its references.
+
+A :class:`TuneResult` is data: it writes no file and draws no figure.
+"""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -322,151 +324,3 @@ class TuneResult:
                 rows.append(row)
         rows += [dict(r) for r in self.references]
         return pd.DataFrame(rows)
-
-    def page(self, figures: Mapping[str, Path] | None = None) -> Any:
-        """The study's report page (also its Markdown summary)."""
-        from ...format import format_number
-        from ...output.page import Card, Figures, Page, Table, Text
-
-        frame = self.to_pandas()
-        front = self.front()
-        n_feasible = self.n_feasible()
-        params = [p.name for p in self.definition.params]
-        metrics = [o.metric for o in self.objectives]
-        robust = ", ".join(v.describe() for v in self.definition.robust) or "none"
-        cards = [
-            Card("trials", str(len(frame))),
-            Card("feasible", str(n_feasible), n_feasible > 0),
-            Card("on the front", str(len(front))),
-        ]
-        base_row = next((r for r in self.references if r["kind"] == "base"), None)
-        if not front.empty and base_row is not None:
-            first = metrics[0]
-            tuned = float(self.best(first)[first])
-            given = float(base_row[first])
-            if math.isfinite(given) and tuned != 0.0:
-                cards.append(Card(f"{first}: as given / tuned", f"{given / tuned:.3g}×"))
-        page = Page(
-            title=f"Tuning study of “{self.base.name}”",
-            subtitle=(
-                f"{len(frame)} trials ({self.definition.sampler}), "
-                f"{self.definition.robust_samples} robust samples ({robust}), seed "
-                f"{self.definition.seed}; {self.elapsed_s:.0f} s on {self.executor}"
-            ),
-            cards=cards,
-            footer=self.definition.command(self.trials_requested),
-        )
-        rule = (
-            "every run held its bounds (nominal and every robust sample)"
-            if self.definition.hold_rate is None
-            else f"the 95 % Wilson lower bound of the hold rate is at least "
-            f"{self.definition.hold_rate:g}"
-        )
-        page.add(
-            "What was searched",
-            Text(
-                bullets=[
-                    *(f"{p.describe()}" for p in self.definition.params),
-                    f"objectives: {', '.join(o.describe() for o in self.objectives)} "
-                    f"({self.definition.aggregate} over the robust samples)",
-                    f"a trial is feasible when {rule}",
-                ]
-            ),
-        )
-        comparison = self.comparison()
-        if not comparison.empty:
-            summary = [f"{SUMMARY_METRICS[k][0]}_{k}" for k in SUMMARY_METRICS]
-            shown = [*metrics, *(c for c in summary if c.split("_", 1)[1] not in metrics)]
-            headers = ["", *shown, "hold rate"]
-            rows = [
-                [
-                    str(r["label"]),
-                    *(format_number(float(r.get(c, math.nan))) for c in shown),
-                    f"{100.0 * float(r['hold_rate']):.1f} %",
-                ]
-                for _, r in comparison.iterrows()
-            ]
-            page.add(
-                "Tuned against the references, on the same samples",
-                Table(headers, rows, kinds=("text", *["num"] * (len(shown) + 1))),
-            )
-        if not front.empty:
-            headers = ["trial", *params, *metrics, "hold rate", "file"]
-            rows = [
-                [
-                    str(int(r["trial"])),
-                    *(format_number(float(r[c])) for c in params + metrics),
-                    f"{100.0 * float(r['hold_rate']):.1f} %",
-                    f"pareto/{i:03d}.toml",
-                ]
-                for i, (_, r) in enumerate(front.iterrows())
-            ]
-            page.add(
-                "Pareto front (feasible trials)",
-                Table(
-                    headers,
-                    rows,
-                    kinds=("num", *["num"] * (len(params) + len(metrics) + 1), "mono"),
-                ),
-            )
-        else:
-            page.add("Pareto front", Text("No trial was feasible: the front is empty."))
-        if figures:
-            page.add("Figures", Figures(figures))
-        return page
-
-    def to_markdown(self) -> str:
-        """The report's tables as Markdown."""
-        return str(self.page().to_markdown())
-
-    def write(self, folder: Path) -> list[str]:
-        """Write the study's files into an existing (temporary) folder.
-
-        ``trials.csv`` and ``.parquet``, ``pareto.csv``, ``pareto/NNN.toml``
-        (one runnable scenario per front point, in the order of
-        ``pareto.csv``), ``references.csv``, ``comparison.csv``,
-        ``summary.md``, ``tune.json``, ``scenario.toml`` (the base,
-        resolved), ``front.png``, ``convergence.png``, ``importance.png`` and
-        ``report.html``.
-
-        Parameters
-        ----------
-        folder : Path
-            Where to write.
-
-        Returns
-        -------
-        list of str
-            The names of the files written.
-        """
-        from ...output.files import save_figures, write_json, write_table
-        from ...output.tune_figures import plot_convergence, plot_front, plot_importance
-
-        frame = self.to_pandas()
-        write_table(frame, folder, "trials")
-        front = self.front()
-        (folder / "pareto").mkdir()
-        files = []
-        for i, (_, row) in enumerate(front.iterrows()):
-            name = f"pareto/{i:03d}.toml"
-            text = self.scenario(int(row["trial"])).to_toml(
-                header=[f"Pareto point {i} of a tuning study of {self.base.name}"]
-            )
-            (folder / name).write_text(text, encoding="utf-8")
-            files.append(name)
-        front.assign(file=files).to_csv(folder / "pareto.csv", index=False)
-        self.references_frame().to_csv(folder / "references.csv", index=False)
-        self.comparison().to_csv(folder / "comparison.csv", index=False)
-        (folder / "summary.md").write_text(self.to_markdown(), encoding="utf-8")
-        write_json(folder / "tune.json", self.definition_dict())
-        (folder / "scenario.toml").write_text(self.base.to_toml(), encoding="utf-8")
-        figures = save_figures(
-            folder,
-            {
-                "front": lambda: plot_front(self),
-                "convergence": lambda: plot_convergence(self),
-                "importance": lambda: plot_importance(self),
-            },
-        )
-        self.page(figures).write(folder)
-        return sorted(p.name for p in folder.iterdir())
