@@ -410,8 +410,8 @@ def require_optuna() -> None:
 
 def tune(
     scenario: Scenario | str | Path,
-    *,
     params: Sequence[TuneParam | str],
+    *,
     executor: Executor | None = None,
     journal: Path | None = None,
     resume: bool = False,
@@ -427,7 +427,9 @@ def tune(
     scenario : Scenario, str or Path
         The base scenario.
     params : sequence of TuneParam or str
-        What is searched.
+        What is searched: :class:`TuneParam` or the ``--param`` texts of
+        :func:`parse_param` (``"controller.k1=0.1:10"``, ranges in the
+        field's unit).
     executor : Executor, optional
         Where the runs go (default threads on every CPU).
     journal : Path, optional
