@@ -393,7 +393,7 @@ class MujocoPlant(Plant):
     settle_time: float = 0.3
 
     def check(self, scenario: Scenario) -> None:
-        """Refuse what the MuJoCo loop cannot run (:func:`~omnictrl.mujoco.run.check_runnable`).
+        """Refuse what the MuJoCo loop cannot run (:func:`check_runnable`).
 
         Parameters
         ----------
