@@ -35,9 +35,11 @@ def test_the_standard_deviation_over_an_hour_is_noise_std(hour: dict[str, np.nda
     d = hour["disturbance_noise"]
     assert d.shape == (3_600_001, 3)
     np.testing.assert_allclose(d.std(axis=0), [0.2, 0.1, 0.05], rtol=0.02)
-    # about 2 x 2 Hz x 3600 s = 14 400 independent samples: the mean's standard error is 0.8 % of std
+    # about 2 x 2 Hz x 3600 s = 14 400 independent samples: the mean's
+    # standard error is 0.8 % of std
     assert np.all(np.abs(d.mean(axis=0)) < 0.03 * np.array([0.2, 0.1, 0.05]))
-    np.testing.assert_allclose(hour["measurement_noise_q"].std(axis=0), [0.005, 0.001, 0.01], rtol=0.02)
+    q_std = hour["measurement_noise_q"].std(axis=0)
+    np.testing.assert_allclose(q_std, [0.005, 0.001, 0.01], rtol=0.02)
     v = hour["measurement_noise_V"]
     np.testing.assert_allclose(v[:, :2].std(axis=0), [0.02, 0.03], rtol=0.02)
     assert np.all(v[:, 2] == 0.0)  # an axis of zero std is exactly zero

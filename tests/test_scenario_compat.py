@@ -68,7 +68,7 @@ def test_to_config_is_what_0_1_0_gave_the_core(name: str) -> None:
     scenario = load_scenario(name)
     noise = config["disturbance"].pop("noise", None), config.pop("measurement_noise", None)
     old_noise = expected["disturbance"].pop("noise", None), expected.pop("measurement_noise", None)
-    assert (noise[0] is None) == (old_noise[0] is None) and (noise[1] is None) == (old_noise[1] is None)
+    assert [n is None for n in noise] == [n is None for n in old_noise]
     if noise[0] is not None:
         d = scenario.disturbance
         assert noise[0] == {"std": list(d.noise_std), "bandwidth": d.noise_bandwidth, "seed": 1}

@@ -16,8 +16,9 @@ The signals:
 ``disturbance``
     Band-limited Gaussian noise added to the disturbance d(t): white
     standard-normal samples at the controller period ``dt`` through a
-    fourth-order Butterworth low-pass filter with its cut-off at ``noise_bandwidth`` Hz (the bilinear transform with the
-    cut-off pre-warped: 3 dB down at exactly ``noise_bandwidth``), scaled so
+    fourth-order Butterworth low-pass filter with its cut-off at
+    ``noise_bandwidth`` Hz (the bilinear transform with the cut-off
+    pre-warped: 3 dB down at exactly ``noise_bandwidth``), scaled so
     that its stationary standard deviation is ``noise_std`` per axis. The
     filter starts from a state drawn from its stationary distribution, so
     the noise is stationary from t = 0. The core interpolates the samples

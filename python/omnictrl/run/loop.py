@@ -8,11 +8,13 @@ the N wheels of the config's robot: 66 for the kiwi, 3 more per further
 wheel), by name, so that the metrics, figures and report work on the
 result unchanged. Row ``k`` holds the plant state at
 ``t_k``, the controller's terms at ``t_k`` and the torque applied over
-``[t_k, t_k + dt)``.
+``[t_k, t_k + dt)``. The measurement noise added to what the controller
+sees comes from :func:`measurement_noise`.
 
 :class:`IdealStepper` is the ideal plant (paper eq. 5), stepped by the
-native core's RK4, used to check the loop against the native simulator
-(the paper's three-wheeled robot only).
+native core's RK4, used to check the loop against the native simulator;
+the MuJoCo robot (:mod:`omnictrl.mujoco`) is another stepper of the same
+loop.
 """
 
 from __future__ import annotations
@@ -26,7 +28,14 @@ from numpy.typing import NDArray
 
 from .. import _native, noise, signals
 
-__all__ = ["IdealStepper", "LoopLog", "PlantStepper", "closed_loop", "columns"]
+__all__ = [
+    "IdealStepper",
+    "LoopLog",
+    "PlantStepper",
+    "closed_loop",
+    "columns",
+    "measurement_noise",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -161,7 +170,8 @@ class IdealStepper:
         dist = config.get("disturbance")
         self.disturbance = {"disturbance": dist} if dist else None  # None: d = 0
         # the core's disturbance noise, sample k at t_k = k dt (None without any)
-        self.noise = noise.signals(config)["disturbance_noise"] if dist and dist.get("noise") else None
+        has_noise = bool(dist and dist.get("noise"))
+        self.noise = noise.signals(config)["disturbance_noise"] if has_noise else None
         self.substeps = int(substeps if substeps is not None else config["sim"].get("substeps", 1))
         self.q = np.asarray(config["initial"]["q"], dtype=np.float64).copy()
         self.v = np.asarray(config["initial"]["V"], dtype=np.float64).copy()
@@ -179,7 +189,7 @@ class IdealStepper:
             If the core refuses the plant, the disturbance or the step.
         """
         segment = None
-        if self.noise is not None:  # the noise's samples at t and t + dt, as the core interpolates them
+        if self.noise is not None:  # its samples at t and t + dt, which the core interpolates
             last = self.noise.shape[0] - 1
             k = min(round(t / dt), last)
             segment = (self.noise[k].tolist(), self.noise[min(k + 1, last)].tolist())
@@ -198,16 +208,6 @@ class IdealStepper:
             )
         except self._error as exc:
             raise _native.convert_error(exc) from None
-
-
-def _measurement_noise(
-    config: Mapping[str, Any], n_rows: int
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The core's measurement noise on q and V, shape (n_rows, 3) each (zeros without any)."""
-    if not config.get("measurement_noise"):
-        return np.zeros((n_rows, 3)), np.zeros((n_rows, 3))
-    generated = noise.signals(config)
-    return generated["measurement_noise_q"][:n_rows], generated["measurement_noise_V"][:n_rows]
 
 
 class LoopLog:
@@ -235,6 +235,33 @@ class LoopLog:
         self.columns = columns
         self.first_violation_t = first_violation_t
         self.first_invalid_t = first_invalid_t
+
+
+def measurement_noise(config: Mapping[str, Any], n_rows: int) -> tuple[FloatArray, FloatArray]:
+    """The noise added to the measured pose and velocity at each row of the loop.
+
+    The one place :func:`closed_loop` reads measurement noise from: the
+    core's, generated from the config's ``measurement_noise`` parameters
+    (the same samples the core's own loop adds), zero without any.
+
+    Parameters
+    ----------
+    config : Mapping
+        Resolved scenario configuration (``Scenario.to_config()``).
+    n_rows : int
+        Rows of the loop, ``n_steps + 1``.
+
+    Returns
+    -------
+    noise_q : ndarray, shape (n_rows, 3)
+        Added to the measured pose, m, m, rad.
+    noise_v : ndarray, shape (n_rows, 3)
+        Added to the measured body velocity, m/s, m/s, rad/s.
+    """
+    if not config.get("measurement_noise"):
+        return np.zeros((n_rows, 3)), np.zeros((n_rows, 3))
+    generated = noise.signals(config)
+    return generated["measurement_noise_q"][:n_rows], generated["measurement_noise_V"][:n_rows]
 
 
 def closed_loop(
@@ -283,7 +310,7 @@ def closed_loop(
     t_grid = np.arange(n_rows, dtype=np.float64) * dt
     q_ref, dq_ref, ddq_ref = signals.reference_with_acceleration(config, t_grid)
     d_grid = signals.disturbance(config, t_grid)
-    noise_q, noise_v = _measurement_noise(config, n_rows)
+    noise_q, noise_v = measurement_noise(config, n_rows)
     has_noise = bool(np.any(noise_q) or np.any(noise_v))
 
     q, v = plant.state()
