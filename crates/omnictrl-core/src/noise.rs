@@ -31,9 +31,45 @@ use crate::linalg::Vec3;
 use crate::random::{normal_pair, streams};
 use crate::real::Real;
 use crate::reference::Disturbance;
-use crate::sim::Noise;
 pub use butterworth::Butterworth;
 use butterworth::{Registers, STATES};
+
+/// The noise of a run: what is added to the
+/// measurements the controller reads and to the disturbance. It never
+/// changes; what evolves is its [`Noise::State`], which the loop keeps.
+pub trait Noise<T> {
+    /// What evolves from period to period.
+    type State;
+    /// The state at `t = 0`.
+    fn start(&self) -> Self::State;
+    /// `(noise on q, noise on V)` at row `k`.
+    fn measurement(&self, k: usize) -> (Vec3<T>, Vec3<T>);
+    /// The disturbance noise over the period `[t, t + dt]` that starts now
+    /// (`None` without one); advances `state` by one period. Called once per
+    /// period, in order.
+    fn segment(&self, state: &mut Self::State, t: T, dt: T) -> Option<Segment<T>>;
+}
+
+/// No noise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct NoNoise;
+
+impl<T: Real> Noise<T> for NoNoise {
+    type State = ();
+
+    #[inline(always)]
+    fn start(&self) {}
+
+    #[inline(always)]
+    fn measurement(&self, _k: usize) -> (Vec3<T>, Vec3<T>) {
+        ([T::zero(); 3], [T::zero(); 3])
+    }
+
+    #[inline(always)]
+    fn segment(&self, _state: &mut (), _t: T, _dt: T) -> Option<Segment<T>> {
+        None
+    }
+}
 
 /// White Gaussian measurement noise of standard deviation `q_std` on the
 /// pose (m, m, rad) and `v_std` on the body velocity (m/s, m/s, rad/s).

@@ -11,7 +11,8 @@ use crate::controller::{RefPoint, StepOutput, TrackingController};
 use crate::error::{positive, Error};
 use crate::faults::{FaultFlags, FaultState, Faults};
 use crate::linalg::{rotate_t, Vec3};
-use crate::noise::{Segment, WithNoise};
+use crate::noise::WithNoise;
+pub use crate::noise::{NoNoise, Noise};
 use crate::plant::Plant;
 use crate::real::{sin_cos_shifted, Real};
 use crate::reference::{Disturbance, Trajectory};
@@ -161,43 +162,6 @@ fn rk4_step_at<T: Real, D: Disturbance<T>>(
         v[i] = v[i] + sixth * (kv1[i] + two * kv2[i] + two * kv3[i] + kv4[i]);
     }
     d_end
-}
-
-/// The noise of a run (see [`crate::noise`]): what is added to the
-/// measurements the controller reads and to the disturbance. It never
-/// changes; what evolves is its [`Noise::State`], which the loop keeps.
-pub trait Noise<T> {
-    /// What evolves from period to period.
-    type State;
-    /// The state at `t = 0`.
-    fn start(&self) -> Self::State;
-    /// `(noise on q, noise on V)` at row `k`.
-    fn measurement(&self, k: usize) -> (Vec3<T>, Vec3<T>);
-    /// The disturbance noise over the period `[t, t + dt]` that starts now
-    /// (`None` without one); advances `state` by one period. Called once per
-    /// period, in order.
-    fn segment(&self, state: &mut Self::State, t: T, dt: T) -> Option<Segment<T>>;
-}
-
-/// No noise.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct NoNoise;
-
-impl<T: Real> Noise<T> for NoNoise {
-    type State = ();
-
-    #[inline(always)]
-    fn start(&self) {}
-
-    #[inline(always)]
-    fn measurement(&self, _k: usize) -> (Vec3<T>, Vec3<T>) {
-        ([T::zero(); 3], [T::zero(); 3])
-    }
-
-    #[inline(always)]
-    fn segment(&self, _state: &mut (), _t: T, _dt: T) -> Option<Segment<T>> {
-        None
-    }
 }
 
 /// Runs the closed loop from `(q0, v0)` and the controller state `state`,
