@@ -28,6 +28,7 @@ A field is one of these kinds:
 
 from __future__ import annotations
 
+import functools
 import math
 import typing
 from collections.abc import Mapping, Sequence
@@ -41,7 +42,10 @@ import tomlkit
 from pydantic import AllowInfNan, BeforeValidator, Field, Strict, ValidationInfo
 from pydantic.fields import FieldInfo
 
+from .. import _native
+
 __all__ = [
+    "CORE",
     "MAX_DT",
     "MAX_RBF_NODES",
     "MAX_SEED",
@@ -74,6 +78,39 @@ MAX_SEED: int = 2**64 - 1
 MAX_WAYPOINTS: int = 10_000
 #: Most sinusoids in the disturbance (rows of ``disturbance.amplitude``).
 MAX_SINES: int = 8
+
+#: The default of a field the native core defines (``omnictrl._core.defaults()``):
+#: :class:`~.sections.Section` fills it in from :func:`core_defaults`.
+CORE: Any = type("CoreDefault", (), {"__repr__": lambda self: "CORE"})()
+
+
+def _tuples(value: Any) -> Any:
+    """Lists as tuples, recursively (the schema's immutable form of vectors)."""
+    if isinstance(value, list):
+        return tuple(_tuples(v) for v in value)
+    if isinstance(value, dict):
+        return {k: _tuples(v) for k, v in value.items()}
+    return value
+
+
+@functools.cache
+def core_defaults() -> dict[str, dict[str, Any]]:
+    """The native core's defaults (the paper's scenario), section by section, vectors as tuples.
+
+    Returns
+    -------
+    dict of str to dict
+        ``omnictrl._core.defaults()``: the one registry of the defaults the
+        core defines.
+
+    Raises
+    ------
+    ImportError
+        If the native core is not built.
+    """
+    out: dict[str, dict[str, Any]] = _tuples(_native.core().defaults())
+    return out
+
 
 #: The file's word for uniform RBF centres and for zero initial weights.
 UNIFORM = "uniform"
@@ -472,7 +509,8 @@ def spec(
     Parameters
     ----------
     default : Any
-        Default value (the paper's).
+        Default value (the paper's); :data:`CORE` for a key whose default
+        the native core defines.
     doc : str
         One-line description.
     unit : str

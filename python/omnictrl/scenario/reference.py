@@ -12,7 +12,19 @@ from pydantic import Discriminator, Field, Tag, model_validator
 
 from .. import references as _references
 from ..errors import ConfigError
-from .fields import Poses, PositiveReal, Real, RealVec2, RealVec3, Times, Vec3, num, shown, spec
+from .fields import (
+    CORE,
+    Poses,
+    PositiveReal,
+    Real,
+    RealVec2,
+    RealVec3,
+    Times,
+    Vec3,
+    num,
+    shown,
+    spec,
+)
 from .sections import Section
 
 __all__ = [
@@ -36,12 +48,13 @@ class SinusoidReference(Section):
     ``q_r = (1.5 sin 0.1t, sin 0.2t, sin 0.1t)``.
     """
 
+    core_section = "reference"
     type: Literal["sinusoid"] = spec("sinusoid", _TYPE_DOC)
-    amplitude: RealVec3 = spec((1.5, 1.0, 1.0), "amplitude", "m, m, rad")
-    omega: RealVec3 = spec((0.1, 0.2, 0.1), "angular frequency", "rad/s")
-    phase: RealVec3 = spec((0.0, 0.0, 0.0), "phase", "rad")
-    offset: RealVec3 = spec((0.0, 0.0, 0.0), "constant offset", "m, m, rad")
-    rate: RealVec3 = spec((0.0, 0.0, 0.0), "linear drift, rate * t", "m/s, m/s, rad/s")
+    amplitude: RealVec3 = spec(CORE, "amplitude", "m, m, rad")
+    omega: RealVec3 = spec(CORE, "angular frequency", "rad/s")
+    phase: RealVec3 = spec(CORE, "phase", "rad")
+    offset: RealVec3 = spec(CORE, "constant offset", "m, m, rad")
+    rate: RealVec3 = spec(CORE, "linear drift, rate * t", "m/s, m/s, rad/s")
 
     def to_core(self) -> dict[str, Any]:
         """The reference in the core's form (see :mod:`omnictrl.references`)."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Annotated, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import annotated_types as at
 import numpy as np
@@ -20,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, model_validator
 from .. import _native
 from ..errors import ConfigError
 from .fields import (
+    CORE,
     MAX_DT,
     MAX_RBF_NODES,
     MAX_SEED,
@@ -41,6 +42,7 @@ from .fields import (
     Vec3,
     WeightsField,
     WheelValues,
+    core_defaults,
     num,
     shown,
     spec,
@@ -60,9 +62,26 @@ __all__ = [
 
 
 class Section(BaseModel):
-    """Base of every section: frozen, and no unknown keys."""
+    """Base of every section: frozen, and no unknown keys.
+
+    A field declared with the default :data:`~.fields.CORE` takes the native
+    core's default for the key of the same name in the core's section
+    :attr:`core_section` (``omnictrl._core.defaults()``).
+    """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
+    #: The section of the core's defaults this model's ``CORE`` fields read.
+    core_section: ClassVar[str] = ""
+
+    @classmethod
+    def __pydantic_init_subclass__(cls, **kwargs: Any) -> None:
+        super().__pydantic_init_subclass__(**kwargs)
+        fields = {k: f for k, f in cls.model_fields.items() if f.default is CORE}
+        if fields:
+            defaults = core_defaults()[cls.core_section]
+            for key, info in fields.items():
+                info.default = defaults[key]
+            cls.model_rebuild(force=True)
 
 
 def _problem(message: str, field: str) -> ConfigError:
@@ -98,13 +117,14 @@ class PlantParams(Section):
         Gear ratio from motor to wheel, dimensionless.
     """
 
-    m: PositiveReal = spec(9.0, "robot mass", "kg")
-    L: PositiveReal = spec(0.4, "distance from the centre of mass to each wheel", "m")
-    r: PositiveReal = spec(0.05, "wheel radius", "m")
-    Iv: PositiveReal = spec(11.0, "yaw moment of inertia of the robot", "kg m^2")
-    Iw: PositiveReal = spec(0.05, "moment of inertia of one wheel about its axle", "kg m^2")
-    c: PositiveReal = spec(0.02, "viscous friction coefficient of a wheel", "N m s/rad")
-    n: PositiveReal = spec(1.0, "gear ratio from motor to wheel")
+    core_section = "plant"
+    m: PositiveReal = spec(CORE, "robot mass", "kg")
+    L: PositiveReal = spec(CORE, "distance from the centre of mass to each wheel", "m")
+    r: PositiveReal = spec(CORE, "wheel radius", "m")
+    Iv: PositiveReal = spec(CORE, "yaw moment of inertia of the robot", "kg m^2")
+    Iw: PositiveReal = spec(CORE, "moment of inertia of one wheel about its axle", "kg m^2")
+    c: PositiveReal = spec(CORE, "viscous friction coefficient of a wheel", "N m s/rad")
+    n: PositiveReal = spec(CORE, "gear ratio from motor to wheel")
 
     def coefficients(self) -> ModelCoefficients:
         """The lumped coefficients of the dynamic model (5) and its input matrix, from the core.
@@ -276,138 +296,133 @@ class ControllerParams(Section):
     per wheel (1, 2, 3). Defaults are the paper's values.
     """
 
-    k1: PositiveVec3 = spec((0.5, 0.5, 0.5), "gain of the virtual control (18)", "1/s", **_PAPER)
-    k2: PositiveVec3 = spec((0.1, 0.1, 0.1), "gain of the torque law (25)", "1/s", **_PAPER)
-    b1: PositiveVec3 = spec(
-        (0.5, 0.5, 0.5), "bound on |e1|, the position error (11)", "m, m, rad", **_ALL
-    )
+    core_section = "controller"
+    k1: PositiveVec3 = spec(CORE, "gain of the virtual control (18)", "1/s", **_PAPER)
+    k2: PositiveVec3 = spec(CORE, "gain of the torque law (25)", "1/s", **_PAPER)
+    b1: PositiveVec3 = spec(CORE, "bound on |e1|, the position error (11)", "m, m, rad", **_ALL)
     b2: PositiveVec3 = spec(
-        (0.5, 0.5, 0.5), "bound on |e2|, the velocity error (12)", "m/s, m/s, rad/s", **_ALL
+        CORE, "bound on |e2|, the velocity error (12)", "m/s, m/s, rad/s", **_ALL
     )
     L1: PositiveVec3 = spec(
-        (20.0, 20.0, 20.0),
+        CORE,
         "diagonal gain of beta1 in the auxiliary system (10)",
         "1/s",
         **_PAPER,
     )
     L2: PositiveVec3 = spec(
-        (20.0, 20.0, 20.0),
+        CORE,
         "diagonal gain of beta2 in the auxiliary system (10)",
         "1/s",
         **_PAPER,
     )
-    r1: PositiveReal = spec(1.1, "Levant differentiator gain r1 (24)", **_PAPER)
-    r2: PositiveReal = spec(1.1, "Levant differentiator gain r2 (24)", **_PAPER)
-    rho: PositiveReal = spec(2.0, "RBF learning rate (35)", **_PAPER)
-    rho_w: NonNegativeReal = spec(2.0, "RBF leakage (sigma modification) of (35)", **_PAPER)
+    r1: PositiveReal = spec(CORE, "Levant differentiator gain r1 (24)", **_PAPER)
+    r2: PositiveReal = spec(CORE, "Levant differentiator gain r2 (24)", **_PAPER)
+    rho: PositiveReal = spec(CORE, "RBF learning rate (35)", **_PAPER)
+    rho_w: NonNegativeReal = spec(CORE, "RBF leakage (sigma modification) of (35)", **_PAPER)
     rbf_nodes: Annotated[PositiveInt, at.Le(MAX_RBF_NODES)] = spec(
-        11, "number of RBF nodes", **_PAPER
+        CORE, "number of RBF nodes", **_PAPER
     )
     rbf_centres: Centres = spec(
-        None,
+        CORE,
         '"uniform" or one [vx, vy, w] centre per node',
         "m/s, m/s, rad/s",
         **_PAPER,
     )
     rbf_centre_range: Interval = spec(
-        (-1.0, 1.0), "[lo, hi] of the uniform centres", "m/s, m/s, rad/s", **_PAPER
+        CORE, "[lo, hi] of the uniform centres", "m/s, m/s, rad/s", **_PAPER
     )
-    rbf_width: PositiveReal = spec(2.0, "width sigma of the Gaussian nodes", "m/s", **_PAPER)
+    rbf_width: PositiveReal = spec(CORE, "width sigma of the Gaussian nodes", "m/s", **_PAPER)
     tau_min: WheelValues = spec(
-        (-300.0, -300.0, -300.0),
+        CORE,
         "lower torque limit of each wheel (6)",
         "N m",
         note="tau_min <= tau_max",
         **_ALL,
     )
-    tau_max: WheelValues = spec(
-        (300.0, 300.0, 300.0), "upper torque limit of each wheel (6)", "N m", **_ALL
-    )
+    tau_max: WheelValues = spec(CORE, "upper torque limit of each wheel (6)", "N m", **_ALL)
     allocation: Literal["clip", "optimal"] = spec(
-        "clip",
+        CORE,
         'how the demand becomes wheel torques: "clip" (B^-1 or B^+, then each wheel'
         ' clipped: the paper\'s) or "optimal" (least squares within the limits)',
         **_ALL,
     )
     allocation_regularisation: PositiveReal = spec(
-        1e-9,
+        CORE,
         '"optimal" allocation: weight of |tau|² against the unmet demand, relative to B',
         when=("allocation", "optimal"),
         **_ALL,
     )
     allocation_max_iterations: Annotated[PositiveInt, at.Le(1000)] = spec(
-        32,
+        CORE,
         '"optimal" allocation: most active-set iterations per step',
         when=("allocation", "optimal"),
         **_ALL,
     )
     cross_term: Literal["nonsingular", "paper"] = spec(
-        "nonsingular", "form of the cross-term cancellation X in (25)", **_PAPER
+        CORE, "form of the cross-term cancellation X in (25)", **_PAPER
     )
     cross_eps: PositiveReal = spec(
-        1e-6, 'regularisation of the "paper" form of X', when=("cross_term", "paper"), **_PAPER
+        CORE, 'regularisation of the "paper" form of X', when=("cross_term", "paper"), **_PAPER
     )
     compensation: Literal["eq7", "eq21", "off", "limited"] = spec(
-        "eq7", "saturation compensation fed to the auxiliary system (10)", **_PAPER
+        CORE, "saturation compensation fed to the auxiliary system (10)", **_PAPER
     )
     barrier_clip: Annotated[PositiveReal, at.Lt(1.0)] = spec(
-        1e-3, "relative clip of |e| outside the constraint set", **_PAPER
+        CORE, "relative clip of |e| outside the constraint set", **_PAPER
     )
-    law: ControlLaw = spec("blf-dsc", "control law: the paper's controller or a baseline", **_ALL)
+    law: ControlLaw = spec(CORE, "control law: the paper's controller or a baseline", **_ALL)
     precision: Literal["f64", "f32"] = spec(
-        "f64",
+        CORE,
         'float type the controller computes in ("f32": as on a microcontroller)',
         note='"f32" with law = "blf-dsc" only',
         **_PAPER,
     )
     surface: Literal["levant", "first-order", "exact"] = spec(
-        "levant", "derivative of the virtual control (dynamic surface)", **_PAPER
+        CORE, "derivative of the virtual control (dynamic surface)", **_PAPER
     )
     tau_f: PositiveReal = spec(
-        0.05,
+        CORE,
         'time constant of the "first-order" surface filter',
         "s",
         when=("surface", "first-order"),
         **_PAPER,
     )
     lyapunov: Literal["barrier", "quadratic"] = spec(
-        "barrier", "Lyapunov terms: tan-type barrier or plain quadratic", **_PAPER
+        CORE, "Lyapunov terms: tan-type barrier or plain quadratic", **_PAPER
     )
-    rbf: Flag = spec(True, "use the RBF network (false: its output is zero)", **_PAPER)
+    rbf: Flag = spec(CORE, "use the RBF network (false: its output is zero)", **_PAPER)
     dtau_max: PositiveWheelValues = spec(
-        (0.1, 0.1, 0.1),
+        CORE,
         '"limited" compensation: limit of dtau per wheel',
         "N m",
         when=("compensation", "limited"),
         **_PAPER,
     )
     beta2_max: PositiveVec3 = spec(
-        (0.05, 0.05, 0.05),
+        CORE,
         '"limited" compensation: box of beta2',
         "m/s, m/s, rad/s",
         when=("compensation", "limited"),
         **_PAPER,
     )
-    ct_kp: PositiveVec3 = spec((4.0, 4.0, 4.0), "computed torque: gain on q - q_r", "1/s^2", **_CT)
-    ct_kd: PositiveVec3 = spec((4.0, 4.0, 4.0), "computed torque: gain on q' - q_r'", "1/s", **_CT)
-    smc_lambda: PositiveVec3 = spec((2.0, 2.0, 2.0), "sliding mode: surface slope", "1/s", **_SMC)
+    ct_kp: PositiveVec3 = spec(CORE, "computed torque: gain on q - q_r", "1/s^2", **_CT)
+    ct_kd: PositiveVec3 = spec(CORE, "computed torque: gain on q' - q_r'", "1/s", **_CT)
+    smc_lambda: PositiveVec3 = spec(CORE, "sliding mode: surface slope", "1/s", **_SMC)
     smc_k: PositiveVec3 = spec(
-        (1.0, 1.0, 1.0), "sliding mode: switching gain", "m/s^2, m/s^2, rad/s^2", **_SMC
+        CORE, "sliding mode: switching gain", "m/s^2, m/s^2, rad/s^2", **_SMC
     )
     smc_phi: PositiveVec3 = spec(
-        (0.1, 0.1, 0.1), "sliding mode: boundary-layer width", "m/s, m/s, rad/s", **_SMC
+        CORE, "sliding mode: boundary-layer width", "m/s, m/s, rad/s", **_SMC
     )
-    cascade_kp_pose: PositiveVec3 = spec(
-        (0.5, 0.5, 0.5), "cascade PI: pose (outer) loop gain", "1/s", **_PI
-    )
+    cascade_kp_pose: PositiveVec3 = spec(CORE, "cascade PI: pose (outer) loop gain", "1/s", **_PI)
     cascade_kp: PositiveWheelValues = spec(
-        (2.0, 2.0, 2.0),
+        CORE,
         "cascade PI: wheel velocity loop proportional gain",
         "N m s/rad",
         **_PI,
     )
     cascade_ki: NonNegativeWheelValues = spec(
-        (4.0, 4.0, 4.0), "cascade PI: wheel velocity loop integral gain", "N m/rad", **_PI
+        CORE, "cascade PI: wheel velocity loop integral gain", "N m/rad", **_PI
     )
 
     @classmethod
@@ -565,19 +580,16 @@ class Disturbance(Section):
     the paper's ``d = 0.01 (sin t, sin 2t, sin 3t)`` with no noise.
     """
 
-    amplitude: Rows = spec(
-        (0.01, 0.01, 0.01), "amplitude, a row per sinusoid", "m/s^2, m/s^2, rad/s^2"
-    )
+    core_section = "disturbance"
+    amplitude: Rows = spec(CORE, "amplitude, a row per sinusoid", "m/s^2, m/s^2, rad/s^2")
     omega: Rows = spec(
-        (1.0, 2.0, 3.0),
+        CORE,
         "angular frequency, a row per sinusoid",
         "rad/s",
         note="as many rows as amplitude",
     )
-    phase: Rows = spec(
-        (0.0, 0.0, 0.0), "phase, a row per sinusoid", "rad", note="as many rows as amplitude"
-    )
-    bias: RealVec3 = spec((0.0, 0.0, 0.0), "constant part", "m/s^2, m/s^2, rad/s^2")
+    phase: Rows = spec(CORE, "phase, a row per sinusoid", "rad", note="as many rows as amplitude")
+    bias: RealVec3 = spec(CORE, "constant part", "m/s^2, m/s^2, rad/s^2")
     noise_std: NonNegativeVec3 = spec(
         (0.0, 0.0, 0.0),
         "stationary standard deviation of the noise n(t)",
@@ -639,17 +651,16 @@ class InitialState(Section):
     the values.
     """
 
-    q: RealVec3 = spec(
-        (0.4, -0.4, 0.3), "initial pose (x, y, theta)", "m, m, rad", note="|e1(0)| < b1"
-    )
+    core_section = "initial"
+    q: RealVec3 = spec(CORE, "initial pose (x, y, theta)", "m, m, rad", note="|e1(0)| < b1")
     V: RealVec3 = spec(
-        (0.1, 0.1, 0.1),
+        CORE,
         "initial body-frame velocity (vx, vy, w)",
         "m/s, m/s, rad/s",
         note="|e2(0)| < b2",
     )
-    beta1: RealVec3 = spec((0.0, 0.0, 0.0), "initial auxiliary state beta1 (10)", "m, m, rad")
-    beta2: RealVec3 = spec((0.0, 0.0, 0.0), "initial auxiliary state beta2 (10)", "m/s, m/s, rad/s")
+    beta1: RealVec3 = spec(CORE, "initial auxiliary state beta1 (10)", "m, m, rad")
+    beta2: RealVec3 = spec(CORE, "initial auxiliary state beta2 (10)", "m/s, m/s, rad/s")
     W: WeightsField = spec(None, "initial RBF weights W(0) of (35)", "m/s^2, m/s^2, rad/s^2")
 
 
@@ -664,10 +675,11 @@ class SimSettings(Section):
     A run has ``round(duration / dt)`` controller periods, 1..``MAX_STEPS``.
     """
 
-    duration: PositiveReal = spec(60.0, "simulated time", "s", note=f"1..{MAX_STEPS} periods of dt")
-    dt: Annotated[PositiveReal, at.Le(MAX_DT)] = spec(1e-3, "controller period", "s")
+    core_section = "sim"
+    duration: PositiveReal = spec(CORE, "simulated time", "s", note=f"1..{MAX_STEPS} periods of dt")
+    dt: Annotated[PositiveReal, at.Le(MAX_DT)] = spec(CORE, "controller period", "s")
     substeps: Annotated[PositiveInt, at.Le(MAX_SUBSTEPS)] = spec(
-        1, "RK4 steps of the plant per controller period"
+        CORE, "RK4 steps of the plant per controller period"
     )
     seed: Annotated[Integer, at.Ge(0), at.Le(MAX_SEED)] = spec(
         0, "seed of the disturbance noise, the measurement noise and the random faults"
