@@ -153,6 +153,29 @@ def test_robot_and_fault_keys_name_the_field(overrides: list[str], field: str) -
     assert info.value.field == field
 
 
+@pytest.mark.parametrize("n", [0, 2, 9])
+def test_a_custom_robot_of_too_few_or_many_wheels_gets_one_error_on_the_count(n: int) -> None:
+    # Not one error per per-wheel list (robot.*, controller.tau_min, ...): the count alone.
+    xs = list(range(n))
+    ys = [0.0] * n
+    with pytest.raises(ConfigError) as info:
+        load_scenario(
+            "paper",
+            overrides=[
+                'robot.preset="custom"',
+                f"robot.position_x={xs}",
+                f"robot.position_y={ys}",
+                f"robot.radius={[0.05] * n}",
+                f"controller.dtau_max={[0.1] * n}",
+            ],
+        )
+    assert [e.field for e in info.value.errors] == ["robot.position_x"]
+    assert info.value.message == (
+        f"robot.position_x = {xs}: a robot of {n} wheels: allowed range: 3 to 8 wheels"
+        ' (robot.preset = "custom": one value per wheel in each of its lists)'
+    )
+
+
 def test_per_wheel_defaults_follow_the_robot() -> None:
     s = load_scenario("paper").with_values({"robot.preset": "mecanum4"})
     assert s.controller.tau_min == (-300.0,) * 4 and s.controller.cascade_ki == (4.0,) * 4

@@ -14,7 +14,7 @@ from .. import noise as _noise
 from ..errors import ConfigError
 from . import checks, messages
 from .faults import Faults, core_faults
-from .fields import shown
+from .fields import MAX_WHEELS, MIN_WHEELS, shown
 from .reference import ReferenceField, SinusoidReference
 from .robot import (
     Robot,
@@ -543,8 +543,16 @@ def build(
         ignore = [f"model.{k}" for k in plant if k not in model]
         full["model"] = {**plant, **model}
     n = wheel_count_of(full.get("robot"))
+    if n is not None and not MIN_WHEELS <= n <= MAX_WHEELS:
+        # every per-wheel list would be the wrong length: the count is the one error
+        xs = shown(full["robot"]["position_x"])
+        raise ConfigError(
+            f"robot.position_x = {xs}: a robot of {n} wheels: allowed range:"
+            f" {MIN_WHEELS} to {MAX_WHEELS} wheels (robot.preset = \"custom\": one value per"
+            " wheel in each of its lists)",
+            "robot.position_x",
+        )
     controller = full.get("controller", {})
-    # (a robot of no wheels, position_x = [], is refused by the schema below)
     if n and isinstance(controller, Mapping):
         # per-wheel keys left out, or at their default, follow the robot's wheel count
         defaults = default_per_wheel(n)
