@@ -133,6 +133,25 @@ def test_show_prints_the_resolved_scenario(
     assert load_scenario(write_scenario(out)) == load_scenario(name)
 
 
+CUSTOM_WHEEL_KEYS = ("position_x", "position_y", "drive_angle_deg", "radius", "roller_angle_deg")
+
+
+@pytest.mark.parametrize("preset", ["kiwi", "omni4", "mecanum4", "custom"])
+def test_show_prints_the_custom_wheels_only_for_a_custom_robot(
+    preset: str, capsys: pytest.CaptureFixture[str], write_scenario: Callable[..., Path]
+) -> None:
+    # A preset's wheels are its own: the custom lists (the kiwi's by default) are not printed.
+    code, out, _ = run_cli(capsys, "show", "paper", "--set", f'robot.preset="{preset}"')
+    assert code == 0
+    robot = out.split("[robot]\n", 1)[1].split("\n[", 1)[0]
+    printed = [k for k in CUSTOM_WHEEL_KEYS if f"\n{k} = " in f"\n{robot}"]
+    assert printed == (list(CUSTOM_WHEEL_KEYS) if preset == "custom" else [])
+    assert load_scenario(write_scenario(out)).robot.preset == preset
+    # a list set on a preset (ignored, but part of the scenario) is still written
+    code, out, _ = run_cli(capsys, "show", "mecanum4", "--set", "robot.radius=[0.1, 0.1, 0.1]")
+    assert code == 0 and "\nradius = [0.1, 0.1, 0.1]" in out and "\nposition_x = " not in out
+
+
 def test_show_applies_overrides(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run_cli(capsys, "show", "paper", "--set", "plant.m=9.5", "--set", "sim.seed=7")
     assert code == 0

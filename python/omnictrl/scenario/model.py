@@ -548,7 +548,7 @@ def build(
         xs = shown(full["robot"]["position_x"])
         raise ConfigError(
             f"robot.position_x = {xs}: a robot of {n} wheels: allowed range:"
-            f" {MIN_WHEELS} to {MAX_WHEELS} wheels (robot.preset = \"custom\": one value per"
+            f' {MIN_WHEELS} to {MAX_WHEELS} wheels (robot.preset = "custom": one value per'
             " wheel in each of its lists)",
             "robot.position_x",
         )

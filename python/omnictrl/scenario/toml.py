@@ -16,7 +16,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 from ..errors import ConfigError
 from .messages import SECTIONS, specs
-from .robot import PER_WHEEL_KEYS
+from .robot import PER_WHEEL_KEYS, Robot
 from .sections import CONTROLLER_GROUPS as _GROUPS
 from .sections import ControllerParams
 from .tables import file_table
@@ -111,6 +111,10 @@ def scenario_toml(scenario: Section, *, header: Sequence[str] = (), minimal: boo
         values = file_table(value)
         model = type(value)
         keys = list(values)
+        if model is Robot and values["preset"] != "custom":
+            # a preset's wheels are its own: the custom lists only when set
+            unset = file_table(model())
+            keys = [k for k in keys if k == "preset" or values[k] != unset[k]]
         if minimal:
             defaults = file_table(scenario.plant if section == "model" else model())
             if model is ControllerParams:  # per-wheel defaults follow the robot's wheels
