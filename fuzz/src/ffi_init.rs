@@ -67,7 +67,7 @@ pub struct Fields {
     pub model: [F; 7],
     /// `k1, k2, b1, b2, L1, L2`.
     pub gains: [[F; 3]; 6],
-    /// `r1, r2, rho, rho_w, rbf_centre_lo, rbf_centre_hi, rbf_width, cross_eps, barrier_clip`.
+    /// `r1, r2, rho, rho_w, rbf_centre_range[0], rbf_centre_range[1], rbf_width, cross_eps, barrier_clip`.
     pub scalars: [F; 9],
     /// `rbf_nodes`.
     pub rbf_nodes: Count,
@@ -168,8 +168,8 @@ fn set_fields(p: &mut OmnictrlParams, f: &Fields) {
         &mut p.r2,
         &mut p.rho,
         &mut p.rho_w,
-        &mut p.rbf_centre_lo,
-        &mut p.rbf_centre_hi,
+        &mut p.rbf_centre_range[0],
+        &mut p.rbf_centre_range[1],
         &mut p.rbf_width,
         &mut p.cross_eps,
         &mut p.barrier_clip,

@@ -171,7 +171,8 @@ typedef struct {
 
 /**
  * Controller options, as `ControllerParams` (RBF centres uniform on
- * `[rbf_centre_lo, rbf_centre_hi]` on every axis; Levant's differentiator).
+ * `rbf_centre_range` on every axis; Levant's differentiator). The fields
+ * carry the names of the scenario file's `[controller]` and `[model]` keys.
  */
 typedef struct {
     /**
@@ -223,13 +224,9 @@ typedef struct {
      */
     uint32_t rbf_nodes;
     /**
-     * Lower end of the uniform RBF centres (every axis).
+     * `[lo, hi]` of the uniform RBF centres (every axis), `lo < hi`.
      */
-    double rbf_centre_lo;
-    /**
-     * Upper end of the uniform RBF centres (every axis).
-     */
-    double rbf_centre_hi;
+    double rbf_centre_range[2];
     /**
      * RBF width sigma.
      */

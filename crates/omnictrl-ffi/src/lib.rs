@@ -86,7 +86,8 @@ pub struct OmnictrlWheel {
 }
 
 /// Controller options, as `ControllerParams` (RBF centres uniform on
-/// `[rbf_centre_lo, rbf_centre_hi]` on every axis; Levant's differentiator).
+/// `rbf_centre_range` on every axis; Levant's differentiator). The fields
+/// carry the names of the scenario file's `[controller]` and `[model]` keys.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 #[allow(non_snake_case)]
@@ -115,10 +116,8 @@ pub struct OmnictrlParams {
     pub rho_w: f64,
     /// Number of RBF nodes, 1..64.
     pub rbf_nodes: u32,
-    /// Lower end of the uniform RBF centres (every axis).
-    pub rbf_centre_lo: f64,
-    /// Upper end of the uniform RBF centres (every axis).
-    pub rbf_centre_hi: f64,
+    /// `[lo, hi]` of the uniform RBF centres (every axis), `lo < hi`.
+    pub rbf_centre_range: [f64; 2],
     /// RBF width sigma.
     pub rbf_width: f64,
     /// Lower torque limits per wheel, N m (the first `n_wheels` are used).
@@ -243,7 +242,7 @@ fn to_core(p: &OmnictrlParams) -> Result<ControllerParams<f64>, Message> {
     (c.aux.l1, c.aux.l2) = (p.L1, p.L2);
     c.surface = Surface::Levant(Levant { r1: p.r1, r2: p.r2 });
     c.rbf.nodes = p.rbf_nodes as usize;
-    c.rbf.centres = Rbf::<f64, 64>::uniform_centres(c.rbf.nodes, p.rbf_centre_lo, p.rbf_centre_hi);
+    c.rbf.centres = Rbf::<f64, 64>::uniform_centres(c.rbf.nodes, p.rbf_centre_range[0], p.rbf_centre_range[1]);
     (c.rbf.width, c.rbf.rho, c.rbf.rho_w) = (p.rbf_width, p.rho, p.rho_w);
     c.backstepping.cross_term = match p.cross_term {
         0 => CrossTerm::NonSingular,
@@ -376,8 +375,7 @@ fn from_core(c: &ControllerParams<f64>) -> OmnictrlParams {
         rho: c.rbf.rho,
         rho_w: c.rbf.rho_w,
         rbf_nodes: c.rbf.nodes as u32,
-        rbf_centre_lo: PAPER_CENTRE_RANGE.0,
-        rbf_centre_hi: PAPER_CENTRE_RANGE.1,
+        rbf_centre_range: [PAPER_CENTRE_RANGE.0, PAPER_CENTRE_RANGE.1],
         rbf_width: c.rbf.width,
         tau_min: padded(&c.saturation.min, c.saturation.wheels),
         tau_max: padded(&c.saturation.max, c.saturation.wheels),

@@ -4,6 +4,8 @@
 
 #include "omnictrl/controller.hpp"
 
+#include "omnictrl/parameter_names.hpp"
+
 #include <cstdio>
 #include <cstring>
 #include <initializer_list>
@@ -33,41 +35,49 @@ Result not_finite(const std::string& field, double v) {
   return Result::failure(field, field + " = " + number(v) + ": allowed range: finite");
 }
 
-template <typename E>
-Result parse(std::string_view name, E& out, const char* field,
-             std::initializer_list<std::pair<std::string_view, E>> names) {
+// A name of `names` (omnictrl::names::<key>: a name's index is its C code).
+template <typename E, std::size_t N>
+Result parse(std::string_view name, E& out, const char* field, const std::string_view (&names)[N]) {
   std::string allowed;
-  for (const auto& [n, e] : names) {
-    if (name == n) {
-      out = e;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (name == names[i]) {
+      out = static_cast<E>(i);
       return Result::success();
     }
     allowed += allowed.empty() ? "" : ", ";
-    allowed += "\"" + std::string(n) + "\"";
+    allowed += "\"" + std::string(names[i]) + "\"";
   }
   return Result::failure(field, std::string(field) + " = \"" + std::string(name) + "\": allowed values: " + allowed);
 }
 
-}  // namespace
-
-Result parse_robot(std::string_view name, Robot& out) {
-  return parse(name, out, "robot.preset",
-               {{"kiwi", Robot::kKiwi}, {"omni4", Robot::kOmni4}, {"mecanum4", Robot::kMecanum4},
-                {"custom", Robot::kCustom}});
+// A value between the wrapper's field and the C field of the same name.
+template <typename A, typename B>
+void copy_value(A& to, const B& from) {
+  to = static_cast<A>(from);
+}
+template <typename A, typename B, std::size_t N>
+void copy_value(A (&to)[N], const std::array<B, N>& from) {
+  for (std::size_t i = 0; i < N; ++i) to[i] = from[i];
+}
+template <typename A, typename B, std::size_t N>
+void copy_value(std::array<A, N>& to, const B (&from)[N]) {
+  for (std::size_t i = 0; i < N; ++i) to[i] = from[i];
 }
 
+}  // namespace
+
+Result parse_robot(std::string_view name, Robot& out) { return parse(name, out, "robot.preset", names::preset); }
+
 Result parse_allocation(std::string_view name, Allocation& out) {
-  return parse(name, out, "controller.allocation", {{"clip", Allocation::kClip}, {"optimal", Allocation::kOptimal}});
+  return parse(name, out, "controller.allocation", names::allocation);
 }
 
 Result parse_cross_term(std::string_view name, CrossTerm& out) {
-  return parse(name, out, "controller.cross_term",
-               {{"non_singular", CrossTerm::kNonSingular}, {"paper", CrossTerm::kPaper}});
+  return parse(name, out, "controller.cross_term", names::cross_term);
 }
 
 Result parse_compensation(std::string_view name, Compensation& out) {
-  return parse(name, out, "controller.compensation",
-               {{"eq7", Compensation::kEq7}, {"eq21", Compensation::kEq21}, {"off", Compensation::kOff}});
+  return parse(name, out, "controller.compensation", names::compensation);
 }
 
 Parameters Parameters::paper() {
@@ -88,38 +98,18 @@ Parameters Parameters::preset(Robot robot) {
 omnictrl_params Parameters::to_c() const noexcept {
   omnictrl_params c;
   std::memset(&c, 0, sizeof c);
-  c.model = {model.m, model.L, model.r, model.Iv, model.Iw, model.c, model.n};
-  for (std::size_t i = 0; i < 3; ++i) {
-    c.k1[i] = k1[i];
-    c.k2[i] = k2[i];
-    c.b1[i] = b1[i];
-    c.b2[i] = b2[i];
-    c.L1[i] = L1[i];
-    c.L2[i] = L2[i];
-  }
-  c.r1 = r1;
-  c.r2 = r2;
-  c.rho = rho;
-  c.rho_w = rho_w;
-  c.rbf_nodes = rbf_nodes;
-  c.rbf_centre_lo = rbf_centre_lo;
-  c.rbf_centre_hi = rbf_centre_hi;
-  c.rbf_width = rbf_width;
+#define OMNICTRL_TO_C_MODEL(key, reader) copy_value(c.model.key, model.key);
+#define OMNICTRL_TO_C(key, reader) copy_value(c.key, key);
+  OMNICTRL_MODEL_PARAMETERS(OMNICTRL_TO_C_MODEL)
+  OMNICTRL_CONTROLLER_PARAMETERS(OMNICTRL_TO_C)
+#undef OMNICTRL_TO_C
+#undef OMNICTRL_TO_C_MODEL
   for (std::size_t i = 0; i < kMaxWheels; ++i) {
-    c.tau_min[i] = tau_min[i];
-    c.tau_max[i] = tau_max[i];
     const Wheel& w = wheels[i];
     c.wheels[i] = {{w.position[0], w.position[1]}, {w.direction[0], w.direction[1]}, w.radius, w.roller_angle_deg};
   }
-  c.cross_term = static_cast<std::uint32_t>(cross_term);
-  c.cross_eps = cross_eps;
-  c.compensation = static_cast<std::uint32_t>(compensation);
-  c.barrier_clip = barrier_clip;
   c.robot = static_cast<std::uint32_t>(robot);
   c.n_wheels = n_wheels;
-  c.allocation = static_cast<std::uint32_t>(allocation);
-  c.allocation_regularisation = allocation_regularisation;
-  c.allocation_max_iterations = allocation_max_iterations;
   c.fault_wheel = fault_wheel;
   c.fault_effectiveness = fault_effectiveness;
   c.fault_start = fault_start;
@@ -127,38 +117,18 @@ omnictrl_params Parameters::to_c() const noexcept {
 }
 
 void Parameters::assign(const omnictrl_params& c) noexcept {
-  model = {c.model.m, c.model.L, c.model.r, c.model.Iv, c.model.Iw, c.model.c, c.model.n};
-  for (std::size_t i = 0; i < 3; ++i) {
-    k1[i] = c.k1[i];
-    k2[i] = c.k2[i];
-    b1[i] = c.b1[i];
-    b2[i] = c.b2[i];
-    L1[i] = c.L1[i];
-    L2[i] = c.L2[i];
-  }
-  r1 = c.r1;
-  r2 = c.r2;
-  rho = c.rho;
-  rho_w = c.rho_w;
-  rbf_nodes = c.rbf_nodes;
-  rbf_centre_lo = c.rbf_centre_lo;
-  rbf_centre_hi = c.rbf_centre_hi;
-  rbf_width = c.rbf_width;
+#define OMNICTRL_FROM_C_MODEL(key, reader) copy_value(model.key, c.model.key);
+#define OMNICTRL_FROM_C(key, reader) copy_value(key, c.key);
+  OMNICTRL_MODEL_PARAMETERS(OMNICTRL_FROM_C_MODEL)
+  OMNICTRL_CONTROLLER_PARAMETERS(OMNICTRL_FROM_C)
+#undef OMNICTRL_FROM_C
+#undef OMNICTRL_FROM_C_MODEL
   for (std::size_t i = 0; i < kMaxWheels; ++i) {
-    tau_min[i] = c.tau_min[i];
-    tau_max[i] = c.tau_max[i];
     const omnictrl_wheel& w = c.wheels[i];
     wheels[i] = {{w.position[0], w.position[1]}, {w.direction[0], w.direction[1]}, w.radius, w.roller_angle_deg};
   }
-  cross_term = static_cast<CrossTerm>(c.cross_term);
-  cross_eps = c.cross_eps;
-  compensation = static_cast<Compensation>(c.compensation);
-  barrier_clip = c.barrier_clip;
   robot = static_cast<Robot>(c.robot);
   n_wheels = c.n_wheels;
-  allocation = static_cast<Allocation>(c.allocation);
-  allocation_regularisation = c.allocation_regularisation;
-  allocation_max_iterations = c.allocation_max_iterations;
   fault_wheel = c.fault_wheel;
   fault_effectiveness = c.fault_effectiveness;
   fault_start = c.fault_start;

@@ -2,6 +2,8 @@
 
 #include "omnictrl/parameter_source.hpp"
 
+#include "omnictrl/parameter_names.hpp"
+
 #include <algorithm>
 #include <limits>
 #include <utility>
@@ -71,6 +73,13 @@ class Loader {
     std::copy(v.begin(), v.end(), out.begin());
   }
 
+  void range(const std::string& name, std::array<double, 2>& out) {
+    std::vector<double> v;
+    if (!read(name, v, "a list of numbers")) return;
+    if (v.size() != 2) return fail(name, ": " + std::to_string(v.size()) + " values given for [lo, hi]");
+    std::copy(v.begin(), v.end(), out.begin());
+  }
+
   // n values, or (when `one_for_all`) one for every wheel; past n, the last one.
   void wheels(const std::string& name, WheelArray& out, std::size_t n, bool one_for_all) {
     std::vector<double> v;
@@ -106,12 +115,14 @@ std::vector<std::string> parameter_names() {
   std::vector<std::string> n = {"joints", "odometry_prefix", "dt", "use_measured_period", "robot.preset",
                                 "robot.n_wheels"};
   for (const char* w : kWheelLists) n.emplace_back(w);
-  for (const char* m : {"m", "L", "r", "Iv", "Iw", "c", "n"}) n.push_back(std::string("model.") + m);
-  for (const char* c : {"k1", "k2", "b1", "b2", "L1", "L2", "r1", "r2", "rho", "rho_w", "rbf_nodes", "rbf_centre_lo",
-                        "rbf_centre_hi", "rbf_width", "tau_min", "tau_max", "cross_term", "cross_eps", "compensation",
-                        "barrier_clip", "allocation", "allocation_regularisation", "allocation_max_iterations"}) {
-    n.push_back(std::string("controller.") + c);
-  }
+#define OMNICTRL_NAME(section, key, reader) n.emplace_back(section #key);
+#define OMNICTRL_MODEL(key, reader) OMNICTRL_NAME("model.", key, reader)
+#define OMNICTRL_CONTROLLER(key, reader) OMNICTRL_NAME("controller.", key, reader)
+  OMNICTRL_MODEL_PARAMETERS(OMNICTRL_MODEL)
+  OMNICTRL_CONTROLLER_PARAMETERS(OMNICTRL_CONTROLLER)
+#undef OMNICTRL_CONTROLLER
+#undef OMNICTRL_MODEL
+#undef OMNICTRL_NAME
   for (const char* f : {"wheel", "effectiveness", "start"}) n.push_back(std::string("faults.wheel.") + f);
   return n;
 }
@@ -167,37 +178,25 @@ Result load_parameters(const ParameterSource& source, Parameters& out) {
     }
   }
 
-  l.number("model.m", p.model.m);
-  l.number("model.L", p.model.L);
-  l.number("model.r", p.model.r);
-  l.number("model.Iv", p.model.Iv);
-  l.number("model.Iw", p.model.Iw);
-  l.number("model.c", p.model.c);
-  l.number("model.n", p.model.n);
-
-  l.axes("controller.k1", p.k1);
-  l.axes("controller.k2", p.k2);
-  l.axes("controller.b1", p.b1);
-  l.axes("controller.b2", p.b2);
-  l.axes("controller.L1", p.L1);
-  l.axes("controller.L2", p.L2);
-  l.number("controller.r1", p.r1);
-  l.number("controller.r2", p.r2);
-  l.number("controller.rho", p.rho);
-  l.number("controller.rho_w", p.rho_w);
-  l.count("controller.rbf_nodes", p.rbf_nodes);
-  l.number("controller.rbf_centre_lo", p.rbf_centre_lo);
-  l.number("controller.rbf_centre_hi", p.rbf_centre_hi);
-  l.number("controller.rbf_width", p.rbf_width);
-  l.wheels("controller.tau_min", p.tau_min, n, true);
-  l.wheels("controller.tau_max", p.tau_max, n, true);
-  l.choice("controller.cross_term", p.cross_term, parse_cross_term);
-  l.number("controller.cross_eps", p.cross_eps);
-  l.choice("controller.compensation", p.compensation, parse_compensation);
-  l.number("controller.barrier_clip", p.barrier_clip);
-  l.choice("controller.allocation", p.allocation, parse_allocation);
-  l.number("controller.allocation_regularisation", p.allocation_regularisation);
-  l.count("controller.allocation_max_iterations", p.allocation_max_iterations);
+  // [model] and [controller] under the scenario file's names (parameter_names.hpp).
+#define OMNICTRL_READ_number(section, out, key) l.number(section #key, out.key);
+#define OMNICTRL_READ_count(section, out, key) l.count(section #key, out.key);
+#define OMNICTRL_READ_axes(section, out, key) l.axes(section #key, out.key);
+#define OMNICTRL_READ_range(section, out, key) l.range(section #key, out.key);
+#define OMNICTRL_READ_wheels(section, out, key) l.wheels(section #key, out.key, n, true);
+#define OMNICTRL_READ_choice(section, out, key) l.choice(section #key, out.key, parse_##key);
+#define OMNICTRL_MODEL(key, reader) OMNICTRL_READ_##reader("model.", p.model, key)
+#define OMNICTRL_CONTROLLER(key, reader) OMNICTRL_READ_##reader("controller.", p, key)
+  OMNICTRL_MODEL_PARAMETERS(OMNICTRL_MODEL)
+  OMNICTRL_CONTROLLER_PARAMETERS(OMNICTRL_CONTROLLER)
+#undef OMNICTRL_CONTROLLER
+#undef OMNICTRL_MODEL
+#undef OMNICTRL_READ_choice
+#undef OMNICTRL_READ_wheels
+#undef OMNICTRL_READ_range
+#undef OMNICTRL_READ_axes
+#undef OMNICTRL_READ_count
+#undef OMNICTRL_READ_number
 
   l.count("faults.wheel.wheel", p.fault_wheel);
   l.number("faults.wheel.effectiveness", p.fault_effectiveness);

@@ -508,6 +508,22 @@ void loading() {
     }
   }
 
+  // The scenario file's names and values: the range as [lo, hi], the cross term's "nonsingular".
+  MapSource named = kiwi_yaml();
+  named.values["controller.rbf_centre_range"] = Doubles{-2.0, 1.5};
+  named.values["controller.cross_term"] = std::string("paper");
+  named.values["controller.cross_eps"] = 1e-5;
+  const Parameters n = load(named);
+  CHECK(n.rbf_centre_range[0] == -2.0 && n.rbf_centre_range[1] == 1.5, "rbf_centre_range");
+  CHECK(n.cross_term == omnictrl::CrossTerm::kPaper && n.cross_eps == 1e-5, "cross_term paper");
+  named.values["controller.cross_term"] = std::string("nonsingular");
+  CHECK(load(named).cross_term == omnictrl::CrossTerm::kNonSingular, "cross_term nonsingular");
+  const omnictrl_params c = n.to_c();
+  CHECK(c.rbf_centre_range[0] == -2.0 && c.rbf_centre_range[1] == 1.5 && c.cross_term == 1, "to_c");
+  Parameters back;
+  back.assign(c);
+  CHECK(back.rbf_centre_range == n.rbf_centre_range && back.cross_term == n.cross_term, "assign");
+
   struct Bad {
     const char* what;
     std::string name;
@@ -527,6 +543,10 @@ void loading() {
       {"nine wheels", "robot.n_wheels", std::int64_t{9}, "robot.n_wheels"},
       {"negative node count", "controller.rbf_nodes", std::int64_t{-1}, "controller.rbf_nodes"},
       {"a double for a count", "faults.wheel.wheel", 1.0, "faults.wheel.wheel"},
+      {"the old spelling of nonsingular", "controller.cross_term", std::string("non_singular"),
+       "controller.cross_term"},
+      {"the old name of the range", "controller.rbf_centre_lo", -1.0, "controller.rbf_centre_lo"},
+      {"a range of one number", "controller.rbf_centre_range", Doubles{-1.0}, "controller.rbf_centre_range"},
   };
   for (const Bad& b : bad) {
     MapSource s = kiwi_yaml();

@@ -95,7 +95,10 @@ struct Model {
 /// a known wheel fault and the control period. Errors name the field as the
 /// C interface does (`controller.b1[1]`, `robot.wheels.radius[1]`, `model.m`,
 /// `robot.n_wheels`, `faults.wheel.effectiveness`), and the wrapper's own
-/// fields as `joints`, `joints[i]`, `dt`, `odometry_prefix`.
+/// fields as `joints`, `joints[i]`, `dt`, `odometry_prefix`. The fields of
+/// the model and the controller carry the scenario file's names (those of
+/// the C struct): to_c, assign and load_parameters go through the list of
+/// them generated into parameter_names.hpp.
 struct Parameters {
   /// Wheel joint names, one per wheel in wheel order (their `/effort`
   /// command interfaces are claimed). No default: a robot's names are its own.
@@ -121,9 +124,8 @@ struct Parameters {
   double rho = 0.0;    ///< adaptation gain of (35), 1/s
   double rho_w = 0.0;  ///< sigma-modification gain of (35)
   std::uint32_t rbf_nodes = 0;  ///< 1..64
-  double rbf_centre_lo = 0.0;   ///< lower end of the uniform RBF centres
-  double rbf_centre_hi = 0.0;   ///< upper end of the uniform RBF centres
-  double rbf_width = 0.0;       ///< RBF width sigma
+  std::array<double, 2> rbf_centre_range{};  ///< [lo, hi] of the uniform RBF centres, lo < hi
+  double rbf_width = 0.0;                    ///< RBF width sigma
 
   WheelArray tau_min{};  ///< lower torque limit per wheel, N m
   WheelArray tau_max{};  ///< upper torque limit per wheel, N m
@@ -175,10 +177,12 @@ struct Result {
   }
 };
 
-/// Names to enums for ROS string parameters: "kiwi", "omni4", "mecanum4",
-/// "custom"; "clip", "optimal"; "non_singular", "paper"; "eq7", "eq21",
-/// "off". A failure names `robot.preset`, `controller.allocation`,
-/// `controller.cross_term` or `controller.compensation`.
+/// Names to enums for ROS string parameters, the scenario file's
+/// (omnictrl::names in parameter_names.hpp): "kiwi", "omni4", "mecanum4",
+/// "custom"; "clip", "optimal"; "nonsingular", "paper"; "eq7", "eq21",
+/// "off" ("limited" is the scenario's too, refused by configure: the C
+/// interface does not implement it). A failure names `robot.preset`,
+/// `controller.allocation`, `controller.cross_term` or `controller.compensation`.
 Result parse_robot(std::string_view name, Robot& out);
 Result parse_allocation(std::string_view name, Allocation& out);
 Result parse_cross_term(std::string_view name, CrossTerm& out);
