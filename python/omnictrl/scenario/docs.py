@@ -2,7 +2,9 @@
 
 Every table of keys (type, unit, default, allowed values, meaning) is read
 from the pydantic models of the scenario (:mod:`.sections`,
-:mod:`.reference`); the text around the tables is kept here.
+:mod:`.reference`); the text around the tables is the Markdown template
+``scenarios.md`` of this package, where a line ``<!-- table: NAME -->``
+marks the place of a table.
 
 Usage::
 
@@ -13,11 +15,11 @@ Usage::
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import importlib.resources
+import re
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
-from . import docs_text as prose
 from .faults import Faults
 from .fields import FieldSpec, toml_text
 from .messages import specs
@@ -120,40 +122,31 @@ def _controller() -> str:
     return "\n\n".join(parts)
 
 
+#: The tables, by the name of their mark in the template.
+TABLES: dict[str, Callable[[], str]] = {
+    "top": _top_level,
+    "plant": lambda: _table(PlantParams),
+    "robot": lambda: _table(Robot),
+    "controller": _controller,
+    "sinusoid": lambda: _table(SinusoidReference),
+    "circle": lambda: _table(CircleReference),
+    "lemniscate": lambda: _table(LemniscateReference),
+    "waypoints": lambda: _table(WaypointsReference),
+    "disturbance": lambda: _table(Disturbance),
+    "noise": lambda: _table(MeasurementNoise),
+    "initial": lambda: _table(InitialState),
+    "sim": lambda: _table(SimSettings),
+    "faults": lambda: _table(Faults),
+}
+
+
 def render() -> str:
-    """The text of ``docs/scenarios.md``.
+    """The text of ``docs/scenarios.md``: the template with its tables filled in.
 
     Returns
     -------
     str
     """
-    pieces: list[Any] = [
-        prose.INTRO,
-        _top_level(),
-        prose.PLANT,
-        _table(PlantParams),
-        prose.MODEL_AND_CONTROLLER,
-        _table(Robot),
-        prose.ROBOT_AFTER_AND_MODEL,
-        _controller(),
-        prose.CONTROLLER_NOTES_AND_REFERENCE,
-        _table(SinusoidReference),
-        prose.CIRCLE,
-        _table(CircleReference),
-        prose.LEMNISCATE,
-        _table(LemniscateReference),
-        prose.WAYPOINTS,
-        _table(WaypointsReference),
-        prose.WAYPOINTS_AFTER_AND_DISTURBANCE,
-        _table(Disturbance),
-        prose.DISTURBANCE_NOTES_AND_NOISE,
-        _table(MeasurementNoise),
-        prose.NOISE_AFTER_AND_INITIAL,
-        _table(InitialState),
-        prose.INITIAL_AFTER_AND_SIM,
-        _table(SimSettings),
-        prose.FAULTS,
-        _table(Faults),
-        prose.SIM_AFTER_AND_REST,
-    ]
-    return "\n".join(str(p).strip("\n") + "\n" for p in pieces).replace("\n|", "\n|")
+    template = importlib.resources.files("omnictrl.scenario") / "scenarios.md"
+    text = template.read_text(encoding="utf-8").split("\n", 1)[1]  # without its own comment
+    return re.sub(r"^<!-- table: (\w+) -->$", lambda m: TABLES[m[1]](), text, flags=re.M)
