@@ -39,8 +39,18 @@ from typing import Annotated, Any, Literal
 import annotated_types as at
 import numpy as np
 import tomlkit
-from pydantic import AllowInfNan, BeforeValidator, Field, Strict, ValidationInfo
+from pydantic import (
+    AfterValidator,
+    AllowInfNan,
+    BeforeValidator,
+    Discriminator,
+    Field,
+    Strict,
+    Tag,
+    ValidationInfo,
+)
 from pydantic.fields import FieldInfo
+from pydantic_core import PydanticKnownError
 
 from .. import _native
 
@@ -240,19 +250,29 @@ MIN_WHEELS: int = 3
 MAX_WHEELS: int = 8
 
 
-def _check_wheel_count(value: Any) -> Any:
-    """A per-wheel value: a list of MIN_WHEELS..MAX_WHEELS entries (each checked after)."""
-    what = f"a list of {MIN_WHEELS} to {MAX_WHEELS} numbers (one per wheel)"
-    if not isinstance(value, (list, tuple)):
-        raise FieldValueError(PATH, " = ", shown(value), f": expected {what}")
-    if not MIN_WHEELS <= len(value) <= MAX_WHEELS:
-        raise FieldValueError(
-            PATH, " = ", shown(value), f": expected {what}, got {len(value)} elements"
-        )
-    return value
+def count(lo: int, hi: int) -> Any:
+    """A list of ``lo..hi`` elements, counted before its elements are checked.
+
+    Pydantic counts a list after validating its elements (those that fail
+    are not counted); this counts what was given, raising pydantic's own
+    ``too_short`` / ``too_long`` errors.
+    """
+
+    def check(value: Any) -> Any:
+        if isinstance(value, (list, tuple)) and not lo <= len(value) <= hi:
+            ctx = {
+                "field_type": "List",
+                "min_length": lo,
+                "max_length": hi,
+                "actual_length": len(value),
+            }
+            raise PydanticKnownError("too_short" if len(value) < lo else "too_long", ctx)
+        return value
+
+    return BeforeValidator(check)
 
 
-_WHEEL_COUNT = BeforeValidator(_check_wheel_count)
+_WHEEL_COUNT = count(MIN_WHEELS, MAX_WHEELS)
 
 #: One value per wheel: 3 to 8 numbers (the count must be the robot's).
 WheelValues = Annotated[tuple[Real, ...], _WHEEL_COUNT, _Marker("wheels")]
@@ -270,121 +290,23 @@ RollerAngles = Annotated[
 ]
 
 
-def _finite(value: Any, *, where: tuple[object, ...], whole: Any) -> float:
-    """One number of a compound value: finite (an integer is accepted)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise FieldValueError(
-            PATH,
-            *where,
-            " = ",
-            shown(value),
-            ": expected a number (allowed range: finite)",
-            *_in_whole(whole),
+def _rows_tag(value: Any) -> str:
+    """``"rows"`` for a non-empty list of lists, ``"flat"`` for anything else (one row)."""
+    lists = isinstance(value, (list, tuple)) and all(isinstance(r, (list, tuple)) for r in value)
+    return "rows" if lists and value else "flat"
+
+
+def _ordered(value: Any) -> Any:
+    """``[lo, hi]`` with ``lo < hi`` (its shape and numbers are the type's to check)."""
+    if isinstance(value, (list, tuple)) and len(value) == 2:
+        lo, hi = value
+        finite = all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+            for x in value
         )
-    try:
-        x = float(value)
-    except OverflowError:
-        x = math.inf
-    if not math.isfinite(x):
-        raise FieldValueError(
-            PATH, *where, " = ", shown(value), ": allowed range: finite", *_in_whole(whole)
-        )
-    return x
-
-
-def _in_whole(whole: Any) -> tuple[object, ...]:
-    """The tail of a message about one number of a compound value (made only on error)."""
-    return (" (in ", PATH, " = ", shown(whole), ")")
-
-
-def _triple(row: Any, *, index: int, what: str) -> tuple[float, float, float]:
-    """Row ``index`` of a list of 3-vectors, checked."""
-    where = (f"[{index}]",)
-    if not isinstance(row, (list, tuple)):
-        raise FieldValueError(PATH, *where, " = ", shown(row), f": expected a list of {what}")
-    if len(row) != 3:
-        raise FieldValueError(
-            PATH, *where, " = ", shown(row), f": expected a list of {what}, got {len(row)} elements"
-        )
-    a, b, c = (_finite(x, where=(*where, f"[{i}]"), whole=row) for i, x in enumerate(row))
-    return (a, b, c)
-
-
-def _check_rows(value: Any) -> Any:
-    """A ``rows`` value: 3 numbers, or 1..MAX_SINES rows of 3 (one row is 3 numbers)."""
-    if (
-        isinstance(value, (list, tuple))
-        and value
-        and all(isinstance(r, (list, tuple)) for r in value)
-    ):
-        if len(value) > MAX_SINES:
-            raise FieldValueError(
-                PATH, f": {len(value)} rows: allowed range: 1..{MAX_SINES} rows of 3 numbers"
-            )
-        rows = tuple(_triple(r, index=j, what="3 numbers") for j, r in enumerate(value))
-        return rows[0] if len(rows) == 1 else rows
-    what = f"3 numbers or 1..{MAX_SINES} rows of 3"
-    if not isinstance(value, (list, tuple)):
-        raise FieldValueError(PATH, " = ", shown(value), f": expected a list of {what}")
-    if len(value) != 3:
-        raise FieldValueError(
-            PATH, " = ", shown(value), f": expected a list of {what}, got {len(value)} elements"
-        )
-    a, b, c = (_finite(x, where=(f"[{i}]",), whole=value) for i, x in enumerate(value))
-    return (a, b, c)
-
-
-def _check_centres(value: Any) -> Any:
-    """RBF centres: ``"uniform"`` (``None``) or 1..MAX_RBF_NODES points ``[vx, vy, w]``."""
-    if value is None or (isinstance(value, str) and value == UNIFORM):
-        return None
-    if not isinstance(value, (list, tuple)) or not 1 <= len(value) <= MAX_RBF_NODES:
-        raise FieldValueError(
-            PATH,
-            " = ",
-            shown(value),
-            f': expected "uniform" or a list of 1..{MAX_RBF_NODES} [vx, vy, w] centres',
-        )
-    return tuple(_triple(c, index=j, what="3 numbers") for j, c in enumerate(value))
-
-
-def _check_poses(value: Any) -> Any:
-    """Waypoint poses: 2..MAX_WAYPOINTS points ``[x, y, theta]``."""
-    if not isinstance(value, (list, tuple)) or not 2 <= len(value) <= MAX_WAYPOINTS:
-        raise FieldValueError(
-            PATH,
-            " = ",
-            shown(value),
-            f": expected a list of 2..{MAX_WAYPOINTS} poses [x, y, theta] of finite numbers",
-        )
-    return tuple(_triple(p, index=j, what="3 numbers [x, y, theta]") for j, p in enumerate(value))
-
-
-def _check_times(value: Any) -> Any:
-    """Waypoint times: 2..MAX_WAYPOINTS finite numbers."""
-    if not isinstance(value, (list, tuple)) or not 2 <= len(value) <= MAX_WAYPOINTS:
-        raise FieldValueError(
-            PATH,
-            " = ",
-            shown(value),
-            f": expected a list of 2..{MAX_WAYPOINTS} numbers"
-            " (one time per pose, strictly increasing)",
-        )
-    return tuple(_finite(x, where=(f"[{i}]",), whole=value) for i, x in enumerate(value))
-
-
-def _check_interval(value: Any) -> Any:
-    """``[lo, hi]`` with ``lo < hi``, both finite."""
-    if not isinstance(value, (list, tuple)):
-        raise FieldValueError(PATH, " = ", shown(value), ": expected a list of [lo, hi]")
-    if len(value) != 2:
-        raise FieldValueError(
-            PATH, " = ", shown(value), f": expected a list of [lo, hi], got {len(value)} elements"
-        )
-    lo, hi = (_finite(x, where=(f"[{i}]",), whole=value) for i, x in enumerate(value))
-    if not lo < hi:
-        raise FieldValueError(PATH, " = ", shown(value), ": allowed range: lo < hi")
-    return (lo, hi)
+        if finite and not lo < hi:
+            raise FieldValueError(PATH, " = ", shown(value), ": allowed range: lo < hi")
+    return value
 
 
 def _check_weights(value: Any, info: ValidationInfo) -> Any:
@@ -410,10 +332,7 @@ def _check_weights(value: Any, info: ValidationInfo) -> Any:
             f': expected "{ZEROS}", the name of a .npy or .csv file,'
             " or 3 rows (x, y, theta) of rbf_nodes numbers each",
         )
-    return tuple(
-        tuple(_finite(x, where=(f"[{j}]", f"[{i}]"), whole=row) for i, x in enumerate(row))
-        for j, row in enumerate(rows)
-    )
+    return value  # its numbers are the type's to check
 
 
 #: Largest weights file read, bytes (3 rows of MAX_RBF_NODES numbers take a
@@ -477,13 +396,27 @@ def _read_weights(text: str, base_dir: Path | None) -> tuple[tuple[float, ...], 
     return tuple(tuple(float(x) for x in row) for row in values)
 
 
-Rows = Annotated[tuple[RealVec3, ...] | RealVec3, BeforeValidator(_check_rows), _Marker("rows")]
-Centres = Annotated[
-    tuple[RealVec3, ...] | None, BeforeValidator(_check_centres), _Marker("centres")
+#: One row of three numbers, or up to ``MAX_SINES`` rows (one row is kept as a 3-vector).
+Rows = Annotated[
+    Annotated[RealVec3, Tag("flat")]
+    | Annotated[
+        tuple[RealVec3, ...],
+        count(1, MAX_SINES),
+        AfterValidator(lambda rows: rows[0] if len(rows) == 1 else rows),
+        Tag("rows"),
+    ],
+    Discriminator(_rows_tag),
+    _Marker("rows"),
 ]
-Interval = Annotated[tuple[Real, Real], BeforeValidator(_check_interval), _Marker("interval")]
-Poses = Annotated[tuple[RealVec3, ...], BeforeValidator(_check_poses), _Marker("poses")]
-Times = Annotated[tuple[Real, ...], BeforeValidator(_check_times), _Marker("times")]
+#: RBF centres: ``"uniform"`` (``None``) or 1..MAX_RBF_NODES points ``[vx, vy, w]``.
+Centres = Annotated[
+    Annotated[tuple[RealVec3, ...], count(1, MAX_RBF_NODES)] | None,
+    BeforeValidator(lambda v: None if v == UNIFORM else v),
+    _Marker("centres"),
+]
+Interval = Annotated[tuple[Real, Real], BeforeValidator(_ordered), _Marker("interval")]
+Poses = Annotated[tuple[RealVec3, ...], count(2, MAX_WAYPOINTS), _Marker("poses")]
+Times = Annotated[tuple[Real, ...], count(2, MAX_WAYPOINTS), _Marker("times")]
 #: Initial RBF weights: one row of ``rbf_nodes`` numbers per axis.
 Weights = tuple[tuple[float, ...], ...]
 WeightsField = Annotated[
@@ -603,7 +536,11 @@ class FieldSpec:
             return f'"{UNIFORM}" or rbf_nodes centres [vx, vy, w] of finite numbers'
         if kind == "interval":
             return "lo < hi, finite"
-        if kind == "int":
+        return self.range_text()
+
+    def range_text(self) -> str:
+        """The allowed numbers in words (of each number for a list): ``"> 0 and finite"``."""
+        if self.kind == "int":
             if self.hi is None:
                 return f">= {num(self.lo)}"
             return f"{num(self.lo)}..{num(self.hi)}"

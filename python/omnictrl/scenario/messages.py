@@ -22,7 +22,17 @@ from pydantic import ValidationError
 
 from ..errors import ConfigError
 from .faults import Faults
-from .fields import FieldSpec, FieldValueError, describe, shown
+from .fields import (
+    MAX_RBF_NODES,
+    MAX_SINES,
+    MAX_WAYPOINTS,
+    MAX_WHEELS,
+    MIN_WHEELS,
+    FieldSpec,
+    FieldValueError,
+    describe,
+    shown,
+)
 from .reference import REFERENCE_TYPE_NAMES, REFERENCE_TYPES
 from .robot import Robot
 from .sections import (
@@ -187,12 +197,33 @@ def unknown_top_key(key: str, value: Any) -> ConfigError:
 _NOT_A_TABLE = {"model_type", "model_attributes_type", "dict_type", "union_tag_not_found"}
 _NOT_A_LIST = {"tuple_type", "list_type", "iterable_type"}
 _LENGTH = {"too_short", "too_long", "missing"}
-_NOT_A_NUMBER = {"float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"}
-_VECTOR_WHAT = {
-    "vec2": "2 numbers",
-    "vec3": "3 numbers",
-    "wheels": "3 to 8 numbers (one per wheel)",
+#: What a list field holds, in its messages: the whole value, whether a wrong
+#: count is told, and one of its rows (``""``: it has none).
+_LISTS: dict[str, tuple[str, bool, str]] = {
+    "vec2": ("a list of 2 numbers", True, ""),
+    "vec3": ("a list of 3 numbers", True, ""),
+    "wheels": (f"a list of {MIN_WHEELS} to {MAX_WHEELS} numbers (one per wheel)", True, ""),
+    "interval": ("a list of [lo, hi]", True, ""),
+    "rows": (f"a list of 3 numbers or 1..{MAX_SINES} rows of 3", True, "3 numbers"),
+    "centres": (
+        f'"uniform" or a list of 1..{MAX_RBF_NODES} [vx, vy, w] centres',
+        False,
+        "3 numbers",
+    ),
+    "poses": (
+        f"a list of 2..{MAX_WAYPOINTS} poses [x, y, theta] of finite numbers",
+        False,
+        "3 numbers [x, y, theta]",
+    ),
+    "times": (
+        f"a list of 2..{MAX_WAYPOINTS} numbers (one time per pose, strictly increasing)",
+        False,
+        "",
+    ),
+    "weights": ("", False, ""),
 }
+#: The kinds whose first problem alone is reported (the whole value, then a row, then a number).
+_FIRST_ONLY = {"rows", "centres", "poses", "times", "interval", "weights"}
 
 
 def _lookup(raw: Any, path: Sequence[Any]) -> tuple[bool, Any]:
@@ -209,52 +240,67 @@ def _lookup(raw: Any, path: Sequence[Any]) -> tuple[bool, Any]:
 
 
 def _range_message(where: str, value: Any, spec: FieldSpec, tail: str) -> str:
+    allowed = spec.allowed() if spec.kind not in _LISTS else spec.range_text()
     if spec.kind == "int":
         if isinstance(value, bool) or not isinstance(value, int):
-            return (
-                f"{where} = {shown(value)}: expected an integer (allowed range: {spec.allowed()})"
-            )
-        return f"{where} = {value}: allowed range: {spec.allowed()}"
+            return f"{where} = {shown(value)}: expected an integer (allowed range: {allowed})"
+        return f"{where} = {value}: allowed range: {allowed}"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return (
-            f"{where} = {shown(value)}: expected a number (allowed range: {spec.allowed()}){tail}"
-        )
+        return f"{where} = {shown(value)}: expected a number (allowed range: {allowed}){tail}"
     # out of range, or not finite (an integer too large for a float too)
-    return f"{where} = {shown(value)}: allowed range: {spec.allowed()}{tail}"
+    return f"{where} = {shown(value)}: allowed range: {allowed}{tail}"
+
+
+def _list_message(path: str, value: Any, what: str, counted: bool) -> str:
+    got = f", got {len(value)} elements" if counted and isinstance(value, (list, tuple)) else ""
+    return f"{path} = {shown(value)}: expected {what}{got}"
 
 
 def _field_message(
     error: Mapping[str, Any], section: str, key: str, rest: Sequence[Any], spec: FieldSpec, raw: Any
-) -> tuple[ConfigError, bool]:
-    """The message of one error of one field; and whether it is about the whole value."""
+) -> tuple[ConfigError, int]:
+    """The message of one error of one field; and the depth of what it is about (0: all of it)."""
     path = f"{section}.{key}"
     kind, etype = spec.kind, error["type"]
+    tag = rest[0] if kind == "rows" and rest else ""
+    rest = rest[1:] if tag else rest
     found, whole = _lookup(raw, [section, key])
     if not found:
         whole = error.get("input") if not rest else None
-    if kind in _VECTOR_WHAT:
-        what = _VECTOR_WHAT[kind]
-        if etype in _NOT_A_LIST:
-            return ConfigError(f"{path} = {shown(whole)}: expected a list of {what}", path), True
-        if etype in _LENGTH:
-            n = len(whole) if isinstance(whole, (list, tuple)) else "?"
-            message = f"{path} = {shown(whole)}: expected a list of {what}, got {n} elements"
-            return ConfigError(message, path), True
+    if kind in _LISTS:
+        what, counted, row = _LISTS[kind]
+        depth = len(rest) - (etype == "missing")  # a missing element: its list is at fault
+        if etype in _NOT_A_LIST | _LENGTH and depth == 0:
+            if tag == "rows":  # too many rows
+                message = (
+                    f"{path}: {len(whole)} rows: allowed range: 1..{MAX_SINES} rows of 3 numbers"
+                )
+            else:
+                message = _list_message(path, whole, what, counted)
+            return ConfigError(message, path), 0
+        if etype in _NOT_A_LIST | _LENGTH and depth == 1 and row:
+            _, value = _lookup(raw, [section, key, rest[0]])
+            return ConfigError(
+                _list_message(f"{path}[{rest[0]}]", value, f"a list of {row}", True), path
+            ), 1
         if rest:
-            where = f"{path}[{rest[0]}]"
-            tail = f" (in {path} = {shown(whole)})" if found else ""
+            where = path + "".join(f"[{i}]" for i in rest)
+            found, parent = _lookup(raw, [section, key, *rest[:-1]])
+            tail = f" (in {path} = {shown(parent)})" if found else ""
             message = _range_message(where, error.get("input"), spec, tail)
-            return ConfigError(message, path, location=where), False
+            if kind in _FIRST_ONLY:
+                return ConfigError(message, path), len(rest)
+            return ConfigError(message, path, location=where), len(rest)
     if kind == "enum":
         message = f"{path} = {shown(whole)}: allowed values: {spec.allowed()}"
-        return ConfigError(message, path), True
+        return ConfigError(message, path), 0
     if kind == "text":
-        return ConfigError(f"{path} = {shown(whole)}: expected a string", path), True
+        return ConfigError(f"{path} = {shown(whole)}: expected a string", path), 0
     if kind == "bool":
-        return ConfigError(f"{path} = {shown(whole)}: expected true or false", path), True
+        return ConfigError(f"{path} = {shown(whole)}: expected true or false", path), 0
     if kind in ("float", "int") and not rest:
-        return ConfigError(_range_message(path, whole, spec, ""), path), True
-    return ConfigError(f"{path} = {shown(whole)}: {error['msg']}", path), True
+        return ConfigError(_range_message(path, whole, spec, ""), path), 0
+    return ConfigError(f"{path} = {shown(whole)}: {error['msg']}", path), 0
 
 
 def _from_value_error(error: Mapping[str, Any], path: str) -> list[ConfigError] | None:
@@ -269,36 +315,41 @@ def _from_value_error(error: Mapping[str, Any], path: str) -> list[ConfigError] 
     return None
 
 
-def _one(error: Mapping[str, Any], raw: Any) -> tuple[list[ConfigError], str, bool]:
-    """The errors of one pydantic error; the field they are about; whether about all of it."""
+def _one(error: Mapping[str, Any], raw: Any) -> tuple[list[ConfigError], str, int, bool]:
+    """The errors of one pydantic error, the field, the depth (0: all of it), whether first only."""
     loc = list(error["loc"])
     etype = error["type"]
     if not loc:
         own = _from_value_error(error, "")
         if own is not None:
-            return own, "", True
-        return [ConfigError(f"scenario: expected a table, got {shown(raw)}", "")], "", True
+            return own, "", 0, False
+        return [ConfigError(f"scenario: expected a table, got {shown(raw)}", "")], "", 0, False
     head = str(loc[0])
     if len(loc) == 1:
         if etype == "extra_forbidden":
             found, value = _lookup(raw, [head])
-            return [unknown_top_key(head, value if found else None)], head, True
+            return [unknown_top_key(head, value if found else None)], head, 0, False
         own = _from_value_error(error, head)
         if own is not None:
-            return own, head, True
+            return own, head, 0, False
         found, value = _lookup(raw, [head])
         value = value if found else error.get("input")
         if head in SECTIONS and etype in _NOT_A_TABLE:
             message = f"{head} = {shown(value)}: expected a table [{head}]"
-            return [ConfigError(message, head)], head, True
+            return [ConfigError(message, head)], head, 0, False
         if head == "reference" and etype == "union_tag_invalid":
             _, tag = _lookup(raw, ["reference", "type"])
             allowed = ", ".join(f'"{t}"' for t in REFERENCE_TYPE_NAMES)
             message = f"reference.type = {shown(tag)}: allowed values: {allowed}"
-            return [ConfigError(message, "reference.type")], "reference.type", True
+            return [ConfigError(message, "reference.type")], "reference.type", 0, False
         if head in TOP_KEYS:
-            return [ConfigError(f"{head} = {shown(value)}: expected a string", head)], head, True
-        return [ConfigError(f"{head} = {shown(value)}: {error['msg']}", head)], head, True
+            return (
+                [ConfigError(f"{head} = {shown(value)}: expected a string", head)],
+                head,
+                0,
+                False,
+            )
+        return [ConfigError(f"{head} = {shown(value)}: {error['msg']}", head)], head, 0, False
     section = head
     model: type[Any] = PlantParams
     if section == "reference":
@@ -307,23 +358,23 @@ def _one(error: Mapping[str, Any], raw: Any) -> tuple[list[ConfigError], str, bo
         model = REFERENCE_TYPES.get(kind, REFERENCE_TYPES["sinusoid"])
         if len(loc) == 1:  # a rule of the reference type as a whole
             own = _from_value_error(error, section) or [ConfigError(str(error["msg"]), section)]
-            return own, section, True
+            return own, section, 0, False
         if etype == "extra_forbidden":
-            return [unknown_reference_key(kind, str(loc[1]))], f"reference.{loc[1]}", True
+            return [unknown_reference_key(kind, str(loc[1]))], f"reference.{loc[1]}", 0, False
     elif section in SECTIONS:
         model = SECTIONS[section][0][0]
         if etype == "extra_forbidden":
-            return [unknown_key(section, str(loc[1]))], f"{section}.{loc[1]}", True
+            return [unknown_key(section, str(loc[1]))], f"{section}.{loc[1]}", 0, False
     key = str(loc[1])
     path = f"{section}.{key}"
     own = _from_value_error(error, path)
     if own is not None:
-        return own, path, True
+        return own, path, 0, False
     spec = specs(model).get(key)
     if spec is None:
-        return [ConfigError(f"{path}: {error['msg']}", path)], path, True
-    err, whole = _field_message(error, section, key, loc[2:], spec, raw)
-    return [err], path, whole
+        return [ConfigError(f"{path}: {error['msg']}", path)], path, 0, False
+    err, depth = _field_message(error, section, key, loc[2:], spec, raw)
+    return [err], path, depth, spec.kind in _FIRST_ONLY
 
 
 def _rank(err: ConfigError) -> tuple[int, int]:
@@ -356,21 +407,23 @@ def from_validation_error(
         first); an error about a whole vector (not a list, a wrong length)
         replaces those about its elements.
     """
-    whole_fields: set[str] = set()
-    entries: list[tuple[ConfigError, str, bool]] = []
+    entries: list[tuple[ConfigError, str, int, bool]] = []
     for error in exc.errors(include_url=False):
-        errs, field, whole = _one(error, raw)
-        if field in ignore:
-            continue
-        if whole:
-            whole_fields.add(field)
-        entries.extend((e, field, whole) for e in errs)
+        errs, field, depth, first_only = _one(error, raw)
+        if field not in ignore:
+            entries.extend((e, field, depth, first_only) for e in errs)
+    depths: dict[str, int] = {}
+    for _, field, depth, _ in entries:
+        depths[field] = min(depth, depths.get(field, depth))
     out: list[ConfigError] = []
     seen: set[str] = set()
-    for err, field, whole in entries:
-        if (not whole and field in whole_fields) or err.message in seen:
+    done: set[str] = set()  # the fields whose first problem alone is reported
+    for err, field, depth, first_only in entries:
+        if depth > depths[field] or err.message in seen or field in done:
             continue
         seen.add(err.message)
+        if first_only:
+            done.add(field)
         out.append(err)
     out.sort(key=_rank)
     return ConfigError.combine(out or [ConfigError(str(exc), "")])
