@@ -163,13 +163,14 @@ fn set_fields(p: &mut OmnictrlParams, f: &Fields) {
             dst[i] = v[i].to_f64(dst[i]);
         }
     }
+    let [centre_lo, centre_hi] = &mut p.rbf_centre_range;
     let scalars = [
         &mut p.r1,
         &mut p.r2,
         &mut p.rho,
         &mut p.rho_w,
-        &mut p.rbf_centre_range[0],
-        &mut p.rbf_centre_range[1],
+        centre_lo,
+        centre_hi,
         &mut p.rbf_width,
         &mut p.cross_eps,
         &mut p.barrier_clip,
