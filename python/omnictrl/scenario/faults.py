@@ -150,8 +150,11 @@ class FaultKind:
         The size's unit.
     doc : str
         What it does, in a few words.
+    sizes : tuple of float
+        The sizes a study takes when it names none: from one the paper's
+        controller shrugs off to one that breaks it (on ``paper``).
     window : str
-        The prefix of its ``*_start`` and ``*_duration`` keys.
+        The prefix of its ``*_start`` and ``*_duration`` keys (default: its name).
     vector : bool
         The key is a 3-vector: the size is its x component.
     integer : bool
@@ -163,22 +166,23 @@ class FaultKind:
     duration : float or None
         Its own duration, s, whatever the study's (a push lasts 0.2 s);
         ``0`` for a fault that has no duration key (a failing wheel stays failed).
-    sizes : tuple of float
-        The sizes a study takes when it names none: from one the paper's
-        controller shrugs off to one that breaks it (on ``paper``).
     """
 
     name: str
     key: str
     unit: str
     doc: str
-    window: str
+    sizes: tuple[float, ...]
+    window: str = ""
     vector: bool = False
     integer: bool = False
     fixed: tuple[tuple[str, Any], ...] = ()
     mujoco: bool = False
     duration: float | None = None
-    sizes: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.window:
+            object.__setattr__(self, "window", self.name)
 
     def changes(self, size: float, *, start: float, duration: float) -> dict[str, Any]:
         """The ``faults.*`` changes that give this fault of ``size`` over a window.
@@ -206,114 +210,79 @@ class FaultKind:
         return out
 
 
+_KINDS = (
+    FaultKind(
+        "delay", "delay_periods", "periods", "pose and V k periods late", (10, 30, 64), integer=True
+    ),
+    FaultKind("missed", "missed_rate", "", "share of periods missed", (0.5, 0.9, 1.0)),
+    FaultKind("jitter", "jitter", "s", "torques late within the period", (5e-4, 9e-4)),
+    FaultKind(
+        "encoders",
+        "encoder_cpr",
+        "counts/rev",
+        "V from quantised encoders",
+        (4096, 2048, 1024),
+        window="encoder",
+        integer=True,
+    ),
+    FaultKind("dropout", "dropout_rate", "", "share of poses lost", (0.9, 0.99, 1.0)),
+    FaultKind(
+        "outliers",
+        "outlier_size",
+        "m",
+        "spikes on the position (1 %)",
+        (0.2, 0.45, 1.0),
+        window="outlier",
+    ),
+    FaultKind("bias", "bias_q", "m", "offset on the measured x", (0.05, 0.2, 0.45), vector=True),
+    FaultKind(
+        "stuck",
+        "stuck_duration",
+        "s",
+        "pose sensor frozen",
+        (1.0, 3.0, 10.0),
+        fixed=(("stuck", "pose"),),
+    ),
+    FaultKind(
+        "torque_limit",
+        "torque_limit_scale",
+        "",
+        "share of the limits delivered",
+        (1e-3, 3e-4, 1e-4),
+    ),
+    FaultKind("payload", "payload_mass", "kg", "mass added", (9.0, 27.0, 81.0)),
+    FaultKind(
+        "pulse",
+        "pulse",
+        "m/s^2",
+        "a push along x for 0.2 s",
+        (10.0, 30.0, 50.0),
+        vector=True,
+        duration=0.2,
+    ),
+    FaultKind(
+        "reference_jump", "reference_jump", "m", "q_r steps in x", (0.2, 0.45, 0.6), vector=True
+    ),
+    FaultKind(
+        "wheel",
+        "wheel_effectiveness",
+        "",
+        "share of torque wheel 1 delivers",
+        (0.5, 0.2, 0.0),
+        fixed=(("wheel", 1),),
+        duration=0,
+    ),
+    FaultKind(
+        "slip",
+        "slip_friction",
+        "",
+        "share of the floor's friction left",
+        (0.1, 0.01, 0.001),
+        mujoco=True,
+    ),
+)
 #: Every fault, for studies (``omnictrl faults``).
-FAULT_KINDS: dict[str, FaultKind] = {
-    k.name: k
-    for k in (
-        FaultKind(
-            "delay",
-            "delay_periods",
-            "periods",
-            "pose and V k periods late",
-            "delay",
-            integer=True,
-            sizes=(10, 30, 64),
-        ),
-        FaultKind(
-            "missed", "missed_rate", "", "share of periods missed", "missed", sizes=(0.5, 0.9, 1.0)
-        ),
-        FaultKind(
-            "jitter", "jitter", "s", "torques late within the period", "jitter", sizes=(5e-4, 9e-4)
-        ),
-        FaultKind(
-            "encoders",
-            "encoder_cpr",
-            "counts/rev",
-            "V from quantised encoders",
-            "encoder",
-            integer=True,
-            sizes=(4096, 2048, 1024),
-        ),
-        FaultKind(
-            "dropout", "dropout_rate", "", "share of poses lost", "dropout", sizes=(0.9, 0.99, 1.0)
-        ),
-        FaultKind(
-            "outliers",
-            "outlier_size",
-            "m",
-            "spikes on the position (1 %)",
-            "outlier",
-            sizes=(0.2, 0.45, 1.0),
-        ),
-        FaultKind(
-            "bias",
-            "bias_q",
-            "m",
-            "offset on the measured x",
-            "bias",
-            vector=True,
-            sizes=(0.05, 0.2, 0.45),
-        ),
-        FaultKind(
-            "stuck",
-            "stuck_duration",
-            "s",
-            "pose sensor frozen",
-            "stuck",
-            fixed=(("stuck", "pose"),),
-            sizes=(1.0, 3.0, 10.0),
-        ),
-        FaultKind(
-            "torque_limit",
-            "torque_limit_scale",
-            "",
-            "share of the limits delivered",
-            "torque_limit",
-            sizes=(1e-3, 3e-4, 1e-4),
-        ),
-        FaultKind(
-            "payload", "payload_mass", "kg", "mass added", "payload", sizes=(9.0, 27.0, 81.0)
-        ),
-        FaultKind(
-            "pulse",
-            "pulse",
-            "m/s^2",
-            "a push along x for 0.2 s",
-            "pulse",
-            vector=True,
-            duration=0.2,
-            sizes=(10.0, 30.0, 50.0),
-        ),
-        FaultKind(
-            "reference_jump",
-            "reference_jump",
-            "m",
-            "q_r steps in x",
-            "reference_jump",
-            vector=True,
-            sizes=(0.2, 0.45, 0.6),
-        ),
-        FaultKind(
-            "wheel",
-            "wheel_effectiveness",
-            "",
-            "share of torque wheel 1 delivers",
-            "wheel",
-            fixed=(("wheel", 1),),
-            duration=0,
-            sizes=(0.5, 0.2, 0.0),
-        ),
-        FaultKind(
-            "slip",
-            "slip_friction",
-            "",
-            "share of the floor's friction left",
-            "slip",
-            mujoco=True,
-            sizes=(0.1, 0.01, 0.001),
-        ),
-    )
-}
+FAULT_KINDS: dict[str, FaultKind] = {k.name: k for k in _KINDS}
 
 #: The ``[faults]`` key of the size of each table of the core's ``faults`` section.
 TABLE_KEYS: dict[str, str] = {
