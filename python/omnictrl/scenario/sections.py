@@ -97,24 +97,8 @@ def _problem(message: str, field: str) -> ConfigError:
 class PlantParams(Section):
     """Physical parameters of the robot (``[plant]`` and ``[model]``).
 
-    Defaults are the paper's robot. All values must be > 0 and finite.
-
-    Attributes
-    ----------
-    m : float
-        Mass, kg.
-    L : float
-        Distance from the centre of mass to each wheel, m.
-    r : float
-        Wheel radius, m.
-    Iv : float
-        Yaw moment of inertia of the robot, kg m^2.
-    Iw : float
-        Moment of inertia of one wheel about its axle, kg m^2.
-    c : float
-        Viscous friction coefficient of a wheel, N m s/rad.
-    n : float
-        Gear ratio from motor to wheel, dimensionless.
+    Defaults are the core's (the paper's robot); every value must be > 0
+    and finite. Each field's unit and meaning are declared with it.
     """
 
     core_section = "plant"
