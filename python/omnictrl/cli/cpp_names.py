@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..scenario import ControllerParams, PlantParams, specs
+from ..scenario.faults import Faults
 from ..scenario.robot import Robot
 
 __all__ = ["C_HEADER", "HEADER_PATH", "main", "render"]
@@ -28,6 +29,13 @@ __all__ = ["C_HEADER", "HEADER_PATH", "main", "render"]
 #: The generated header and the C header it reads, relative to the repository's root.
 HEADER_PATH = Path("crates/omnictrl-ffi/cpp/include/omnictrl/parameter_names.hpp")
 C_HEADER = Path("crates/omnictrl-ffi/include/omnictrl.h")
+
+#: The keys of ``[robot]`` and ``[faults]`` the C interface carries in fields of
+#: other names (``robot``, ``wheels``, ``fault_*``): the C++ loader reads them one by one.
+_NAMED: tuple[tuple[str, type[object], tuple[str, ...]], ...] = (
+    ("robot", Robot, tuple(specs(Robot))),
+    ("faults", Faults, ("wheel", "wheel_effectiveness", "wheel_start")),
+)
 
 #: The C++ loader's reader of each kind of schema field.
 _READERS = {
@@ -79,6 +87,11 @@ def _table(macro: str, prefix: str, model: type[object], carried: Sequence[str])
 def render(c_header: str) -> str:
     """The text of ``parameter_names.hpp``.
 
+    Raises
+    ------
+    KeyError
+        If a key the C++ loader reads one by one is not in the schema.
+
     Parameters
     ----------
     c_header : str
@@ -123,6 +136,12 @@ def render(c_header: str) -> str:
     for key, names in choices:
         quoted = ", ".join(f'"{n}"' for n in names)
         lines.append(f"inline constexpr std::string_view {key}[] = {{{quoted}}};")
+    lines += ["", "// The names of the parameters read one by one: robot.<key> and faults.<key>."]
+    for section, model, keys in _NAMED:
+        for key in keys:
+            if key not in specs(model):
+                raise KeyError(f"{section}.{key} is not a key of the scenario schema")
+            lines.append(f'inline constexpr char {section}_{key}[] = "{section}.{key}";')
     lines += [
         "",
         "}  // namespace omnictrl::names",

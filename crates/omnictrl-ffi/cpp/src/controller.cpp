@@ -8,7 +8,8 @@
 
 #include <cstdio>
 #include <cstring>
-#include <initializer_list>
+#include <string_view>
+#include <utility>
 
 namespace omnictrl {
 
@@ -29,6 +30,28 @@ std::string field_of(const std::string& message) {
   const std::size_t colon = message.find(':');
   const std::size_t end = eq < colon ? eq : colon;
   return end == std::string::npos ? message : message.substr(0, end);
+}
+
+// A C message with the C interface's name of a custom robot's or a known
+// fault's field (`robot.wheels.radius[1] = 0: ...`) under the parameter's
+// (`robot.radius[1] = 0: ...`), as the scenario file spells it.
+std::string with_parameter_names(const std::string& message) {
+  static constexpr std::pair<std::string_view, std::string_view> kRenamed[] = {
+      {"robot.wheels.position", names::robot_position_x},
+      {"robot.wheels.direction", names::robot_drive_angle_deg},
+      {"robot.wheels.radius", names::robot_radius},
+      {"robot.wheels.roller_angle_deg", names::robot_roller_angle_deg},
+      {"robot.wheels", "robot"},
+      {"faults.wheel.wheel", names::faults_wheel},
+      {"faults.wheel.effectiveness", names::faults_wheel_effectiveness},
+      {"faults.wheel.start", names::faults_wheel_start},
+  };
+  for (const auto& [from, to] : kRenamed) {
+    if (message.compare(0, from.size(), from) != 0) continue;
+    const std::string rest = message.substr(from.size());  // "[1] = 0: ...", " = 2: ...", ": ..."
+    if (rest.empty() || rest[0] == '[' || rest[0] == ' ' || rest[0] == ':') return std::string(to) + rest;
+  }
+  return message;
 }
 
 Result not_finite(const std::string& field, double v) {
@@ -145,7 +168,7 @@ Result TrackingController::configure(const Parameters& p) {
   const omnictrl_params c = p.to_c();
   char err[512] = {0};
   if (omnictrl_controller_init(&ctrl_, &c, err, sizeof err) != 0) {
-    const std::string message(err);
+    const std::string message = with_parameter_names(err);
     return Result::failure(field_of(message), message);
   }
   // The C interface has checked n_wheels against the robot: the joints must match it.

@@ -5,17 +5,21 @@
 #include "omnictrl/parameter_names.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
+#include <string_view>
 #include <utility>
 
 namespace omnictrl {
 
 namespace {
 
-constexpr const char* kWheelLists[] = {
-    "robot.wheels.position_x",  "robot.wheels.position_y", "robot.wheels.direction_x",
-    "robot.wheels.direction_y", "robot.wheels.radius",     "robot.wheels.roller_angle_deg",
-};
+constexpr const char* kWheelLists[] = {names::robot_position_x, names::robot_position_y,
+                                       names::robot_drive_angle_deg, names::robot_radius,
+                                       names::robot_roller_angle_deg};
+constexpr const char* kWheelFault[] = {names::faults_wheel, names::faults_wheel_effectiveness,
+                                       names::faults_wheel_start};
+constexpr double kRadiansPerDegree = 3.14159265358979323846 / 180.0;
 constexpr const char* kGroups[] = {"robot.", "model.", "controller.", "faults."};
 
 bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
@@ -112,7 +116,7 @@ class Loader {
 }  // namespace
 
 std::vector<std::string> parameter_names() {
-  std::vector<std::string> n = {"joints", "odometry_prefix", "dt", "use_measured_period", "robot.preset",
+  std::vector<std::string> n = {"joints", "odometry_prefix", "dt", "use_measured_period", names::robot_preset,
                                 "robot.n_wheels"};
   for (const char* w : kWheelLists) n.emplace_back(w);
 #define OMNICTRL_NAME(section, key, reader) n.emplace_back(section #key);
@@ -123,7 +127,7 @@ std::vector<std::string> parameter_names() {
 #undef OMNICTRL_CONTROLLER
 #undef OMNICTRL_MODEL
 #undef OMNICTRL_NAME
-  for (const char* f : {"wheel", "effectiveness", "start"}) n.push_back(std::string("faults.wheel.") + f);
+  for (const char* f : kWheelFault) n.emplace_back(f);
   return n;
 }
 
@@ -145,12 +149,12 @@ Result load_parameters(const ParameterSource& source, Parameters& out) {
   l.flag("use_measured_period", p.use_measured_period);
 
   // The robot, then how many wheels it has (which sizes the per-wheel lists).
-  l.choice("robot.preset", p.robot, parse_robot);
+  l.choice(names::robot_preset, p.robot, parse_robot);
   const bool custom = p.robot == Robot::kCustom;
-  std::vector<double> radius;
-  if (custom) l.read("robot.wheels.radius", radius, "a list of numbers");
+  std::vector<double> xs;
+  if (custom) l.read(names::robot_position_x, xs, "a list of numbers");
   p.n_wheels = (p.robot == Robot::kOmni4 || p.robot == Robot::kMecanum4) ? 4
-               : custom && !radius.empty()                               ? static_cast<std::uint32_t>(radius.size())
+               : custom && !xs.empty()                                   ? static_cast<std::uint32_t>(xs.size())
                                                                          : 3;
   l.count("robot.n_wheels", p.n_wheels);
   if (l.ok() && p.n_wheels > kMaxWheels) {
@@ -159,18 +163,18 @@ Result load_parameters(const ParameterSource& source, Parameters& out) {
   const std::size_t n = p.n_wheels;
   if (custom) {
     for (const char* name : kWheelLists) {
-      const bool optional = std::string(name) == "robot.wheels.roller_angle_deg";
+      const bool optional = std::string_view(name) == names::robot_roller_angle_deg;
       if (!optional && l.ok() && !l.is_set(name)) l.fail(name, ": required for robot.preset = custom");
     }
-    WheelArray px{}, py{}, dx{}, dy{}, rad{}, roller{};
-    l.wheels("robot.wheels.position_x", px, n, false);
-    l.wheels("robot.wheels.position_y", py, n, false);
-    l.wheels("robot.wheels.direction_x", dx, n, false);
-    l.wheels("robot.wheels.direction_y", dy, n, false);
-    l.wheels("robot.wheels.radius", rad, n, false);
-    l.wheels("robot.wheels.roller_angle_deg", roller, n, false);
+    WheelArray px{}, py{}, angle{}, rad{}, roller{};
+    l.wheels(names::robot_position_x, px, n, false);
+    l.wheels(names::robot_position_y, py, n, false);
+    l.wheels(names::robot_drive_angle_deg, angle, n, false);
+    l.wheels(names::robot_radius, rad, n, false);
+    l.wheels(names::robot_roller_angle_deg, roller, n, false);
     for (std::size_t i = 0; i < kMaxWheels; ++i) {
-      p.wheels[i] = i < n ? Wheel{{px[i], py[i]}, {dx[i], dy[i]}, rad[i], roller[i]} : Wheel{};
+      const double a = angle[i] * kRadiansPerDegree;  // the drive direction, from the body x axis
+      p.wheels[i] = i < n ? Wheel{{px[i], py[i]}, {std::cos(a), std::sin(a)}, rad[i], roller[i]} : Wheel{};
     }
   } else {
     for (const char* name : kWheelLists) {
@@ -198,9 +202,9 @@ Result load_parameters(const ParameterSource& source, Parameters& out) {
 #undef OMNICTRL_READ_count
 #undef OMNICTRL_READ_number
 
-  l.count("faults.wheel.wheel", p.fault_wheel);
-  l.number("faults.wheel.effectiveness", p.fault_effectiveness);
-  l.number("faults.wheel.start", p.fault_start);
+  l.count(names::faults_wheel, p.fault_wheel);
+  l.number(names::faults_wheel_effectiveness, p.fault_effectiveness);
+  l.number(names::faults_wheel_start, p.fault_start);
 
   if (!l.ok()) return l.result();
   out = std::move(p);

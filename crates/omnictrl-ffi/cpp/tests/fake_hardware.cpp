@@ -310,12 +310,11 @@ MapSource mecanum_yaml() {
   return {
       {"joints", Strings{"fl", "fr", "rl", "rr"}},
       {"robot.preset", std::string("custom")},
-      {"robot.wheels.position_x", Doubles{0.25, 0.25, -0.25, -0.25}},
-      {"robot.wheels.position_y", Doubles{0.18, -0.18, 0.18, -0.18}},
-      {"robot.wheels.direction_x", std::vector<std::int64_t>{1, 1, 1, 1}},
-      {"robot.wheels.direction_y", std::vector<std::int64_t>{0, 0, 0, 0}},
-      {"robot.wheels.radius", Doubles{0.04, 0.04, 0.04, 0.04}},
-      {"robot.wheels.roller_angle_deg", Doubles{-45.0, 45.0, 45.0, -45.0}},
+      {"robot.position_x", Doubles{0.25, 0.25, -0.25, -0.25}},
+      {"robot.position_y", Doubles{0.18, -0.18, 0.18, -0.18}},
+      {"robot.drive_angle_deg", std::vector<std::int64_t>{0, 0, 0, 0}},
+      {"robot.radius", Doubles{0.04, 0.04, 0.04, 0.04}},
+      {"robot.roller_angle_deg", Doubles{-45.0, 45.0, 45.0, -45.0}},
       {"controller.tau_min", Doubles{-2.0}},
       {"controller.tau_max", Doubles{2.0}},
   };
@@ -539,10 +538,12 @@ void loading() {
       {"unknown preset", "robot.preset", std::string("hexa6"), "robot.preset"},
       {"unknown allocation", "controller.allocation", std::string("best"), "controller.allocation"},
       {"two limits for three wheels", "controller.tau_min", Doubles{-1, -1}, "controller.tau_min"},
-      {"wheel list on a preset", "robot.wheels.radius", Doubles{0.05, 0.05, 0.05}, "robot.wheels.radius"},
+      {"wheel list on a preset", "robot.radius", Doubles{0.05, 0.05, 0.05}, "robot.radius"},
+      {"the old name of a wheel list", "robot.wheels.radius", Doubles{0.05, 0.05, 0.05}, "robot.wheels.radius"},
       {"nine wheels", "robot.n_wheels", std::int64_t{9}, "robot.n_wheels"},
       {"negative node count", "controller.rbf_nodes", std::int64_t{-1}, "controller.rbf_nodes"},
-      {"a double for a count", "faults.wheel.wheel", 1.0, "faults.wheel.wheel"},
+      {"a double for a count", "faults.wheel", 1.0, "faults.wheel"},
+      {"the old name of the known fault", "faults.wheel.wheel", std::int64_t{1}, "faults.wheel.wheel"},
       {"the old spelling of nonsingular", "controller.cross_term", std::string("non_singular"),
        "controller.cross_term"},
       {"the old name of the range", "controller.rbf_centre_lo", -1.0, "controller.rbf_centre_lo"},
@@ -557,14 +558,14 @@ void loading() {
           std::string(b.what) + ": " + (r ? "accepted" : r.message));
   }
   MapSource s = mecanum_yaml();
-  s.values.erase("robot.wheels.direction_y");
+  s.values.erase("robot.drive_angle_deg");
   Parameters p;
   omnictrl::Result r = omnictrl::load_parameters(s, p);
-  CHECK(!r && r.field == "robot.wheels.direction_y", "custom without directions: " + (r ? "accepted" : r.message));
+  CHECK(!r && r.field == "robot.drive_angle_deg", "custom without directions: " + (r ? "accepted" : r.message));
   s = mecanum_yaml();
-  s.values["robot.wheels.radius"] = Doubles{0.04, 0.04, 0.04};
+  s.values["robot.radius"] = Doubles{0.04, 0.04, 0.04};
   r = omnictrl::load_parameters(s, p);
-  CHECK(!r && r.field == "robot.wheels.position_x", "custom, uneven lists: " + (r ? "accepted" : r.message));
+  CHECK(!r && r.field == "robot.radius", "custom, uneven lists: " + (r ? "accepted" : r.message));
   // Values in range are configure's to judge: loaded, then refused with the C interface's field.
   s = kiwi_yaml();
   s.values["controller.b1"] = Doubles{0.5, 0.0, 0.5};
@@ -661,14 +662,18 @@ void bad_parameters() {
   expect_refused(p, "controller.allocation", "unknown allocation");
   p = good;
   p.fault_wheel = 4;
-  expect_refused(p, "faults.wheel.wheel", "fault on a wheel the robot lacks");
+  expect_refused(p, "faults.wheel", "fault on a wheel the robot lacks");
+  p = good;
+  p.fault_wheel = 1;
+  p.fault_effectiveness = 1.5;
+  expect_refused(p, "faults.wheel_effectiveness", "an effectiveness above 1");
   p = good;
   p.robot = Robot::kOmni4;  // n_wheels still 3
   expect_refused(p, "robot.n_wheels", "omni4 on three wheels");
   p = Parameters::preset(Robot::kCustom);
   p.joints = joint_names(3);
   p.wheels[1].radius = 0;
-  expect_refused(p, "robot.wheels.radius[1]", "zero radius");
+  expect_refused(p, "robot.radius[1]", "zero radius");
   p = good;
   p.dt = 0;
   expect_refused(p, "dt", "zero dt");

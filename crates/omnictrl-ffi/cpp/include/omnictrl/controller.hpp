@@ -92,10 +92,11 @@ struct Model {
 
 /// Everything a user sets (from ROS parameters): the robot and its wheel
 /// joints, torque limits, the gains the C interface exposes, the allocation,
-/// a known wheel fault and the control period. Errors name the field as the
-/// C interface does (`controller.b1[1]`, `robot.wheels.radius[1]`, `model.m`,
-/// `robot.n_wheels`, `faults.wheel.effectiveness`), and the wrapper's own
-/// fields as `joints`, `joints[i]`, `dt`, `odometry_prefix`. The fields of
+/// a known wheel fault and the control period. Errors name the parameter as
+/// load_parameters reads it, the scenario file's name (`controller.b1[1]`,
+/// `robot.radius[1]`, `model.m`, `faults.wheel_effectiveness`; and
+/// `robot.n_wheels`), and the wrapper's own fields as `joints`, `joints[i]`,
+/// `dt`, `odometry_prefix`. The fields of
 /// the model and the controller carry the scenario file's names (those of
 /// the C struct): to_c, assign and load_parameters go through the list of
 /// them generated into parameter_names.hpp.

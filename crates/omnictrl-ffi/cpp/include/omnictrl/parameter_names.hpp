@@ -55,6 +55,17 @@ inline constexpr std::string_view cross_term[] = {"nonsingular", "paper"};
 inline constexpr std::string_view compensation[] = {"eq7", "eq21", "off", "limited"};
 inline constexpr std::string_view preset[] = {"kiwi", "omni4", "mecanum4", "custom"};
 
+// The names of the parameters read one by one: robot.<key> and faults.<key>.
+inline constexpr char robot_preset[] = "robot.preset";
+inline constexpr char robot_position_x[] = "robot.position_x";
+inline constexpr char robot_position_y[] = "robot.position_y";
+inline constexpr char robot_drive_angle_deg[] = "robot.drive_angle_deg";
+inline constexpr char robot_radius[] = "robot.radius";
+inline constexpr char robot_roller_angle_deg[] = "robot.roller_angle_deg";
+inline constexpr char faults_wheel[] = "faults.wheel";
+inline constexpr char faults_wheel_effectiveness[] = "faults.wheel_effectiveness";
+inline constexpr char faults_wheel_start[] = "faults.wheel_start";
+
 }  // namespace omnictrl::names
 
 #endif  // OMNICTRL_PARAMETER_NAMES_HPP

@@ -1,5 +1,5 @@
 // omnictrl: Parameters from named parameters (ROS 2 parameters, or a map in
-// a test), under the names the C interface's errors use.
+// a test), under the scenario file's names.
 //
 // Names (all optional; unset ones keep Parameters::paper()'s value):
 //
@@ -9,13 +9,12 @@
 //   use_measured_period             bool      hand update's period to the controller
 //   robot.preset                    string    kiwi | omni4 | mecanum4 | custom
 //   robot.n_wheels                  int       the preset's count by default; a custom
-//                                             robot's: the length of robot.wheels.radius
-//   robot.wheels.position_x         double[]  custom robot only, n_wheels entries each:
-//   robot.wheels.position_y         double[]    contact points, m (body frame)
-//   robot.wheels.direction_x        double[]    drive directions
-//   robot.wheels.direction_y        double[]
-//   robot.wheels.radius             double[]    m
-//   robot.wheels.roller_angle_deg   double[]    degrees (default 0: omni wheels)
+//                                             robot's: the length of robot.position_x
+//   robot.position_x                double[]  custom robot only, n_wheels entries each:
+//   robot.position_y                double[]    contact points, m (body frame)
+//   robot.drive_angle_deg           double[]    drive directions from the body x axis, degrees
+//   robot.radius                    double[]    m
+//   robot.roller_angle_deg          double[]    degrees (default 0: omni wheels)
 //   model.<key>, controller.<key>   the scenario file's [model] and [controller]
 //                                   keys the C interface carries, under the
 //                                   file's names, generated into
@@ -30,9 +29,12 @@
 //     controller.allocation         string    clip | optimal
 //     controller.cross_term         string    nonsingular | paper
 //     controller.compensation       string    eq7 | eq21 | off
-//   faults.wheel.wheel              int       a wheel known to have lost torque, 1-based; 0 none
-//   faults.wheel.effectiveness      double    0..1
-//   faults.wheel.start              double    controller time, s
+//   faults.wheel                    int       a wheel known to have lost torque, 1-based; 0 none
+//   faults.wheel_effectiveness      double    0..1
+//   faults.wheel_start              double    controller time, s
+//
+// Every name under robot., model., controller. and faults. is the scenario
+// file's (docs/scenarios.md), generated into omnictrl/parameter_names.hpp.
 //
 // An integer where a double is expected is taken (YAML reads `9` as an
 // integer). A name under robot., model., controller. or faults. that is
