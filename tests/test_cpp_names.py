@@ -27,6 +27,8 @@ def test_the_cpp_names_are_the_scenario_files() -> None:
     assert {k for k, _ in controller} <= set(ControllerParams.model_fields)
     assert ("rbf_centre_range", "range") in controller and ("cross_term", "choice") in controller
     assert 'cross_term[] = {"nonsingular", "paper"};' in text
+    for name in ("robot.position_x", "robot.drive_angle_deg", "faults.wheel_effectiveness"):
+        assert f'{name.replace(".", "_")}[] = "{name}";' in text
 
 
 def test_a_key_the_c_struct_lacks_is_left_out(tmp_path: Path) -> None:
