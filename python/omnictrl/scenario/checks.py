@@ -190,34 +190,24 @@ def model_errors(s: ScenarioLike) -> list[ConfigError]:
         if out:  # the controller of a singular nominal model cannot be built
             return out
         raise
-    margin1 = _native.call("barrier_terms", e1, list(s.controller.b1))["margin"]
-    for k in range(3):
-        b = s.controller.b1[k]
-        if not margin1[k] > 0.0:
+    for n, key, e, bound, formula in (
+        (1, "q", e1, s.controller.b1, f"q - q_r(0) - beta1, q_r(0) = {vec_text(q_r0)}"),
+        (2, "V", e2, s.controller.b2, f"V - alpha(0) - beta2, alpha(0) = {vec_text(alpha)}"),
+    ):
+        margin = _native.call("barrier_terms", e, list(bound))["margin"]
+        k = next((k for k in range(3) if not margin[k] > 0.0), None)
+        if k is not None:
+            # (e2(0) depends on alpha(0), defined with e1(0) inside the bound: checked after)
             out.append(
                 ConfigError(
-                    f"initial.q[{k}]: initial e1[{k}] = {num(float(e1[k]))} lies outside the"
-                    f" barrier bound (allowed range: |e1| < {num(b)}); the barrier function is"
-                    f" undefined there (e1 = q - q_r(0) - beta1, q_r(0) = {vec_text(q_r0)})",
-                    "initial.q",
-                    location=f"initial.q[{k}]",
+                    f"initial.{key}[{k}]: initial e{n}[{k}] = {num(float(e[k]))} lies outside the"
+                    f" barrier bound (allowed range: |e{n}| < {num(bound[k])}); the barrier"
+                    f" function is undefined there (e{n} = {formula})",
+                    f"initial.{key}",
+                    location=f"initial.{key}[{k}]",
                 )
             )
-            return out  # e2(0) depends on alpha(0), defined with e1(0) inside the bound
-    margin2 = _native.call("barrier_terms", e2, list(s.controller.b2))["margin"]
-    for k in range(3):
-        b = s.controller.b2[k]
-        if not margin2[k] > 0.0:
-            out.append(
-                ConfigError(
-                    f"initial.V[{k}]: initial e2[{k}] = {num(float(e2[k]))} lies outside the"
-                    f" barrier bound (allowed range: |e2| < {num(b)}); the barrier function is"
-                    f" undefined there (e2 = V - alpha(0) - beta2, alpha(0) = {vec_text(alpha)})",
-                    "initial.V",
-                    location=f"initial.V[{k}]",
-                )
-            )
-            break
+            return out
     return out
 
 

@@ -192,10 +192,10 @@ def num(x: float | None) -> str:
     return repr(x)
 
 
-def _plain(value: Any) -> Any:
-    """Tuples as lists, recursively (what tomlkit takes)."""
+def plain(value: Any) -> Any:
+    """Tuples as lists, recursively (the form of a parsed file and of the core's config)."""
     if isinstance(value, tuple | list):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     return value
 
 
@@ -216,9 +216,9 @@ def toml_text(value: Any) -> str:
     try:
         if isinstance(value, Mapping):
             table = tomlkit.inline_table()
-            table.update({str(k): _plain(v) for k, v in value.items()})
+            table.update({str(k): plain(v) for k, v in value.items()})
             return str(table.as_string())
-        return str(tomlkit.item(_plain(value)).as_string())
+        return str(tomlkit.item(plain(value)).as_string())
     except (TypeError, ValueError):  # tomlkit's ConvertError is a TypeError and a ValueError
         return repr(value)
 

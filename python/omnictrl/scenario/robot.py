@@ -21,6 +21,7 @@ from .fields import (
     PositiveWheelValues,
     RollerAngles,
     WheelValues,
+    describe,
     shown,
     spec,
 )
@@ -37,8 +38,10 @@ __all__ = [
 #: Wheels of each preset.
 PRESET_WHEELS: dict[str, int] = {"kiwi": 3, "omni4": 4, "mecanum4": 4}
 
-#: The ``[controller]`` keys with one value per wheel.
-PER_WHEEL_KEYS: tuple[str, ...] = ("tau_min", "tau_max", "dtau_max", "cascade_kp", "cascade_ki")
+#: The ``[controller]`` keys with one value per wheel (declared so by their types).
+PER_WHEEL_KEYS: tuple[str, ...] = tuple(
+    k for k, info in ControllerParams.model_fields.items() if describe(k, info).kind == "wheels"
+)
 
 _SQRT3_2 = math.sqrt(3.0) / 2.0
 

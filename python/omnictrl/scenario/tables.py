@@ -5,17 +5,10 @@ from __future__ import annotations
 from typing import Any
 
 from . import messages
-from .fields import UNIFORM, ZEROS
+from .fields import UNIFORM, ZEROS, plain
 from .sections import Section
 
 __all__ = ["file_table", "plain", "section_table"]
-
-
-def plain(value: Any) -> Any:
-    """Tuples as lists, recursively (the form of a parsed file and of the core's config)."""
-    if isinstance(value, tuple):
-        return [plain(v) for v in value]
-    return value
 
 
 def section_table(section: Section, *skip: str) -> dict[str, Any]:

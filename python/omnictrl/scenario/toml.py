@@ -16,7 +16,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 from ..errors import ConfigError
 from .messages import SECTIONS, specs
-from .robot import PER_WHEEL_KEYS, Robot
+from .robot import Robot, default_per_wheel
 from .sections import CONTROLLER_GROUPS as _GROUPS
 from .sections import ControllerParams
 from .tables import file_table
@@ -118,9 +118,7 @@ def scenario_toml(scenario: Section, *, header: Sequence[str] = (), minimal: boo
         if minimal:
             defaults = file_table(scenario.plant if section == "model" else model())
             if model is ControllerParams:  # per-wheel defaults follow the robot's wheels
-                n = len(values["tau_min"])
-                for k in PER_WHEEL_KEYS:
-                    defaults[k] = [defaults[k][0]] * n
+                defaults.update(default_per_wheel(len(values["tau_min"])))
             keys = [k for k in keys if values[k] != defaults[k]]
             if section == "reference" and values["type"] != "sinusoid":
                 keys = ["type", *keys]  # each type's default type is itself
