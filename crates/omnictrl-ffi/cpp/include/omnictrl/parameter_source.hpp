@@ -15,20 +15,13 @@
 //   robot.drive_angle_deg           double[]    drive directions from the body x axis, degrees
 //   robot.radius                    double[]    m
 //   robot.roller_angle_deg          double[]    degrees (default 0: omni wheels)
-//   model.<key>, controller.<key>   the scenario file's [model] and [controller]
-//                                   keys the C interface carries, under the
-//                                   file's names, generated into
-//                                   omnictrl/parameter_names.hpp:
-//     model.m, .L, .r, .Iv, .Iw, .c, .n                            double
-//     controller.k1, .k2, .b1, .b2, .L1, .L2    double[3]  per axis (x, y, theta)
-//     controller.r1, .r2, .rho, .rho_w, .rbf_width, .cross_eps, .barrier_clip,
-//       .allocation_regularisation                                 double
-//     controller.rbf_nodes, .allocation_max_iterations             int
-//     controller.rbf_centre_range   double[2]  [lo, hi] of the uniform centres
-//     controller.tau_min, .tau_max  double[]  n_wheels entries, or one for every wheel
-//     controller.allocation         string    clip | optimal
-//     controller.cross_term         string    nonsingular | paper
-//     controller.compensation       string    eq7 | eq21 | off
+//   model.<key>, controller.<key>   the scenario file's [model] and [controller] keys
+//                                   the C interface carries, listed with their types
+//                                   in omnictrl/parameter_names.hpp (generated): a
+//                                   double, an int, double[3] per axis (x, y, theta),
+//                                   double[] per wheel (n_wheels entries, or one for
+//                                   every wheel), double[2] [lo, hi], or a string
+//                                   (controller.cross_term: nonsingular | paper, ...)
 //   faults.wheel                    int       a wheel known to have lost torque, 1-based; 0 none
 //   faults.wheel_effectiveness      double    0..1
 //   faults.wheel_start              double    controller time, s
