@@ -274,6 +274,22 @@ def test_schema_defaults_are_the_cores_defaults() -> None:
     assert Scenario.from_dict({}, core_checks=False).reference == SinusoidReference()
 
 
+def test_the_schema_imports_without_the_core_and_its_defaults_are_the_cores() -> None:
+    """The schema restates no default of the core: it reads them when a section is built."""
+    code = (
+        "import sys; sys.modules['omnictrl._core'] = None\n"
+        "from omnictrl.scenario import ControllerParams\n"
+        "try:\n    ControllerParams()\nexcept ImportError:\n    print('needs the core')\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert run.stdout == "needs the core\n", run.stderr
+    core = pytest.importorskip("omnictrl._core")
+    k1 = ControllerParams.model_fields["k1"]
+    assert k1.default_factory is not None and k1.get_default(call_default_factory=True) == tuple(
+        core.defaults()["controller"]["k1"]
+    )
+
+
 def test_h_peak_is_the_peak_of_the_cores_barrier_term() -> None:
     """The feasibility bound on alpha uses max |h(e, b)| / b over |e| < b, from the core's h."""
     core = pytest.importorskip("omnictrl._core")

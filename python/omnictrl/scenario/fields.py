@@ -90,7 +90,8 @@ MAX_WAYPOINTS: int = 10_000
 MAX_SINES: int = 8
 
 #: The default of a field the native core defines (``omnictrl._core.defaults()``):
-#: :class:`~.sections.Section` fills it in from :func:`core_defaults`.
+#: :class:`~.sections.Section` makes it a default factory reading :func:`core_default`
+#: (the core is needed to build a section, not to import the schema).
 CORE: Any = type("CoreDefault", (), {"__repr__": lambda self: "CORE"})()
 
 
@@ -101,6 +102,27 @@ def _tuples(value: Any) -> Any:
     if isinstance(value, dict):
         return {k: _tuples(v) for k, v in value.items()}
     return value
+
+
+def core_default(section: str, key: str) -> Any:
+    """The native core's default of one key (what a field declared with :data:`CORE` takes).
+
+    Parameters
+    ----------
+    section, key : str
+        E.g. ``"controller"``, ``"k1"``.
+
+    Returns
+    -------
+    Any
+        Vectors as tuples.
+
+    Raises
+    ------
+    ImportError
+        If the native core is not built.
+    """
+    return core_defaults()[section][key]
 
 
 @functools.cache
@@ -590,6 +612,11 @@ def _element_metadata(annotation: Any) -> list[Any]:
         if found:
             return found
     return []
+
+
+def per_wheel(info: FieldInfo) -> bool:
+    """Whether a field holds one value per wheel (its type is one of the ``*WheelValues``)."""
+    return _Marker("wheels") in info.metadata
 
 
 def describe(field_name: str, info: FieldInfo) -> FieldSpec:

@@ -21,7 +21,7 @@ from .fields import (
     PositiveWheelValues,
     RollerAngles,
     WheelValues,
-    describe,
+    per_wheel,
     shown,
     spec,
 )
@@ -40,7 +40,7 @@ PRESET_WHEELS: dict[str, int] = {"kiwi": 3, "omni4": 4, "mecanum4": 4}
 
 #: The ``[controller]`` keys with one value per wheel (declared so by their types).
 PER_WHEEL_KEYS: tuple[str, ...] = tuple(
-    k for k, info in ControllerParams.model_fields.items() if describe(k, info).kind == "wheels"
+    k for k, info in ControllerParams.model_fields.items() if per_wheel(info)
 )
 
 _SQRT3_2 = math.sqrt(3.0) / 2.0
@@ -136,7 +136,7 @@ def default_per_wheel(n: int) -> dict[str, list[float]]:
     """
     out = {}
     for key in PER_WHEEL_KEYS:
-        default = ControllerParams.model_fields[key].default
+        default = ControllerParams.model_fields[key].get_default(call_default_factory=True)
         out[key] = [float(default[0])] * n
     return out
 

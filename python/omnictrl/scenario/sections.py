@@ -7,6 +7,7 @@ declaration (see :mod:`.fields`).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -16,6 +17,7 @@ import annotated_types as at
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, model_validator
+from pydantic_core import PydanticUndefined
 
 from .. import _native
 from ..errors import ConfigError
@@ -42,7 +44,7 @@ from .fields import (
     Vec3,
     WeightsField,
     WheelValues,
-    core_defaults,
+    core_default,
     num,
     shown,
     spec,
@@ -66,7 +68,8 @@ class Section(BaseModel):
 
     A field declared with the default :data:`~.fields.CORE` takes the native
     core's default for the key of the same name in the core's section
-    :attr:`core_section` (``omnictrl._core.defaults()``).
+    :attr:`core_section` (``omnictrl._core.defaults()``), read when a
+    section is built.
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -77,10 +80,10 @@ class Section(BaseModel):
     def __pydantic_init_subclass__(cls, **kwargs: Any) -> None:
         super().__pydantic_init_subclass__(**kwargs)
         fields = {k: f for k, f in cls.model_fields.items() if f.default is CORE}
+        for key, info in fields.items():
+            info.default = PydanticUndefined
+            info.default_factory = functools.partial(core_default, cls.core_section, key)
         if fields:
-            defaults = core_defaults()[cls.core_section]
-            for key, info in fields.items():
-                info.default = defaults[key]
             cls.model_rebuild(force=True)
 
 
