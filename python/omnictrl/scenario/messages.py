@@ -220,7 +220,7 @@ _LISTS: dict[str, tuple[str, bool, str]] = {
         False,
         "",
     ),
-    "weights": ("", False, ""),
+    "weights": ("", False, ""),  # its shape is its validator's to check: numbers only here
 }
 #: The kinds whose first problem alone is reported (the whole value, then a row, then a number).
 _FIRST_ONLY = {"rows", "centres", "poses", "times", "interval", "weights"}
@@ -288,7 +288,9 @@ def _field_message(
             found, parent = _lookup(raw, [section, key, *rest[:-1]])
             tail = f" (in {path} = {shown(parent)})" if found else ""
             message = _range_message(where, error.get("input"), spec, tail)
-            if kind in _FIRST_ONLY:
+            if (
+                kind in _FIRST_ONLY
+            ):  # the field at fault, not the element (as in a message of a row)
                 return ConfigError(message, path), len(rest)
             return ConfigError(message, path, location=where), len(rest)
     if kind == "enum":
