@@ -477,7 +477,8 @@ class Scenario(Section):
     def to_toml(self, *, header: Sequence[str] = (), minimal: bool = False) -> str:
         """The resolved scenario as a commented TOML document.
 
-        Every field is written with its value, unit and meaning, so the text
+        Every field is written with its value, unit and meaning (but a
+        preset robot's custom wheel lists at their defaults), so the text
         can be saved, edited and loaded again; loading it gives a scenario
         equal to this one (numbers are written in their shortest exact form,
         initial RBF weights read from a file are written as values).

@@ -78,7 +78,9 @@ def scenario_toml(scenario: Section, *, header: Sequence[str] = (), minimal: boo
         Write only the keys whose values differ from the defaults (for
         ``[model]``: from ``[plant]``), and only the sections that have
         such keys, after ``header`` alone. Otherwise write every field
-        (the resolved scenario), after ``header`` and a line saying so.
+        (the resolved scenario; a preset robot without the custom wheel
+        lists it does not read, unless they are set), after ``header`` and
+        a line saying so.
 
     Returns
     -------
