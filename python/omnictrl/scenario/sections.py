@@ -279,8 +279,8 @@ class ControllerParams(Section):
     settings every law uses (``law``, ``b1``, ``b2``, ``tau_min``,
     ``tau_max``), the paper's law with its ablations, and the gains of each
     baseline (``ct_*``, ``smc_*``, ``cascade_*``). Vectors are per axis
-    (x, y, theta) except ``tau_min``, ``tau_max`` and ``dtau_max``, which are
-    per wheel (1, 2, 3). Defaults are the paper's values.
+    (x, y, theta) except the per-wheel keys (one value per wheel of the
+    robot). Defaults are the core's (the paper's values).
     """
 
     core_section = "controller"
