@@ -87,11 +87,6 @@ def _table(macro: str, prefix: str, model: type[object], carried: Sequence[str])
 def render(c_header: str) -> str:
     """The text of ``parameter_names.hpp``.
 
-    Raises
-    ------
-    KeyError
-        If a key the C++ loader reads one by one is not in the schema.
-
     Parameters
     ----------
     c_header : str
@@ -100,6 +95,12 @@ def render(c_header: str) -> str:
     Returns
     -------
     str
+
+    Raises
+    ------
+    KeyError
+        If a key the C++ loader reads one by one is not in the schema, or a
+        carried key is of a kind the loader has no reader for.
     """
     controller = specs(ControllerParams)
     carried = c_fields(c_header, "omnictrl_params")
