@@ -102,18 +102,6 @@ def _table(model: type[Section], keys: Sequence[str] | None = None) -> str:
     return "\n".join(rows)
 
 
-def _top_level() -> str:
-    return "\n".join(
-        [
-            "| key | type | default | meaning |",
-            "|---|---|---|---|",
-            "| `name` | string | the file's stem (`my.toml` → `my`), or the built-in name"
-            " | scenario name, shown in reports |",
-            '| `description` | string | `""` | one-line description |',
-        ]
-    )
-
-
 def _controller() -> str:
     parts: list[str] = []
     for group, title in CONTROLLER_GROUPS:
@@ -124,7 +112,6 @@ def _controller() -> str:
 
 #: The tables, by the name of their mark in the template.
 TABLES: dict[str, Callable[[], str]] = {
-    "top": _top_level,
     "plant": lambda: _table(PlantParams),
     "robot": lambda: _table(Robot),
     "controller": _controller,
