@@ -14,7 +14,7 @@ from .. import noise as _noise
 from ..errors import ConfigError
 from . import checks, messages
 from .faults import Faults, core_faults
-from .fields import shown
+from .fields import MAX_WHEELS, MIN_WHEELS, shown
 from .reference import ReferenceField, SinusoidReference
 from .robot import (
     Robot,
@@ -441,7 +441,8 @@ class Scenario(Section):
     def to_toml(self, *, header: Sequence[str] = (), minimal: bool = False) -> str:
         """The resolved scenario as a commented TOML document.
 
-        Every field is written with its value, unit and meaning, so the text
+        Every field is written with its value, unit and meaning (but a
+        preset robot's custom wheel lists at their defaults), so the text
         can be saved, edited and loaded again; loading it gives a scenario
         equal to this one (numbers are written in their shortest exact form,
         initial RBF weights read from a file are written as values).
@@ -507,8 +508,16 @@ def build(
         ignore = [f"model.{k}" for k in plant if k not in model]
         full["model"] = {**plant, **model}
     n = wheel_count_of(full.get("robot"))
+    if n is not None and not MIN_WHEELS <= n <= MAX_WHEELS:
+        # every per-wheel list would be the wrong length: the count is the one error
+        xs = shown(full["robot"]["position_x"])
+        raise ConfigError(
+            f"robot.position_x = {xs}: a robot of {n} wheels: allowed range:"
+            f' {MIN_WHEELS} to {MAX_WHEELS} wheels (robot.preset = "custom": one value per'
+            " wheel in each of its lists)",
+            "robot.position_x",
+        )
     controller = full.get("controller", {})
-    # (a robot of no wheels, position_x = [], is refused by the schema below)
     if n and isinstance(controller, Mapping):
         # per-wheel keys left out, or at their default, follow the robot's wheel count
         defaults = default_per_wheel(n)

@@ -16,7 +16,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 from ..errors import ConfigError
 from .messages import SECTIONS, specs
-from .robot import PER_WHEEL_KEYS
+from .robot import Robot, default_per_wheel
 from .sections import CONTROLLER_GROUPS as _GROUPS
 from .sections import ControllerParams
 from .tables import file_table
@@ -78,7 +78,9 @@ def scenario_toml(scenario: Section, *, header: Sequence[str] = (), minimal: boo
         Write only the keys whose values differ from the defaults (for
         ``[model]``: from ``[plant]``), and only the sections that have
         such keys, after ``header`` alone. Otherwise write every field
-        (the resolved scenario), after ``header`` and a line saying so.
+        (the resolved scenario; a preset robot without the custom wheel
+        lists it does not read, unless they are set), after ``header`` and
+        a line saying so.
 
     Returns
     -------
@@ -111,12 +113,14 @@ def scenario_toml(scenario: Section, *, header: Sequence[str] = (), minimal: boo
         values = file_table(value)
         model = type(value)
         keys = list(values)
+        if model is Robot and values["preset"] != "custom":
+            # a preset's wheels are its own: the custom lists only when set
+            unset = file_table(model())
+            keys = [k for k in keys if k == "preset" or values[k] != unset[k]]
         if minimal:
             defaults = file_table(scenario.plant if section == "model" else model())
             if model is ControllerParams:  # per-wheel defaults follow the robot's wheels
-                n = len(values["tau_min"])
-                for k in PER_WHEEL_KEYS:
-                    defaults[k] = [defaults[k][0]] * n
+                defaults.update(default_per_wheel(len(values["tau_min"])))
             keys = [k for k in keys if values[k] != defaults[k]]
             if section == "reference" and values["type"] != "sinusoid":
                 keys = ["type", *keys]  # each type's default type is itself

@@ -2,18 +2,24 @@
 
 #include "omnictrl/parameter_source.hpp"
 
+#include "omnictrl/parameter_names.hpp"
+
 #include <algorithm>
+#include <cmath>
 #include <limits>
+#include <string_view>
 #include <utility>
 
 namespace omnictrl {
 
 namespace {
 
-constexpr const char* kWheelLists[] = {
-    "robot.wheels.position_x",  "robot.wheels.position_y", "robot.wheels.direction_x",
-    "robot.wheels.direction_y", "robot.wheels.radius",     "robot.wheels.roller_angle_deg",
-};
+constexpr const char* kWheelLists[] = {names::robot_position_x, names::robot_position_y,
+                                       names::robot_drive_angle_deg, names::robot_radius,
+                                       names::robot_roller_angle_deg};
+constexpr const char* kWheelFault[] = {names::faults_wheel, names::faults_wheel_effectiveness,
+                                       names::faults_wheel_start};
+constexpr double kRadiansPerDegree = 3.14159265358979323846 / 180.0;
 constexpr const char* kGroups[] = {"robot.", "model.", "controller.", "faults."};
 
 bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
@@ -71,6 +77,13 @@ class Loader {
     std::copy(v.begin(), v.end(), out.begin());
   }
 
+  void range(const std::string& name, std::array<double, 2>& out) {
+    std::vector<double> v;
+    if (!read(name, v, "a list of numbers")) return;
+    if (v.size() != 2) return fail(name, ": " + std::to_string(v.size()) + " values given for [lo, hi]");
+    std::copy(v.begin(), v.end(), out.begin());
+  }
+
   // n values, or (when `one_for_all`) one for every wheel; past n, the last one.
   void wheels(const std::string& name, WheelArray& out, std::size_t n, bool one_for_all) {
     std::vector<double> v;
@@ -103,16 +116,18 @@ class Loader {
 }  // namespace
 
 std::vector<std::string> parameter_names() {
-  std::vector<std::string> n = {"joints", "odometry_prefix", "dt", "use_measured_period", "robot.preset",
+  std::vector<std::string> n = {"joints", "odometry_prefix", "dt", "use_measured_period", names::robot_preset,
                                 "robot.n_wheels"};
   for (const char* w : kWheelLists) n.emplace_back(w);
-  for (const char* m : {"m", "L", "r", "Iv", "Iw", "c", "n"}) n.push_back(std::string("model.") + m);
-  for (const char* c : {"k1", "k2", "b1", "b2", "L1", "L2", "r1", "r2", "rho", "rho_w", "rbf_nodes", "rbf_centre_lo",
-                        "rbf_centre_hi", "rbf_width", "tau_min", "tau_max", "cross_term", "cross_eps", "compensation",
-                        "barrier_clip", "allocation", "allocation_regularisation", "allocation_max_iterations"}) {
-    n.push_back(std::string("controller.") + c);
-  }
-  for (const char* f : {"wheel", "effectiveness", "start"}) n.push_back(std::string("faults.wheel.") + f);
+#define OMNICTRL_NAME(section, key, reader) n.emplace_back(section #key);
+#define OMNICTRL_MODEL(key, reader) OMNICTRL_NAME("model.", key, reader)
+#define OMNICTRL_CONTROLLER(key, reader) OMNICTRL_NAME("controller.", key, reader)
+  OMNICTRL_MODEL_PARAMETERS(OMNICTRL_MODEL)
+  OMNICTRL_CONTROLLER_PARAMETERS(OMNICTRL_CONTROLLER)
+#undef OMNICTRL_CONTROLLER
+#undef OMNICTRL_MODEL
+#undef OMNICTRL_NAME
+  for (const char* f : kWheelFault) n.emplace_back(f);
   return n;
 }
 
@@ -134,12 +149,12 @@ Result load_parameters(const ParameterSource& source, Parameters& out) {
   l.flag("use_measured_period", p.use_measured_period);
 
   // The robot, then how many wheels it has (which sizes the per-wheel lists).
-  l.choice("robot.preset", p.robot, parse_robot);
+  l.choice(names::robot_preset, p.robot, parse_robot);
   const bool custom = p.robot == Robot::kCustom;
-  std::vector<double> radius;
-  if (custom) l.read("robot.wheels.radius", radius, "a list of numbers");
+  std::vector<double> xs;
+  if (custom) l.read(names::robot_position_x, xs, "a list of numbers");
   p.n_wheels = (p.robot == Robot::kOmni4 || p.robot == Robot::kMecanum4) ? 4
-               : custom && !radius.empty()                               ? static_cast<std::uint32_t>(radius.size())
+               : custom && !xs.empty()                                   ? static_cast<std::uint32_t>(xs.size())
                                                                          : 3;
   l.count("robot.n_wheels", p.n_wheels);
   if (l.ok() && p.n_wheels > kMaxWheels) {
@@ -148,18 +163,18 @@ Result load_parameters(const ParameterSource& source, Parameters& out) {
   const std::size_t n = p.n_wheels;
   if (custom) {
     for (const char* name : kWheelLists) {
-      const bool optional = std::string(name) == "robot.wheels.roller_angle_deg";
+      const bool optional = std::string_view(name) == names::robot_roller_angle_deg;
       if (!optional && l.ok() && !l.is_set(name)) l.fail(name, ": required for robot.preset = custom");
     }
-    WheelArray px{}, py{}, dx{}, dy{}, rad{}, roller{};
-    l.wheels("robot.wheels.position_x", px, n, false);
-    l.wheels("robot.wheels.position_y", py, n, false);
-    l.wheels("robot.wheels.direction_x", dx, n, false);
-    l.wheels("robot.wheels.direction_y", dy, n, false);
-    l.wheels("robot.wheels.radius", rad, n, false);
-    l.wheels("robot.wheels.roller_angle_deg", roller, n, false);
+    WheelArray px{}, py{}, angle{}, rad{}, roller{};
+    l.wheels(names::robot_position_x, px, n, false);
+    l.wheels(names::robot_position_y, py, n, false);
+    l.wheels(names::robot_drive_angle_deg, angle, n, false);
+    l.wheels(names::robot_radius, rad, n, false);
+    l.wheels(names::robot_roller_angle_deg, roller, n, false);
     for (std::size_t i = 0; i < kMaxWheels; ++i) {
-      p.wheels[i] = i < n ? Wheel{{px[i], py[i]}, {dx[i], dy[i]}, rad[i], roller[i]} : Wheel{};
+      const double a = angle[i] * kRadiansPerDegree;  // the drive direction, from the body x axis
+      p.wheels[i] = i < n ? Wheel{{px[i], py[i]}, {std::cos(a), std::sin(a)}, rad[i], roller[i]} : Wheel{};
     }
   } else {
     for (const char* name : kWheelLists) {
@@ -167,41 +182,29 @@ Result load_parameters(const ParameterSource& source, Parameters& out) {
     }
   }
 
-  l.number("model.m", p.model.m);
-  l.number("model.L", p.model.L);
-  l.number("model.r", p.model.r);
-  l.number("model.Iv", p.model.Iv);
-  l.number("model.Iw", p.model.Iw);
-  l.number("model.c", p.model.c);
-  l.number("model.n", p.model.n);
+  // [model] and [controller] under the scenario file's names (parameter_names.hpp).
+#define OMNICTRL_READ_number(section, out, key) l.number(section #key, out.key);
+#define OMNICTRL_READ_count(section, out, key) l.count(section #key, out.key);
+#define OMNICTRL_READ_axes(section, out, key) l.axes(section #key, out.key);
+#define OMNICTRL_READ_range(section, out, key) l.range(section #key, out.key);
+#define OMNICTRL_READ_wheels(section, out, key) l.wheels(section #key, out.key, n, true);
+#define OMNICTRL_READ_choice(section, out, key) l.choice(section #key, out.key, parse_##key);
+#define OMNICTRL_MODEL(key, reader) OMNICTRL_READ_##reader("model.", p.model, key)
+#define OMNICTRL_CONTROLLER(key, reader) OMNICTRL_READ_##reader("controller.", p, key)
+  OMNICTRL_MODEL_PARAMETERS(OMNICTRL_MODEL)
+  OMNICTRL_CONTROLLER_PARAMETERS(OMNICTRL_CONTROLLER)
+#undef OMNICTRL_CONTROLLER
+#undef OMNICTRL_MODEL
+#undef OMNICTRL_READ_choice
+#undef OMNICTRL_READ_wheels
+#undef OMNICTRL_READ_range
+#undef OMNICTRL_READ_axes
+#undef OMNICTRL_READ_count
+#undef OMNICTRL_READ_number
 
-  l.axes("controller.k1", p.k1);
-  l.axes("controller.k2", p.k2);
-  l.axes("controller.b1", p.b1);
-  l.axes("controller.b2", p.b2);
-  l.axes("controller.L1", p.L1);
-  l.axes("controller.L2", p.L2);
-  l.number("controller.r1", p.r1);
-  l.number("controller.r2", p.r2);
-  l.number("controller.rho", p.rho);
-  l.number("controller.rho_w", p.rho_w);
-  l.count("controller.rbf_nodes", p.rbf_nodes);
-  l.number("controller.rbf_centre_lo", p.rbf_centre_lo);
-  l.number("controller.rbf_centre_hi", p.rbf_centre_hi);
-  l.number("controller.rbf_width", p.rbf_width);
-  l.wheels("controller.tau_min", p.tau_min, n, true);
-  l.wheels("controller.tau_max", p.tau_max, n, true);
-  l.choice("controller.cross_term", p.cross_term, parse_cross_term);
-  l.number("controller.cross_eps", p.cross_eps);
-  l.choice("controller.compensation", p.compensation, parse_compensation);
-  l.number("controller.barrier_clip", p.barrier_clip);
-  l.choice("controller.allocation", p.allocation, parse_allocation);
-  l.number("controller.allocation_regularisation", p.allocation_regularisation);
-  l.count("controller.allocation_max_iterations", p.allocation_max_iterations);
-
-  l.count("faults.wheel.wheel", p.fault_wheel);
-  l.number("faults.wheel.effectiveness", p.fault_effectiveness);
-  l.number("faults.wheel.start", p.fault_start);
+  l.count(names::faults_wheel, p.fault_wheel);
+  l.number(names::faults_wheel_effectiveness, p.fault_effectiveness);
+  l.number(names::faults_wheel_start, p.fault_start);
 
   if (!l.ok()) return l.result();
   out = std::move(p);
