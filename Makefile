@@ -151,12 +151,13 @@ py-test: develop
 	$(PY) -m pytest -q -n auto
 	$(PY) -m pytest -q --doctest-modules python/omnictrl
 
-## bench: criterion benches (native CPU) and the end-to-end Python benchmark
+## bench: criterion benches (native CPU) and the end-to-end Python benchmarks; their figures into benchmarks/results.md and README.md
 bench: develop
 	RUSTFLAGS="$(NATIVE)" CARGO_TARGET_DIR=$(NATIVE_DIR) cargo bench -p omnictrl-core
 	$(PY) benchmarks/paper.py
 	$(PY) benchmarks/montecarlo.py
 	$(PY) benchmarks/mujoco_speed.py
+	$(PY) benchmarks/report.py --criterion-dir $(NATIVE_DIR)/criterion
 
 fmt:
 	cargo fmt --all

@@ -14,6 +14,11 @@ Usage::
 
     python benchmarks/dask_montecarlo.py                      # 2000 runs of 60 s
     python benchmarks/dask_montecarlo.py --samples 200 --duration 10   # a quick look
+    python benchmarks/dask_montecarlo.py --record   # also into benchmarks/README.md
+
+The output, headed by the date, the machine and the commit, goes to
+``target/bench/dask_montecarlo.txt``; with ``--record`` also into the
+``dask_montecarlo`` block of ``benchmarks/README.md``.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import provenance  # benchmarks/, the script's own directory
 from omnictrl import load_scenario
 from omnictrl.experiments.engine import _Task
 from omnictrl.experiments.executors import DaskExecutor, Executor, ThreadExecutor
@@ -86,7 +92,11 @@ def main() -> None:
         default=None,
         help="simulated time per run, s (default: the scenario's, 60 s)",
     )
-    args = parser.parse_args()
+    provenance.run_recorded("dask_montecarlo", parser, _run)
+
+
+def _run(args: argparse.Namespace) -> None:
+    """Time the study on every executor and print the figures."""
     overrides = [] if args.duration is None else [f"sim.duration={args.duration:g}"]
     duration = load_scenario("paper", overrides=overrides).sim.duration
     cpus = os.cpu_count() or 1

@@ -13,6 +13,11 @@ Usage::
 
     python benchmarks/lanes.py                    # 1000 runs, 200 of them alone
     python benchmarks/lanes.py --samples 128 --alone 128 --repeat 3
+    python benchmarks/lanes.py --record    # also into benchmarks/README.md
+
+The output, headed by the date, the machine and the commit, goes to
+``target/bench/lanes.txt``; with ``--record`` also into the ``lanes`` block
+of ``benchmarks/README.md``.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import time
 
 import numpy as np
 import pandas as pd
+import provenance  # benchmarks/, the script's own directory
 from omnictrl.experiments import engine
 from omnictrl.experiments.engine import ThreadExecutor
 from omnictrl.experiments.montecarlo import monte_carlo
@@ -52,11 +58,16 @@ def _study(samples: int, *, lanes: bool) -> tuple[float, object]:
 
 
 def main() -> None:
+    """Command-line entry point: time the study, print and keep the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=1000, help="runs on lanes (default 1000)")
     parser.add_argument("--alone", type=int, default=200, help="runs alone (default 200)")
     parser.add_argument("--repeat", type=int, default=2, help="rounds (default 2)")
-    args = parser.parse_args()
+    provenance.run_recorded("lanes", parser, _run)
+
+
+def _run(args: argparse.Namespace) -> None:
+    """Time the study on lanes and alone, and print the figures."""
     steps = 60_000 + 1
     cpus = os.cpu_count() or 1
     _study(8, lanes=True)  # warm-up

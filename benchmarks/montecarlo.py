@@ -19,6 +19,11 @@ Usage::
     python benchmarks/montecarlo.py              # 16 samples
     python benchmarks/montecarlo.py --samples 64
     python benchmarks/montecarlo.py --paths-only --repeat 5
+    python benchmarks/montecarlo.py --json out.json   # the figures elsewhere
+
+The figures, with the date, the machine and the commit, go to
+``target/bench/montecarlo.json`` (``--json`` for another file), which
+``benchmarks/report.py`` reads.
 """
 
 from __future__ import annotations
@@ -27,8 +32,11 @@ import argparse
 import os
 import statistics
 import time
+from pathlib import Path
+from typing import Any
 
 import numpy as np
+import provenance  # benchmarks/, the script's own directory
 from omnictrl.experiments.engine import ThreadExecutor, apply_changes, evaluate
 from omnictrl.experiments.montecarlo import (
     ENVELOPE_POINTS,
@@ -43,12 +51,36 @@ from omnictrl.scenario import load_scenario
 VARIATIONS = ["plant.m=30%", "plant.Iv=30%", "initial.q=0.05"]
 
 
-def _study_throughput(samples: int) -> None:
-    """Time the whole study with one worker and with every CPU."""
+def _summary(times: list[float]) -> dict[str, Any]:
+    """Median, minimum and mean of run times, s, and the times themselves."""
+    return {
+        "runs": times,
+        "median_s": statistics.median(times),
+        "min_s": min(times),
+        "mean_s": statistics.fmean(times),
+    }
+
+
+def _study_throughput(samples: int) -> dict[str, Any]:
+    """Time the whole study with one worker and with every CPU.
+
+    Parameters
+    ----------
+    samples : int
+        Runs of the study.
+
+    Returns
+    -------
+    dict
+        ``workers``: per worker count (a string key), the wall time ``wall_s``,
+        ``per_run_s`` and ``held`` (runs that held their bounds); ``speedup``:
+        the one-worker wall time over that on every CPU (None on one CPU).
+    """
     variations = [parse_variation(v) for v in VARIATIONS]
     cpus = os.cpu_count() or 1
     monte_carlo("paper", samples=2, variations=variations, overrides=["sim.duration=1"])
-    times = {}
+    times: dict[int, float] = {}
+    held_by: dict[int, int] = {}
     for workers in sorted({1, cpus}):
         start = time.perf_counter()
         study = monte_carlo(
@@ -56,14 +88,25 @@ def _study_throughput(samples: int) -> None:
         )
         times[workers] = time.perf_counter() - start
         held = study.counts()["held"]
+        held_by[workers] = int(held)
         per_run = 1e3 * times[workers] / samples
         print(
             f"workers {workers}: {samples} runs of 60 s in {times[workers]:.2f} s "
             f"({samples / times[workers]:.1f} runs/s, {per_run:.1f} ms per run), "
             f"{held} held their bounds"
         )
-    if cpus > 1:
-        print(f"speed-up with {cpus} workers: {times[1] / times[cpus]:.2f}x")
+    speedup = times[1] / times[cpus] if cpus > 1 else None
+    if speedup is not None:
+        print(f"speed-up with {cpus} workers: {speedup:.2f}x")
+    return {
+        "samples": samples,
+        "workers": {
+            str(w): {"wall_s": t, "per_run_s": t / samples, "held": held_by[w]}
+            for w, t in times.items()
+        },
+        "speedup": speedup,
+        "cpus": cpus,
+    }
 
 
 def _worst_difference(a: Outcome, b: Outcome) -> float:
@@ -82,8 +125,23 @@ def _worst_difference(a: Outcome, b: Outcome) -> float:
     return worst
 
 
-def _paths(samples: int, repeat: int) -> None:
-    """Per-run time of the logged and the streamed path, alternated on the same samples."""
+def _paths(samples: int, repeat: int) -> dict[str, Any]:
+    """Per-run time of the logged and the streamed path, alternated on the same samples.
+
+    Parameters
+    ----------
+    samples : int
+        Samples of the study.
+    repeat : int
+        Passes over the samples.
+
+    Returns
+    -------
+    dict
+        ``logged`` and ``streamed`` (run times, median, minimum and mean, s),
+        ``speedup_median`` and ``speedup_min`` (logged over streamed) and
+        ``max_rel_diff`` (the metrics' largest relative difference).
+    """
     variations = [parse_variation(v) for v in VARIATIONS]
     base = pin_model(load_scenario("paper"))
     grid = np.linspace(0.0, base.sim.duration, ENVELOPE_POINTS)
@@ -126,6 +184,16 @@ def _paths(samples: int, repeat: int) -> None:
     print(f"{min(logged) / min(streamed):.2f}x (minima)")
     same = "identical" if worst == 0.0 else f"within {worst:.1e} relative"
     print(f"same statuses and notes; metrics {same}")
+    return {
+        "samples": samples,
+        "repeat": repeat,
+        "envelope_points": ENVELOPE_POINTS,
+        "logged": _summary(logged),
+        "streamed": _summary(streamed),
+        "speedup_median": ratio,
+        "speedup_min": min(logged) / min(streamed),
+        "max_rel_diff": worst,
+    }
 
 
 def main() -> None:
@@ -136,11 +204,19 @@ def main() -> None:
     parser.add_argument(
         "--paths-only", action="store_true", help="only the logged / streamed comparison"
     )
+    parser.add_argument(
+        "--json",
+        type=Path,
+        metavar="PATH",
+        help="write the figures here (default target/bench/montecarlo.json)",
+    )
     args = parser.parse_args()
+    result: dict[str, Any] = {"scenario": "paper", "variations": VARIATIONS}
     if not args.paths_only:
-        _study_throughput(args.samples)
+        result["study"] = _study_throughput(args.samples)
         print()
-    _paths(args.samples, args.repeat)
+    result["paths"] = _paths(args.samples, args.repeat)
+    print(f"wrote {provenance.write_json('montecarlo', result, args.json)}")
 
 
 if __name__ == "__main__":

@@ -15,14 +15,17 @@ Usage::
 
     python benchmarks/mujoco_speed.py                 # 3 runs
     python benchmarks/mujoco_speed.py --runs 5
-    python benchmarks/mujoco_speed.py --json out.json
+    python benchmarks/mujoco_speed.py --json out.json   # the figures elsewhere
+
+The figures, with the date, the machine and the commit, go to
+``target/bench/mujoco_speed.json`` (``--json`` for another file), which
+``benchmarks/report.py`` reads.
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
-import json
 import platform
 import statistics
 import sys
@@ -30,8 +33,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-# this file is named mujoco.py: keep its directory off the path so that
-# `import mujoco` finds the MuJoCo package, not this script
+import provenance  # benchmarks/, the script's own directory
+
+# keep this directory off the path so that `import mujoco` finds the MuJoCo
+# package, never a script of this directory
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 
@@ -185,12 +190,16 @@ def main() -> int:
     """Command line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=3, help="timed runs (default 3)")
-    parser.add_argument("--json", type=Path, help="also write the figures to this file")
+    parser.add_argument(
+        "--json",
+        type=Path,
+        metavar="PATH",
+        help="write the figures here (default target/bench/mujoco_speed.json)",
+    )
     args = parser.parse_args()
     result = measure(runs=max(1, args.runs))
     print_table(result)
-    if args.json is not None:
-        args.json.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    print(f"wrote {provenance.write_json('mujoco_speed', result, args.json)}")
     return 0
 
 

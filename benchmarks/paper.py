@@ -14,14 +14,17 @@ Usage::
 
     python benchmarks/paper.py                  # median of 5 / 5 / 3 runs
     python benchmarks/paper.py --quick          # the numpy loop once
-    python benchmarks/paper.py --json out.json  # also write the figures
+    python benchmarks/paper.py --json out.json  # the figures elsewhere
+
+The figures, with the date, the machine and the commit, go to
+``target/bench/paper.json`` (``--json`` for another file), which
+``benchmarks/report.py`` reads.
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
-import json
 import platform
 import statistics
 import sys
@@ -39,6 +42,7 @@ if str(TESTS_DIR) not in sys.path:
     sys.path.insert(0, str(TESTS_DIR))
 
 import oracle  # noqa: E402 - after the sys.path entry above
+import provenance  # noqa: E402 - benchmarks/, the script's own directory
 
 SCENARIO = "paper"
 
@@ -222,15 +226,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--runs", type=int, default=5, help="timed runs of each native entry point (default 5)"
     )
-    parser.add_argument("--json", type=Path, metavar="PATH", help="also write the figures here")
+    parser.add_argument(
+        "--json",
+        type=Path,
+        metavar="PATH",
+        help="write the figures here (default target/bench/paper.json)",
+    )
     args = parser.parse_args(argv)
     if args.runs < 1:
         parser.error("--runs must be >= 1")
     result = measure(runs=args.runs, oracle_runs=1 if args.quick else 3)
     print_table(result)
-    if args.json is not None:
-        args.json.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
-        print(f"wrote {args.json}")
+    print(f"wrote {provenance.write_json('paper', result, args.json)}")
     return 0
 
 

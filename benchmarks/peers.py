@@ -29,6 +29,11 @@ Usage::
     python benchmarks/peers.py --quick         # 10 s single runs, 5 s study runs
     python benchmarks/peers.py --k 32 --repeat 3
     python benchmarks/peers.py --xla-max-isa AVX   # XLA without FMA
+    python benchmarks/peers.py --record        # also into benchmarks/README.md
+
+The output, headed by the date, the machine and the commit, goes to
+``target/bench/peers.txt``; with ``--record`` also into the ``peers`` block
+of ``benchmarks/README.md``.
 """
 
 from __future__ import annotations
@@ -41,6 +46,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+import provenance  # benchmarks/, the script's own directory
 
 PIN_ENV = {
     "XLA_FLAGS": "--xla_force_host_platform_device_count=1 --xla_cpu_multi_thread_eigen=false",
@@ -268,7 +275,11 @@ def main() -> None:
         metavar="ISA",
         help="limit XLA's instruction set (e.g. AVX: no FMA, the lanes then round as the core)",
     )
-    args = parser.parse_args()
+    provenance.run_recorded("peers", parser, _run)
+
+
+def _run(args: argparse.Namespace) -> None:
+    """Pin to one CPU, check the peers, then time the single run and the study."""
     _pin(args.cpu, args.xla_max_isa)
 
     import jax

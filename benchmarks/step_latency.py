@@ -13,6 +13,11 @@ Usage::
 
     python benchmarks/step_latency.py                  # 3 runs of 10^6 steps
     python benchmarks/step_latency.py --runs 5 --steps 100000
+    python benchmarks/step_latency.py --record   # also into benchmarks/README.md
+
+The output, headed by the date, the machine and the commit, goes to
+``target/bench/step_latency.txt``; with ``--record`` also into the
+``step_latency`` block of ``benchmarks/README.md``.
 
 About 15 s per run after the build. On a shared machine the max is
 whatever preemption the run met, and is not reproducible.
@@ -26,6 +31,8 @@ import platform
 import statistics
 import subprocess
 from pathlib import Path
+
+import provenance  # benchmarks/, the script's own directory
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("p50", "p99", "p99.9", "max", "mean")
@@ -66,7 +73,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--steps", type=int, default=1_000_000, help="timed steps per precision")
-    args = parser.parse_args()
+    provenance.run_recorded("step_latency", parser, _run)
+
+
+def _run(args: argparse.Namespace) -> None:
+    """Run the bench ``--runs`` times and print the medians."""
     rustc = subprocess.run(["rustc", "-V"], capture_output=True, text=True, check=True).stdout
     print(f"machine: {cpu_model()}, {os.cpu_count()} logical CPUs, load {os.getloadavg()[0]:.1f}")
     print(f"toolchain: {rustc.strip()}; bench profile, no target-cpu")
