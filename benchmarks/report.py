@@ -48,6 +48,15 @@ SCRIPTS = {
     "mujoco_speed": "benchmarks/mujoco_speed.py",
 }
 
+#: The criterion benches the summary shows (of ``cargo bench -p omnictrl-core``).
+CRITERION_BENCHES = (
+    "controller_step_f64",
+    "controller_step_f32",
+    "paper_60s/no_logging",
+    "paper_60s/full_logging",
+    "paper_60s/streamed_metrics",
+)
+
 #: What the generated files say wrote them.
 GENERATOR = "make bench"
 
@@ -161,8 +170,9 @@ def load_inputs(bench_dir: Path, criterion_dir: Path) -> Inputs:
     """
     missing: list[str] = []
     criterion = read_criterion(criterion_dir)
-    if not criterion:
-        missing.append(f"criterion estimates under {criterion_dir}")
+    for name in CRITERION_BENCHES:
+        if name not in criterion:
+            missing.append(f"criterion bench {name} under {criterion_dir}")
     scripts: dict[str, dict[str, Any]] = {}
     for name in SCRIPTS:
         path = bench_dir / f"{name}.json"
