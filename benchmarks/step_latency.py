@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import subprocess
 from pathlib import Path
@@ -37,16 +36,6 @@ import provenance  # benchmarks/, the script's own directory
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("p50", "p99", "p99.9", "max", "mean")
 ROWS = ("f32", "f64", "timer")
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def one_run(steps: int) -> dict[str, list[float]]:
@@ -79,7 +68,8 @@ def main() -> None:
 def _run(args: argparse.Namespace) -> None:
     """Run the bench ``--runs`` times and print the medians."""
     rustc = subprocess.run(["rustc", "-V"], capture_output=True, text=True, check=True).stdout
-    print(f"machine: {cpu_model()}, {os.cpu_count()} logical CPUs, load {os.getloadavg()[0]:.1f}")
+    load = os.getloadavg()[0]
+    print(f"machine: {provenance.cpu_model()}, {os.cpu_count()} logical CPUs, load {load:.1f}")
     print(f"toolchain: {rustc.strip()}; bench profile, no target-cpu")
     runs = []
     for i in range(args.runs):
