@@ -20,10 +20,15 @@ Usage::
 
     python benchmarks/firmware.py              # both optimisation levels
     python benchmarks/firmware.py --opt s      # one of them
+    python benchmarks/firmware.py --record     # also into benchmarks/README.md
 
 Needs rustup (it adds the ``thumbv7em-none-eabihf`` target and the
 ``llvm-tools`` component) and ``qemu-system-arm`` (``make firmware-deps``
 installs it). About a minute, most of it building.
+
+The output, headed by the date, the machine and the commit, goes to
+``target/bench/firmware.txt``; with ``--record`` also into the ``firmware``
+block of ``benchmarks/README.md``.
 """
 
 from __future__ import annotations
@@ -35,6 +40,8 @@ import subprocess
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import provenance  # benchmarks/, the script's own directory
 
 ROOT = Path(__file__).resolve().parent.parent
 CRATE = ROOT / "examples" / "firmware"
@@ -329,9 +336,14 @@ def report(builds: list[Build], host: str) -> None:
 
 
 def main() -> None:
+    """Command-line entry point: build, check, measure, print and keep the tables."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--opt", action="append", choices=["s", "3"], help="opt-level (repeatable)")
-    args = parser.parse_args()
+    provenance.run_recorded("firmware", parser, _run, markdown=True)
+
+
+def _run(args: argparse.Namespace) -> None:
+    """Build the firmware at each opt-level, check it against the host, print the tables."""
     opts = args.opt or ["s", "3"]
     subprocess.run(["rustup", "target", "add", TARGET], check=True, capture_output=True)
     subprocess.run(["rustup", "component", "add", "llvm-tools"], check=True, capture_output=True)

@@ -338,7 +338,13 @@ def replace_block(path: Path, name: str, body: str, *, source: str) -> bool:
 
 
 def record_block(
-    path: Path, name: str, output: str, prov: Mapping[str, Any], *, source: str
+    path: Path,
+    name: str,
+    output: str,
+    prov: Mapping[str, Any],
+    *,
+    source: str,
+    markdown: bool = False,
 ) -> bool:
     """Put a script's printed output into block ``name`` of ``path``, headed by its provenance.
 
@@ -354,6 +360,9 @@ def record_block(
         Its :func:`provenance`.
     source : str
         The script, for the header and the marker.
+    markdown : bool, optional
+        The output is Markdown (tables): put it in as it is, not in a
+        ``text`` code block.
 
     Returns
     -------
@@ -361,7 +370,8 @@ def record_block(
         Whether the file changed.
     """
     lines = header_lines(prov, generator=source)
-    body = "\n".join([*lines, "", "```text", output.rstrip(), "```"])
+    shown = [output.rstrip()] if markdown else ["```text", output.rstrip(), "```"]
+    body = "\n".join([*lines, "", *shown])
     return replace_block(path, name, body, source=source)
 
 
@@ -431,6 +441,8 @@ def run_recorded(
     parser: argparse.ArgumentParser,
     run: Callable[[argparse.Namespace], object],
     argv: Sequence[str] | None = None,
+    *,
+    markdown: bool = False,
 ) -> None:
     """Run a printing benchmark, keeping what it prints with its provenance.
 
@@ -449,13 +461,15 @@ def run_recorded(
         The benchmark, given the parsed arguments.
     argv : sequence of str, optional
         Arguments (default: ``sys.argv[1:]``).
+    markdown : bool, optional
+        The script prints Markdown (see :func:`record_block`).
     """
     add_record_argument(parser, name)
     args = parser.parse_args(argv)
     prov = provenance()
     with Tee() as out:
         run(args)
-    finish_record(name, out.getvalue(), prov, record=args.record)
+    finish_record(name, out.getvalue(), prov, record=args.record, markdown=markdown)
 
 
 def add_record_argument(parser: argparse.ArgumentParser, name: str) -> None:
@@ -476,7 +490,9 @@ def add_record_argument(parser: argparse.ArgumentParser, name: str) -> None:
     )
 
 
-def finish_record(name: str, output: str, prov: Mapping[str, Any], *, record: bool) -> None:
+def finish_record(
+    name: str, output: str, prov: Mapping[str, Any], *, record: bool, markdown: bool = False
+) -> None:
     """Write a printing script's output to ``target/bench/<name>.txt`` and, if asked, its block.
 
     Parameters
@@ -489,6 +505,8 @@ def finish_record(name: str, output: str, prov: Mapping[str, Any], *, record: bo
         Its provenance.
     record : bool
         Also rewrite block ``name`` of ``benchmarks/README.md``.
+    markdown : bool, optional
+        The output is Markdown (see :func:`record_block`).
     """
     BENCH_DIR.mkdir(parents=True, exist_ok=True)
     lines = header_lines(prov, generator=f"benchmarks/{name}.py")
@@ -496,5 +514,6 @@ def finish_record(name: str, output: str, prov: Mapping[str, Any], *, record: bo
     (BENCH_DIR / f"{name}.txt").write_text(text, encoding="utf-8")
     if record:
         readme = ROOT / "benchmarks" / "README.md"
-        record_block(readme, name, output, prov, source=f"benchmarks/{name}.py --record")
+        source = f"benchmarks/{name}.py --record"
+        record_block(readme, name, output, prov, source=source, markdown=markdown)
         print(f"recorded in {readme.relative_to(ROOT)} (block {name!r})", file=sys.stderr)

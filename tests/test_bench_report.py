@@ -48,7 +48,7 @@ TYPED_TIME_OR_RATIO = re.compile(
 METHOD_CONSTANTS = {"1 ms", "0.5 ms"}
 
 #: Scripts outside make bench, each with its block in benchmarks/README.md.
-RECORDED = ("batch", "lanes", "peers", "dask_montecarlo", "step_latency")
+RECORDED = ("batch", "lanes", "peers", "dask_montecarlo", "step_latency", "firmware")
 
 
 def _estimate(directory: Path, group: str | None, function: str, median_ns: float) -> None:
@@ -267,6 +267,20 @@ def test_record_block_heads_the_output_with_its_provenance(tmp_path: Path) -> No
     assert f"- date: {prov['date']}" in body
     assert "- command: `python benchmarks/lanes.py --samples 8`" in body
     assert "```text\non lanes   8   0.50\n```" in body
+
+
+def test_record_block_keeps_markdown_output_as_it_is(tmp_path: Path) -> None:
+    path = tmp_path / "README.md"
+    path.write_text(
+        f"{provenance.begin_marker('firmware', 'x')}\n{provenance.end_marker('firmware')}\n",
+        encoding="utf-8",
+    )
+    prov = provenance.provenance(["python", "benchmarks/firmware.py"])
+    table = "| section | bytes |\n|---|---|\n| `.text` | 42 |"
+    provenance.record_block(path, "firmware", table, prov, source="f", markdown=True)
+    body = provenance.block_body(path.read_text(encoding="utf-8"), "firmware")
+    assert body.rstrip().endswith(f"- command: `python benchmarks/firmware.py`\n\n{table}")
+    assert "```" not in body
 
 
 def test_cpu_model_from_cpuinfo(tmp_path: Path) -> None:
