@@ -370,9 +370,24 @@ def record_block(
         Whether the file changed.
     """
     lines = header_lines(prov, generator=source)
-    shown = [output.rstrip()] if markdown else ["```text", output.rstrip(), "```"]
+    shown = [_paragraphs(output.rstrip())] if markdown else ["```text", output.rstrip(), "```"]
     body = "\n".join([*lines, "", *shown])
     return replace_block(path, name, body, source=source)
+
+
+def _paragraphs(markdown: str) -> str:
+    """Printed Markdown with each line of plain text a paragraph of its own.
+
+    A script prints one statement per line; Markdown would run consecutive
+    lines into one paragraph. Table rows are kept together.
+    """
+    out: list[str] = []
+    for line in markdown.splitlines():
+        prev = out[-1] if out else ""
+        if line.strip() and prev.strip() and not (line.startswith("|") and prev.startswith("|")):
+            out.append("")
+        out.append(line)
+    return "\n".join(out)
 
 
 class Tee(io.TextIOBase):

@@ -277,9 +277,11 @@ def test_record_block_keeps_markdown_output_as_it_is(tmp_path: Path) -> None:
     )
     prov = provenance.provenance(["python", "benchmarks/firmware.py"])
     table = "| section | bytes |\n|---|---|\n| `.text` | 42 |"
-    provenance.record_block(path, "firmware", table, prov, source="f", markdown=True)
+    output = f"agree bit for bit\ntoolchain: x\n{table}"
+    provenance.record_block(path, "firmware", output, prov, source="f", markdown=True)
     body = provenance.block_body(path.read_text(encoding="utf-8"), "firmware")
-    assert body.rstrip().endswith(f"- command: `python benchmarks/firmware.py`\n\n{table}")
+    shown = f"agree bit for bit\n\ntoolchain: x\n\n{table}"  # one paragraph a line
+    assert body.rstrip().endswith(f"- command: `python benchmarks/firmware.py`\n\n{shown}")
     assert "```" not in body
 
 
