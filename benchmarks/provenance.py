@@ -142,14 +142,15 @@ def commit(root: Path = ROOT) -> dict[str, Any]:
     -------
     dict
         ``hash`` (short; ``None`` outside a git checkout) and ``dirty``
-        (tracked or untracked changes outside :data:`GENERATED_FILES`).
+        (tracked or untracked changes outside :data:`GENERATED_FILES`;
+        ``None`` when ``git status`` fails).
     """
     short = _run(["git", "rev-parse", "--short", "HEAD"], root)
     if not short:
         return {"hash": None, "dirty": False}
     exclude = [f":(exclude,top){path}" for path in GENERATED_FILES]
     status = _run(["git", "status", "--porcelain", "--", ":(top)", *exclude], root)
-    return {"hash": short, "dirty": bool(status)}
+    return {"hash": short, "dirty": None if status is None else bool(status)}
 
 
 def provenance(command: Sequence[str] | None = None) -> dict[str, Any]:
@@ -187,10 +188,24 @@ def _relative(path: str) -> str:
 
 
 def describe_commit(info: Mapping[str, Any]) -> str:
-    """``abc1234``, ``abc1234 + uncommitted changes`` or ``unknown (not a git checkout)``."""
+    """The commit as the header shows it.
+
+    Parameters
+    ----------
+    info : mapping
+        A :func:`commit` record.
+
+    Returns
+    -------
+    str
+        ``abc1234``, ``abc1234 + uncommitted changes``, the hash with the
+        tree's state unknown, or ``unknown (not a git checkout)``.
+    """
     if not info.get("hash"):
         return "unknown (not a git checkout)"
-    return f"{info['hash']}" + (" + uncommitted changes" if info.get("dirty") else "")
+    if info.get("dirty") is None:
+        return f"{info['hash']} (whether the tree had uncommitted changes: unknown)"
+    return f"{info['hash']}" + (" + uncommitted changes" if info["dirty"] else "")
 
 
 def describe_machine(info: Mapping[str, Any]) -> str:
