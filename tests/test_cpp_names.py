@@ -31,6 +31,32 @@ def test_the_cpp_names_are_the_scenario_files() -> None:
         assert f'{name.replace(".", "_")}[] = "{name}";' in text
 
 
+def test_the_lists_carry_the_schemas_comments() -> None:
+    text = (ROOT / cpp_names.HEADER_PATH).read_text(encoding="utf-8")
+    assert "  /* robot mass [kg]; > 0 */ \\\n  X(m, number) \\\n" in text
+    assert "/* [lo, hi] of the uniform centres [m/s, m/s, rad/s]; lo < hi, finite */" in text
+    assert all(len(line) <= 100 for line in text.splitlines())
+
+
+def _body(text: str, struct: str) -> str:
+    start = text.index(f"struct {struct} {{")
+    return text[start : text.index("\n};", start)]
+
+
+def test_the_cpp_fields_are_declared_from_the_lists() -> None:
+    """No key of the lists is a hand-written field of Model or Parameters."""
+    text = (ROOT / cpp_names.HEADER_PATH).read_text(encoding="utf-8")
+    hpp = (ROOT / cpp_names.HEADER_PATH).with_name("controller.hpp").read_text(encoding="utf-8")
+    for struct, macro in (("Model", "MODEL"), ("Parameters", "CONTROLLER")):
+        body = _body(hpp, struct)
+        assert f"OMNICTRL_{macro}_PARAMETERS(OMNICTRL_FIELD)" in body
+        part = text[text.index(f"#define OMNICTRL_{macro}_PARAMETERS") :]
+        keys = re.findall(r"^  X\((\w+), \w+\)", part.split("\n\n")[0], re.M)
+        assert keys
+        for key in keys:
+            assert not re.search(rf"^ +[\w:<>, ]+ {key} *(=|\{{|;)", body, re.M), (struct, key)
+
+
 def test_a_key_the_c_struct_lacks_is_left_out(tmp_path: Path) -> None:
     c_header = (ROOT / cpp_names.C_HEADER).read_text(encoding="utf-8")
     fewer = c_header.replace("    double rbf_centre_range[2];\n", "")

@@ -4,9 +4,13 @@ The C++ wrapper (``crates/omnictrl-ffi/cpp``) reads its ``model.*`` and
 ``controller.*`` parameters under the scenario file's names. They are not
 written there by hand: this command generates
 ``crates/omnictrl-ffi/cpp/include/omnictrl/parameter_names.hpp`` from the
-scenario schema (the keys, their kinds and the names of their choices) and
-the C header (which of the keys the C interface carries: the fields of
-``omnictrl_params`` and ``omnictrl_plant_params`` of the same name).
+scenario schema (the keys, their kinds, comments and the names of their
+choices) and the C header (which of the keys the C interface carries: the
+fields of ``omnictrl_params`` and ``omnictrl_plant_params`` of the same
+name). Its lists declare the fields of ``omnictrl::Model`` and
+``omnictrl::Parameters`` (a kind's reader gives the C++ type) and drive the
+loader, ``to_c`` and ``assign``, so that a key the C struct gains reaches
+C++ with no edit there; each entry follows the schema's comment on the key.
 ``tests/test_cpp_names.py`` fails when the committed file is out of date.
 
 A maintainer's command, not a subcommand of ``omnictrl``.
@@ -17,10 +21,11 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..scenario import ControllerParams, PlantParams, specs
+from ..scenario import ControllerParams, FieldSpec, PlantParams, specs
 from ..scenario.faults import Faults
 from ..scenario.robot import Robot
 
@@ -72,14 +77,34 @@ def c_fields(header: str, struct: str) -> list[str]:
     return re.findall(r"(\w+)(?:\[[^\]]*\])*;", body)
 
 
-def _table(macro: str, prefix: str, model: type[object], carried: Sequence[str]) -> list[str]:
+#: The widest line of a wrapped comment in the lists.
+_WIDTH = 100
+
+
+def _comment(field: FieldSpec) -> list[str]:
+    """The schema's comment on a field (description [unit]; allowed values; its note)
+    as ``/* ... */`` lines of a macro's body, each ending with a backslash."""
+    text = field.comment()
+    if field.kind == "interval":  # the only rule of a range is in its allowed values
+        text += f"; {field.allowed()}"
+    if field.note:
+        text += f" ({field.note})"
+    text = text.replace("*/", "* /")
+    return [f"  /* {line} */ \\" for line in textwrap.wrap(text, _WIDTH - len("  /*  */ \\"))]
+
+
+def _table(
+    macro: str, prefix: str, struct: str, model: type[object], carried: Sequence[str]
+) -> list[str]:
     rows = [
-        f"// X(key, reader): the parameter {prefix}<key> (its C field of the same name).",
+        f"// X(key, reader): the parameter {prefix}<key>, the field of the same name of the",
+        f"// C struct and of {struct}; after the schema's comment on it.",
         f"#define {macro}(X) \\",
     ]
-    keys = [k for k in specs(model) if k in carried]
-    for key in keys:
-        rows.append(f"  X({key}, {_READERS[specs(model)[key].kind]}) \\")
+    fields = specs(model)
+    for key in (k for k in fields if k in carried):
+        rows += _comment(fields[key])
+        rows.append(f"  X({key}, {_READERS[fields[key].kind]}) \\")
     rows[-1] = rows[-1].removesuffix(" \\")
     return rows
 
@@ -111,9 +136,15 @@ def render(c_header: str) -> str:
         "// omnictrl.h: do not edit. tests/test_cpp_names.py fails when it is out of date.",
         "//",
         "// The parameters the C++ wrapper reads under the scenario file's names: the",
-        "// keys of [model] and [controller] the C interface carries. A reader is one of",
-        "// number, count, flag, axes (3 numbers), wheels (one number per wheel, or one",
-        "// for all), range ([lo, hi]) and choice (a name of omnictrl::names::<key>).",
+        "// keys of [model] and [controller] the C interface carries, which are the",
+        "// fields of omnictrl::Model and omnictrl::Parameters (controller.hpp declares",
+        "// them from these lists). A reader is the kind of a value and the C++ type of",
+        "// its field: number (double), count (std::uint32_t), flag (bool), axes (Vec3:",
+        "// x, y, theta), wheels (WheelArray: one number per wheel, or one for all),",
+        "// range (std::array<double, 2>: [lo, hi]) and choice (the key's enum,",
+        "// omnictrl::choice::<key>, by a name of omnictrl::names::<key>). Each field",
+        "// defaults to zero (a choice to its first name) until Parameters::paper().",
+        "// Each comment is the schema's: description [unit]; allowed values.",
         "",
         "#ifndef OMNICTRL_PARAMETER_NAMES_HPP",
         "#define OMNICTRL_PARAMETER_NAMES_HPP",
@@ -123,11 +154,18 @@ def render(c_header: str) -> str:
         *_table(
             "OMNICTRL_MODEL_PARAMETERS",
             "model.",
+            "omnictrl::Model",
             PlantParams,
             c_fields(c_header, "omnictrl_plant_params"),
         ),
         "",
-        *_table("OMNICTRL_CONTROLLER_PARAMETERS", "controller.", ControllerParams, carried),
+        *_table(
+            "OMNICTRL_CONTROLLER_PARAMETERS",
+            "controller.",
+            "omnictrl::Parameters",
+            ControllerParams,
+            carried,
+        ),
         "",
         "namespace omnictrl::names {",
         "",

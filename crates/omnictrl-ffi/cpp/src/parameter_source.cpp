@@ -185,6 +185,7 @@ Result load_parameters(const ParameterSource& source, Parameters& out) {
   // [model] and [controller] under the scenario file's names (parameter_names.hpp).
 #define OMNICTRL_READ_number(section, out, key) l.number(section #key, out.key);
 #define OMNICTRL_READ_count(section, out, key) l.count(section #key, out.key);
+#define OMNICTRL_READ_flag(section, out, key) l.flag(section #key, out.key);
 #define OMNICTRL_READ_axes(section, out, key) l.axes(section #key, out.key);
 #define OMNICTRL_READ_range(section, out, key) l.range(section #key, out.key);
 #define OMNICTRL_READ_wheels(section, out, key) l.wheels(section #key, out.key, n, true);
@@ -199,6 +200,7 @@ Result load_parameters(const ParameterSource& source, Parameters& out) {
 #undef OMNICTRL_READ_wheels
 #undef OMNICTRL_READ_range
 #undef OMNICTRL_READ_axes
+#undef OMNICTRL_READ_flag
 #undef OMNICTRL_READ_count
 #undef OMNICTRL_READ_number
 

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "omnictrl.h"
+#include "omnictrl/parameter_names.hpp"
 
 namespace omnictrl {
 
@@ -71,6 +72,26 @@ enum class Compensation : std::uint32_t {
   kOff = 2,   ///< none
 };
 
+/// The enum of each choice parameter, by its key: the type of its field in
+/// Parameters (the reader `choice` of parameter_names.hpp).
+namespace choice {
+using allocation = Allocation;
+using cross_term = CrossTerm;
+using compensation = Compensation;
+}  // namespace choice
+
+// The C++ type of a field of each reader of parameter_names.hpp's lists, and
+// the field itself (zero, a choice's first name, until Parameters::paper()).
+// Undefined again after Parameters.
+#define OMNICTRL_TYPE_number(key) double
+#define OMNICTRL_TYPE_count(key) std::uint32_t
+#define OMNICTRL_TYPE_flag(key) bool
+#define OMNICTRL_TYPE_axes(key) Vec3
+#define OMNICTRL_TYPE_wheels(key) WheelArray
+#define OMNICTRL_TYPE_range(key) std::array<double, 2>
+#define OMNICTRL_TYPE_choice(key) choice::key
+#define OMNICTRL_FIELD(key, reader) OMNICTRL_TYPE_##reader(key) key{};
+
 /// One wheel of a custom robot (body frame: x forward, y left).
 struct Wheel {
   std::array<double, 2> position{};   ///< contact point from the centre of mass, m
@@ -79,15 +100,11 @@ struct Wheel {
   double roller_angle_deg = 0.0;      ///< rollers' axles from `direction`, degrees (0 omni, +-45 mecanum)
 };
 
-/// The controller's nominal model.
+/// The controller's nominal model: one field per key of the scenario file's
+/// [model] the C interface carries, declared from OMNICTRL_MODEL_PARAMETERS
+/// (parameter_names.hpp, where each one's description and unit are).
 struct Model {
-  double m = 0.0;   ///< mass, kg
-  double L = 0.0;   ///< centre-to-wheel distance, m (sizes the presets)
-  double r = 0.0;   ///< wheel radius, m (sizes the presets)
-  double Iv = 0.0;  ///< yaw inertia, kg m^2
-  double Iw = 0.0;  ///< wheel inertia, kg m^2
-  double c = 0.0;   ///< viscous friction, N m s/rad
-  double n = 0.0;   ///< gear ratio
+  OMNICTRL_MODEL_PARAMETERS(OMNICTRL_FIELD)
 };
 
 /// Everything a user sets (from ROS parameters): the robot and its wheel
@@ -98,8 +115,11 @@ struct Model {
 /// `robot.n_wheels`), and the wrapper's own fields as `joints`, `joints[i]`,
 /// `dt`, `odometry_prefix`. The fields of
 /// the model and the controller carry the scenario file's names (those of
-/// the C struct): to_c, assign and load_parameters go through the list of
-/// them generated into parameter_names.hpp.
+/// the C struct) and are declared from the lists generated into
+/// parameter_names.hpp (OMNICTRL_MODEL_PARAMETERS,
+/// OMNICTRL_CONTROLLER_PARAMETERS), which give each one's type (its reader),
+/// description, unit and allowed values; to_c, assign and load_parameters go
+/// through the same lists.
 struct Parameters {
   /// Wheel joint names, one per wheel in wheel order (their `/effort`
   /// command interfaces are claimed). No default: a robot's names are its own.
@@ -114,31 +134,9 @@ struct Parameters {
   std::array<Wheel, kMaxWheels> wheels{};
   Model model{};
 
-  Vec3 k1{};  ///< gains of (18), 1/s
-  Vec3 k2{};  ///< gains of (25), 1/s
-  Vec3 b1{};  ///< barrier bounds on e1 (m, m, rad)
-  Vec3 b2{};  ///< barrier bounds on e2 (m/s, m/s, rad/s)
-  Vec3 L1{};  ///< auxiliary-system gains of (10), 1/s
-  Vec3 L2{};  ///< auxiliary-system gains of (10), 1/s
-  double r1 = 0.0;  ///< Levant differentiator gain r1 of (24)
-  double r2 = 0.0;  ///< Levant differentiator gain r2 of (24)
-  double rho = 0.0;    ///< adaptation gain of (35), 1/s
-  double rho_w = 0.0;  ///< sigma-modification gain of (35)
-  std::uint32_t rbf_nodes = 0;  ///< 1..64
-  std::array<double, 2> rbf_centre_range{};  ///< [lo, hi] of the uniform RBF centres, lo < hi
-  double rbf_width = 0.0;                    ///< RBF width sigma
-
-  WheelArray tau_min{};  ///< lower torque limit per wheel, N m
-  WheelArray tau_max{};  ///< upper torque limit per wheel, N m
-
-  CrossTerm cross_term = CrossTerm::kNonSingular;
-  double cross_eps = 0.0;
-  Compensation compensation = Compensation::kEq7;
-  double barrier_clip = 0.0;  ///< relative clip of the barrier terms, 0 < c < 1
-
-  Allocation allocation = Allocation::kClip;
-  double allocation_regularisation = 0.0;      ///< optimal allocation, relative, >= 0
-  std::uint32_t allocation_max_iterations = 0;  ///< optimal allocation, per step
+  /// The controller's gains, bounds and options: one field per key of
+  /// OMNICTRL_CONTROLLER_PARAMETERS (the C interface's [controller] keys).
+  OMNICTRL_CONTROLLER_PARAMETERS(OMNICTRL_FIELD)
 
   std::uint32_t fault_wheel = 0;      ///< a wheel known to have lost torque, 1-based; 0 for none
   double fault_effectiveness = 1.0;   ///< the fraction of its torque it delivers, 0..1
@@ -163,6 +161,15 @@ struct Parameters {
   /// The C parameters into the wrapper's (joints, prefix, dt untouched).
   void assign(const omnictrl_params& c) noexcept;
 };
+
+#undef OMNICTRL_FIELD
+#undef OMNICTRL_TYPE_choice
+#undef OMNICTRL_TYPE_range
+#undef OMNICTRL_TYPE_wheels
+#undef OMNICTRL_TYPE_axes
+#undef OMNICTRL_TYPE_flag
+#undef OMNICTRL_TYPE_count
+#undef OMNICTRL_TYPE_number
 
 /// The outcome of configure or activate: ok, or the field at fault and the
 /// whole message (which starts with the field).

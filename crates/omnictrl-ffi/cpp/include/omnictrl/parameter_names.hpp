@@ -2,48 +2,87 @@
 // omnictrl.h: do not edit. tests/test_cpp_names.py fails when it is out of date.
 //
 // The parameters the C++ wrapper reads under the scenario file's names: the
-// keys of [model] and [controller] the C interface carries. A reader is one of
-// number, count, flag, axes (3 numbers), wheels (one number per wheel, or one
-// for all), range ([lo, hi]) and choice (a name of omnictrl::names::<key>).
+// keys of [model] and [controller] the C interface carries, which are the
+// fields of omnictrl::Model and omnictrl::Parameters (controller.hpp declares
+// them from these lists). A reader is the kind of a value and the C++ type of
+// its field: number (double), count (std::uint32_t), flag (bool), axes (Vec3:
+// x, y, theta), wheels (WheelArray: one number per wheel, or one for all),
+// range (std::array<double, 2>: [lo, hi]) and choice (the key's enum,
+// omnictrl::choice::<key>, by a name of omnictrl::names::<key>). Each field
+// defaults to zero (a choice to its first name) until Parameters::paper().
+// Each comment is the schema's: description [unit]; allowed values.
 
 #ifndef OMNICTRL_PARAMETER_NAMES_HPP
 #define OMNICTRL_PARAMETER_NAMES_HPP
 
 #include <string_view>
 
-// X(key, reader): the parameter model.<key> (its C field of the same name).
+// X(key, reader): the parameter model.<key>, the field of the same name of the
+// C struct and of omnictrl::Model; after the schema's comment on it.
 #define OMNICTRL_MODEL_PARAMETERS(X) \
+  /* robot mass [kg]; > 0 */ \
   X(m, number) \
+  /* distance from the centre of mass to each wheel [m]; > 0 */ \
   X(L, number) \
+  /* wheel radius [m]; > 0 */ \
   X(r, number) \
+  /* yaw moment of inertia of the robot [kg m^2]; > 0 */ \
   X(Iv, number) \
+  /* moment of inertia of one wheel about its axle [kg m^2]; > 0 */ \
   X(Iw, number) \
+  /* viscous friction coefficient of a wheel [N m s/rad]; > 0 */ \
   X(c, number) \
+  /* gear ratio from motor to wheel; > 0 */ \
   X(n, number)
 
-// X(key, reader): the parameter controller.<key> (its C field of the same name).
+// X(key, reader): the parameter controller.<key>, the field of the same name of the
+// C struct and of omnictrl::Parameters; after the schema's comment on it.
 #define OMNICTRL_CONTROLLER_PARAMETERS(X) \
+  /* gain of the virtual control (18) [1/s]; > 0 */ \
   X(k1, axes) \
+  /* gain of the torque law (25) [1/s]; > 0 */ \
   X(k2, axes) \
+  /* bound on |e1|, the position error (11) [m, m, rad]; > 0 */ \
   X(b1, axes) \
+  /* bound on |e2|, the velocity error (12) [m/s, m/s, rad/s]; > 0 */ \
   X(b2, axes) \
+  /* diagonal gain of beta1 in the auxiliary system (10) [1/s]; > 0 */ \
   X(L1, axes) \
+  /* diagonal gain of beta2 in the auxiliary system (10) [1/s]; > 0 */ \
   X(L2, axes) \
+  /* Levant differentiator gain r1 (24); > 0 */ \
   X(r1, number) \
+  /* Levant differentiator gain r2 (24); > 0 */ \
   X(r2, number) \
+  /* RBF learning rate (35); > 0 */ \
   X(rho, number) \
+  /* RBF leakage (sigma modification) of (35); >= 0 */ \
   X(rho_w, number) \
+  /* number of RBF nodes; 1..64 */ \
   X(rbf_nodes, count) \
+  /* [lo, hi] of the uniform centres [m/s, m/s, rad/s]; lo < hi, finite */ \
   X(rbf_centre_range, range) \
+  /* width sigma of the Gaussian nodes [m/s]; > 0 */ \
   X(rbf_width, number) \
+  /* lower torque limit of each wheel (6) [N m] (tau_min <= tau_max) */ \
   X(tau_min, wheels) \
+  /* upper torque limit of each wheel (6) [N m] */ \
   X(tau_max, wheels) \
+  /* how the demand becomes wheel torques: "clip" (B^-1 or B^+, then each wheel clipped: the */ \
+  /* paper's) or "optimal" (least squares within the limits); one of "clip", "optimal" */ \
   X(allocation, choice) \
+  /* "optimal" allocation: weight of |tau|² against the unmet demand, relative to B; > 0 */ \
   X(allocation_regularisation, number) \
+  /* "optimal" allocation: most active-set iterations per step; 1..1000 */ \
   X(allocation_max_iterations, count) \
+  /* form of the cross-term cancellation X in (25); one of "nonsingular", "paper" */ \
   X(cross_term, choice) \
+  /* regularisation of the "paper" form of X; > 0 */ \
   X(cross_eps, number) \
+  /* saturation compensation fed to the auxiliary system (10); one of "eq7", "eq21", "off", */ \
+  /* "limited" */ \
   X(compensation, choice) \
+  /* relative clip of |e| outside the constraint set; > 0 and < 1 */ \
   X(barrier_clip, number)
 
 namespace omnictrl::names {

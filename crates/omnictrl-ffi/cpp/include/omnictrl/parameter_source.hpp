@@ -18,9 +18,9 @@
 //   model.<key>, controller.<key>   the scenario file's [model] and [controller] keys
 //                                   the C interface carries, listed with their types
 //                                   in omnictrl/parameter_names.hpp (generated): a
-//                                   double, an int, double[3] per axis (x, y, theta),
-//                                   double[] per wheel (n_wheels entries, or one for
-//                                   every wheel), double[2] [lo, hi], or a string
+//                                   double, an int, a bool, double[3] per axis (x, y,
+//                                   theta), double[] per wheel (n_wheels entries, or one
+//                                   for every wheel), double[2] [lo, hi], or a string
 //                                   (controller.cross_term: nonsingular | paper, ...)
 //   faults.wheel                    int       a wheel known to have lost torque, 1-based; 0 none
 //   faults.wheel_effectiveness      double    0..1
