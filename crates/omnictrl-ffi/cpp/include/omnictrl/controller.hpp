@@ -81,8 +81,8 @@ using compensation = Compensation;
 }  // namespace choice
 
 // The C++ type of a field of each reader of parameter_names.hpp's lists, and
-// the field itself (zero, a choice's first name, until Parameters::paper()).
-// Undefined again after Parameters.
+// the field itself, zero by default (a choice its first name; paper() holds
+// the core's values). Undefined again after Parameters.
 #define OMNICTRL_TYPE_number(key) double
 #define OMNICTRL_TYPE_count(key) std::uint32_t
 #define OMNICTRL_TYPE_flag(key) bool

@@ -8,8 +8,8 @@
 // its field: number (double), count (std::uint32_t), flag (bool), axes (Vec3:
 // x, y, theta), wheels (WheelArray: one number per wheel, or one for all),
 // range (std::array<double, 2>: [lo, hi]) and choice (the key's enum,
-// omnictrl::choice::<key>, by a name of omnictrl::names::<key>). Each field
-// defaults to zero (a choice to its first name) until Parameters::paper().
+// omnictrl::choice::<key>, by a name of omnictrl::names::<key>). A field is
+// zero (a choice its first name) by default; Parameters::paper() has the core's.
 // Each comment is the schema's: description [unit]; allowed values.
 
 #ifndef OMNICTRL_PARAMETER_NAMES_HPP
