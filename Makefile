@@ -32,7 +32,7 @@ all: develop
 $(VENV)/.deps: $(LOCK)
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(PIP) install -q --require-hashes -r $(LOCK)
+	$(PIP) install -q --no-compile --require-hashes -r $(LOCK)
 	touch $@
 
 venv: $(VENV)/.deps
@@ -62,7 +62,7 @@ test-oldest: $(VENV)/.deps
 		--custom-compile-command "make test-oldest" -o $(OLDEST_LOCK)
 	rm -rf $(OLDEST_VENV)
 	$(PYTHON) -m venv $(OLDEST_VENV)
-	$(OLDEST_VENV)/bin/pip install -q --require-hashes -r $(OLDEST_LOCK)
+	$(OLDEST_VENV)/bin/pip install -q --no-compile --require-hashes -r $(OLDEST_LOCK)
 	VIRTUAL_ENV=$(abspath $(OLDEST_VENV)) PYO3_PYTHON=$(abspath $(OLDEST_VENV))/bin/python RUSTFLAGS="$(NATIVE)" \
 		CARGO_TARGET_DIR=$(NATIVE_DIR) $(OLDEST_VENV)/bin/maturin develop --release -q
 	$(OLDEST_VENV)/bin/python tools/lock-check.py $(OLDEST_LOCK) $(LOCK_EXTRAS)
@@ -75,10 +75,15 @@ demo: develop
 	$(VENV)/bin/omnictrl run paper --out out/paper --force
 	@echo "report: out/paper/report.html"
 
-## test: every Rust and Python check CI runs; prints the wall time of each stage at the end (target/stage-times.txt)
-STAGES := venv rust-lint rust-test embedded header-check c-test fuzz-test develop py-lint py-test cpp-test firmware-test
+## test: every Rust and Python check CI runs; prints the wall and CPU time of each stage at the end (target/stage-times.txt)
+# The stages, in steps (tools/stage-times): the stages of a step beside a
+# "|" run at the same time, to keep both cores busy through the builds'
+# one-core stretches (installs, links, the extension's last crate).
+TEST_STEPS := venv \
+	"develop py-lint | rust-lint rust-test" \
+	"py-test | embedded header-check c-test fuzz-test cpp-test firmware-test"
 test:
-	@MAKE="$(MAKE)" tools/stage-times $(STAGES)
+	@MAKE="$(MAKE)" tools/stage-times $(TEST_STEPS)
 
 # Clippy on the core's feature sets: the workspace's (std, serde, simd: what
 # the extension builds), no_std without them (libm, the scalar batch path)
@@ -202,4 +207,4 @@ fmt:
 	cargo fmt --manifest-path fuzz/Cargo.toml
 
 clean:
-	rm -rf target out $(VENV) fuzz/target fuzz/artifacts
+	rm -rf target out $(VENV) $(OLDEST_VENV) fuzz/target fuzz/artifacts
