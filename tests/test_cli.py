@@ -197,7 +197,8 @@ def test_run_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     assert code == 0, stderr
     assert set(entries(out)) == RUN_FILES
     assert entries(out.parent) == ["paper"]  # no temporary directory left behind
-    csv = pd.read_csv(out / "trajectory.csv")
+    # the exact parser: the default one of pandas < 3 may be an ulp off
+    csv = pd.read_csv(out / "trajectory.csv", float_precision="round_trip")
     assert list(csv.columns) == core.columns()
     assert len(csv) == 2001
     parquet = pd.read_parquet(out / "trajectory.parquet")

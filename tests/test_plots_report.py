@@ -328,9 +328,12 @@ def html_text(
 
 
 def test_html_is_self_contained(html_text: str) -> None:
-    assert "http" not in html_text.lower()
-    assert "<link" not in html_text.lower()
-    assert "<script" not in html_text.lower()
+    # no address, stylesheet or script outside the pictures' data (whose
+    # base64 may spell anything: "...qcHTTPuk..." with matplotlib 3.7)
+    text = re.sub(r"data:image/png;base64,[A-Za-z0-9+/=]+", "", html_text).lower()
+    assert "http" not in text
+    assert "<link" not in text
+    assert "<script" not in text
     srcs = re.findall(r'src="([^"]*)"', html_text)
     assert len(srcs) == 6
     for src in srcs:

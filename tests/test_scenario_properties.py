@@ -135,7 +135,9 @@ _disturbance = st.fixed_dictionaries(
         "amplitude": _vec(st.floats(-0.1, 0.1)),
         "bias": _vec(st.floats(-0.05, 0.05)),
         "noise_std": _vec(st.floats(0.0, 0.2)),
-        "noise_bandwidth": _pos(0.1, 100.0),
+        # below the Nyquist frequency of the longest dt (100 Hz): exp(log(100)) is
+        # 100.00000000000004, out of range when sim.dt = 5e-3
+        "noise_bandwidth": _pos(0.1, 99.0),
     }
 )
 _sim = st.fixed_dictionaries(
