@@ -32,7 +32,7 @@ all: develop
 $(VENV)/.deps: $(LOCK)
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(PIP) install -q --no-compile --require-hashes -r $(LOCK)
+	$(PIP) install -q --require-hashes -r $(LOCK)
 	touch $@
 
 venv: $(VENV)/.deps
@@ -62,7 +62,7 @@ test-oldest: $(VENV)/.deps
 		--custom-compile-command "make test-oldest" -o $(OLDEST_LOCK)
 	rm -rf $(OLDEST_VENV)
 	$(PYTHON) -m venv $(OLDEST_VENV)
-	$(OLDEST_VENV)/bin/pip install -q --no-compile --require-hashes -r $(OLDEST_LOCK)
+	$(OLDEST_VENV)/bin/pip install -q --require-hashes -r $(OLDEST_LOCK)
 	VIRTUAL_ENV=$(abspath $(OLDEST_VENV)) PYO3_PYTHON=$(abspath $(OLDEST_VENV))/bin/python RUSTFLAGS="$(NATIVE)" \
 		CARGO_TARGET_DIR=$(NATIVE_DIR) $(OLDEST_VENV)/bin/maturin develop --release -q
 	$(OLDEST_VENV)/bin/python tools/lock-check.py $(OLDEST_LOCK) $(LOCK_EXTRAS)
