@@ -416,6 +416,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(streamed::simulate_metrics_envelope, m)?)?;
     m.add_function(wrap_pyfunction!(streamed::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(streamed::simulate_batch_trace, m)?)?;
+    m.add_function(wrap_pyfunction!(streamed::simulate_batch_overrides, m)?)?;
     m.add_function(wrap_pyfunction!(columns, m)?)?;
     m.add_function(wrap_pyfunction!(noise::noise_signals, m)?)?;
     m.add_function(wrap_pyfunction!(noise::noise_filter_gain, m)?)?;

@@ -1,7 +1,9 @@
 //! Runs without a log: a run's metrics (and error envelope) streamed in the
 //! core, and many runs at once on the core's SIMD lanes.
 
-use numpy::{IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1};
+use numpy::{
+    IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use omnictrl_core::baselines::CascadeState;
 use omnictrl_core::batch::{
     shareable, simulate_metrics as batch_metrics, simulate_trace, BatchMetrics, BatchRun, Isa, Run as BatchInput,
@@ -17,9 +19,9 @@ use omnictrl_core::wheels::MAX_WHEELS;
 use omnictrl_core::{Controller, TrackingController};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyFloat, PyList};
 
-use crate::config::{core_error, section, BoundsCfg};
+use crate::config::{core_error, section, BoundsCfg, ConfigError};
 use crate::{setup, Law, Setup};
 
 /// Runs one law through the core's simulator, streaming its rows into the metrics.
@@ -327,12 +329,161 @@ pub(crate) fn simulate_batch<'py>(
     isa: &str,
 ) -> PyResult<(Vec<Bound<'py, PyDict>>, Option<Bound<'py, PyArray3<f64>>>, usize)> {
     let isa = parse_isa(isa)?;
+    check_window(rms_window)?;
+    let times: Option<Vec<f64>> = t_grid.map(|t| t.as_array().iter().copied().collect());
+    let setups = configs.iter().map(|c| setup(c)).collect::<PyResult<Vec<_>>>()?;
+    let (results, envelope, width) = run_setups(py, &configs, &setups, rms_window, times.as_deref(), isa)?;
+    let dicts = results.iter().map(|m| metrics_dict(py, m)).collect::<PyResult<Vec<_>>>()?;
+    Ok((dicts, envelope_array(py, envelope, times.as_deref(), setups.len())?, width))
+}
+
+/// `(metrics, envelope, width, refused)` of `runs` runs of one config with a
+/// few of its values set per run, without their logs. `overrides` holds
+/// `(path, values)`: `path` the keys of a value in `config` (`["plant",
+/// "m"]`, `["measurement_noise", "seed"]`), `values` its value in each run,
+/// shape `(runs,)` of floats or of unsigned integers (a number per run) or
+/// `(runs, k)` of floats (a list of k numbers per run). Run `i` is `config`
+/// with row `i` of every override set, built and checked by the core as
+/// [`simulate_batch`] builds a config (a mass not > 0, an initial error
+/// outside the barrier's bounds...); a run the core refuses is not run:
+/// its metrics are `None`, its envelope NaN and `refused[i]` the
+/// `ConfigError` (else `None`). The other runs go as in [`simulate_batch`].
+#[pyfunction]
+#[pyo3(signature = (config, runs, overrides, rms_window=DEFAULT_RMS_WINDOW, t_grid=None, isa="auto"))]
+#[allow(clippy::type_complexity)]
+pub(crate) fn simulate_batch_overrides<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    runs: usize,
+    overrides: Vec<(Vec<String>, Bound<'py, PyAny>)>,
+    rms_window: f64,
+    t_grid: Option<PyReadonlyArray1<'py, f64>>,
+    isa: &str,
+) -> PyResult<(Vec<Option<Bound<'py, PyDict>>>, Option<Bound<'py, PyArray3<f64>>>, usize, Vec<Option<PyErr>>)> {
+    let isa = parse_isa(isa)?;
+    check_window(rms_window)?;
+    let times: Option<Vec<f64>> = t_grid.map(|t| t.as_array().iter().copied().collect());
+    let columns =
+        overrides.iter().map(|(path, values)| Column::of(path, values, runs)).collect::<PyResult<Vec<_>>>()?;
+    let (mut configs, mut setups, mut lanes) = (Vec::new(), Vec::new(), Vec::new());
+    let mut refused: Vec<Option<PyErr>> = (0..runs).map(|_| None).collect();
+    for (i, slot) in refused.iter_mut().enumerate() {
+        let lane = config.copy()?;
+        for (column, (path, _)) in columns.iter().zip(&overrides) {
+            set_path(&lane, path, column.value(py, i)?)?;
+        }
+        match setup(&lane) {
+            Ok(s) => {
+                configs.push(lane);
+                setups.push(s);
+                lanes.push(i);
+            }
+            Err(e) if e.is_instance_of::<ConfigError>(py) => *slot = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    let (results, envelope, width) = run_setups(py, &configs, &setups, rms_window, times.as_deref(), isa)?;
+    let n_times = times.as_ref().map_or(0, Vec::len);
+    let mut dicts: Vec<Option<Bound<'py, PyDict>>> = (0..runs).map(|_| None).collect();
+    let mut all = vec![[f64::NAN; 3]; runs * n_times];
+    for (j, &i) in lanes.iter().enumerate() {
+        dicts[i] = Some(metrics_dict(py, &results[j])?);
+        all[i * n_times..(i + 1) * n_times].copy_from_slice(&envelope[j * n_times..(j + 1) * n_times]);
+    }
+    Ok((dicts, envelope_array(py, all, times.as_deref(), runs)?, width, refused))
+}
+
+/// The values of one override, one per run.
+enum Column<'py> {
+    Floats(PyReadonlyArray1<'py, f64>),
+    Integers(PyReadonlyArray1<'py, u64>),
+    Rows(PyReadonlyArray2<'py, f64>),
+}
+
+impl<'py> Column<'py> {
+    fn of(path: &[String], values: &Bound<'py, PyAny>, runs: usize) -> PyResult<Self> {
+        let name = path.join(".");
+        let column = if let Ok(v) = values.extract::<PyReadonlyArray1<'py, f64>>() {
+            Column::Floats(v)
+        } else if let Ok(v) = values.extract::<PyReadonlyArray1<'py, u64>>() {
+            Column::Integers(v)
+        } else if let Ok(v) = values.extract::<PyReadonlyArray2<'py, f64>>() {
+            Column::Rows(v)
+        } else {
+            return Err(PyValueError::new_err(format!(
+                "overrides {name}: expected an array of shape (runs,) of float64 or uint64, or (runs, k) of float64"
+            )));
+        };
+        let given = match &column {
+            Column::Floats(v) => v.len(),
+            Column::Integers(v) => v.len(),
+            Column::Rows(v) => v.shape()[0],
+        };
+        if given != runs || path.is_empty() {
+            return Err(PyValueError::new_err(format!(
+                "overrides {name}: expected a non-empty path and {runs} rows, got {given}"
+            )));
+        }
+        Ok(column)
+    }
+
+    /// The value of run `i`: a float, an integer or a list of floats.
+    fn value(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyAny>> {
+        Ok(match self {
+            Column::Floats(v) => PyFloat::new(py, v.as_array()[i]).into_any(),
+            Column::Integers(v) => v.as_array()[i].into_pyobject(py)?.into_any(),
+            Column::Rows(v) => PyList::new(py, v.as_array().row(i).iter().copied())?.into_any(),
+        })
+    }
+}
+
+/// Sets `value` at the keys `path` of `config`, copying the tables on the
+/// way so that no other config that shares them sees it.
+fn set_path<'py>(config: &Bound<'py, PyDict>, path: &[String], value: Bound<'py, PyAny>) -> PyResult<()> {
+    let Some((last, parents)) = path.split_last() else { return Ok(()) };
+    let mut node = config.clone();
+    for key in parents {
+        let child = node
+            .get_item(key)?
+            .ok_or_else(|| PyValueError::new_err(format!("overrides {}: no {key:?} in the config", path.join("."))))?
+            .cast_into::<PyDict>()?
+            .copy()?;
+        node.set_item(key, &child)?;
+        node = child;
+    }
+    node.set_item(last, value)
+}
+
+fn check_window(rms_window: f64) -> PyResult<()> {
     if rms_window.is_nan() || rms_window <= 0.0 {
         return Err(PyValueError::new_err(format!("rms_window must be > 0 s, got {rms_window}")));
     }
-    let times: Option<Vec<f64>> = t_grid.map(|t| t.as_array().iter().copied().collect());
-    let n_times = times.as_ref().map_or(0, Vec::len);
-    let setups = configs.iter().map(|c| setup(c)).collect::<PyResult<Vec<_>>>()?;
+    Ok(())
+}
+
+/// The envelope rows of `runs` runs as an array `(runs, len(times), 3)`, `None` without times.
+fn envelope_array<'py>(
+    py: Python<'py>,
+    envelope: Vec<[f64; 3]>,
+    times: Option<&[f64]>,
+    runs: usize,
+) -> PyResult<Option<Bound<'py, PyArray3<f64>>>> {
+    let Some(times) = times else { return Ok(None) };
+    let flat: Vec<f64> = envelope.iter().flatten().copied().collect();
+    Ok(Some(flat.into_pyarray(py).reshape([runs, times.len(), 3])?))
+}
+
+/// The metrics, the envelope rows (`len(times)` per run) and the widest
+/// lane vector of runs already built from `configs` (see [`simulate_batch`]).
+fn run_setups(
+    py: Python<'_>,
+    configs: &[Bound<'_, PyDict>],
+    setups: &[Setup],
+    rms_window: f64,
+    times: Option<&[f64]>,
+    isa: Isa,
+) -> PyResult<(Vec<RunMetrics>, Vec<[f64; 3]>, usize)> {
+    let n_times = times.map_or(0, <[f64]>::len);
     let bounds = configs
         .iter()
         .map(|c| section::<BoundsCfg>(c, "controller").map(|b| (b.b1.0, b.b2.0)))
@@ -340,10 +491,10 @@ pub(crate) fn simulate_batch<'py>(
     let mut results: Vec<Option<RunMetrics>> = vec![None; setups.len()];
     let mut envelope = vec![[f64::NAN; 3]; setups.len() * n_times];
     let mut width = 1;
-    for batch in batches(&setups) {
+    for batch in batches(setups) {
         if on_lanes(&setups[batch[0]]).is_none() {
             let i = batch[0];
-            let (m, env) = streamed(py, &configs[i], rms_window, times.as_deref())?;
+            let (m, env) = streamed(py, &configs[i], rms_window, times)?;
             results[i] = Some(m);
             envelope[i * n_times..(i + 1) * n_times].copy_from_slice(&env[..n_times.min(env.len())]);
             continue;
@@ -353,8 +504,8 @@ pub(crate) fn simulate_batch<'py>(
         let mut out = vec![blank; batch.len()];
         let mut env = vec![[f64::NAN; 3]; batch.len() * n_times];
         let used = py.detach(|| {
-            let metrics = BatchMetrics { bounds: &b, rms_window, envelope_times: times.as_deref().unwrap_or(&[]) };
-            with_batch(&setups, &batch, |runs, shared| batch_metrics(isa, runs, shared, metrics, &mut out, &mut env))
+            let metrics = BatchMetrics { bounds: &b, rms_window, envelope_times: times.unwrap_or(&[]) };
+            with_batch(setups, &batch, |runs, shared| batch_metrics(isa, runs, shared, metrics, &mut out, &mut env))
         })?;
         let used = used.map_err(core_error)?;
         width = width.max(used);
@@ -363,18 +514,8 @@ pub(crate) fn simulate_batch<'py>(
             envelope[i * n_times..(i + 1) * n_times].copy_from_slice(&env[j * n_times..(j + 1) * n_times]);
         }
     }
-    let dicts = results
-        .iter()
-        .map(|m| m.as_ref().map_or_else(|| Ok(PyDict::new(py)), |m| metrics_dict(py, m)))
-        .collect::<PyResult<Vec<_>>>()?;
-    let envelope = match times {
-        Some(_) => {
-            let flat: Vec<f64> = envelope.iter().flatten().copied().collect();
-            Some(flat.into_pyarray(py).reshape([setups.len(), n_times, 3])?)
-        }
-        None => None,
-    };
-    Ok((dicts, envelope, width))
+    let blank = empty_metrics()?;
+    Ok((results.into_iter().map(|m| m.unwrap_or(blank)).collect(), envelope, width))
 }
 
 /// Metrics of no rows (a placeholder the batch overwrites).

@@ -20,7 +20,7 @@ New studies (tuning, faults) are new lists of variants. The executors
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -33,6 +33,7 @@ from ..errors import ConfigError
 from ..run.plants import Plant, as_plant
 from ..scenario import Scenario
 from .executors import Executor, Progress, ThreadExecutor
+from .lanes import LanePlan, plan_lanes
 from .results import Outcome, Results, Variant
 
 if TYPE_CHECKING:
@@ -225,13 +226,13 @@ def evaluate(
             metrics, envelope, best = metrics_in_core(
                 scenario, repeat=timing_runs, rms_window=rms_window, t_grid=t_grid
             )
-            return _streamed_outcome(scenario, variant, metrics, envelope, best)
+            return _streamed_outcome(
+                lambda: scenario, variant, metrics, envelope, best, n_steps=scenario.n_steps
+            )
         result, best = plant.run(scenario, repeat=timing_runs)
         metrics = compute(result, rms_window=rms_window)
     except ConfigError as exc:
-        return Outcome(
-            variant, "invalid", note=f"{exc.field}: {exc.message}" if exc.field else str(exc)
-        )
+        return _invalid(variant, exc)
     except Exception as exc:  # one failing run is an outcome of the study, not a crash
         from .._native import convert_error, core_error_type, load_core
 
@@ -256,18 +257,29 @@ def evaluate(
 
 
 def _streamed_outcome(
-    scenario: Scenario,
+    scenario_of: Callable[[], Scenario],
     variant: Variant,
     metrics: dict[str, Any],
     envelope: FloatArray | None,
     wall_s: float,
+    *,
+    n_steps: int,
 ) -> Outcome:
-    """The outcome of a run whose metrics the core streamed (no log)."""
+    """The outcome of a run whose metrics the core streamed (no log).
+
+    ``scenario_of`` gives the run's scenario, needed only for the note of a
+    run that did not hold (its :class:`ConfigError` makes the outcome
+    ``"invalid"``, as it would have before the run).
+    """
     from ..run.simulate import run_in_core
 
     status, note = outcome(metrics), ""
     if status != "held":
         # The note names the row and the values: run it again with its log.
+        try:
+            scenario = scenario_of()
+        except ConfigError as exc:
+            return _invalid(variant, exc)
         status, note = classify(run_in_core(scenario)[0], metrics)
     return Outcome(
         variant,
@@ -275,9 +287,14 @@ def _streamed_outcome(
         note=note,
         metrics=metrics,
         wall_s=wall_s,
-        n_steps=scenario.n_steps,
+        n_steps=n_steps,
         envelope=envelope,
     )
+
+
+def _invalid(variant: Variant, exc: ConfigError) -> Outcome:
+    """The outcome of a variant refused before it ran."""
+    return Outcome(variant, "invalid", note=f"{exc.field}: {exc.message}" if exc.field else str(exc))
 
 
 def _lanes_apply(options: Mapping[str, Any]) -> bool:
@@ -305,11 +322,16 @@ def _streamable(t_grid: FloatArray | None) -> bool:
 
 @dataclass(frozen=True)
 class _Task:
-    """One unit of work: everything a worker needs to run a variant."""
+    """One unit of work: everything a worker needs to run a variant.
+
+    ``lanes``: the study's plan of per-run values, when the variant's
+    changes are all of them (:class:`~omnictrl.experiments.lanes.LanePlan`).
+    """
 
     base: Scenario
     variant: Variant
     options: Mapping[str, Any]
+    lanes: LanePlan | None = None
 
     def scenario(self) -> Scenario:
         """The base with the variant's changes (raises :class:`ConfigError`)."""
@@ -319,11 +341,7 @@ class _Task:
         try:
             scenario = self.scenario()
         except ConfigError as exc:
-            return Outcome(
-                self.variant,
-                "invalid",
-                note=f"{exc.field}: {exc.message}" if exc.field else str(exc),
-            )
+            return _invalid(self.variant, exc)
         return evaluate(scenario, variant=self.variant, **self.options)
 
 
@@ -338,24 +356,32 @@ def _run_tasks(tasks: Sequence[_Task]) -> list[Outcome]:
     one call, which runs them in lockstep on its SIMD lanes
     (:func:`omnictrl.run.simulate.metrics_in_lanes`); each outcome equals
     the one :func:`evaluate` gives alone, and ``wall_s`` is the call's time
-    shared out over its runs. Should the call fail (a configuration the
-    core refuses), every task runs alone, so each gets its own outcome.
+    shared out over its runs. Those of a plan of per-run values
+    (:mod:`omnictrl.experiments.lanes`) go as one configuration and their
+    values, without a scenario each; a run the plan's checks refuse runs
+    alone, which says why. Should a call fail (a configuration the core
+    refuses), every task runs alone, so each gets its own outcome.
     """
     from ..run.simulate import metrics_in_lanes
 
     outcomes: list[Outcome | None] = [None] * len(tasks)
     lanes: list[tuple[int, Scenario]] = []
+    planned: dict[int, list[int]] = {}
     for i, task in enumerate(tasks):
         if not _lanes_apply(task.options):
             outcomes[i] = task()
             continue
+        if task.lanes is not None and task.lanes.takes(task.variant.changes):
+            planned.setdefault(id(task.lanes), []).append(i)
+            continue
         try:
             scenario = task.scenario()
         except ConfigError as exc:
-            note = f"{exc.field}: {exc.message}" if exc.field else str(exc)
-            outcomes[i] = Outcome(task.variant, "invalid", note=note)
+            outcomes[i] = _invalid(task.variant, exc)
             continue
         lanes.append((i, scenario))
+    for group in planned.values():
+        _run_planned([tasks[i] for i in group], outcomes, group)
     if lanes:
         options = tasks[lanes[0][0]].options
         try:
@@ -372,9 +398,42 @@ def _run_tasks(tasks: Sequence[_Task]) -> list[Outcome]:
             for j, (i, scenario) in enumerate(lanes):
                 envelope = None if envelopes is None else envelopes[j]
                 outcomes[i] = _streamed_outcome(
-                    scenario, tasks[i].variant, metrics[j], envelope, share
+                    lambda s=scenario: s,
+                    tasks[i].variant,
+                    metrics[j],
+                    envelope,
+                    share,
+                    n_steps=scenario.n_steps,
                 )
     return [o for o in outcomes if o is not None]
+
+
+def _run_planned(tasks: Sequence[_Task], outcomes: list[Outcome | None], at: Sequence[int]) -> None:
+    """Tasks of one plan (:attr:`_Task.lanes`): their outcomes into ``outcomes[at[j]]``."""
+    plan = tasks[0].lanes
+    assert plan is not None
+    options = tasks[0].options
+    try:
+        runs = plan.run(
+            [t.variant.changes for t in tasks],
+            rms_window=options.get("rms_window", DEFAULT_RMS_WINDOW),
+            t_grid=options.get("t_grid"),
+        )
+    except Exception:  # the core refuses the call: each task alone says why
+        for i, task in zip(at, tasks, strict=True):
+            outcomes[i] = task()
+        return
+    share = runs.wall_s / max(runs.ran, 1)
+    n_steps = tasks[0].base.n_steps
+    for j, (i, task) in enumerate(zip(at, tasks, strict=True)):
+        metrics = runs.metrics[j]
+        if metrics is None:  # refused: the scenario's checks say why
+            outcomes[i] = task()
+            continue
+        envelope = None if runs.envelope is None else runs.envelope[j]
+        outcomes[i] = _streamed_outcome(
+            task.scenario, task.variant, metrics, envelope, share, n_steps=n_steps
+        )
 
 
 def run_variants(
@@ -406,6 +465,9 @@ def run_variants(
     Results
     """
     executor = executor or ThreadExecutor()
-    tasks = [_Task(base, v, options) for v in variants]
+    plan = None
+    if _lanes_apply(options):
+        plan = plan_lanes(base, (k for v in variants for k in v.changes))
+    tasks = [_Task(base, v, options, plan) for v in variants]
     outcomes = executor.map(_run_task, tasks, progress=progress, batch=_run_tasks)
     return Results(base=base, outcomes=tuple(outcomes))

@@ -57,6 +57,7 @@ __all__ = [
     "pin_model",
     "sample_scenario",
     "sample_variant",
+    "sample_variants",
     "spread_warnings",
 ]
 
@@ -191,25 +192,73 @@ def sample_variant(
         one per component (``"plant.m"``, ``"initial.q[0]"``, ...), plus the
         integer ``"sim.seed"`` when drawn.
     """
-    rng = np.random.default_rng([seed, index])
+    return sample_variants(
+        base, variations, seed=seed, indices=[index], vary_noise_seed=vary_noise_seed
+    )[0]
+
+
+def sample_variants(
+    base: Scenario,
+    variations: Sequence[Variation],
+    *,
+    seed: int,
+    indices: Sequence[int],
+    vary_noise_seed: bool = True,
+) -> list[Variant]:
+    """Samples ``indices`` of a study as variants (:func:`sample_variant` of each).
+
+    Sample ``i`` draws from ``numpy.random.default_rng([seed, i])``: for each
+    variation in order one unit draw per component, then its ``sim.seed``;
+    the draws of all samples are then scaled at once, as arrays.
+
+    Parameters
+    ----------
+    base : Scenario
+        The nominal scenario, with its ``[model]`` written out.
+    variations : sequence of Variation
+        What to perturb, drawn in this order.
+    seed : int
+        The study's seed, >= 0.
+    indices : sequence of int
+        The samples' numbers, each >= 0.
+    vary_noise_seed : bool
+        Draw each sample's ``sim.seed`` too.
+
+    Returns
+    -------
+    list of Variant
+        One per index, in order.
+    """
     raw = base.to_dict()
-    changes: dict[str, Any] = {}
-    columns: dict[str, Any] = {"sample": index}
-    for variation in variations:
-        section, _, key = variation.field.partition(".")
-        value = variation.perturb(raw[section][key], rng)
-        if isinstance(value, list):
-            changes[variation.field] = tuple(value)
-            for i, v in enumerate(value):
+    nominal = [raw[v.field.partition(".")[0]][v.field.partition(".")[2]] for v in variations]
+    sizes = [int(np.size(value)) for value in nominal]
+    n = len(indices)
+    units = [np.empty((n, size)) for size in sizes]
+    seeds: list[int] = []
+    for row, index in enumerate(indices):
+        rng = np.random.default_rng([seed, index])
+        for variation, size, drawn in zip(variations, sizes, units, strict=True):
+            drawn[row] = variation.draw(size, rng)
+        if vary_noise_seed:
+            seeds.append(int(rng.integers(0, 2**63)))
+    values = [
+        v.apply(value, u).tolist() for v, value, u in zip(variations, nominal, units, strict=True)
+    ]
+    variants = []
+    for row, index in enumerate(indices):
+        changes: dict[str, Any] = {}
+        columns: dict[str, Any] = {"sample": index}
+        for variation, value, drawn in zip(variations, nominal, values, strict=True):
+            if np.ndim(value) == 0:
+                changes[variation.field] = columns[variation.field] = drawn[row][0]
+                continue
+            changes[variation.field] = tuple(drawn[row])
+            for i, v in enumerate(drawn[row]):
                 columns[f"{variation.field}[{i}]"] = v
-        else:
-            changes[variation.field] = value
-            columns[variation.field] = value
-    if vary_noise_seed:
-        sim_seed = int(rng.integers(0, 2**63))
-        changes["sim.seed"] = sim_seed
-        columns["sim.seed"] = sim_seed
-    return Variant(label=f"#{index}", changes=changes, columns=columns)
+        if vary_noise_seed:
+            changes["sim.seed"] = columns["sim.seed"] = seeds[row]
+        variants.append(Variant(label=f"#{index}", changes=changes, columns=columns))
+    return variants
 
 
 def sample_scenario(
@@ -336,10 +385,9 @@ def monte_carlo(
         fields_seen.add(variation.field)
         check_variation(pinned, variation)
     t_grid = np.linspace(0.0, base.sim.duration, ENVELOPE_POINTS)
-    variants = [
-        sample_variant(pinned, varied, seed=seed, index=i, vary_noise_seed=vary_noise_seed)
-        for i in range(samples)
-    ]
+    variants = sample_variants(
+        pinned, varied, seed=seed, indices=range(samples), vary_noise_seed=vary_noise_seed
+    )
     results = run_variants(pinned, variants, executor=executor, progress=progress, t_grid=t_grid)
     return StudyResult(
         base=base,

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import ConfigError
 
@@ -73,16 +74,52 @@ class Variation:
             Same shape as ``nominal``.
         """
         values = np.atleast_1d(np.asarray(nominal, dtype=np.float64))
-        spread = np.broadcast_to(np.asarray(self.spread, dtype=np.float64), values.shape)
-        if self.dist == "uniform":
-            unit = rng.uniform(-1.0, 1.0, size=values.shape)
-        else:
-            unit = rng.standard_normal(size=values.shape)
-        scale = spread * np.abs(values) if self.relative else spread
-        out = values + scale * unit
+        out = self.apply(nominal, self.draw(values.size, rng)[np.newaxis])[0]
         if np.ndim(nominal) == 0:
             return float(out[0])
         return [float(v) for v in out]
+
+    def draw(self, size: int, rng: np.random.Generator) -> NDArray[np.float64]:
+        """The unit draws of one perturbation: ``size`` of them, in order.
+
+        Parameters
+        ----------
+        size : int
+            Components of the field (1 or 3).
+        rng : numpy.random.Generator
+            Where the draws come from.
+
+        Returns
+        -------
+        ndarray, shape (size,)
+            Uniform in [-1, 1) or standard normal.
+        """
+        if self.dist == "uniform":
+            return rng.uniform(-1.0, 1.0, size=size)
+        return rng.standard_normal(size=size)
+
+    def apply(
+        self, nominal: float | Sequence[float], units: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The perturbed values of many samples from their unit draws (:meth:`draw`).
+
+        Parameters
+        ----------
+        nominal : float or sequence of float
+            The field's value in the base scenario (length 3 for a vector).
+        units : ndarray, shape (n, size)
+            One row of unit draws per sample.
+
+        Returns
+        -------
+        ndarray, shape (n, size)
+            ``nominal + scale * units``, ``scale`` the spread (times
+            ``|nominal|`` when relative), in the field's unit.
+        """
+        values = np.atleast_1d(np.asarray(nominal, dtype=np.float64))
+        spread = np.broadcast_to(np.asarray(self.spread, dtype=np.float64), values.shape)
+        scale = spread * np.abs(values) if self.relative else spread
+        return values + scale * units
 
 
 def parse_variation(text: str) -> Variation:
