@@ -294,7 +294,9 @@ def _streamed_outcome(
 
 def _invalid(variant: Variant, exc: ConfigError) -> Outcome:
     """The outcome of a variant refused before it ran."""
-    return Outcome(variant, "invalid", note=f"{exc.field}: {exc.message}" if exc.field else str(exc))
+    return Outcome(
+        variant, "invalid", note=f"{exc.field}: {exc.message}" if exc.field else str(exc)
+    )
 
 
 def _lanes_apply(options: Mapping[str, Any]) -> bool:

@@ -261,7 +261,9 @@ def _changes(a: Any, b: Any, path: tuple[str, ...] = ()) -> list[tuple[tuple[str
     return [] if type(a) is type(b) and a == b else [(path, b)]
 
 
-def _paths(base: Scenario, config: dict[str, Any], field: str) -> tuple[tuple[str, ...], ...] | None:
+def _paths(
+    base: Scenario, config: dict[str, Any], field: str
+) -> tuple[tuple[str, ...], ...] | None:
     """Where ``field``'s value sits in the core's configuration; ``None``: not alone."""
     section, _, key = field.partition(".")
     nominal = getattr(getattr(base, section), key)

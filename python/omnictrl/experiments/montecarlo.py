@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -488,15 +489,24 @@ class StudyResult:
             component) and the kept metrics (one column per component:
             ``rms_error_last_x`` ..., SI units); NaN where a sample did not run.
         """
+        return self._samples.copy()
+
+    @cached_property
+    def _kept_rows(self) -> list[dict[str, float]]:
+        """:func:`_kept` of each outcome, in order (the tables and figures read it)."""
+        return [_kept(o) for o in self.results.outcomes]
+
+    @cached_property
+    def _samples(self) -> pd.DataFrame:
         import pandas as pd
 
         drawn = self.drawn_columns()
         rows = []
-        for o in self.results.outcomes:
+        for o, kept in zip(self.results.outcomes, self._kept_rows, strict=True):
             row: dict[str, Any] = {"sample": o.variant.columns["sample"], "status": o.status}
             row["note"] = o.note
             row.update({k: o.variant.columns.get(k, math.nan) for k in drawn})
-            row.update(_kept(o))
+            row.update(kept)
             rows.append(row)
         frame = pd.DataFrame(rows)
         if "sim.seed" in frame:
@@ -514,10 +524,14 @@ class StudyResult:
             ``p05``, ``p50``, ``p95``, ``max`` and ``n`` (samples with a
             finite value).
         """
+        return self._summary.copy()
+
+    @cached_property
+    def _summary(self) -> pd.DataFrame:
         import pandas as pd
 
-        ran = [o for o in self.results.outcomes if o.metrics is not None]
-        table = [_kept(o) for o in ran]
+        outcomes = self.results.outcomes
+        table = [k for o, k in zip(outcomes, self._kept_rows, strict=True) if o.metrics is not None]
         rows = {}
         for key in _KEPT_COLUMNS:
             values = np.array([r[key] for r in table], dtype=np.float64)
