@@ -209,7 +209,20 @@ class LanePlan:
             array = lane.array([c.get(name, lane.nominal) for c in changes])
             ok &= lane.allowed(array)
             columns.append((lane, array))
-        rows = np.flatnonzero(ok)
+        # Runs of the same values are the same run (the core is deterministic): run one.
+        per_column = [[row.tobytes() for row in a.reshape(n, -1)] for _, a in columns]
+        keys = (
+            [b"".join(parts) for parts in zip(*per_column, strict=True)]
+            if per_column
+            else [b""] * n
+        )
+        first: dict[bytes, int] = {}  # values -> their run among those the core makes
+        unique: list[int] = []
+        for i in np.flatnonzero(ok).tolist():
+            if keys[i] not in first:
+                first[keys[i]] = len(unique)
+                unique.append(i)
+        rows = np.array(unique, dtype=np.intp)
         overrides = [
             (list(path), np.ascontiguousarray(array[rows]))
             for lane, array in columns
@@ -229,13 +242,19 @@ class LanePlan:
         out: list[dict[str, Any] | None] = [None] * n
         env = None if grid is None else np.full((n, grid.size, 3), math.nan)
         ran = 0
-        for j, i in enumerate(rows.tolist()):
+        for i in np.flatnonzero(ok).tolist():
+            j = first[keys[i]]
             if refused[j] is None:
-                out[i] = metrics[j]
+                out[i] = _copy(metrics[j])
                 ran += 1
                 if env is not None:
                     env[i] = envelope[j]
         return LaneRuns(metrics=out, envelope=env, wall_s=wall, ran=ran)
+
+
+def _copy(metrics: dict[str, Any]) -> dict[str, Any]:
+    """A metrics dict of its own (its lists copied)."""
+    return {k: list(v) if isinstance(v, list) else v for k, v in metrics.items()}
 
 
 def _config_value(value: Any) -> Any:
