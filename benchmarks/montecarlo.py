@@ -6,6 +6,19 @@ with one worker thread and with every CPU, and prints the wall time, the runs
 per second and the speed-up. The native core releases the GIL while it
 simulates, so threads run samples in parallel.
 
+It times the command line's whole study, ``omnictrl montecarlo paper
+--samples 1000`` (60 s runs on every CPU, its tables, figures and report
+written): the process's wall time, as a user waits for it, for the paper's
+scenario as it is (its samples differ in their noise seed only, which this
+scenario, without noise, does not use: every sample is the same run) and
+with the mass, the yaw inertia and the initial pose varied (1000 runs of
+their own).
+
+It measures the Python side of a study per run: a study of 1000 runs of
+10 ms (whose closed loops cost next to nothing), the samples run as one
+configuration with their per-run values and, alternated with it, as one
+validated scenario each (the engine's path for any other change).
+
 Then it times one run of the study both ways, side by side: on the logged
 path (the core writes the 60,001-row log, numpy copies it and
 ``analysis.metrics.compute`` reduces it, ``numpy.interp`` samples the
@@ -19,24 +32,31 @@ Usage::
     python benchmarks/montecarlo.py              # 16 samples
     python benchmarks/montecarlo.py --samples 64
     python benchmarks/montecarlo.py --paths-only --repeat 5
+    python benchmarks/montecarlo.py --cli-only --repeat 3   # the command line's study
     python benchmarks/montecarlo.py --json out.json   # the figures elsewhere
 
 The figures, with the date, the machine and the commit, go to
 ``target/bench/montecarlo.json`` (``--json`` for another file), which
-``benchmarks/report.py`` reads.
+``benchmarks/report.py`` reads (with ``--cli-only``:
+``target/bench/montecarlo_cli.json``).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import provenance  # benchmarks/, the script's own directory
+from omnictrl.experiments import engine
 from omnictrl.experiments.engine import ThreadExecutor, apply_changes, evaluate
 from omnictrl.experiments.montecarlo import (
     ENVELOPE_POINTS,
@@ -106,6 +126,107 @@ def _study_throughput(samples: int) -> dict[str, Any]:
         },
         "speedup": speedup,
         "cpus": cpus,
+    }
+
+
+def _cli(samples: int, repeat: int) -> dict[str, Any]:
+    """Wall time of ``omnictrl montecarlo paper --samples N --out DIR``, whole processes.
+
+    Parameters
+    ----------
+    samples : int
+        ``--samples``.
+    repeat : int
+        Runs of each command, alternated.
+
+    Returns
+    -------
+    dict
+        Per command (``"noise seed only"``: as given; ``"varied"``: with
+        ``--vary`` for each of :data:`VARIATIONS`) the command, its wall
+        times and their median, s.
+    """
+    commands = {
+        "noise seed only": [],
+        "varied": [arg for v in VARIATIONS for arg in ("--vary", v)],
+    }
+    times: dict[str, list[float]] = {name: [] for name in commands}
+    folder = Path(tempfile.mkdtemp(prefix="omnictrl-bench-"))
+    base = [sys.executable, "-m", "omnictrl", "montecarlo", "paper", "--samples", str(samples)]
+    try:
+        for _ in range(repeat):
+            for name, extra in commands.items():
+                out = folder / name.replace(" ", "-")
+                start = time.perf_counter()
+                subprocess.run(
+                    [*base, *extra, "--out", str(out), "--force"],
+                    check=True,
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )
+                times[name].append(time.perf_counter() - start)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    print(
+        f"omnictrl montecarlo paper --samples {samples} (60 s runs, {os.cpu_count()} CPUs, "
+        f"tables, figures and report; {repeat} runs each, alternated):"
+    )
+    result = {}
+    for name, extra in commands.items():
+        median = statistics.median(times[name])
+        print(f"  {name:<16} {median:6.2f} s (median; min {min(times[name]):.2f} s)")
+        result[name] = {"args": extra, **_summary(times[name])}
+    return {"samples": samples, "commands": result}
+
+
+def _overhead(samples: int, repeat: int) -> dict[str, Any]:
+    """Python-side time per run of a study, per-run values against a scenario per run.
+
+    Runs of 10 ms make the closed loops' cost negligible: what is left is
+    the study's own (drawing, checking, building and recording each run).
+
+    Parameters
+    ----------
+    samples : int
+        Runs of each study.
+    repeat : int
+        Studies of each kind, alternated.
+
+    Returns
+    -------
+    dict
+        ``per_run_values`` and ``per_scenario``: study times (s) and their
+        median per run; ``ratio``: per-scenario over per-run-values (medians).
+    """
+    variations = [parse_variation(v) for v in VARIATIONS]
+    kw: dict[str, Any] = {
+        "samples": samples,
+        "variations": variations,
+        "overrides": ["sim.duration=0.01"],
+    }
+    plan = engine.plan_lanes
+    times: dict[str, list[float]] = {"per_run_values": [], "per_scenario": []}
+    monte_carlo("paper", **{**kw, "samples": 8})  # warm-up
+    try:
+        for _ in range(repeat):
+            for name in times:
+                engine.plan_lanes = plan if name == "per_run_values" else (lambda b, f: None)  # type: ignore[assignment]
+                start = time.perf_counter()
+                monte_carlo("paper", **kw)
+                times[name].append(time.perf_counter() - start)
+    finally:
+        engine.plan_lanes = plan  # type: ignore[assignment]
+    per_run = {k: 1e3 * statistics.median(v) / samples for k, v in times.items()}
+    ratio = per_run["per_scenario"] / per_run["per_run_values"]
+    print(
+        f"Python side of a study, per run ({samples} runs of 10 ms, {repeat} studies each, "
+        f"alternated): {per_run['per_run_values']:.3f} ms with per-run values, "
+        f"{per_run['per_scenario']:.3f} ms with a scenario per run ({ratio:.1f}x)"
+    )
+    return {
+        "samples": samples,
+        **{k: {**_summary(v), "per_run_ms": per_run[k]} for k, v in times.items()},
+        "ratio": ratio,
     }
 
 
@@ -197,12 +318,19 @@ def _paths(samples: int, repeat: int) -> dict[str, Any]:
 
 
 def main() -> None:
-    """Time the study with one worker and with every CPU, then the two paths of a run."""
+    """Time the command line's study, the Python side per run, the study with one worker
+    and with every CPU, then the two paths of a run."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=16)
     parser.add_argument("--repeat", type=int, default=1, help="passes over the samples (paths)")
     parser.add_argument(
         "--paths-only", action="store_true", help="only the logged / streamed comparison"
+    )
+    parser.add_argument(
+        "--cli-only", action="store_true", help="only the command line's study and the overhead"
+    )
+    parser.add_argument(
+        "--cli-samples", type=int, default=1000, help="samples of the command line's study"
     )
     parser.add_argument(
         "--json",
@@ -213,10 +341,17 @@ def main() -> None:
     args = parser.parse_args()
     result: dict[str, Any] = {"scenario": "paper", "variations": VARIATIONS}
     if not args.paths_only:
+        result["cli"] = _cli(args.cli_samples, args.repeat)
+        result["overhead"] = _overhead(1000, max(args.repeat, 3))
+        print()
+    if not (args.paths_only or args.cli_only):
         result["study"] = _study_throughput(args.samples)
         print()
-    result["paths"] = _paths(args.samples, args.repeat)
-    print(f"wrote {provenance.write_json('montecarlo', result, args.json)}")
+    if not args.cli_only:
+        result["paths"] = _paths(args.samples, args.repeat)
+    # the command line's figures alone go to a file of their own (report.py reads montecarlo.json)
+    name = "montecarlo_cli" if args.cli_only else "montecarlo"
+    print(f"wrote {provenance.write_json(name, result, args.json)}")
 
 
 if __name__ == "__main__":

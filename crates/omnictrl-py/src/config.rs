@@ -389,6 +389,15 @@ const TABLES: [&str; 2] = ["noise", "W"];
 /// them. The tables of [`TABLES`] are left out (they are read as arrays).
 fn plain<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     let py = obj.py();
+    // Python's own numbers and strings are plain already (a numpy scalar is of a subclass).
+    if obj.is_exact_instance_of::<PyFloat>()
+        || obj.is_exact_instance_of::<PyInt>()
+        || obj.is_exact_instance_of::<PyString>()
+        || obj.is_exact_instance_of::<PyBool>()
+        || obj.is_none()
+    {
+        return Ok(obj.clone());
+    }
     if let Ok(d) = obj.cast::<PyDict>() {
         let out = PyDict::new(py);
         for (k, v) in d.iter() {
