@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import threading
 
 from ..experiments.montecarlo import monte_carlo, parse_variation, spread_warnings
 from ..output.study_reports import write_monte_carlo
@@ -32,7 +33,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "model), run them in parallel and write into DIR: samples.csv and .parquet "
             "(drawn values and metrics per sample), summary.csv and summary.md "
             "(distribution of each metric, share of runs that held the bounds with its "
-            "95 %% interval), study.json, scenario.toml, three figures and report.html."
+            "95 % interval), study.json, scenario.toml, three figures and report.html."
         ),
     )
     add_scenario_arguments(p)
@@ -58,11 +59,25 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(func=_montecarlo, flags=_FLAGS)
 
 
+def _import_writers() -> None:
+    """Import what writing the study's files takes (pandas, Parquet, matplotlib)."""
+    try:
+        import matplotlib.backends.backend_agg
+        import matplotlib.figure  # noqa: F401
+        import pandas  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:  # the writers say what is missing
+        pass
+
+
 def _montecarlo(args: argparse.Namespace) -> int:
     scenario = load_scenario_args(args)
     out, inputs = prepare(args, scenario, "-montecarlo")
     variations = [parse_variation(text) for text in args.vary]
     warn([m.replace("variation ", "--vary ", 1) for m in spread_warnings(scenario, variations)])
+    # The imports of the writers (a second or two) go while the core runs the samples.
+    imports = threading.Thread(target=_import_writers, name="omnictrl-imports", daemon=True)
+    imports.start()
     with (
         executor_from_args(args) as executor,
         progress_bar("samples", max(args.samples, 1)) as update,
@@ -76,6 +91,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
             vary_noise_seed=not args.fixed_noise_seed,
             progress=update,
         )
+    imports.join()
     write(
         args,
         out,
