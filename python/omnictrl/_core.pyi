@@ -97,6 +97,36 @@ def simulate_batch(
         The widest lane vector used (1 when every run went alone).
     """
 
+def simulate_batch_overrides(
+    config: Mapping[str, Any],
+    runs: int,
+    overrides: Sequence[tuple[Sequence[str], npt.NDArray[Any]]],
+    rms_window: float = 10.0,
+    t_grid: npt.NDArray[np.float64] | None = None,
+    isa: str = "auto",
+) -> tuple[
+    list[dict[str, Any] | None], npt.NDArray[np.float64] | None, int, list[ConfigError | None]
+]:
+    """``runs`` runs of one config with a few values set per run, without their logs.
+
+    ``overrides`` holds ``(path, values)``: the keys of a value in
+    ``config`` (``["plant", "m"]``) and its value in each run, shape
+    ``(runs,)`` of float64 or uint64, or ``(runs, k)`` of float64 (a list).
+    Each run is built and checked by the core as ``simulate_batch`` builds
+    a config, and run as it runs them.
+
+    Returns
+    -------
+    metrics : list of dict or None
+        ``simulate_metrics`` of each run; ``None`` for a run the core refused.
+    envelope : ndarray, shape (runs, len(t_grid), 3), or None
+        ``|q - q_r|`` at ``t_grid`` per run and axis (NaN for a refused run).
+    width : int
+        The widest lane vector used.
+    refused : list of ConfigError or None
+        Why the core refused each run (``None``: it ran).
+    """
+
 def simulate_batch_trace(
     configs: Sequence[Mapping[str, Any]], isa: str = "auto"
 ) -> tuple[npt.NDArray[np.float64], int]:

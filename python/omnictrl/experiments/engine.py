@@ -7,7 +7,11 @@ an :class:`Executor` and closes its loop on a :class:`~omnictrl.run.plants.Plant
 (the core's rigid-body model unless told otherwise), scores it with the one metrics module
 (:func:`omnictrl.analysis.metrics.compute`, or the same metrics streamed in
 the core when the study keeps no trajectory) and classifies it with the one
-status vocabulary (:data:`omnictrl.analysis.claims.STATUSES`). A variant
+status vocabulary (:data:`omnictrl.analysis.claims.STATUSES`). Variants that
+change only values the core can take per run (the plant, the model, the
+initial state, the noise seed: :mod:`omnictrl.experiments.lanes`) go to the
+core as the base's configuration and those values, without a scenario
+each, with the same outcomes. A variant
 that is refused or fails is an :class:`Outcome` with a status and a note,
 never an exception. :class:`Results` is the one results table (pandas; CSV
 and Parquet).
