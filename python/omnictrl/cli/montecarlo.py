@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import threading
 
+from ..experiments.executors import ThreadExecutor
 from ..experiments.montecarlo import monte_carlo, parse_variation, spread_warnings
 from ..output.study_reports import write_monte_carlo
 from .common import (
@@ -75,13 +76,15 @@ def _montecarlo(args: argparse.Namespace) -> int:
     out, inputs = prepare(args, scenario, "-montecarlo")
     variations = [parse_variation(text) for text in args.vary]
     warn([m.replace("variation ", "--vary ", 1) for m in spread_warnings(scenario, variations)])
-    # The imports of the writers (a second or two) go while the core runs the samples.
     imports = threading.Thread(target=_import_writers, name="omnictrl-imports", daemon=True)
-    imports.start()
     with (
         executor_from_args(args) as executor,
         progress_bar("samples", max(args.samples, 1)) as update,
     ):
+        if isinstance(executor, ThreadExecutor):
+            # The writers' imports (a second or two) go while the core runs the samples
+            # (not beside a Dask cluster's scheduler, which runs in this process).
+            imports.start()
         study = monte_carlo(
             scenario,
             samples=args.samples,
@@ -91,7 +94,8 @@ def _montecarlo(args: argparse.Namespace) -> int:
             vary_noise_seed=not args.fixed_noise_seed,
             progress=update,
         )
-    imports.join()
+    if imports.is_alive():
+        imports.join()
     write(
         args,
         out,

@@ -373,8 +373,12 @@ def _run_tasks(tasks: Sequence[_Task]) -> list[Outcome]:
     outcomes: list[Outcome | None] = [None] * len(tasks)
     lanes: list[tuple[int, Scenario]] = []
     planned: dict[int, list[int]] = {}
+    applies: dict[int, bool] = {}  # _lanes_apply of each options object (a study shares one)
     for i, task in enumerate(tasks):
-        if not _lanes_apply(task.options):
+        key = id(task.options)
+        if key not in applies:
+            applies[key] = _lanes_apply(task.options)
+        if not applies[key]:
             outcomes[i] = task()
             continue
         if task.lanes is not None and task.lanes.takes(task.variant.changes):

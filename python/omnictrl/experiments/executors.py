@@ -71,6 +71,10 @@ Batch = Callable[[Sequence[T]], list[R]]
 #: batches only coarsen the progress and the load balance).
 MAX_BATCH = 256
 
+#: The widest lane vector (16 f32 on AVX-512; 4 or 8 f64): chunks of batches
+#: hold a multiple of it.
+LANE_MULTIPLE = 16
+
 #: Chunks per worker thread when :class:`DaskExecutor` chooses the chunk size.
 CHUNKS_PER_THREAD = 4
 
@@ -133,8 +137,13 @@ def _run_chunk(
 def _batch_chunk_size(n: int, threads: int) -> int:
     """Items per chunk when chunks run as batches: about
     :data:`CHUNKS_PER_THREAD` chunks per thread, at most
-    :data:`MAX_BATCH`, so the lanes are full and the load still balances."""
-    return max(1, min(MAX_BATCH, math.ceil(n / (CHUNKS_PER_THREAD * max(threads, 1)))))
+    :data:`MAX_BATCH`, so the lanes are full and the load still balances;
+    past :data:`LANE_MULTIPLE` items, a multiple of it (no lane of a chunk's
+    last vector idles)."""
+    size = math.ceil(n / (CHUNKS_PER_THREAD * max(threads, 1)))
+    if size > LANE_MULTIPLE:
+        size = LANE_MULTIPLE * math.ceil(size / LANE_MULTIPLE)
+    return max(1, min(MAX_BATCH, size))
 
 
 # ----------------------------------------------------------------------------

@@ -245,7 +245,7 @@ class LanePlan:
         for i in np.flatnonzero(ok).tolist():
             j = first[keys[i]]
             if refused[j] is None:
-                out[i] = _copy(metrics[j])
+                out[i] = metrics[j] if unique[j] == i else _copy(metrics[j])
                 ran += 1
                 if env is not None:
                     env[i] = envelope[j]
