@@ -86,11 +86,6 @@ class LaneField:
     nominal: Any
     paths: tuple[tuple[str, ...], ...]
 
-    @property
-    def size(self) -> int:
-        """Components of a value: 0 for a number, else the vector's length."""
-        return len(self.nominal) if isinstance(self.nominal, tuple) else 0
-
     def takes(self, value: Any) -> bool:
         """Whether ``value`` has the form of the field's values (a float, an integer, a vector)."""
         if isinstance(self.nominal, tuple):
@@ -104,8 +99,8 @@ class LaneField:
         return type(value) is float
 
     def array(self, values: Sequence[Any]) -> NDArray[Any]:
-        """Values of :meth:`takes` as an array: shape (n,) or (n, size); integers as uint64."""
-        if isinstance(self.nominal, int) and not isinstance(self.nominal, tuple):
+        """Values of :meth:`takes` as an array: shape (n,) or (n, k); integers as uint64."""
+        if isinstance(self.nominal, int):
             return np.array(values, dtype=np.uint64)
         return np.array(values, dtype=np.float64)
 
