@@ -28,13 +28,14 @@ use crate::error::Error;
 use crate::lanes::simd::{F64s, M64s};
 use crate::lanes::{Lane, LaneMask, V3};
 use crate::linalg::Vec3;
-use crate::metrics::{LaneAccumulator, LaneErrorSampler, LaneRow, MetricsSpec, RunMetrics};
+use crate::metrics::{Accumulator, ErrorSampler, LaneRow, MetricsSpec, RunMetrics};
 use crate::noise::{BandLimited, White};
 use crate::plant::Plant;
 use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
 use crate::sim::SimSpec;
 use crate::sim::Summary;
+use crate::wheels::{MAX_WHEELS, MIN_WHEELS};
 
 use run::{run_chunk, LaneRecord};
 
@@ -473,6 +474,8 @@ pub struct BatchMetrics<'a> {
 /// The metrics of each run, and its envelope.
 struct MetricsUse<'a> {
     spec: MetricsSpec,
+    /// Wheels of every run's robot.
+    wheels: usize,
     n_steps: usize,
     metrics: BatchMetrics<'a>,
     out: &'a mut [BatchRun],
@@ -484,6 +487,7 @@ impl<'a, T: BatchReal> Use<T> for MetricsUse<'a> {
     fn sink<L: Lane<Scalar = T>, W: Widen<L>>(self, widen: W) -> impl ChunkSink<L> {
         MetricsSink {
             spec: self.spec,
+            wheels: self.wheels,
             like: widen.like(),
             widen,
             groups: L::WIDTH.div_ceil(W::A::WIDTH).clamp(1, GROUPS),
@@ -506,14 +510,15 @@ const GROUPS: usize = 2;
 
 struct MetricsSink<'a, L: Lane, W: Widen<L>> {
     spec: MetricsSpec,
+    wheels: usize,
     like: W::A,
     widen: W,
     groups: usize,
     bounds: &'a [([f64; 3], [f64; 3])],
     times: &'a [f64],
     n_steps: usize,
-    acc: [Option<LaneAccumulator<W::A>>; GROUPS],
-    samplers: [Option<LaneErrorSampler<'a, W::A>>; GROUPS],
+    acc: [Option<Accumulator<W::A>>; GROUPS],
+    samplers: [Option<ErrorSampler<'a, W::A>>; GROUPS],
     summary: [Summary; MAX_WIDTH],
     out: &'a mut [BatchRun],
     envelope: &'a mut [[f64; 3]],
@@ -534,7 +539,7 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                 let b2 = crate::batch::law::gather3(self.like, aw, |i| {
                     self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.1)
                 });
-                self.acc[g] = LaneAccumulator::with_bounds(self.spec, b1, b2).ok();
+                self.acc[g] = Accumulator::with_bounds(self.spec, self.wheels, b1, b2).ok();
                 // This group's runs' envelope rows, split off the rest.
                 let lanes = count.saturating_sub(g * aw).min(aw);
                 self.samplers[g] = None;
@@ -542,7 +547,7 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                     let rest = core::mem::take(&mut self.envelope);
                     let (mine, rest) = rest.split_at_mut((lanes * self.times.len()).min(rest.len()));
                     self.envelope = rest;
-                    self.samplers[g] = LaneErrorSampler::new(self.times, mine, lanes).ok();
+                    self.samplers[g] = ErrorSampler::for_lanes(self.times, mine, lanes).ok();
                 }
             }
         }
@@ -559,21 +564,28 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                 }
             }
         }
-        // Every value of the row finite (the log's check): 0 * x summed.
+        // The values of the log row the metrics' row does not hold are
+        // finite: 0 * x summed (the accumulator checks the others).
         let zero = rec.q[0].lit(0.0);
-        let mut probe = out.nonfinite_probe + zero.splat(rec.t) * zero;
+        let mut probe = out.nonfinite_probe;
         for &x in &rec.d {
             probe = probe + zero.splat(x) * zero;
         }
-        for v in [&rec.q, &rec.v, &rec.reference.q, &rec.reference.dq, &rec.vr, &out.tau_cmd, &out.tau] {
+        for v in [&rec.reference.dq, &out.tau_cmd] {
             for &x in v.iter() {
                 probe = probe + x * zero;
             }
         }
         let finite = probe.le(zero) & probe.ge(zero);
         let input_ok = out.input_ok & out.finite_ok;
-        let w = self.widen;
+        let (w, wheels) = (self.widen, self.wheels.min(out.tau.len()));
         for g in 0..self.groups {
+            let zero = self.like.lit(0.0);
+            let (mut tau, mut sat) = ([zero; MAX_WHEELS], [zero.mask(false); MAX_WHEELS]);
+            for k in 0..wheels {
+                tau[k] = w.wide(out.tau[k], g);
+                sat[k] = w.wide_mask(out.saturated[k], g);
+            }
             let row = LaneRow {
                 t: rec.t.to_f64_lossless(),
                 q: wide3(w, &rec.q, g),
@@ -584,21 +596,20 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                 e2: wide3(w, &out.e2, g),
                 margin1: wide3(w, &out.margin1, g),
                 margin2: wide3(w, &out.margin2, g),
-                tau: wide3(w, &out.tau, g),
-                sat: [
-                    w.wide_mask(out.saturated[0], g),
-                    w.wide_mask(out.saturated[1], g),
-                    w.wide_mask(out.saturated[2], g),
-                ],
+                tau,
+                sat,
+                // The lanes' law does not report the unmet demand `u - B tau`
+                // (finite where its commanded torques are): none.
+                unmet: [zero; 3],
                 constraint_ok: w.wide_mask(out.constraint_ok, g),
                 input_ok: w.wide_mask(input_ok, g),
                 finite: w.wide_mask(finite, g),
             };
             if let Some(acc) = self.acc[g].as_mut() {
-                acc.push(&row);
+                acc.push_lanes(&row);
             }
             if let Some(sampler) = self.samplers[g].as_mut() {
-                sampler.push(&row);
+                sampler.push_lanes(&row);
             }
         }
         if rec.k == self.n_steps {
@@ -608,7 +619,7 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
             for i in 0..count {
                 let (g, l) = (i / aw, i % aw);
                 if let (Some(acc), Some(dst)) = (self.acc[g.min(GROUPS - 1)].as_ref(), self.out.get_mut(first + i)) {
-                    *dst = BatchRun { summary: self.summary[i], metrics: acc.finish(l) };
+                    *dst = BatchRun { summary: self.summary[i], metrics: acc.lane(l).finish() };
                 }
             }
         }
@@ -654,8 +665,10 @@ where
         });
     }
     // Checks the times (the sampler of each group would refuse them silently).
-    LaneErrorSampler::<f64>::new(metrics.envelope_times, &mut [], 0)?;
-    let uses = MetricsUse { spec, n_steps: shared.spec.n_steps, metrics, out, envelope };
+    ErrorSampler::<f64>::for_lanes(metrics.envelope_times, &mut [], 0)?;
+    // The runs' robots, the same for every run (`check`).
+    let wheels = runs.first().map_or(MIN_WHEELS, |r| r.plant.n_wheels());
+    let uses = MetricsUse { spec, wheels, n_steps: shared.spec.n_steps, metrics, out, envelope };
     dispatch(isa, Job { runs, shared, uses })
 }
 

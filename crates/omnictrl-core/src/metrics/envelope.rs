@@ -1,7 +1,8 @@
 //! The error envelope of a run, sampled at given times while it runs.
 
-use super::{abs, diff3, head, Q, Q_REF, T};
+use super::{head, vec3, LaneRow, Q, Q_REF, T};
 use crate::error::Error;
+use crate::lanes::{Lane, V3};
 use crate::log::N_COLUMNS;
 
 /// Samples `|q_i - q_r,i|` of a run at given times while it runs, by the
@@ -10,12 +11,19 @@ use crate::log::N_COLUMNS;
 /// last row, the value of row `j` at `t_j`, and in between
 /// `slope (x - t_j) + y_j` with `slope = (y_{j+1} - y_j) / (t_{j+1} - t_j)`
 /// (from the right end if that is NaN).
+///
+/// On lanes `A` wider than `f64` it samples the first `lanes` runs of a
+/// group in lockstep ([`for_lanes`](Self::for_lanes),
+/// [`push_lanes`](Self::push_lanes)), with the results, lane by lane, of a
+/// sampler fed that lane's run. Only a row that passes a sample time costs
+/// per-lane work.
 #[derive(Debug)]
-pub struct ErrorSampler<'a> {
+pub struct ErrorSampler<'a, A: Lane<Scalar = f64> = f64> {
     times: &'a [f64],
     out: &'a mut [[f64; 3]],
+    lanes: usize,
     next: usize,
-    prev: Option<(f64, [f64; 3])>,
+    prev: Option<(f64, V3<A>)>,
 }
 
 impl<'a> ErrorSampler<'a> {
@@ -32,7 +40,7 @@ impl<'a> ErrorSampler<'a> {
             });
         }
         check_times(times)?;
-        Ok(ErrorSampler { times, out, next: 0, prev: None })
+        Ok(ErrorSampler { times, out, lanes: 1, next: 0, prev: None })
     }
 
     /// Takes the next row of the run (times strictly increasing), laid out
@@ -48,34 +56,79 @@ impl<'a> ErrorSampler<'a> {
                 &padded
             }
         };
-        let t = row[T];
-        let e = diff3(row, Q, Q_REF);
-        let y = [abs(e[0]), abs(e[1]), abs(e[2])];
-        match self.prev {
-            None => {
-                // Before the first row: its value.
-                while self.next < self.times.len() && self.times[self.next] < t {
-                    self.out[self.next] = y;
-                    self.next += 1;
-                }
+        self.push_error(row[T], &vec3(row, Q), &vec3(row, Q_REF));
+    }
+}
+
+impl<'a, A: Lane<Scalar = f64>> ErrorSampler<'a, A> {
+    /// A sampler of the first `lanes` lanes (at most `A::WIDTH`) writing the
+    /// samples at `times` (finite, non-decreasing) into `out`
+    /// (`lanes * times.len()` rows, lane after lane: the samples of lane `l`
+    /// are `out[l * times.len()..(l + 1) * times.len()]`).
+    pub fn for_lanes(times: &'a [f64], out: &'a mut [[f64; 3]], lanes: usize) -> Result<Self, Error> {
+        if lanes > A::WIDTH {
+            return Err(Error::OutOfRange {
+                field: "lanes",
+                index: None,
+                value: lanes as f64,
+                allowed: "at most the lane width",
+            });
+        }
+        if Some(out.len()) != times.len().checked_mul(lanes) {
+            return Err(Error::WrongCount {
+                field: "t_grid",
+                given: out.len(),
+                items: "output rows",
+                per: "time and lane",
+                expected: times.len().saturating_mul(lanes),
+            });
+        }
+        check_times(times)?;
+        Ok(ErrorSampler { times, out, lanes, next: 0, prev: None })
+    }
+
+    /// Takes the next row of every lane (times strictly increasing).
+    #[inline]
+    pub fn push_lanes(&mut self, row: &LaneRow<A>) {
+        self.push_error(row.t, &row.q, &row.q_ref);
+    }
+
+    /// Takes the pose `q` and reference pose `q_r` of the row at `t`.
+    #[inline]
+    fn push_error(&mut self, t: f64, q: &V3<A>, r: &V3<A>) {
+        let y = [(q[0] - r[0]).abs(), (q[1] - r[1]).abs(), (q[2] - r[2]).abs()];
+        let n = self.times.len();
+        while self.next < n && self.times[self.next] < t {
+            let x = self.times[self.next];
+            for l in 0..self.lanes {
+                let yl = lane3(&y, l);
+                self.out[l * n + self.next] = match &self.prev {
+                    // Before the first row: its value.
+                    None => yl,
+                    Some((tp, yp)) => {
+                        let yp = lane3(yp, l);
+                        if x == *tp {
+                            yp
+                        } else {
+                            interpolate(x, *tp, &yp, t, &yl)
+                        }
+                    }
+                };
             }
-            Some((tp, yp)) => {
-                while self.next < self.times.len() && self.times[self.next] < t {
-                    let x = self.times[self.next];
-                    self.out[self.next] = if x == tp { yp } else { interpolate(x, tp, &yp, t, &y) };
-                    self.next += 1;
-                }
-            }
+            self.next += 1;
         }
         self.prev = Some((t, y));
     }
 
     /// Fills the times at or after the last row with its value; returns how
-    /// many samples were written (all of them once a row was pushed).
+    /// many sample times were written (all of them once a row was pushed).
     pub fn finish(&mut self) -> usize {
-        if let Some((_, y)) = self.prev {
-            while self.next < self.times.len() {
-                self.out[self.next] = y;
+        let n = self.times.len();
+        if let Some((_, y)) = &self.prev {
+            while self.next < n {
+                for l in 0..self.lanes {
+                    self.out[l * n + self.next] = lane3(y, l);
+                }
                 self.next += 1;
             }
         }
@@ -83,8 +136,14 @@ impl<'a> ErrorSampler<'a> {
     }
 }
 
+/// Lane `l` of each axis.
+#[inline(always)]
+fn lane3<A: Lane<Scalar = f64>>(v: &V3<A>, l: usize) -> [f64; 3] {
+    [v[0].lane(l), v[1].lane(l), v[2].lane(l)]
+}
+
 /// Checks that the sample times are finite and non-decreasing.
-pub(super) fn check_times(times: &[f64]) -> Result<(), Error> {
+fn check_times(times: &[f64]) -> Result<(), Error> {
     let mut last = f64::NEG_INFINITY;
     for (i, &x) in times.iter().enumerate() {
         if !x.is_finite() || x < last {
@@ -101,7 +160,7 @@ pub(super) fn check_times(times: &[f64]) -> Result<(), Error> {
 }
 
 /// `numpy.interp`'s value at `x` in `[x0, x1)`, per axis.
-pub(super) fn interpolate(x: f64, x0: f64, y0: &[f64; 3], x1: f64, y1: &[f64; 3]) -> [f64; 3] {
+fn interpolate(x: f64, x0: f64, y0: &[f64; 3], x1: f64, y1: &[f64; 3]) -> [f64; 3] {
     let mut out = [0.0; 3];
     for i in 0..3 {
         let slope = (y1[i] - y0[i]) / (x1 - x0);

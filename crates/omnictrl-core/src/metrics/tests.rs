@@ -1,6 +1,7 @@
 //! Tests of the accumulator and the envelope sampler against hand-computed figures.
 
 use super::*;
+use crate::log::n_columns;
 
 /// A row with the given time, true error `q - q_r = err`, velocity error
 /// `verr`, torques, saturation and flags; `e1 = err`, `e2 = verr`, the
@@ -96,20 +97,20 @@ fn compensated_sum_is_exact_where_a_plain_one_is_not() {
 
 #[test]
 fn extrema_ignore_non_finite_samples() {
-    let mut e = Extremum::NONE;
-    assert!(e.get().is_nan());
-    e.max(f64::NAN);
-    e.max(f64::INFINITY);
-    assert!(e.get().is_nan());
-    e.max(-3.0);
-    e.max(2.0);
-    e.max(f64::NAN);
-    assert_eq!(e.get(), 2.0);
-    let mut m = Extremum::NONE;
-    m.min(1.0);
-    m.min(f64::NEG_INFINITY);
-    m.min(-1.0);
-    assert_eq!(m.get(), -1.0);
+    use accumulator::{take_max, take_min};
+    let mut e = f64::NAN;
+    take_max(&mut e, f64::NAN, false);
+    take_max(&mut e, f64::INFINITY, false);
+    assert!(e.is_nan());
+    for x in [-3.0, 2.0, f64::NAN] {
+        take_max(&mut e, x, x.is_finite());
+    }
+    assert_eq!(e, 2.0);
+    let mut m = f64::NAN;
+    for x in [1.0, f64::NEG_INFINITY, -1.0] {
+        take_min(&mut m, x, x.is_finite());
+    }
+    assert_eq!(m, -1.0);
 }
 
 #[test]
