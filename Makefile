@@ -10,7 +10,7 @@ PIP := $(VENV)/bin/pip
 # requirements.lock, resolved from pyproject.toml's ranges with its extras
 # below (and the dependency group `lock`: uv) by `make lock`.
 LOCK := requirements.lock
-LOCK_EXTRAS := dev mujoco studies
+LOCK_EXTRAS := dev mujoco studies bench
 # The Python extension is built for this machine's CPU (it is built where it
 # runs); set NATIVE= to build a portable one.
 NATIVE ?= -C target-cpu=native

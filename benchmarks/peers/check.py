@@ -2,10 +2,10 @@
 
 Runs the first ``--duration`` seconds (default 2 s) of the ``paper``
 scenario through ``omnictrl.simulate`` and through each peer (the Numba loop
-with its full log, the JAX batch of one nominal robot in float64 and float32
+and the C loop with their full logs, the JAX batch of one nominal robot in float64 and float32
 with the pose and torque traced), and prints the largest difference of the
-pose and of the torque against the core, and for the Numba loop of the whole
-log. The peers are baselines, not oracles: the check only shows that they
+pose and of the torque against the core, and for the Numba and C loops of
+the whole log. The peers are baselines, not oracles: the check only shows that they
 run the same loop, so that timing them against the core is a fair
 comparison.
 
@@ -29,7 +29,7 @@ from omnictrl import _core
 if __package__ in (None, ""):  # run as a script: make ``peers`` importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from peers import jax_loop, numba_loop
+from peers import c_loop, jax_loop, numba_loop
 
 POSE = ("x", "y", "theta")
 TAU = ("tau_1", "tau_2", "tau_3")
@@ -54,7 +54,8 @@ def check(duration: float = 2.0, k: int = 16) -> dict[str, float]:
     Returns
     -------
     dict of str to float
-        ``numba_pose``, ``numba_tau``, ``numba_log`` and ``jax_f64_pose``,
+        ``numba_pose``, ``numba_tau``, ``numba_log``, ``c_pose``, ``c_tau``,
+        ``c_log`` and ``jax_f64_pose``,
         ``jax_f64_tau``, ``jax_f32_pose``, ``jax_f32_tau`` (the nominal robot
         alone) and ``batch_f64_pose``, ``batch_f64_tau`` (every lane of a
         drawn batch of ``k`` robots against the core on its config): max
@@ -68,12 +69,12 @@ def check(duration: float = 2.0, k: int = 16) -> dict[str, float]:
     pose = data[:, [index[c] for c in POSE]]
     tau = data[:, [index[c] for c in TAU]]
 
-    log = numba_loop.simulate(config, duration=duration)
-    out = {
-        "numba_pose": float(np.max(np.abs(log[:, [index[c] for c in POSE]] - pose))),
-        "numba_tau": float(np.max(np.abs(log[:, [index[c] for c in TAU]] - tau))),
-        "numba_log": float(np.max(np.abs(log - data))),
-    }
+    out: dict[str, float] = {}
+    for tag, peer in (("numba", numba_loop), ("c", c_loop)):
+        log = peer.simulate(config, duration=duration)
+        out[f"{tag}_pose"] = float(np.max(np.abs(log[:, [index[c] for c in POSE]] - pose)))
+        out[f"{tag}_tau"] = float(np.max(np.abs(log[:, [index[c] for c in TAU]] - tau)))
+        out[f"{tag}_log"] = float(np.max(np.abs(log - data)))
     nominal = jax_loop.Batch(
         configs=[config],
         a=np.array([jax_loop.plant_terms(config["plant"])[:3]]),
@@ -104,8 +105,9 @@ def report(duration: float, k: int = 16) -> dict[str, float]:
     out = check(duration, k)
     print(f"agreement with omnictrl.simulate on the first {duration:g} s of 'paper' (max |diff|):")
     print(f"  {'peer':<22}{'pose':>12}{'torque N m':>14}{'whole log':>12}")
-    print(f"  {'numba (f64)':<22}{out['numba_pose']:>12.2e}{out['numba_tau']:>14.2e}", end="")
-    print(f"{out['numba_log']:>12.2e}")
+    for tag, name in (("numba", "numba (f64)"), ("c", "C, cc -O3 (f64)")):
+        print(f"  {name:<22}{out[f'{tag}_pose']:>12.2e}{out[f'{tag}_tau']:>14.2e}", end="")
+        print(f"{out[f'{tag}_log']:>12.2e}")
     for tag in ("f64", "f32"):
         print(f"  {'jax scan (' + tag + ')':<22}{out[f'jax_{tag}_pose']:>12.2e}", end="")
         print(f"{out[f'jax_{tag}_tau']:>14.2e}{'-':>12}")

@@ -2,7 +2,7 @@
 
 One ``@numba.njit`` function holds the whole sampled-data loop: the state in
 small arrays, a loop over the controller periods, and every row written into
-a preallocated ``(n_steps + 1, 63)`` array with the native core's columns
+a preallocated ``(n_steps + 1, 66)`` array with the native core's columns
 (:data:`COLUMNS`, the order of ``omnictrl._core.columns()``). Per period it
 does what ``docs/equations.md`` describes: the controller reads ``q_k, V_k``
 and the reference at ``t_k``, computes the torque (eqs. 11, 12, 16, 18, 24,
@@ -45,6 +45,7 @@ COLUMNS: tuple[str, ...] = (
     *(name for p in ("margin1", "margin2") for name in _axes(p)),
     *(f"{p}_{w}" for p in ("tau_cmd", "tau", "sat") for w in WHEELS),
     *("d_x", "d_y", "d_theta", "constraint_ok", "input_ok"),
+    *_axes("unmet"),
 )
 
 INSTALL = 'numba is needed for this benchmark: pip install "numba>=0.60"'
@@ -216,6 +217,10 @@ def _loop(
             row[52 + i] = tau[i]
             row[55 + i] = 1.0 if (tau_cmd[i] > tau_max[i] or tau_cmd[i] < tau_min[i]) else 0.0
             row[58 + i] = dist_amp[i] * math.sin(dist_omega[i] * t + dist_phase[i]) + dist_bias[i]
+            # the demand the torque leaves unmet, u - B sat(tau) (the model's B)
+            row[63 + i] = u[i] - (
+                B_model[i, 0] * tau[0] + B_model[i, 1] * tau[1] + B_model[i, 2] * tau[2]
+            )
         row[13] = c * qr_dot[0] + s * qr_dot[1]  # vr = S^T q_r'
         row[14] = -s * qr_dot[0] + c * qr_dot[1]
         row[15] = qr_dot[2]

@@ -267,6 +267,13 @@ impl FaultFlags {
             self
         }
     }
+
+    /// [`FaultFlags::WHEEL`] when the plant's failing wheel
+    /// ([`crate::plant::WheelFault`]) has failed by `t`, else none.
+    #[inline(always)]
+    pub fn wheel<T: Real>(plant: &Plant<T>, t: T) -> Self {
+        FaultFlags::default().with(FaultFlags::WHEEL, plant.fault().is_some_and(|f| t >= f.start))
+    }
 }
 
 /// The faults of a run, validated, with what they need precomputed (the
@@ -445,13 +452,12 @@ impl<T: Real> Faults<T> {
     pub fn world_flags(&self, t: T, plant: &Plant<T>) -> FaultFlags {
         let s = &self.spec;
         let on = |w: Option<&Window<T>>| w.is_some_and(|w| w.contains(t));
-        FaultFlags::default()
+        FaultFlags::wheel(plant, t)
             .with(FaultFlags::TORQUE_LIMIT, on(s.torque_limit.as_ref().map(|f| &f.window)))
             .with(FaultFlags::PAYLOAD, on(s.payload.as_ref().map(|f| &f.window)))
             .with(FaultFlags::PULSE, on(s.pulse.as_ref().map(|f| &f.window)))
             .with(FaultFlags::REFERENCE_JUMP, on(s.reference_jump.as_ref().map(|f| &f.window)))
             .with(FaultFlags::JITTER, on(s.jitter.as_ref().map(|f| &f.window)))
-            .with(FaultFlags::WHEEL, plant.fault().is_some_and(|f| t >= f.start))
     }
 
     /// `reference` with the jump added.

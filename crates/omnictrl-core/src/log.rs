@@ -8,9 +8,9 @@
 //! for a baseline, its body-velocity target in `alpha_*`, the sliding
 //! variable in `lambda2_*`, zero where it has no such term.
 
-use crate::linalg::Vec3;
 use crate::real::Real;
 use crate::sim::Record;
+use crate::tracking::LawTerms;
 use crate::wheels::MAX_WHEELS;
 
 macro_rules! axes {
@@ -122,69 +122,108 @@ pub fn column(i: usize, wheels: usize) -> Option<&'static str> {
 }
 
 /// Writes one record of a robot of `wheels` wheels as a row of `f64` in the
-/// order of [`column`]; `row` holds at least [`n_columns`]`(wheels)` values.
+/// order of [`column`]; `row` holds at least [`n_columns`]`(wheels)` values
+/// (a shorter one gets the first `row.len()`).
+#[inline]
 pub fn write_row<T: Real>(rec: &Record<T>, wheels: usize, row: &mut [f64]) {
-    let r = &rec.out.report;
-    let p = r.law.paper_layout();
-    let mut i = 0;
-    let mut put = |x: T| {
-        if let Some(cell) = row.get_mut(i) {
+    let n = wheels.clamp(3, MAX_WHEELS);
+    if let Some((head, more)) = row.split_first_chunk_mut::<N_COLUMNS>() {
+        write_head(rec, head);
+        write_more(rec, n, more);
+        return;
+    }
+    let mut full = [0.0; MAX_COLUMNS];
+    if let Some((head, more)) = full.split_first_chunk_mut::<N_COLUMNS>() {
+        write_head(rec, head);
+        write_more(rec, n, more);
+    }
+    let m = row.len().min(MAX_COLUMNS);
+    row[..m].copy_from_slice(&full[..m]);
+}
+
+/// The cells of a row in order: each [`Cells::put`] fills the next one.
+struct Cells<'a, const N: usize> {
+    row: &'a mut [f64; N],
+    next: usize,
+}
+
+impl<const N: usize> Cells<'_, N> {
+    #[inline(always)]
+    fn put<T: Real>(&mut self, x: T) {
+        if let Some(cell) = self.row.get_mut(self.next) {
             *cell = x.to_f64_lossless();
         }
-        i += 1;
-    };
-    put(rec.t);
-    let vecs: [&Vec3<T>; 16] = [
-        &rec.q,
-        &rec.v,
-        &rec.reference.q,
-        &rec.reference.dq,
-        &rec.vr,
-        &r.e1,
-        &r.e2,
-        &p.alpha,
-        &p.alpha_dot,
-        &p.lambda1,
-        &p.lambda2,
-        &p.nn,
-        &p.beta1,
-        &p.beta2,
-        &r.margin1,
-        &r.margin2,
-    ];
-    for v in vecs {
-        for &x in v {
-            put(x);
+        self.next += 1;
+    }
+
+    #[inline(always)]
+    fn put_all<T: Real>(&mut self, xs: &[T]) {
+        for &x in xs {
+            self.put(x);
         }
     }
-    let flag = |b: bool| if b { T::one() } else { T::zero() };
-    let n = wheels.clamp(3, MAX_WHEELS);
-    for &x in &rec.out.tau_cmd[..3] {
-        put(x);
+
+    #[inline(always)]
+    fn put_flags<T: Real>(&mut self, flags: &[bool]) {
+        for &b in flags {
+            self.put(flag::<T>(b));
+        }
     }
-    for &x in &rec.out.tau[..3] {
-        put(x);
+}
+
+/// A flag as a cell: 1 or 0.
+#[inline(always)]
+fn flag<T: Real>(b: bool) -> T {
+    if b {
+        T::one()
+    } else {
+        T::zero()
     }
-    for &s in &r.saturated[..3] {
-        put(flag(s));
+}
+
+/// The [`COLUMNS`] of a record: a fixed-size row, every cell at an index
+/// known when compiled.
+#[inline(always)]
+fn write_head<T: Real>(rec: &Record<T>, row: &mut [f64; N_COLUMNS]) {
+    let r = &rec.out.report;
+    let layout;
+    let p = match &r.law {
+        LawTerms::Paper(p) => p,
+        other => {
+            layout = other.paper_layout();
+            &layout
+        }
+    };
+    let mut cells = Cells { row, next: 0 };
+    cells.put(rec.t);
+    for v in [&rec.q, &rec.v, &rec.reference.q, &rec.reference.dq, &rec.vr, &r.e1, &r.e2] {
+        cells.put_all(v);
     }
-    for &x in &rec.d {
-        put(x);
+    for v in [&p.alpha, &p.alpha_dot, &p.lambda1, &p.lambda2, &p.nn, &p.beta1, &p.beta2, &r.margin1, &r.margin2] {
+        cells.put_all(v);
     }
-    put(flag(r.constraint_ok));
-    put(flag(r.input_ok && r.finite_ok));
-    for &x in &r.unmet {
-        put(x);
+    cells.put_all(&rec.out.tau_cmd[..3]);
+    cells.put_all(&rec.out.tau[..3]);
+    cells.put_flags::<T>(&r.saturated[..3]);
+    cells.put_all(&rec.d);
+    cells.put(flag::<T>(r.constraint_ok));
+    cells.put(flag::<T>(r.input_ok && r.finite_ok));
+    cells.put_all(&r.unmet);
+}
+
+/// The columns past [`COLUMNS`]: `tau_cmd`, `tau` and `sat` of wheels 4 to `n`.
+#[inline(always)]
+fn write_more<T: Real>(rec: &Record<T>, n: usize, more: &mut [f64]) {
+    if n <= 3 {
+        return;
     }
-    for &x in &rec.out.tau_cmd[3..n] {
-        put(x);
-    }
-    for &x in &rec.out.tau[3..n] {
-        put(x);
-    }
-    for &s in &r.saturated[3..n] {
-        put(flag(s));
-    }
+    let mut full = [0.0; MAX_COLUMNS - N_COLUMNS];
+    let mut cells = Cells { row: &mut full, next: 0 };
+    cells.put_all(&rec.out.tau_cmd[3..n]);
+    cells.put_all(&rec.out.tau[3..n]);
+    cells.put_flags::<T>(&rec.out.report.saturated[3..n]);
+    let m = more.len().min(cells.next);
+    more[..m].copy_from_slice(&full[..m]);
 }
 
 #[cfg(test)]

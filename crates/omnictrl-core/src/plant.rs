@@ -429,12 +429,27 @@ impl<T: Real> Plant<T> {
         g
     }
 
+    /// `B tau_sat`: the body-frame force per unit inertia of the wheel
+    /// torques (m/s², m/s², rad/s²), the input term of (5).
+    #[inline(always)]
+    pub fn input(&self, tau_sat: &Wheels<T>) -> Vec3<T> {
+        apply(&self.B, tau_sat, self.n_wheels())
+    }
+
     /// Body acceleration `V' = G(V) + B tau_sat + d` (5)(8).
     #[inline(always)]
     pub fn acceleration(&self, v: &Vec3<T>, tau_sat: &Wheels<T>, d: &Vec3<T>) -> Vec3<T> {
+        self.acceleration_from(v, &self.input(tau_sat), d)
+    }
+
+    /// [`Plant::acceleration`] with the input term `B tau_sat` given
+    /// ([`Plant::input`]: an integrator holding the torque over a period
+    /// computes it once for all its stages).
+    #[inline(always)]
+    pub fn acceleration_from(&self, v: &Vec3<T>, b_tau: &Vec3<T>, d: &Vec3<T>) -> Vec3<T> {
         let g = self.drift(v);
-        let bt = apply(&self.B, tau_sat, self.n_wheels());
-        [g[0] + bt[0] + d[0], g[1] + bt[1] + d[1], g[2] + bt[2] + d[2]]
+        [g[0] + b_tau[0] + d[0], g[1] + b_tau[1] + d[1], g[2] + b_tau[2] + d[2]]
+        // (5)(8)
     }
 
     /// Time derivative of the full state `(q, V)`: `q' = S(theta) V` (1) and (8).
@@ -448,7 +463,13 @@ impl<T: Real> Plant<T> {
     /// integrator carries them between its stages).
     #[inline(always)]
     pub fn derivative_at(&self, sin: T, cos: T, v: &Vec3<T>, tau_sat: &Wheels<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
-        (rotate(sin, cos, v), self.acceleration(v, tau_sat, d)) // (1), (5)/(8)
+        self.derivative_from(sin, cos, v, &self.input(tau_sat), d)
+    }
+
+    /// [`Plant::derivative_at`] with the input term `B tau_sat` given ([`Plant::input`]).
+    #[inline(always)]
+    pub fn derivative_from(&self, sin: T, cos: T, v: &Vec3<T>, b_tau: &Vec3<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+        (rotate(sin, cos, v), self.acceleration_from(v, b_tau, d)) // (1), (5)/(8)
     }
 
     /// Wheel angular speeds (rad/s) for a body velocity `V`: `w = J V`

@@ -123,13 +123,14 @@ pub fn rk4_step<T: Real, D: Disturbance<T>>(
     d_start: &Vec3<T>,
 ) -> Vec3<T> {
     let (s0, c0) = q[2].sin_cos_fast();
-    rk4_step_at(plant, disturbance, t, h, q, v, tau, d_start, s0, c0)
+    rk4_step_at(plant, disturbance, t, h, q, v, &plant.input(tau), d_start, s0, c0)
 }
 
-/// [`rk4_step`] with `(sin, cos)` of the heading at the start given. The
-/// stages' headings differ from it by `h * omega`; their sines and cosines
-/// follow by the addition theorem ([`sin_cos_shifted`]) instead of three
-/// more evaluations.
+/// [`rk4_step`] with the held torque as the force it produces, `B tau`
+/// ([`Plant::input`], the same in every stage), and `(sin, cos)` of the
+/// heading at the start given. The stages' headings differ from it by
+/// `h * omega`; their sines and cosines follow by the addition theorem
+/// ([`sin_cos_shifted`]) instead of three more evaluations.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn rk4_step_at<T: Real, D: Disturbance<T>>(
@@ -139,22 +140,22 @@ fn rk4_step_at<T: Real, D: Disturbance<T>>(
     h: T,
     q: &mut Vec3<T>,
     v: &mut Vec3<T>,
-    tau: &Wheels<T>,
+    b_tau: &Vec3<T>,
     d_start: &Vec3<T>,
     s0: T,
     c0: T,
 ) -> Vec3<T> {
     let half = T::lit(0.5) * h;
     let add = |x: &Vec3<T>, k: &Vec3<T>, s: T| [x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2]];
-    let (kq1, kv1) = plant.derivative_at(s0, c0, v, tau, d_start);
+    let (kq1, kv1) = plant.derivative_from(s0, c0, v, b_tau, d_start);
     let dmid = disturbance.eval(t + half);
     let (s2, c2) = sin_cos_shifted(s0, c0, half * kq1[2]);
-    let (kq2, kv2) = plant.derivative_at(s2, c2, &add(v, &kv1, half), tau, &dmid);
+    let (kq2, kv2) = plant.derivative_from(s2, c2, &add(v, &kv1, half), b_tau, &dmid);
     let (s3, c3) = sin_cos_shifted(s0, c0, half * kq2[2]);
-    let (kq3, kv3) = plant.derivative_at(s3, c3, &add(v, &kv2, half), tau, &dmid);
+    let (kq3, kv3) = plant.derivative_from(s3, c3, &add(v, &kv2, half), b_tau, &dmid);
     let d_end = disturbance.eval(t + h);
     let (s4, c4) = sin_cos_shifted(s0, c0, h * kq3[2]);
-    let (kq4, kv4) = plant.derivative_at(s4, c4, &add(v, &kv3, h), tau, &d_end);
+    let (kq4, kv4) = plant.derivative_from(s4, c4, &add(v, &kv3, h), b_tau, &d_end);
     let sixth = h / T::lit(6.0);
     let two = T::lit(2.0);
     for i in 0..3 {
@@ -196,8 +197,68 @@ where
 /// the controller reads, a missed period holds the last output, jitter
 /// delivers the new torque late, and the drives and the payload change what
 /// moves the robot.
+///
+/// Without faults ([`Faults::is_none`]) the loop is compiled without their
+/// plumbing: every fault's test would be false, so it computes the same
+/// rows, bit for bit, in less time.
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_faulty<T, C, R, D, M, F>(
+    plant: &Plant<T>,
+    controller: &C,
+    reference: &R,
+    disturbance: &D,
+    noise: &M,
+    faults: &Faults<T>,
+    spec: &SimSpec<T>,
+    q0: &Vec3<T>,
+    v0: &Vec3<T>,
+    state: &mut C::State,
+    sink: F,
+) -> Summary
+where
+    T: Real,
+    C: TrackingController<T>,
+    R: Trajectory<T>,
+    D: Disturbance<T>,
+    M: Noise<T>,
+    F: FnMut(&Record<T>),
+{
+    if faults.is_none() {
+        closed_loop::<false, _, _, _, _, _, _>(
+            plant,
+            controller,
+            reference,
+            disturbance,
+            noise,
+            faults,
+            spec,
+            q0,
+            v0,
+            state,
+            sink,
+        )
+    } else {
+        closed_loop::<true, _, _, _, _, _, _>(
+            plant,
+            controller,
+            reference,
+            disturbance,
+            noise,
+            faults,
+            spec,
+            q0,
+            v0,
+            state,
+            sink,
+        )
+    }
+}
+
+/// The loop of [`simulate_faulty`]; `FAULTY = false` when `faults` is none
+/// (each fault's step then drops out at compile time).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn closed_loop<const FAULTY: bool, T, C, R, D, M, F>(
     plant: &Plant<T>,
     controller: &C,
     reference: &R,
@@ -223,59 +284,92 @@ where
     let mut noise_state = noise.start();
     let mut disturbance = WithNoise { base: &faulted, noise: noise.segment(&mut noise_state, T::zero(), spec.dt) };
     let mut sensors = FaultState::new();
-    let mut q = *q0;
-    let mut v = *v0;
     let mut summary = Summary::default();
     let subs = spec.substeps.max(1);
     let h = spec.dt / T::lit(f64::from(subs));
-    // d at the current time: d(t_k) (carried over from the end of the last
-    // RK4 step, which evaluated it at t_{k-1} + dt).
-    let mut d = disturbance.eval(T::zero());
-    let mut out = StepOutput::default();
+    let zero = [T::zero(); 3];
+    // The row being built: the state, and d at the current time d(t_k)
+    // (carried over from the end of the last RK4 step, which evaluated it
+    // at t_{k-1} + dt); the controller's output is written into it in
+    // place, and kept when the controller misses a period.
+    let mut rec = Record {
+        k: 0,
+        t: T::zero(),
+        q: *q0,
+        v: *v0,
+        reference: RefPoint::default(),
+        vr: zero,
+        d: disturbance.eval(T::zero()),
+        out: StepOutput::default(),
+        measured_q: zero,
+        measured_v: zero,
+        faults: FaultFlags::default(),
+    };
     let mut applied = crate::faults::no_torque::<T>(); // what the wheels delivered last period
     for k in 0..=spec.n_steps {
         let t = T::lit(k as f64) * spec.dt;
-        let r = reference.eval(t);
+        let (q, v) = (rec.q, rec.v);
+        rec.k = k;
+        rec.t = t;
+        rec.reference = reference.eval(t);
         let (nq, nv) = noise.measurement(k);
         let qn = [q[0] + nq[0], q[1] + nq[1], q[2] + nq[2]];
         let vn = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
-        let (qm, vm, sensed) = faults.measure(&mut sensors, plant, k, t, spec.dt, &v, &qn, &vn);
-        let missed = faults.missed(k, t);
-        if !missed {
-            out = controller.step(state, t, &qm, &vm, &r, spec.dt);
+        let (sensed, missed);
+        if FAULTY {
+            (rec.measured_q, rec.measured_v, sensed) = faults.measure(&mut sensors, plant, k, t, spec.dt, &v, &qn, &vn);
+            missed = faults.missed(k, t);
+        } else {
+            (rec.measured_q, rec.measured_v, sensed, missed) = (qn, vn, FaultFlags::default(), false);
         }
+        if !missed {
+            rec.out = controller.step(state, t, &rec.measured_q, &rec.measured_v, &rec.reference, spec.dt);
+        }
+        let out = &rec.out;
         if !out.report.constraint_ok && summary.first_violation.is_none() {
             summary.first_violation = Some(k);
         }
         if !out.report.input_ok && summary.first_invalid.is_none() {
             summary.first_invalid = Some(k);
         }
-        let flags = FaultFlags(sensed.0 | faults.world_flags(t, plant).0).with(FaultFlags::MISSED, missed);
+        let world = if FAULTY { faults.world_flags(t, plant) } else { FaultFlags::wheel(plant, t) };
+        rec.faults = FaultFlags(sensed.0 | world.0).with(FaultFlags::MISSED, missed);
         let (s, c) = q[2].sin_cos_fast();
-        let vr = rotate_t(s, c, &r.dq);
-        sink(&Record { k, t, q, v, reference: r, vr, d, out, measured_q: qm, measured_v: vm, faults: flags });
+        rec.vr = rotate_t(s, c, &rec.reference.dq);
+        sink(&rec);
         if k == spec.n_steps {
             break;
         }
-        let moving = faults.plant_at(t, plant); // a payload changes m and Iv
-        let tau = faults.limit(t, &moving.delivered(t, &out.tau)); // a failing wheel, lowered limits
-        let late = t + faults.lateness(k, t); // the new torque arrives then
-        for j in 0..subs {
-            let tj = t + T::lit(f64::from(j)) * h;
-            if late > tj && late < tj + h {
-                // The sub-step the torque changes in: the old one up to `late`, the new one after.
-                let mid = rk4_step(moving, &disturbance, tj, late - tj, &mut q, &mut v, &applied, &d);
-                d = rk4_step(moving, &disturbance, late, tj + h - late, &mut q, &mut v, &tau, &mid);
-                continue;
+        let (mut q, mut v, mut d) = (q, v, rec.d);
+        if FAULTY {
+            let moving = faults.plant_at(t, plant); // a payload changes m and Iv
+            let tau = faults.limit(t, &moving.delivered(t, &rec.out.tau)); // a failing wheel, lowered limits
+            let late = t + faults.lateness(k, t); // the new torque arrives then
+            for j in 0..subs {
+                let tj = t + T::lit(f64::from(j)) * h;
+                if late > tj && late < tj + h {
+                    // The sub-step the torque changes in: the old one up to `late`, the new one after.
+                    let mid = rk4_step(moving, &disturbance, tj, late - tj, &mut q, &mut v, &applied, &d);
+                    d = rk4_step(moving, &disturbance, late, tj + h - late, &mut q, &mut v, &tau, &mid);
+                    continue;
+                }
+                let held = if late > tj { &applied } else { &tau };
+                d = if j == 0 {
+                    rk4_step_at(moving, &disturbance, tj, h, &mut q, &mut v, &moving.input(held), &d, s, c)
+                } else {
+                    rk4_step(moving, &disturbance, tj, h, &mut q, &mut v, held, &d)
+                };
             }
-            let held = if late > tj { &applied } else { &tau };
-            d = if j == 0 {
-                rk4_step_at(moving, &disturbance, tj, h, &mut q, &mut v, held, &d, s, c)
-            } else {
-                rk4_step(moving, &disturbance, tj, h, &mut q, &mut v, held, &d)
-            };
+            applied = tau;
+        } else {
+            let b_tau = plant.input(&plant.delivered(t, &rec.out.tau)); // a failing wheel
+            for j in 0..subs {
+                let tj = t + T::lit(f64::from(j)) * h;
+                let (sj, cj) = if j == 0 { (s, c) } else { q[2].sin_cos_fast() };
+                d = rk4_step_at(plant, &disturbance, tj, h, &mut q, &mut v, &b_tau, &d, sj, cj);
+            }
         }
-        applied = tau;
+        (rec.q, rec.v, rec.d) = (q, v, d);
         disturbance.noise = noise.segment(&mut noise_state, T::lit((k + 1) as f64) * spec.dt, spec.dt);
     }
     summary
