@@ -8,6 +8,7 @@
 //! for a baseline, its body-velocity target in `alpha_*`, the sliding
 //! variable in `lambda2_*`, zero where it has no such term.
 
+use crate::linalg::Vec3;
 use crate::real::Real;
 use crate::sim::Record;
 use crate::tracking::LawTerms;
@@ -124,7 +125,7 @@ pub fn column(i: usize, wheels: usize) -> Option<&'static str> {
 /// Writes one record of a robot of `wheels` wheels as a row of `f64` in the
 /// order of [`column`]; `row` holds at least [`n_columns`]`(wheels)` values
 /// (a shorter one gets the first `row.len()`).
-#[inline]
+#[inline(always)]
 pub fn write_row<T: Real>(rec: &Record<T>, wheels: usize, row: &mut [f64]) {
     let n = wheels.clamp(3, MAX_WHEELS);
     if let Some((head, more)) = row.split_first_chunk_mut::<N_COLUMNS>() {
@@ -164,6 +165,13 @@ impl<const N: usize> Cells<'_, N> {
     }
 
     #[inline(always)]
+    fn put3<T: Real>(&mut self, v: &Vec3<T>) {
+        self.put(v[0]);
+        self.put(v[1]);
+        self.put(v[2]);
+    }
+
+    #[inline(always)]
     fn put_flags<T: Real>(&mut self, flags: &[bool]) {
         for &b in flags {
             self.put(flag::<T>(b));
@@ -195,20 +203,31 @@ fn write_head<T: Real>(rec: &Record<T>, row: &mut [f64; N_COLUMNS]) {
         }
     };
     let mut cells = Cells { row, next: 0 };
+    let (tau_cmd, tau, sat) = (&rec.out.tau_cmd, &rec.out.tau, &r.saturated);
     cells.put(rec.t);
-    for v in [&rec.q, &rec.v, &rec.reference.q, &rec.reference.dq, &rec.vr, &r.e1, &r.e2] {
-        cells.put_all(v);
-    }
-    for v in [&p.alpha, &p.alpha_dot, &p.lambda1, &p.lambda2, &p.nn, &p.beta1, &p.beta2, &r.margin1, &r.margin2] {
-        cells.put_all(v);
-    }
-    cells.put_all(&rec.out.tau_cmd[..3]);
-    cells.put_all(&rec.out.tau[..3]);
-    cells.put_flags::<T>(&r.saturated[..3]);
-    cells.put_all(&rec.d);
+    cells.put3(&rec.q);
+    cells.put3(&rec.v);
+    cells.put3(&rec.reference.q);
+    cells.put3(&rec.reference.dq);
+    cells.put3(&rec.vr);
+    cells.put3(&r.e1);
+    cells.put3(&r.e2);
+    cells.put3(&p.alpha);
+    cells.put3(&p.alpha_dot);
+    cells.put3(&p.lambda1);
+    cells.put3(&p.lambda2);
+    cells.put3(&p.nn);
+    cells.put3(&p.beta1);
+    cells.put3(&p.beta2);
+    cells.put3(&r.margin1);
+    cells.put3(&r.margin2);
+    cells.put3(&[tau_cmd[0], tau_cmd[1], tau_cmd[2]]);
+    cells.put3(&[tau[0], tau[1], tau[2]]);
+    cells.put3(&[flag::<T>(sat[0]), flag(sat[1]), flag(sat[2])]);
+    cells.put3(&rec.d);
     cells.put(flag::<T>(r.constraint_ok));
     cells.put(flag::<T>(r.input_ok && r.finite_ok));
-    cells.put_all(&r.unmet);
+    cells.put3(&r.unmet);
 }
 
 /// The columns past [`COLUMNS`]: `tau_cmd`, `tau` and `sat` of wheels 4 to `n`.

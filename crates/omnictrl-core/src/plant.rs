@@ -416,9 +416,17 @@ impl<T: Real> Plant<T> {
 
     /// Known part of the dynamics `G(V) = A V + K (w vy, -w vx, 0)`
     /// (Assumption 3): the function the controller's RBF network learns.
-    /// For the paper's robot: `(a1 vx + a2 w vy, a1 vy - a2 w vx, a3 w)` (5).
+    /// For the paper's robot, computed in that closed form of (5):
+    /// `(a1 vx + a2 w vy, a1 vy - a2 w vx, a3 w)`.
     #[inline(always)]
     pub fn drift(&self, v: &Vec3<T>) -> Vec3<T> {
+        if self.closed_form() {
+            return [
+                self.a1 * v[0] + self.a2 * v[2] * v[1], // (5) a1 vx + a2 w vy
+                self.a1 * v[1] - self.a2 * v[2] * v[0], // (5) a1 vy - a2 w vx
+                self.a3 * v[2],                         // (5) a3 w
+            ];
+        }
         let (a, k) = (&self.A, &self.K);
         let mut g = [T::zero(); 3];
         for i in 0..3 {

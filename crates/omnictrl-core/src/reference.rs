@@ -52,8 +52,18 @@ impl<T: Real> Trajectory<T> for Sinusoid<T> {
     #[inline(always)]
     fn eval(&self, t: T) -> RefPoint<T> {
         let mut r = RefPoint::default();
+        let mut args = [0.0_f64; 3];
+        let mut sin_cos = [(T::zero(), T::one()); 3];
         for i in 0..3 {
-            let (s, c) = (self.omega[i] * t + self.phase[i]).sin_cos_fast();
+            let arg = self.omega[i] * t + self.phase[i];
+            // An axis whose argument is an earlier axis's, bit for bit (the
+            // paper's x and theta), shares its sine and cosine.
+            let bits = arg.to_f64_lossless();
+            let (s, c) = match (0..i).find(|&j| args[j].to_bits() == bits.to_bits()) {
+                Some(j) => sin_cos[j],
+                None => arg.sin_cos_fast(),
+            };
+            (args[i], sin_cos[i]) = (bits, (s, c));
             r.q[i] = self.amplitude[i] * s + self.offset[i] + self.rate[i] * t;
             r.dq[i] = self.amplitude[i] * self.omega[i] * c + self.rate[i];
             r.ddq[i] = -self.amplitude[i] * self.omega[i] * self.omega[i] * s;

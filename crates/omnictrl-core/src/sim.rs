@@ -287,60 +287,46 @@ where
     let mut summary = Summary::default();
     let subs = spec.substeps.max(1);
     let h = spec.dt / T::lit(f64::from(subs));
-    let zero = [T::zero(); 3];
-    // The row being built: the state, and d at the current time d(t_k)
-    // (carried over from the end of the last RK4 step, which evaluated it
-    // at t_{k-1} + dt); the controller's output is written into it in
-    // place, and kept when the controller misses a period.
-    let mut rec = Record {
-        k: 0,
-        t: T::zero(),
-        q: *q0,
-        v: *v0,
-        reference: RefPoint::default(),
-        vr: zero,
-        d: disturbance.eval(T::zero()),
-        out: StepOutput::default(),
-        measured_q: zero,
-        measured_v: zero,
-        faults: FaultFlags::default(),
-    };
+    let (mut q, mut v) = (*q0, *v0);
+    // d at the current time: d(t_k) (carried over from the end of the last
+    // RK4 step, which evaluated it at t_{k-1} + dt).
+    let mut d = disturbance.eval(T::zero());
+    let mut held = StepOutput::default(); // the last output, held when the controller misses a period
     let mut applied = crate::faults::no_torque::<T>(); // what the wheels delivered last period
     for k in 0..=spec.n_steps {
         let t = T::lit(k as f64) * spec.dt;
-        let (q, v) = (rec.q, rec.v);
-        rec.k = k;
-        rec.t = t;
-        rec.reference = reference.eval(t);
+        let r = reference.eval(t);
         let (nq, nv) = noise.measurement(k);
         let qn = [q[0] + nq[0], q[1] + nq[1], q[2] + nq[2]];
         let vn = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
-        let (sensed, missed);
-        if FAULTY {
-            (rec.measured_q, rec.measured_v, sensed) = faults.measure(&mut sensors, plant, k, t, spec.dt, &v, &qn, &vn);
-            missed = faults.missed(k, t);
+        let (s, c) = q[2].sin_cos_fast();
+        let vr = rotate_t(s, c, &r.dq);
+        // The record is built afresh each period, the controller's output
+        // written into it directly (not copied) when no period is missed.
+        let rec = if FAULTY {
+            let (qm, vm, sensed) = faults.measure(&mut sensors, plant, k, t, spec.dt, &v, &qn, &vn);
+            let missed = faults.missed(k, t);
+            if !missed {
+                held = controller.step(state, t, &qm, &vm, &r, spec.dt);
+            }
+            let flags = FaultFlags(sensed.0 | faults.world_flags(t, plant).0).with(FaultFlags::MISSED, missed);
+            Record { k, t, q, v, reference: r, vr, d, out: held, measured_q: qm, measured_v: vm, faults: flags }
         } else {
-            (rec.measured_q, rec.measured_v, sensed, missed) = (qn, vn, FaultFlags::default(), false);
-        }
-        if !missed {
-            rec.out = controller.step(state, t, &rec.measured_q, &rec.measured_v, &rec.reference, spec.dt);
-        }
-        let out = &rec.out;
-        if !out.report.constraint_ok && summary.first_violation.is_none() {
+            let out = controller.step(state, t, &qn, &vn, &r, spec.dt);
+            let flags = FaultFlags::wheel(plant, t);
+            Record { k, t, q, v, reference: r, vr, d, out, measured_q: qn, measured_v: vn, faults: flags }
+        };
+        let report = &rec.out.report;
+        if !report.constraint_ok && summary.first_violation.is_none() {
             summary.first_violation = Some(k);
         }
-        if !out.report.input_ok && summary.first_invalid.is_none() {
+        if !report.input_ok && summary.first_invalid.is_none() {
             summary.first_invalid = Some(k);
         }
-        let world = if FAULTY { faults.world_flags(t, plant) } else { FaultFlags::wheel(plant, t) };
-        rec.faults = FaultFlags(sensed.0 | world.0).with(FaultFlags::MISSED, missed);
-        let (s, c) = q[2].sin_cos_fast();
-        rec.vr = rotate_t(s, c, &rec.reference.dq);
         sink(&rec);
         if k == spec.n_steps {
             break;
         }
-        let (mut q, mut v, mut d) = (q, v, rec.d);
         if FAULTY {
             let moving = faults.plant_at(t, plant); // a payload changes m and Iv
             let tau = faults.limit(t, &moving.delivered(t, &rec.out.tau)); // a failing wheel, lowered limits
@@ -369,7 +355,6 @@ where
                 d = rk4_step_at(plant, &disturbance, tj, h, &mut q, &mut v, &b_tau, &d, sj, cj);
             }
         }
-        (rec.q, rec.v, rec.d) = (q, v, d);
         disturbance.noise = noise.segment(&mut noise_state, T::lit((k + 1) as f64) * spec.dt, spec.dt);
     }
     summary

@@ -22,7 +22,7 @@ use config::{
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
 use omnictrl_core::baselines::{BaselineCommon, BaselineSpec, CascadePi, CascadeState, ComputedTorque, SlidingMode};
 use omnictrl_core::faults::Faults;
-use omnictrl_core::log::{column, n_columns, write_row};
+use omnictrl_core::log::{column, n_columns, write_row, MAX_COLUMNS};
 use omnictrl_core::noise::Signals;
 use omnictrl_core::precision::Cast;
 use omnictrl_core::reference::{PiecewiseCubic, Reference, Sinusoid, SinusoidSum, Trajectory};
@@ -364,13 +364,13 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
     let wheels = s.plant.n_wheels();
     let width = n_columns(wheels);
     let (data, summary) = py.detach(|| {
-        // Each row written in place (the zeroed buffer costs no pass of its own).
-        let mut data: Vec<f64> = vec![0.0; rows * width];
-        let mut cells = data.chunks_exact_mut(width);
+        // Not zeroed first (a pass over the whole log): each row is built
+        // on the stack and appended.
+        let mut data: Vec<f64> = Vec::with_capacity(rows * width);
+        let mut row = [0.0; MAX_COLUMNS];
         let sink = |rec: &omnictrl_core::sim::Record<f64>| {
-            if let Some(row) = cells.next() {
-                write_row(rec, wheels, row);
-            }
+            write_row(rec, wheels, &mut row);
+            data.extend_from_slice(&row[..width]);
         };
         let summary = match &s.law {
             Law::Paper(c) => run(&s, c, &reference, &disturbance, &noise, &mut s.state.clone(), sink),

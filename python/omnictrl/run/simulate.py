@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import time
 from collections.abc import Iterator, Sequence
@@ -17,6 +18,7 @@ from .._native import convert_error, core_error_type, load_core
 from ..analysis.integrals import DEFAULT_RMS_WINDOW
 from ..scenario import Scenario, load_scenario
 from ..scenario.faults import check_rigid_body
+from ..scenario.io import locate
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -290,9 +292,30 @@ def simulate(
     overrides = list(overrides or ())
     if isinstance(scenario, Scenario):
         resolved = scenario.with_overrides(overrides) if overrides else scenario.validate()
-    else:
+    elif overrides or not isinstance(scenario, str):
         resolved = load_scenario(scenario, overrides=overrides)
+    else:
+        text, source, name, base_dir = locate(scenario)
+        resolved = (
+            _builtin(text, source, name)
+            if base_dir is None
+            else Scenario.from_toml(text, name=name, source=source, base_dir=base_dir)
+        )
     return run_in_core(resolved)[0]
+
+
+@functools.lru_cache(maxsize=16)
+def _builtin(text: str, source: str, name: str) -> Scenario:
+    """A built-in scenario without overrides, validated once per text.
+
+    Scenarios are immutable, so a built-in name given again
+    (``simulate("paper")`` in a loop) reuses its validated scenario instead
+    of parsing and checking the same text again (about a millisecond). The
+    text is part of the key: an edited file is loaded afresh. (Built-in
+    scenarios name no files; a scenario file's may change, so files are
+    loaded every time.)
+    """
+    return Scenario.from_toml(text, name=name, source=source)
 
 
 def _require_core() -> Any:
