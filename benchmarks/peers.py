@@ -2,12 +2,13 @@
 
 Prints, measured side by side in one run pinned to one CPU:
 
-1. the agreement of each peer with ``omnictrl.simulate`` on the first 2 s of
+1. one run of ``paper`` with its full log (``benchmarks/single_run.py``):
+   ``omnictrl.simulate("paper")`` (and ``omnictrl._core.simulate`` on a
+   prepared config) against the Numba loop and the C loop writing the same
+   columns, median of ``--runs`` alternated rounds after a warm-up, the
+   Numba compile time apart, and the ratios;
+2. the agreement of each peer with ``omnictrl.simulate`` on the first 2 s of
    ``paper`` (``benchmarks/peers/check.py``);
-2. one run of ``paper`` with its full log: ``omnictrl.simulate("paper")``
-   (and ``omnictrl._core.simulate`` on a prepared config) against the Numba
-   loop writing the same 63 columns, median of ``--runs`` after a warm-up,
-   the Numba compile time apart, and the ratio;
 3. a Monte Carlo study of ``paper`` (true mass and yaw inertia +-30 %,
    initial pose +-0.05): closed-loop steps per second of the JAX batch of
    ``--k`` robots (``lax.scan`` over the periods, ``vmap`` over the lanes) in
@@ -20,8 +21,8 @@ Prints, measured side by side in one run pinned to one CPU:
    alternated over ``--repeat`` rounds; the JAX compile time is apart. The
    per-lane metrics of the JAX batch are checked against the core's.
 
-Needs numba and jax (``pip install "numba>=0.60" "jax[cpu]>=0.4.30"``), which
-are not dependencies of omnictrl.
+Needs numba and jax (the ``bench`` extra: ``pip install -e ".[bench]"``, or
+``make develop``), which omnictrl itself does not need, and a C compiler.
 
 Usage::
 
@@ -91,58 +92,12 @@ def _median_runs(functions: list[Callable[[], Any]], runs: int) -> list[list[flo
     return times
 
 
-def _single_run(duration: float, runs: int, compile_s: float) -> None:
-    """One run of ``paper`` with its full log: the core against the Numba loop."""
-    import numpy as np
-    import omnictrl
-    from omnictrl import _core
-    from peers import numba_loop
+def _single_run(duration: float, runs: int) -> None:
+    """(a) One run of ``paper`` with its full log: the core against the Numba and C loops."""
+    import single_run  # benchmarks/, the script's own directory
 
-    overrides = [f"sim.duration={duration:g}"]
-    config = omnictrl.load_scenario("paper", overrides=overrides).to_config()
-    n_steps = round(duration / float(config["sim"]["dt"]))
-
-    def core_full() -> Any:
-        return omnictrl.simulate("paper", overrides=overrides)
-
-    def core_only() -> Any:
-        return _core.simulate(config)
-
-    def numba_full() -> Any:
-        return numba_loop.simulate(config)
-
-    functions = [core_full, core_only, numba_full]
-    for function in functions:  # warm-up
-        function()
-    times = _median_runs(functions, runs)
-    result = core_full()
-    log = numba_full()
-    index = {name: i for i, name in enumerate(result.columns)}
-    pose = [index[c] for c in ("x", "y", "theta")]
-    tau = [index[c] for c in ("tau_1", "tau_2", "tau_3")]
-    data = np.asarray(result.data)
-    print(
-        f"(a) one run of 'paper' with its full log: {duration:g} s, {n_steps} steps, "
-        f"{data.shape[0]} rows x {data.shape[1]} columns, median of {runs}"
-    )
-    print(f"    {'path':<40}{'median ms':>10}{'min ms':>10}{'us/step':>9}")
-    names = [
-        "omnictrl.simulate('paper') (full log)",
-        "_core.simulate(config)",
-        "numba loop (full log)",
-    ]
-    for name, ts in zip(names, times, strict=True):
-        med = statistics.median(ts)
-        print(f"    {name:<40}{1e3 * med:>10.2f}{1e3 * min(ts):>10.2f}{1e6 * med / n_steps:>9.3f}")
-    print(f"    numba compile (first call, apart): {compile_s:.2f} s")
-    core_med, raw_med, numba_med = (statistics.median(ts) for ts in times)
-    print(f"    ratio simulate / numba: {core_med / numba_med:.2f}  ", end="")
-    print(f"(_core.simulate / numba: {raw_med / numba_med:.2f})")
-    print(
-        f"    max |numba - core| over the {duration:g} s: pose "
-        f"{np.max(np.abs(log[:, pose] - data[:, pose])):.2e}, torque "
-        f"{np.max(np.abs(log[:, tau] - data[:, tau])):.2e} N m"
-    )
+    print("(a) ", end="")
+    single_run.report(single_run.measure(duration, runs))
 
 
 def _rel(a: Any, b: Any) -> float:
@@ -286,19 +241,18 @@ def _run(args: argparse.Namespace) -> None:
     import numba
     import numpy as np
     import omnictrl
-    from peers import check, numba_loop
+    from peers import check
 
-    # compiled first, so that the check does not hide the compile time
-    compile_s = numba_loop.compile_seconds(omnictrl.load_scenario("paper").to_config())
     print(f"machine: {_machine()}; pinned to CPU {args.cpu}; XLA_FLAGS={os.environ['XLA_FLAGS']}")
     print(
         f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
         f"jax {jax.__version__}, omnictrl {omnictrl.__version__}"
     )
     print()
-    check.report(2.0)
+    # first, so that the check does not hide the Numba loop's compile time
+    _single_run(10.0 if args.quick else 60.0, args.runs)
     print()
-    _single_run(10.0 if args.quick else 60.0, args.runs, compile_s)
+    check.report(2.0)
     print()
     _study(5.0 if args.quick else 60.0, args.k, args.repeat)
 

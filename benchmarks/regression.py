@@ -55,8 +55,9 @@ BUILD_DIR = provenance.BENCH_DIR / "baseline"
 THRESHOLD = 1.05
 #: The Python extension's file name inside the package (abi3, as maturin names it).
 EXTENSION = "_core.abi3.so"
-#: Built for this machine's CPU, as the Makefile's ``NATIVE`` builds today's extension.
-RUSTFLAGS = "-C target-cpu=native"
+#: The baseline is built with ``RUSTFLAGS`` as today's extension was (``make
+#: bench`` passes the Makefile's ``NATIVE``), else for this machine's CPU.
+RUSTFLAGS = os.environ.get("RUSTFLAGS", "-C target-cpu=native")
 #: One thread for every library that could start some (before they are imported).
 ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 

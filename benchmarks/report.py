@@ -6,6 +6,7 @@ Reads what the run's benchmarks wrote:
   (``<criterion dir>/**/new/estimates.json``, the median and its confidence
   interval, ns; the bench's name from the ``benchmark.json`` beside it);
 * ``target/bench/paper.json`` (``benchmarks/paper.py``),
+  ``target/bench/single_run.json`` (``benchmarks/single_run.py``),
   ``target/bench/montecarlo.json`` (``benchmarks/montecarlo.py``) and
   ``target/bench/mujoco_speed.json`` (``benchmarks/mujoco_speed.py``), each
   with the date, machine and commit of its run;
@@ -44,6 +45,7 @@ import provenance
 #: The scripts whose JSON ``make bench`` writes, by input name.
 SCRIPTS = {
     "paper": "benchmarks/paper.py",
+    "single_run": "benchmarks/single_run.py",
     "montecarlo": "benchmarks/montecarlo.py",
     "mujoco_speed": "benchmarks/mujoco_speed.py",
 }
@@ -305,6 +307,7 @@ def summary_rows(inputs: Inputs) -> list[Row]:
     list of Row
     """
     paper = inputs.scripts.get("paper")
+    single = inputs.scripts.get("single_run")
     mc = inputs.scripts.get("montecarlo")
     mj = inputs.scripts.get("mujoco_speed")
     cpus = _get(mc, "study", "cpus")
@@ -348,6 +351,16 @@ def summary_rows(inputs: Inputs) -> list[Row]:
             "`_core.simulate(config)` alone",
             _get(paper, "figures", "core_simulate", "median_s"),
             "`paper.py` `core_simulate`",
+        ),
+        Row(
+            "the same loop, Numba peer (full logging)",
+            _get(single, "figures", "numba", "median_s"),
+            "`single_run.py` `numba`",
+        ),
+        Row(
+            "the same loop, C peer `cc -O3 -march=native` (full logging)",
+            _get(single, "figures", "c", "median_s"),
+            "`single_run.py` `c`",
         ),
         Row(
             "the same loop in plain numpy (`tests/oracle.py`)",
@@ -410,7 +423,21 @@ def summary_ratios(inputs: Inputs) -> list[Ratio]:
     cpus = _get(mc, "study", "cpus")
     crit = "criterion, one bench after the other"
     simulate = _get(paper, "figures", "simulate", "median_s")
+    single = inputs.scripts.get("single_run")
+    peers = "`single_run.py`: one CPU, alternated round by round, median of the rounds' ratios"
     return [
+        Ratio(
+            "Numba peer / `omnictrl.simulate`, full logging",
+            _get(single, "ratios", "numba", "simulate"),
+            peers,
+            (">=", _get(single, "targets", "numba") or 0.0),
+        ),
+        Ratio(
+            "C peer / `omnictrl.simulate`, full logging",
+            _get(single, "ratios", "c", "simulate"),
+            peers,
+            (">=", _get(single, "targets", "c") or 0.0),
+        ),
         Ratio(
             "numpy loop / `omnictrl.simulate` (`paper.py`)",
             _get(paper, "speedup_simulate"),
@@ -615,6 +642,41 @@ def _paper_lines(data: Mapping[str, Any]) -> list[str]:
     return lines
 
 
+def _single_run_lines(data: Mapping[str, Any]) -> list[str]:
+    runs = len(data["figures"]["simulate"]["runs"])
+    lines = [
+        f"Scenario `{data['scenario']}`: {data['duration_s']:g} s, {data['n_steps']} steps, "
+        f"{data['rows']} rows × {data['columns']} columns, one CPU, {runs} alternated rounds.",
+        "",
+    ]
+    labels = {
+        "simulate": "`omnictrl.simulate` (full)",
+        "core_simulate": "`_core.simulate` only",
+        "numba": "Numba loop (`peers/numba_loop.py`)",
+        "c": "C loop (`peers/c_loop.c`)",
+    }
+    lines += _runs_table(data["figures"], labels, "per step")
+    lines.append("")
+    for peer, target in data["targets"].items():
+        r = data["ratios"][peer]
+        lines.append(
+            f"- {peer} / `simulate`: {format_ratio(r['simulate'])} (target ≥ "
+            f"{format_ratio(target)}), {peer} / `_core.simulate`: {format_ratio(r['core_simulate'])}"
+        )
+    agreement = data["agreement"]
+    for peer in data["targets"]:
+        a = agreement[peer]
+        lines.append(
+            f"- {peer} against the core, first {agreement['duration_s']:g} s: max |Δ| pose "
+            f"{a['pose']:.2e}, torque {a['tau']:.2e} N m, whole log {a['log']:.2e}"
+        )
+    lines.append(
+        f"- Numba compile time (apart): {format_seconds(data['numba_compile_s'])}; "
+        f"C compiler: {data['compiler']}"
+    )
+    return lines
+
+
 def _montecarlo_lines(data: Mapping[str, Any]) -> list[str]:
     lines = [f"Study of `{data['scenario']}`, 60 s runs ({', '.join(data['variations'])}).", ""]
     study = data.get("study")
@@ -721,6 +783,7 @@ def render_results(inputs: Inputs, prov: Mapping[str, Any]) -> str:
     ]
     renderers = {
         "paper": _paper_lines,
+        "single_run": _single_run_lines,
         "montecarlo": _montecarlo_lines,
         "mujoco_speed": _mujoco_lines,
     }

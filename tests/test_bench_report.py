@@ -79,7 +79,7 @@ def _timed(median: float) -> dict[str, Any]:
 
 
 def _fake_run(tmp_path: Path) -> tuple[Path, Path]:
-    """Criterion estimates and the three scripts' JSON of a pretend make bench."""
+    """Criterion estimates and the four scripts' JSON of a pretend make bench."""
     criterion = tmp_path / "criterion"
     _estimate(criterion, None, "controller_step_f64", 200.0)
     _estimate(criterion, None, "controller_step_f32", 100.0)
@@ -148,7 +148,41 @@ def _fake_run(tmp_path: Path) -> tuple[Path, Path]:
             "ideal_plant": {**_timed(0.030), "real_time_factor": 2000.0},
         },
     }
-    for name, data in (("paper", paper), ("montecarlo", montecarlo), ("mujoco_speed", mujoco)):
+    single = {
+        "scenario": "paper",
+        "duration_s": 60.0,
+        "n_steps": 60000,
+        "rows": 60001,
+        "columns": 66,
+        "figures": {
+            name: {**_timed(median), "us_per_step": median / 60000 * 1e6}
+            for name, median in (
+                ("simulate", 0.040),
+                ("core_simulate", 0.032),
+                ("numba", 0.050),
+                ("c", 0.060),
+            )
+        },
+        "ratios": {
+            "numba": {"simulate": 1.25, "core_simulate": 1.56},
+            "c": {"simulate": 1.5, "core_simulate": 1.9},
+        },
+        "targets": {"numba": 1.5, "c": 1.2},
+        "numba_compile_s": 3.0,
+        "agreement": {
+            "duration_s": 2.0,
+            "numba": {"pose": 1e-16, "tau": 1e-12, "log": 1e-12},
+            "c": {"pose": 1e-16, "tau": 1e-12, "log": 1e-12},
+        },
+        "compiler": "cc 12",
+    }
+    scripts = {
+        "paper": paper,
+        "single_run": single,
+        "montecarlo": montecarlo,
+        "mujoco_speed": mujoco,
+    }
+    for name, data in scripts.items():
         provenance.write_json(name, {**data, "provenance": fake_prov}, bench / f"{name}.json")
     return bench, criterion
 
@@ -189,6 +223,8 @@ def test_report_renders_header_and_tables_from_fake_inputs(tmp_path: Path) -> No
     assert "| numpy loop / `omnictrl.simulate` (`paper.py`) | 500× | ≥ 400×: met |" in text
     assert "| 60 s in the core: full logging / no logging | 1.25× |" in text
     assert "| MuJoCo closed loop / MuJoCo alone | 2.00× |" in text
+    assert "| Numba peer / `omnictrl.simulate`, full logging | 1.25× | ≥ 1.50×: not met |" in text
+    assert "| C peer / `omnictrl.simulate`, full logging | 1.50× | ≥ 1.20×: met |" in text
     # the inputs measured at another commit are named
     assert "Measured at another commit" in text and "2026-01-02T03:04:05Z" in text
     # the README's block is rewritten, the prose around it kept
@@ -363,5 +399,5 @@ def test_make_bench_ends_with_the_report() -> None:
     recipe = makefile.split("\nbench:", 1)[1].split("\n\n", 1)[0]
     lines = [line.strip() for line in recipe.splitlines()[1:]]
     assert lines[-1].startswith("$(PY) benchmarks/report.py"), lines
-    for script in ("paper", "montecarlo", "mujoco_speed"):
+    for script in ("paper", "single_run", "montecarlo", "mujoco_speed"):
         assert f"$(PY) benchmarks/{script}.py" in lines

@@ -133,6 +133,7 @@ def simulate(config: dict[str, Any], *, duration: float | None = None) -> NDArra
         log.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
     )
     if status != 0:
-        msg = f"the C loop refused the parameters ({centres.shape[0]} RBF nodes, {p.substeps} substeps)"
+        nodes = centres.shape[0]
+        msg = f"the C loop refused the parameters ({nodes} RBF nodes, {p.substeps} substeps)"
         raise ValueError(msg)
     return log

@@ -29,7 +29,7 @@ from omnictrl import _core
 if __package__ in (None, ""):  # run as a script: make ``peers`` importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from peers import c_loop, jax_loop, numba_loop
+from peers import c_loop, numba_loop
 
 POSE = ("x", "y", "theta")
 TAU = ("tau_1", "tau_2", "tau_3")
@@ -39,6 +39,43 @@ def _core_log(duration: float) -> tuple[np.ndarray, tuple[str, ...], dict[str, A
     result = omnictrl.simulate("paper", overrides=[f"sim.duration={duration:g}"])
     config = omnictrl.load_scenario("paper").to_config()
     return np.asarray(result.data), tuple(result.columns), config
+
+
+def loop_agreement(duration: float = 2.0) -> dict[str, Any]:
+    """Largest differences of the Numba and the C loop from the core over ``duration`` s.
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time (s) from the start of ``paper``.
+
+    Returns
+    -------
+    dict
+        ``duration_s``, and per loop (``numba``, ``c``) a dict of the max
+        absolute differences of the pose (``pose``, m or rad), the torque
+        (``tau``, N m) and every column (``log``).
+
+    Raises
+    ------
+    RuntimeError
+        If a loop's columns are not the core's.
+    """
+    data, columns, config = _core_log(duration)
+    if tuple(columns) != numba_loop.COLUMNS:
+        msg = "the Numba and C loops' columns differ from the core's"
+        raise RuntimeError(msg)
+    index = {name: i for i, name in enumerate(columns)}
+    pose, tau = [index[c] for c in POSE], [index[c] for c in TAU]
+    out: dict[str, Any] = {"duration_s": duration}
+    for tag, peer in (("numba", numba_loop), ("c", c_loop)):
+        log = peer.simulate(config, duration=duration)
+        out[tag] = {
+            "pose": float(np.max(np.abs(log[:, pose] - data[:, pose]))),
+            "tau": float(np.max(np.abs(log[:, tau] - data[:, tau]))),
+            "log": float(np.max(np.abs(log - data))),
+        }
+    return out
 
 
 def check(duration: float = 2.0, k: int = 16) -> dict[str, float]:
@@ -61,20 +98,16 @@ def check(duration: float = 2.0, k: int = 16) -> dict[str, float]:
         drawn batch of ``k`` robots against the core on its config): max
         absolute differences (m or rad for the pose, N m for the torque).
     """
+    from peers import jax_loop  # imported here: the loops' check needs no JAX
+
     data, columns, config = _core_log(duration)
-    if tuple(columns) != numba_loop.COLUMNS:
-        msg = "the Numba loop's columns differ from the core's"
-        raise RuntimeError(msg)
     index = {name: i for i, name in enumerate(columns)}
     pose = data[:, [index[c] for c in POSE]]
     tau = data[:, [index[c] for c in TAU]]
-
     out: dict[str, float] = {}
-    for tag, peer in (("numba", numba_loop), ("c", c_loop)):
-        log = peer.simulate(config, duration=duration)
-        out[f"{tag}_pose"] = float(np.max(np.abs(log[:, [index[c] for c in POSE]] - pose)))
-        out[f"{tag}_tau"] = float(np.max(np.abs(log[:, [index[c] for c in TAU]] - tau)))
-        out[f"{tag}_log"] = float(np.max(np.abs(log - data)))
+    for tag, diff in loop_agreement(duration).items():
+        if isinstance(diff, dict):
+            out.update({f"{tag}_{key}": value for key, value in diff.items()})
     nominal = jax_loop.Batch(
         configs=[config],
         a=np.array([jax_loop.plant_terms(config["plant"])[:3]]),

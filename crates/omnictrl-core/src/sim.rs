@@ -312,9 +312,9 @@ where
             let flags = FaultFlags(sensed.0 | faults.world_flags(t, plant).0).with(FaultFlags::MISSED, missed);
             Record { k, t, q, v, reference: r, vr, d, out: held, measured_q: qm, measured_v: vm, faults: flags }
         } else {
+            let faults = FaultFlags::wheel(plant, t);
             let out = controller.step(state, t, &qn, &vn, &r, spec.dt);
-            let flags = FaultFlags::wheel(plant, t);
-            Record { k, t, q, v, reference: r, vr, d, out, measured_q: qn, measured_v: vn, faults: flags }
+            Record { out, k, t, q, v, reference: r, vr, d, measured_q: qn, measured_v: vn, faults }
         };
         let report = &rec.out.report;
         if !report.constraint_ok && summary.first_violation.is_none() {
