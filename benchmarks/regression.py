@@ -27,6 +27,11 @@ Usage::
     python benchmarks/regression.py             # 5 rounds of 5 calls
     python benchmarks/regression.py --rounds 9 --calls 7
     python benchmarks/regression.py --baseline 032078f   # another commit
+    python benchmarks/regression.py --record    # also into benchmarks/README.md
+
+The figures go to ``target/bench/regression.json``, the printed output to
+``target/bench/regression.txt`` and, with ``--record``, into the
+``regression`` block of ``benchmarks/README.md``.
 """
 
 from __future__ import annotations
@@ -252,19 +257,24 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--calls", type=int, default=5, help="timed calls per process (default 5)")
     parser.add_argument("--cpu", type=int, default=1, help="the CPU to pin to (default 1)")
     parser.add_argument("--baseline", help="a tag or commit instead of the default baseline")
-    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
-    args = parser.parse_args(argv)
-    if args.worker:
+    if "--worker" in (sys.argv[1:] if argv is None else argv):
+        parser.add_argument("--worker", action="store_true")
+        args = parser.parse_args(argv)
         worker(args.calls, args.cpu)
         return
-    ref = args.baseline or baseline_ref()[0]
-    try:
-        package = build_baseline(ref)
-        results = compare(str(package), rounds=args.rounds, calls=args.calls, cpu=args.cpu)
-    except subprocess.CalledProcessError as exc:
-        print(f"regression: {' '.join(map(str, exc.cmd))} failed:\n{exc.stderr or ''}")
-        return
-    report(results, ref, args.rounds, args.calls)
+
+    def run(args: argparse.Namespace) -> None:
+        ref = args.baseline or baseline_ref()[0]
+        try:
+            package = build_baseline(ref)
+            results = compare(str(package), rounds=args.rounds, calls=args.calls, cpu=args.cpu)
+        except subprocess.CalledProcessError as exc:
+            print(f"regression: {' '.join(map(str, exc.cmd))} failed:\n{exc.stderr or ''}")
+            return
+        report(results, ref, args.rounds, args.calls)
+        provenance.write_json("regression", {"baseline": ref, "measures": results})
+
+    provenance.run_recorded("regression", parser, run, argv)
 
 
 if __name__ == "__main__":
