@@ -47,15 +47,21 @@ import provenance  # noqa: E402 - benchmarks/, the script's own directory
 SCENARIO = "paper"
 
 
-def time_call(function: Callable[[], Any]) -> float:
-    """Wall-clock seconds of one call (after a garbage collection)."""
+def time_call(function: Callable[[], Any], clock: Callable[[], float] = time.perf_counter) -> float:
+    """Seconds of one call on ``clock`` (default the wall clock), after a garbage collection."""
     gc.collect()
-    start = time.perf_counter()
+    start = clock()
     function()
-    return time.perf_counter() - start
+    return clock() - start
 
 
-def time_runs(functions: list[Callable[[], Any]], runs: int, *, warm_up: bool) -> list[list[float]]:
+def time_runs(
+    functions: list[Callable[[], Any]],
+    runs: int,
+    *,
+    warm_up: bool,
+    clock: Callable[[], float] = time.perf_counter,
+) -> list[list[float]]:
     """Wall-clock times of repeated calls, the functions interleaved.
 
     Parameters
@@ -67,6 +73,9 @@ def time_runs(functions: list[Callable[[], Any]], runs: int, *, warm_up: bool) -
         Number of timed rounds.
     warm_up : bool
         Make one untimed round first (imports, caches, page faults).
+    clock : callable, optional
+        The clock, seconds (default :func:`time.perf_counter`, the wall
+        clock; :func:`time.thread_time` counts the calling thread's CPU time).
 
     Returns
     -------
@@ -79,7 +88,7 @@ def time_runs(functions: list[Callable[[], Any]], runs: int, *, warm_up: bool) -
     times: list[list[float]] = [[] for _ in functions]
     for _ in range(runs):
         for function, record in zip(functions, times, strict=True):
-            record.append(time_call(function))
+            record.append(time_call(function, clock))
     return times
 
 

@@ -646,7 +646,8 @@ def _single_run_lines(data: Mapping[str, Any]) -> list[str]:
     runs = len(data["figures"]["simulate"]["runs"])
     lines = [
         f"Scenario `{data['scenario']}`: {data['duration_s']:g} s, {data['n_steps']} steps, "
-        f"{data['rows']} rows × {data['columns']} columns, one CPU, {runs} alternated rounds.",
+        f"{data['rows']} rows × {data['columns']} columns, one CPU, {runs} alternated rounds, "
+        f"{data.get('clock', 'wall')} clock.",
         "",
     ]
     labels = {
@@ -661,7 +662,8 @@ def _single_run_lines(data: Mapping[str, Any]) -> list[str]:
         r = data["ratios"][peer]
         lines.append(
             f"- {peer} / `simulate`: {format_ratio(r['simulate'])} (target ≥ "
-            f"{format_ratio(target)}), {peer} / `_core.simulate`: {format_ratio(r['core_simulate'])}"
+            f"{format_ratio(target)}), {peer} / `_core.simulate`: "
+            f"{format_ratio(r['core_simulate'])}"
         )
     agreement = data["agreement"]
     for peer in data["targets"]:

@@ -24,6 +24,7 @@ Usage::
 
     python benchmarks/single_run.py             # 9 rounds
     python benchmarks/single_run.py --runs 15 --record
+    python benchmarks/single_run.py --clock cpu  # the thread's CPU time, not the wall clock
 
 The figures, with the date, the machine and the commit, go to
 ``target/bench/single_run.json`` (``--json`` for another file), which
@@ -37,6 +38,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -70,7 +72,11 @@ def pin(cpu: int) -> None:
         os.sched_setaffinity(0, {cpu})
 
 
-def measure(duration: float, runs: int) -> dict[str, Any]:
+#: The clocks ``--clock`` chooses from.
+CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
+
+
+def measure(duration: float, runs: int, clock: str = "wall") -> dict[str, Any]:
     """Time the four paths of one logged run of ``duration`` s of ``paper``.
 
     Parameters
@@ -79,6 +85,10 @@ def measure(duration: float, runs: int) -> dict[str, Any]:
         Simulated seconds.
     runs : int
         Timed rounds (each calls every path once, in turn).
+    clock : {"wall", "cpu"}, optional
+        The wall clock, or the CPU time of this thread (user and system:
+        the log's page faults included), which other processes on a shared
+        machine disturb less.
 
     Returns
     -------
@@ -107,7 +117,8 @@ def measure(duration: float, runs: int) -> dict[str, Any]:
         "numba": lambda: numba_loop.simulate(config),
         "c": lambda: c_loop.simulate(config),
     }
-    times = dict(zip(paths, time_runs(list(paths.values()), runs, warm_up=True), strict=True))
+    timed = time_runs(list(paths.values()), runs, warm_up=True, clock=CLOCKS[clock])
+    times = dict(zip(paths, timed, strict=True))
     data = np.asarray(omnictrl.simulate("paper", overrides=overrides).data)
     ratios = {
         peer: {
@@ -118,6 +129,7 @@ def measure(duration: float, runs: int) -> dict[str, Any]:
     }
     return {
         "scenario": "paper",
+        "clock": clock,
         "duration_s": duration,
         "n_steps": n_steps,
         "rows": int(data.shape[0]),
@@ -137,7 +149,7 @@ def report(result: dict[str, Any]) -> None:
     print(
         f"one run of 'paper' with its full log: {result['duration_s']:g} s, "
         f"{result['n_steps']} steps, {result['rows']} rows x {result['columns']} columns; "
-        f"one CPU, {runs} alternated rounds"
+        f"one CPU, {runs} alternated rounds, {result['clock']} clock"
     )
     agreement = result["agreement"]
     print(
@@ -172,6 +184,12 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=60.0, help="simulated s (default 60)")
     parser.add_argument("--cpu", type=int, default=1, help="the CPU to run on (default 1)")
     parser.add_argument(
+        "--clock",
+        choices=sorted(CLOCKS),
+        default="wall",
+        help="wall clock (default) or this thread's CPU time",
+    )
+    parser.add_argument(
         "--json",
         type=Path,
         metavar="PATH",
@@ -182,7 +200,7 @@ def main() -> None:
         if args.runs < 1:
             parser.error("--runs must be >= 1")
         pin(args.cpu)
-        result = measure(args.duration, args.runs)
+        result = measure(args.duration, args.runs, args.clock)
         report(result)
         path = provenance.write_json("single_run", result, args.json)
         print(f"(figures in {path})")
