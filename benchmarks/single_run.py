@@ -104,7 +104,9 @@ def measure(duration: float, runs: int, clock: str = "wall") -> dict[str, Any]:
     from paper import summary, time_runs
     from peers import c_loop, check, numba_loop
 
-    overrides = [f"sim.duration={duration:g}"]
+    # The call users make, omnictrl.simulate("paper"), at the scenario's own duration.
+    default = omnictrl.load_scenario("paper").sim.duration
+    overrides = [] if duration == default else [f"sim.duration={duration:g}"]
     config = omnictrl.load_scenario("paper", overrides=overrides).to_config()
     n_steps = round(duration / float(config["sim"]["dt"]))
     compile_s = numba_loop.compile_seconds(config)
