@@ -27,6 +27,7 @@ Usage::
     python benchmarks/regression.py             # 5 rounds of 5 calls
     python benchmarks/regression.py --rounds 9 --calls 7
     python benchmarks/regression.py --baseline 032078f   # another commit
+    python benchmarks/regression.py --clock cpu # each worker's CPU time, not the wall clock
     python benchmarks/regression.py --record    # also into benchmarks/README.md
 
 The figures go to ``target/bench/regression.json``, the printed output to
@@ -142,14 +143,18 @@ def build_baseline(ref: str) -> Path:
 # -- the timing worker: runs in a subprocess, in either build ----------------
 
 
-def _fastest(function: Callable[[], Any], calls: int) -> float:
-    """Seconds of the fastest of ``calls`` calls, after one untimed call."""
+#: The clocks ``--clock`` chooses from: the wall clock, or the worker's CPU time.
+CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
+
+
+def _fastest(function: Callable[[], Any], calls: int, clock: Callable[[], float]) -> float:
+    """Seconds on ``clock`` of the fastest of ``calls`` calls, after one untimed call."""
     function()
     best = float("inf")
     for _ in range(calls):
-        start = time.perf_counter()
+        start = clock()
         function()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, clock() - start)
     return best
 
 
@@ -179,11 +184,12 @@ def _measures() -> dict[str, Callable[[], Any]]:
     return out
 
 
-def worker(calls: int, cpu: int) -> None:
+def worker(calls: int, cpu: int, clock: str) -> None:
     """Time every measure of the build on ``sys.path`` on CPU ``cpu``; print them as JSON."""
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {cpu})
-    result = {name: _fastest(function, calls) for name, function in _measures().items()}
+    tick = CLOCKS[clock]
+    result = {name: _fastest(function, calls, tick) for name, function in _measures().items()}
     print(json.dumps(result))
 
 
@@ -191,7 +197,7 @@ def worker(calls: int, cpu: int) -> None:
 
 
 def _run_worker(
-    python_path: str | None, calls: int, cpu: int, env_extra: Mapping[str, str]
+    python_path: str | None, calls: int, cpu: int, clock: str, env_extra: Mapping[str, str]
 ) -> dict[str, float]:
     env = {**os.environ, **ONE_THREAD, **env_extra}
     env.pop("PYTHONPATH", None)
@@ -199,12 +205,15 @@ def _run_worker(
         env["PYTHONPATH"] = python_path
     script = str(Path(__file__).resolve())
     command = [sys.executable, script, "--worker", "--calls", str(calls), "--cpu", str(cpu)]
+    command += ["--clock", clock]
     done = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
     times: dict[str, float] = json.loads(done.stdout.strip().splitlines()[-1])
     return times
 
 
-def compare(baseline_path: str, *, rounds: int, calls: int, cpu: int) -> dict[str, dict[str, Any]]:
+def compare(
+    baseline_path: str, *, rounds: int, calls: int, cpu: int, clock: str = "wall"
+) -> dict[str, dict[str, Any]]:
     """Alternated processes of both builds; per measure the medians and their ratio.
 
     Returns
@@ -219,7 +228,7 @@ def compare(baseline_path: str, *, rounds: int, calls: int, cpu: int) -> dict[st
         if r % 2:
             order.reverse()
         for name, path in order:
-            runs[name].append(_run_worker(path, calls, cpu, {}))
+            runs[name].append(_run_worker(path, calls, cpu, clock, {}))
     out: dict[str, dict[str, Any]] = {}
     names = list(runs["today"][0])
     for name in names + [n for n in runs["baseline"][0] if n not in names]:
@@ -233,11 +242,13 @@ def compare(baseline_path: str, *, rounds: int, calls: int, cpu: int) -> dict[st
     return out
 
 
-def report(results: Mapping[str, Mapping[str, Any]], ref: str, rounds: int, calls: int) -> None:
+def report(
+    results: Mapping[str, Mapping[str, Any]], ref: str, rounds: int, calls: int, clock: str
+) -> None:
     """Print the table of :func:`compare`'s results."""
     print(
         f"today against the baseline {ref}: {rounds} alternated rounds of one process per build,"
-        f" each the fastest of {calls} calls, one CPU"
+        f" each the fastest of {calls} calls, one CPU, {clock} clock"
     )
     print(f"{'measure':<38}{'today ms':>10}{'baseline ms':>13}{'ratio':>8}")
     for name, r in results.items():
@@ -257,22 +268,31 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--calls", type=int, default=5, help="timed calls per process (default 5)")
     parser.add_argument("--cpu", type=int, default=1, help="the CPU to pin to (default 1)")
     parser.add_argument("--baseline", help="a tag or commit instead of the default baseline")
+    parser.add_argument(
+        "--clock",
+        choices=sorted(CLOCKS),
+        default="wall",
+        help="wall clock (default) or each worker's CPU time",
+    )
     if "--worker" in (sys.argv[1:] if argv is None else argv):
         parser.add_argument("--worker", action="store_true")
         args = parser.parse_args(argv)
-        worker(args.calls, args.cpu)
+        worker(args.calls, args.cpu, args.clock)
         return
 
     def run(args: argparse.Namespace) -> None:
         ref = args.baseline or baseline_ref()[0]
         try:
             package = build_baseline(ref)
-            results = compare(str(package), rounds=args.rounds, calls=args.calls, cpu=args.cpu)
+            results = compare(
+                str(package), rounds=args.rounds, calls=args.calls, cpu=args.cpu, clock=args.clock
+            )
         except subprocess.CalledProcessError as exc:
             print(f"regression: {' '.join(map(str, exc.cmd))} failed:\n{exc.stderr or ''}")
             return
-        report(results, ref, args.rounds, args.calls)
-        provenance.write_json("regression", {"baseline": ref, "measures": results})
+        report(results, ref, args.rounds, args.calls, args.clock)
+        record = {"baseline": ref, "clock": args.clock, "measures": results}
+        provenance.write_json("regression", record)
 
     provenance.run_recorded("regression", parser, run, argv)
 

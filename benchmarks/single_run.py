@@ -205,7 +205,8 @@ def main() -> None:
         result = measure(args.duration, args.runs, args.clock)
         report(result)
         path = provenance.write_json("single_run", result, args.json)
-        print(f"(figures in {path})")
+        shown = path.relative_to(provenance.ROOT) if path.is_relative_to(provenance.ROOT) else path
+        print(f"(figures in {shown})")
 
     provenance.run_recorded("single_run", parser, run)
 
