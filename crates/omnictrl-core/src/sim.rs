@@ -257,7 +257,7 @@ where
 /// The loop of [`simulate_faulty`]; `FAULTY = false` when `faults` is none
 /// (each fault's step then drops out at compile time).
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
+#[inline(never)]
 fn closed_loop<const FAULTY: bool, T, C, R, D, M, F>(
     plant: &Plant<T>,
     controller: &C,
