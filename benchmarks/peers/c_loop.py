@@ -103,19 +103,12 @@ def compiler_version() -> str:
 
 
 def simulate(config: dict[str, Any], *, duration: float | None = None) -> NDArray[np.float64]:
-    """Run the closed loop of a core config dict with the C loop.
+    """:func:`peers.numba_loop.simulate` (the same arguments and log) with the C loop.
 
-    Parameters
-    ----------
-    config : dict
-        The native core's config dict (``Scenario.to_config()``).
-    duration : float, optional
-        Overrides ``config["sim"]["duration"]`` (s).
-
-    Returns
-    -------
-    ndarray, shape (n_steps + 1, len(COLUMNS))
-        The log, row ``k`` at ``t_k = k dt`` (the core's layout).
+    Raises
+    ------
+    ValueError
+        If the C loop refuses the parameters (too many RBF nodes).
     """
     if len(COLUMNS) != C_COLUMNS:
         msg = f"the C loop writes {C_COLUMNS} columns, the Numba loop's table has {len(COLUMNS)}"
