@@ -2,10 +2,10 @@
 
 Runs the first ``--duration`` seconds (default 2 s) of the ``paper``
 scenario through ``omnictrl.simulate`` and through each peer (the Numba loop
-with its full log, the JAX batch of one nominal robot in float64 and float32
+and the C loop with their full logs, the JAX batch of one nominal robot in float64 and float32
 with the pose and torque traced), and prints the largest difference of the
-pose and of the torque against the core, and for the Numba loop of the whole
-log. The peers are baselines, not oracles: the check only shows that they
+pose and of the torque against the core, and for the Numba and C loops of
+the whole log. The peers are baselines, not oracles: the check only shows that they
 run the same loop, so that timing them against the core is a fair
 comparison.
 
@@ -29,7 +29,7 @@ from omnictrl import _core
 if __package__ in (None, ""):  # run as a script: make ``peers`` importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from peers import jax_loop, numba_loop
+from peers import c_loop, numba_loop
 
 POSE = ("x", "y", "theta")
 TAU = ("tau_1", "tau_2", "tau_3")
@@ -39,6 +39,43 @@ def _core_log(duration: float) -> tuple[np.ndarray, tuple[str, ...], dict[str, A
     result = omnictrl.simulate("paper", overrides=[f"sim.duration={duration:g}"])
     config = omnictrl.load_scenario("paper").to_config()
     return np.asarray(result.data), tuple(result.columns), config
+
+
+def loop_agreement(duration: float = 2.0) -> dict[str, Any]:
+    """Largest differences of the Numba and the C loop from the core over ``duration`` s.
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time (s) from the start of ``paper``.
+
+    Returns
+    -------
+    dict
+        ``duration_s``, and per loop (``numba``, ``c``) a dict of the max
+        absolute differences of the pose (``pose``, m or rad), the torque
+        (``tau``, N m) and every column (``log``).
+
+    Raises
+    ------
+    RuntimeError
+        If a loop's columns are not the core's.
+    """
+    data, columns, config = _core_log(duration)
+    if tuple(columns) != numba_loop.COLUMNS:
+        msg = "the Numba and C loops' columns differ from the core's"
+        raise RuntimeError(msg)
+    index = {name: i for i, name in enumerate(columns)}
+    pose, tau = [index[c] for c in POSE], [index[c] for c in TAU]
+    out: dict[str, Any] = {"duration_s": duration}
+    for tag, peer in (("numba", numba_loop), ("c", c_loop)):
+        log = peer.simulate(config, duration=duration)
+        out[tag] = {
+            "pose": float(np.max(np.abs(log[:, pose] - data[:, pose]))),
+            "tau": float(np.max(np.abs(log[:, tau] - data[:, tau]))),
+            "log": float(np.max(np.abs(log - data))),
+        }
+    return out
 
 
 def check(duration: float = 2.0, k: int = 16) -> dict[str, float]:
@@ -54,26 +91,23 @@ def check(duration: float = 2.0, k: int = 16) -> dict[str, float]:
     Returns
     -------
     dict of str to float
-        ``numba_pose``, ``numba_tau``, ``numba_log`` and ``jax_f64_pose``,
+        ``numba_pose``, ``numba_tau``, ``numba_log``, ``c_pose``, ``c_tau``,
+        ``c_log`` and ``jax_f64_pose``,
         ``jax_f64_tau``, ``jax_f32_pose``, ``jax_f32_tau`` (the nominal robot
         alone) and ``batch_f64_pose``, ``batch_f64_tau`` (every lane of a
         drawn batch of ``k`` robots against the core on its config): max
         absolute differences (m or rad for the pose, N m for the torque).
     """
+    from peers import jax_loop  # imported here: the loops' check needs no JAX
+
     data, columns, config = _core_log(duration)
-    if tuple(columns) != numba_loop.COLUMNS:
-        msg = "the Numba loop's columns differ from the core's"
-        raise RuntimeError(msg)
     index = {name: i for i, name in enumerate(columns)}
     pose = data[:, [index[c] for c in POSE]]
     tau = data[:, [index[c] for c in TAU]]
-
-    log = numba_loop.simulate(config, duration=duration)
-    out = {
-        "numba_pose": float(np.max(np.abs(log[:, [index[c] for c in POSE]] - pose))),
-        "numba_tau": float(np.max(np.abs(log[:, [index[c] for c in TAU]] - tau))),
-        "numba_log": float(np.max(np.abs(log - data))),
-    }
+    out: dict[str, float] = {}
+    for tag, diff in loop_agreement(duration).items():
+        if isinstance(diff, dict):
+            out.update({f"{tag}_{key}": value for key, value in diff.items()})
     nominal = jax_loop.Batch(
         configs=[config],
         a=np.array([jax_loop.plant_terms(config["plant"])[:3]]),
@@ -104,8 +138,9 @@ def report(duration: float, k: int = 16) -> dict[str, float]:
     out = check(duration, k)
     print(f"agreement with omnictrl.simulate on the first {duration:g} s of 'paper' (max |diff|):")
     print(f"  {'peer':<22}{'pose':>12}{'torque N m':>14}{'whole log':>12}")
-    print(f"  {'numba (f64)':<22}{out['numba_pose']:>12.2e}{out['numba_tau']:>14.2e}", end="")
-    print(f"{out['numba_log']:>12.2e}")
+    for tag, name in (("numba", "numba (f64)"), ("c", "C, cc -O3 (f64)")):
+        print(f"  {name:<22}{out[f'{tag}_pose']:>12.2e}{out[f'{tag}_tau']:>14.2e}", end="")
+        print(f"{out[f'{tag}_log']:>12.2e}")
     for tag in ("f64", "f32"):
         print(f"  {'jax scan (' + tag + ')':<22}{out[f'jax_{tag}_pose']:>12.2e}", end="")
         print(f"{out[f'jax_{tag}_tau']:>14.2e}{'-':>12}")

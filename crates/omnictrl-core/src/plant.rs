@@ -416,9 +416,17 @@ impl<T: Real> Plant<T> {
 
     /// Known part of the dynamics `G(V) = A V + K (w vy, -w vx, 0)`
     /// (Assumption 3): the function the controller's RBF network learns.
-    /// For the paper's robot: `(a1 vx + a2 w vy, a1 vy - a2 w vx, a3 w)` (5).
+    /// For the paper's robot, computed in that closed form of (5):
+    /// `(a1 vx + a2 w vy, a1 vy - a2 w vx, a3 w)`.
     #[inline(always)]
     pub fn drift(&self, v: &Vec3<T>) -> Vec3<T> {
+        if self.closed_form() {
+            return [
+                self.a1 * v[0] + self.a2 * v[2] * v[1], // (5) a1 vx + a2 w vy
+                self.a1 * v[1] - self.a2 * v[2] * v[0], // (5) a1 vy - a2 w vx
+                self.a3 * v[2],                         // (5) a3 w
+            ];
+        }
         let (a, k) = (&self.A, &self.K);
         let mut g = [T::zero(); 3];
         for i in 0..3 {
@@ -429,12 +437,27 @@ impl<T: Real> Plant<T> {
         g
     }
 
+    /// `B tau_sat`: the body-frame force per unit inertia of the wheel
+    /// torques (m/s², m/s², rad/s²), the input term of (5).
+    #[inline(always)]
+    pub fn input(&self, tau_sat: &Wheels<T>) -> Vec3<T> {
+        apply(&self.B, tau_sat, self.n_wheels())
+    }
+
     /// Body acceleration `V' = G(V) + B tau_sat + d` (5)(8).
     #[inline(always)]
     pub fn acceleration(&self, v: &Vec3<T>, tau_sat: &Wheels<T>, d: &Vec3<T>) -> Vec3<T> {
+        self.acceleration_from(v, &self.input(tau_sat), d)
+    }
+
+    /// [`Plant::acceleration`] with the input term `B tau_sat` given
+    /// ([`Plant::input`]: an integrator holding the torque over a period
+    /// computes it once for all its stages).
+    #[inline(always)]
+    pub fn acceleration_from(&self, v: &Vec3<T>, b_tau: &Vec3<T>, d: &Vec3<T>) -> Vec3<T> {
         let g = self.drift(v);
-        let bt = apply(&self.B, tau_sat, self.n_wheels());
-        [g[0] + bt[0] + d[0], g[1] + bt[1] + d[1], g[2] + bt[2] + d[2]]
+        [g[0] + b_tau[0] + d[0], g[1] + b_tau[1] + d[1], g[2] + b_tau[2] + d[2]]
+        // (5)(8)
     }
 
     /// Time derivative of the full state `(q, V)`: `q' = S(theta) V` (1) and (8).
@@ -448,7 +471,13 @@ impl<T: Real> Plant<T> {
     /// integrator carries them between its stages).
     #[inline(always)]
     pub fn derivative_at(&self, sin: T, cos: T, v: &Vec3<T>, tau_sat: &Wheels<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
-        (rotate(sin, cos, v), self.acceleration(v, tau_sat, d)) // (1), (5)/(8)
+        self.derivative_from(sin, cos, v, &self.input(tau_sat), d)
+    }
+
+    /// [`Plant::derivative_at`] with the input term `B tau_sat` given ([`Plant::input`]).
+    #[inline(always)]
+    pub fn derivative_from(&self, sin: T, cos: T, v: &Vec3<T>, b_tau: &Vec3<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+        (rotate(sin, cos, v), self.acceleration_from(v, b_tau, d)) // (1), (5)/(8)
     }
 
     /// Wheel angular speeds (rad/s) for a body velocity `V`: `w = J V`
