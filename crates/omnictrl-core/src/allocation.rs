@@ -53,9 +53,12 @@
 //! the mean squared column norm of B, so it means the same for every robot.
 
 use crate::error::Error;
+use crate::lanes::{gather, gather_mask, gather_rows, select_mask, select_n, Lane, LaneMask};
 use crate::linalg::{inverse, Mat3};
 use crate::real::Real;
-use crate::wheels::{apply, distribute, Allocation, InputMatrix, WheelFlags, Wheels, MAX_WHEELS, MIN_WHEELS};
+use crate::saturation::clamp;
+use crate::wheels::{apply, distribute, Allocation, InputMatrix, Wheels, MAX_WHEELS, MIN_WHEELS};
+use num_traits::Float;
 
 /// Default regularisation of [`AllocationMode::Optimal`] (and of the damped
 /// right inverse of a rank-deficient B), relative to the mean squared
@@ -106,9 +109,10 @@ impl<T: Real> AllocationMode<T> {
     }
 }
 
-/// The torques of one allocation and what became of the demand.
+/// The torques of one allocation and what became of the demand (`M`: one
+/// truth value per lane, `bool` for one robot).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Allocated<T> {
+pub struct Allocated<T, M = bool> {
     /// The unconstrained `P u`, what a law without limits would command,
     /// N m (not finite when `u` is not).
     pub tau_cmd: Wheels<T>,
@@ -117,24 +121,25 @@ pub struct Allocated<T> {
     pub tau: Wheels<T>,
     /// Wheels held at a limit: where `tau_cmd` was beyond it (`Clip`), or in
     /// the final working set (`Optimal`).
-    pub saturated: WheelFlags,
+    pub saturated: [M; MAX_WHEELS],
     /// `u - B tau`, the part of the demand the wheels could not deliver, in
     /// the body frame (m/s², m/s², rad/s²): zero to rounding when the demand
     /// is within reach of the box (`Optimal`), or when nothing saturates.
     pub unmet: [T; 3],
-    /// Active-set iterations used: 0 for `Clip`, and 0 when B has rank 3
-    /// and `P u` already lies in the box.
+    /// Active-set iterations used (by the lane that used most): 0 for
+    /// `Clip`, and 0 when B has rank 3 and `P u` already lies in the box.
     pub iterations: u32,
     /// `false` only when `max_iterations` was used up (or the reduced system
     /// could not be solved in the float type); `tau` is then the best
     /// feasible iterate.
-    pub converged: bool,
+    pub converged: M,
 }
 
 /// Shares body-frame demands among the wheels: built once from B, never
-/// changed.
+/// changed. On lanes (`T` a [`Lane`], `M` its mask) each lane is one robot's
+/// allocator, gathered from theirs ([`Allocator::gather`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Allocator<T> {
+pub struct Allocator<T, M = bool> {
     /// B, first `n` columns used, the rest zero.
     b: InputMatrix<T>,
     /// Number of wheels.
@@ -148,29 +153,7 @@ pub struct Allocator<T> {
     /// The regularisation `rho`, in the units of B squared.
     rho: T,
     /// Whether B has rank 3 (P an exact right inverse).
-    full_rank: bool,
-}
-
-/// Lower and upper limits of a wheel, and whether it is held at one.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Bound {
-    Free,
-    Lower,
-    Upper,
-}
-
-/// `clamp(t, lo, hi)` as [`crate::Saturation::apply`] does it (a non-finite
-/// `t` maps to 0 clamped), and whether it was clamped.
-#[inline(always)]
-fn clamp<T: Real>(t: T, lo: T, hi: T) -> (T, bool) {
-    let t = if t.is_finite() { t } else { T::zero() };
-    if t > hi {
-        (hi, true) // (6) tau > tau_max
-    } else if t < lo {
-        (lo, true) // (6) tau < tau_min
-    } else {
-        (t, false)
-    }
+    full_rank: M,
 }
 
 impl<T: Real> Allocator<T> {
@@ -265,70 +248,132 @@ impl<T: Real> Allocator<T> {
         Self::new(&b, self.n, self.mode)
     }
 
-    /// Number of wheels.
-    pub fn n(&self) -> usize {
-        self.n
-    }
-
-    /// The right inverse P of B (damped when B has rank < 3).
-    pub fn right_inverse(&self) -> &Allocation<T> {
-        &self.p
-    }
-
     /// `true` when B has rank 3, so that `B P = I`.
     pub fn full_rank(&self) -> bool {
         self.full_rank
-    }
-
-    /// The input matrix B this allocator was built from (columns past `n`
-    /// zero).
-    pub fn input_matrix(&self) -> &InputMatrix<T> {
-        &self.b
-    }
-
-    /// The regularisation `rho` of `H = B^T B + rho I` (the relative one
-    /// times the mean squared column norm of B), in B's units squared.
-    pub fn rho(&self) -> T {
-        self.rho
     }
 
     /// How demands are shared.
     pub fn mode(&self) -> AllocationMode<T> {
         self.mode
     }
+}
 
+impl<L: Lane> Allocator<L, L::Mask> {
+    /// The allocators of the runs `blocks`, one lane each (the lanes past
+    /// them repeat the last); the wheel count, the mode and the iteration
+    /// bound are the first run's (the batch checks that they are shared).
+    pub fn gather(like: L, blocks: &[&Allocator<L::Scalar>]) -> Self {
+        let n = blocks.len();
+        let mode = match blocks[0].mode {
+            AllocationMode::Clip => AllocationMode::Clip,
+            AllocationMode::Optimal { max_iterations, .. } => AllocationMode::Optimal {
+                regularisation: gather(like, n, |r| match blocks[r].mode {
+                    AllocationMode::Optimal { regularisation, .. } => regularisation,
+                    AllocationMode::Clip => <L::Scalar as Real>::lit(DEFAULT_REGULARISATION),
+                }),
+                max_iterations,
+            },
+        };
+        Allocator {
+            b: gather_rows(like, n, |r| blocks[r].b),
+            n: blocks[0].n,
+            p: gather_rows(like, n, |r| blocks[r].p),
+            mode,
+            h: gather_rows(like, n, |r| blocks[r].h),
+            rho: gather(like, n, |r| blocks[r].rho),
+            full_rank: gather_mask(like, n, |r| blocks[r].full_rank),
+        }
+    }
+
+    /// Per lane `if m { a } else { b }`: the allocator of `a` in the lanes
+    /// where `m`, of `b` elsewhere (the same robot, mode and wheel count).
+    #[inline(always)]
+    pub fn select(m: L::Mask, a: &Self, b: &Self) -> Self {
+        let mode = match (a.mode, b.mode) {
+            (
+                AllocationMode::Optimal { regularisation: ra, max_iterations },
+                AllocationMode::Optimal { regularisation: rb, .. },
+            ) => AllocationMode::Optimal { regularisation: L::select(m, ra, rb), max_iterations },
+            (mode, _) => mode,
+        };
+        Allocator {
+            b: core::array::from_fn(|i| select_n(m, &a.b[i], &b.b[i])),
+            n: a.n,
+            p: core::array::from_fn(|k| select_n(m, &a.p[k], &b.p[k])),
+            mode,
+            h: core::array::from_fn(|i| select_n(m, &a.h[i], &b.h[i])),
+            rho: L::select(m, a.rho, b.rho),
+            full_rank: select_mask(m, a.full_rank, b.full_rank),
+        }
+    }
+}
+
+impl<L: Copy, M: Copy> Allocator<L, M> {
+    /// Number of wheels.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// The right inverse P of B (damped when B has rank < 3).
+    pub fn right_inverse(&self) -> &Allocation<L> {
+        &self.p
+    }
+
+    /// The input matrix B this allocator was built from (columns past `n`
+    /// zero).
+    pub fn input_matrix(&self) -> &InputMatrix<L> {
+        &self.b
+    }
+
+    /// The regularisation `rho` of `H = B^T B + rho I` (the relative one
+    /// times the mean squared column norm of B), in B's units squared.
+    pub fn rho(&self) -> L {
+        self.rho
+    }
+}
+
+impl<L: Lane> Allocator<L, L::Mask> {
     /// Wheel torques (N m) for the body-frame demand `u` (m/s², m/s², rad/s²)
     /// within the per-wheel limits `tau_min`, `tau_max` (N m). A non-finite
     /// `u` gives zero torque clamped into the limits. Never panics; a wheel
     /// with `tau_min > tau_max` (a caller error) gets one of its limits.
-    pub fn allocate(&self, u: &[T; 3], tau_min: &Wheels<T>, tau_max: &Wheels<T>) -> Allocated<T> {
+    #[inline(always)]
+    pub fn allocate(&self, u: &[L; 3], tau_min: &Wheels<L>, tau_max: &Wheels<L>) -> Allocated<L, L::Mask> {
         let n = self.n;
+        let zero = u[0].lit(0.0);
         let tau_cmd = distribute(&self.p, u, n);
-        let mut tau = [T::zero(); MAX_WHEELS];
-        let mut saturated = [false; MAX_WHEELS];
-        let finite = u[0].is_finite() && u[1].is_finite() && u[2].is_finite();
-        let mut any_saturated = false;
+        let mut tau = [zero; MAX_WHEELS];
+        let mut saturated = [zero.mask(false); MAX_WHEELS];
+        let finite = u[0].is_finite() & u[1].is_finite() & u[2].is_finite();
+        let mut any_saturated = zero.mask(false);
         for k in 0..n {
-            let cmd = if finite { tau_cmd[k] } else { T::zero() };
+            let cmd = L::select(finite, tau_cmd[k], zero);
             (tau[k], saturated[k]) = clamp(cmd, tau_min[k], tau_max[k]);
-            any_saturated |= saturated[k];
+            any_saturated = any_saturated | saturated[k];
         }
         let mut iterations = 0;
-        let mut converged = true;
-        // With B of rank < 3, P u (the damped inverse's) is only as accurate as
-        // B B^T + rho I is conditioned: the active-set solve refines it.
-        let solve = !self.full_rank || any_saturated;
-        if let (AllocationMode::Optimal { max_iterations, .. }, true, true) = (self.mode, finite, solve) {
-            let mut held = [Bound::Free; MAX_WHEELS];
-            for k in 0..n {
-                if saturated[k] {
-                    held[k] = if tau[k] == tau_max[k] { Bound::Upper } else { Bound::Lower };
+        let mut converged = zero.mask(true);
+        if let AllocationMode::Optimal { max_iterations, .. } = self.mode {
+            // With B of rank < 3, P u (the damped inverse's) is only as accurate as
+            // B B^T + rho I is conditioned: the active-set solve refines it.
+            let solve = finite & (!self.full_rank | any_saturated);
+            if solve.any() {
+                // The clamped wheels start held at the bound they were clamped to.
+                let mut set = WorkingSet { lower: saturated, upper: saturated };
+                for k in 0..n {
+                    let at_max = tau[k].ge(tau_max[k]) & tau[k].le(tau_max[k]);
+                    set.upper[k] = saturated[k] & at_max;
+                    set.lower[k] = saturated[k] & !at_max;
                 }
-            }
-            (iterations, converged) = self.active_set(u, tau_min, tau_max, max_iterations, &mut tau, &mut held);
-            for k in 0..n {
-                (tau[k], _) = clamp(tau[k], tau_min[k], tau_max[k]);
-                saturated[k] = held[k] != Bound::Free;
+                let mut x = tau;
+                let (used, done) = self.active_set(u, tau_min, tau_max, max_iterations, solve, &mut x, &mut set);
+                for k in 0..n {
+                    let (t, _) = clamp(x[k], tau_min[k], tau_max[k]);
+                    tau[k] = L::select(solve, t, tau[k]);
+                    saturated[k] = select_mask(solve, set.lower[k] | set.upper[k], saturated[k]);
+                }
+                (iterations, converged) = (used, done);
             }
         }
         let bt = apply(&self.b, &tau, n);
@@ -337,70 +382,89 @@ impl<T: Real> Allocator<T> {
     }
 
     /// The primal active-set iterations from the feasible `tau` with the
-    /// wheels `held` at their bounds; returns (iterations, converged).
+    /// wheels of `set` held at their bounds, in the lanes `active`; returns
+    /// (iterations of the lane that used most, converged per lane).
+    ///
+    /// Each lane follows its own working set: the iterations go on while any
+    /// lane's do, a lane's updates masked once it has stopped, so that every
+    /// lane computes what it would compute alone.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn active_set(
         &self,
-        u: &[T; 3],
-        lo: &Wheels<T>,
-        hi: &Wheels<T>,
+        u: &[L; 3],
+        lo: &Wheels<L>,
+        hi: &Wheels<L>,
         max_iterations: u32,
-        tau: &mut Wheels<T>,
-        held: &mut [Bound; MAX_WHEELS],
-    ) -> (u32, bool) {
+        mut active: L::Mask,
+        tau: &mut Wheels<L>,
+        set: &mut WorkingSet<L::Mask>,
+    ) -> (u32, L::Mask) {
         let n = self.n;
         let b = &self.b;
         let h = &self.h;
-        let mut c = [T::zero(); MAX_WHEELS];
+        let zero = u[0].lit(0.0);
+        let none = zero.mask(false);
+        let mut c = [zero; MAX_WHEELS];
         for k in 0..n {
             c[k] = b[0][k] * u[0] + b[1][k] * u[1] + b[2][k] * u[2]; // c = B^T u
         }
-        let tol = T::lit(MULTIPLIER_TOL_EPS) * T::epsilon();
+        let tol = zero.splat(<L::Scalar as Real>::lit(MULTIPLIER_TOL_EPS) * <L::Scalar as Float>::epsilon());
+        let mut converged = zero.mask(true);
         let mut iterations = 0;
-        while iterations < max_iterations {
+        while iterations < max_iterations && active.any() {
             iterations += 1;
-            // The free wheels, and their subspace minimiser `target`.
-            let mut free = [0usize; MAX_WHEELS];
-            let mut m = 0;
+            // The free wheels (a wheel with tau_min >= tau_max stays held), and their subspace minimiser `target`.
+            let mut free = [none; MAX_WHEELS];
             for k in 0..n {
-                // A wheel with tau_min >= tau_max stays held.
-                if held[k] == Bound::Free && lo[k] < hi[k] {
-                    free[m] = k;
-                    m += 1;
-                }
+                free[k] = !set.lower[k] & !set.upper[k] & lo[k].lt(hi[k]);
             }
-            let mut target = [T::zero(); MAX_WHEELS];
-            if m > 0 && !self.solve_free(&c, tau, &free, m, &mut target) {
-                return (iterations, false);
-            }
+            let (target, solved) = self.solve_free(&c, tau, &free);
+            converged = converged & !(active & !solved); // a lane whose reduced system fails stops there
+            active = active & solved;
             // Longest step towards `target` within the box, and the wheel that blocks it.
-            let mut alpha = T::one();
-            let mut block = MAX_WHEELS;
-            let mut block_up = false;
-            for j in 0..m {
-                let k = free[j];
-                let d = target[j] - tau[k]; // direction towards the subspace minimiser
-                let to_bound = if d > T::zero() { hi[k] - tau[k] } else { lo[k] - tau[k] };
-                if (target[j] > hi[k] || target[j] < lo[k]) && to_bound.abs() < alpha * d.abs() {
-                    alpha = to_bound / d; // in [0, 1): the step that puts wheel k on its bound
-                    block = k;
-                    block_up = d > T::zero();
+            let mut alpha = zero.lit(1.0);
+            let mut block = [none; MAX_WHEELS];
+            let mut block_up = [none; MAX_WHEELS];
+            for k in 0..n {
+                let d = target[k] - tau[k]; // direction towards the subspace minimiser
+                let up = d.gt(zero);
+                let to_bound = L::select(up, hi[k] - tau[k], lo[k] - tau[k]);
+                let outside = target[k].gt(hi[k]) | target[k].lt(lo[k]);
+                let hit = active & free[k] & outside & to_bound.abs().lt(alpha * d.abs());
+                if hit.any() {
+                    alpha = L::select(hit, to_bound / d, alpha); // in [0, 1): the step that puts wheel k on its bound
+                    for earlier in block.iter_mut().take(k) {
+                        *earlier = *earlier & !hit;
+                    }
+                    (block[k], block_up[k]) = (hit, up);
                 }
             }
-            for j in 0..m {
-                let k = free[j];
-                let step = if block == MAX_WHEELS { target[j] } else { tau[k] + alpha * (target[j] - tau[k]) };
-                (tau[k], _) = clamp(step, lo[k], hi[k]);
+            let mut blocked = none;
+            for k in 0..n {
+                blocked = blocked | block[k];
             }
-            if block < MAX_WHEELS {
-                tau[block] = if block_up { hi[block] } else { lo[block] };
-                held[block] = if block_up { Bound::Upper } else { Bound::Lower };
-                continue;
+            for k in 0..n {
+                let step = L::select(blocked, tau[k] + alpha * (target[k] - tau[k]), target[k]);
+                let (t, _) = clamp(step, lo[k], hi[k]);
+                tau[k] = L::select(active & free[k], t, tau[k]);
+            }
+            for k in 0..n {
+                let (up, down) = (block[k] & block_up[k], block[k] & !block_up[k]);
+                tau[k] = L::select(up, hi[k], L::select(down, lo[k], tau[k]));
+                set.upper[k] = set.upper[k] | up;
+                set.lower[k] = set.lower[k] | down;
             }
             // At the subspace minimiser: free the held wheel whose multiplier is most wrong.
-            let mut worst = T::zero();
-            let mut release = MAX_WHEELS;
+            let check = active & !blocked;
+            if !check.any() {
+                continue;
+            }
+            let mut worst = zero;
+            let mut release = [none; MAX_WHEELS];
             for k in 0..n {
-                if held[k] == Bound::Free || !(lo[k] < hi[k]) {
+                let held = check & (set.lower[k] | set.upper[k]) & lo[k].lt(hi[k]);
+                if !held.any() {
                     continue;
                 }
                 let mut g = -c[k];
@@ -410,79 +474,82 @@ impl<T: Real> Allocator<T> {
                     scale = scale + (h[k][j] * tau[j]).abs();
                 }
                 // Multiplier of the held bound: g at tau_min, -g at tau_max; must be >= 0.
-                let mult = if held[k] == Bound::Lower { g } else { -g };
-                if mult < -tol * scale && mult < worst {
-                    worst = mult;
-                    release = k;
+                let mult = L::select(set.lower[k], g, -g);
+                let wrong = held & mult.lt(-tol * scale) & mult.lt(worst);
+                worst = L::select(wrong, mult, worst);
+                for earlier in release.iter_mut().take(k) {
+                    *earlier = *earlier & !wrong;
                 }
+                release[k] = wrong;
             }
-            if release == MAX_WHEELS {
-                return (iterations, true);
+            let mut released = none;
+            for k in 0..n {
+                released = released | release[k];
+                set.lower[k] = set.lower[k] & !release[k];
+                set.upper[k] = set.upper[k] & !release[k];
             }
-            held[release] = Bound::Free;
+            active = active & !(check & !released); // no multiplier wrong: a KKT point
         }
-        (iterations, false)
+        (iterations, converged & !active)
     }
 
-    /// Solves `H_FF x = c_F - H_FA tau_A` over the `m` free wheels `free`
-    /// by Cholesky on the stack; `false` when a pivot is not positive.
-    fn solve_free(
-        &self,
-        c: &Wheels<T>,
-        tau: &Wheels<T>,
-        free: &[usize; MAX_WHEELS],
-        m: usize,
-        x: &mut Wheels<T>,
-    ) -> bool {
+    /// Solves `H_FF x = c_F - H_FA tau_A` over the wheels `free` by Cholesky
+    /// on the stack (the held wheels' rows and columns skipped, so each lane
+    /// factorises over its own free wheels); `x` by wheel, and `false` where
+    /// a pivot is not positive or `x` not finite.
+    #[inline(always)]
+    fn solve_free(&self, c: &Wheels<L>, tau: &Wheels<L>, free: &[L::Mask; MAX_WHEELS]) -> (Wheels<L>, L::Mask) {
         let n = self.n;
         let h = &self.h;
-        let mut is_free = [false; MAX_WHEELS];
-        for j in 0..m {
-            is_free[free[j]] = true;
-        }
-        let mut l = [[T::zero(); MAX_WHEELS]; MAX_WHEELS];
-        for i in 0..m {
-            let fi = free[i];
-            let mut r = c[fi];
+        let zero = c[0].lit(0.0);
+        let one = zero.lit(1.0);
+        let mut l = [[zero; MAX_WHEELS]; MAX_WHEELS];
+        let mut x = [zero; MAX_WHEELS];
+        let mut ok = zero.mask(true);
+        for i in 0..n {
+            let mut r = c[i];
             for k in 0..n {
-                if !is_free[k] {
-                    r = r - h[fi][k] * tau[k]; // c_F - H_FA tau_A
-                }
+                r = L::select(free[k], r, r - h[i][k] * tau[k]); // c_F - H_FA tau_A
             }
             x[i] = r;
             for j in 0..=i {
-                let mut s = h[fi][free[j]];
+                let mut s = h[i][j];
                 for k in 0..j {
-                    s = s - l[i][k] * l[j][k]; // H_FF = L L^T
+                    s = L::select(free[k], s - l[i][k] * l[j][k], s); // H_FF = L L^T
                 }
                 if i == j {
-                    if !(s > T::zero()) || !s.is_finite() {
-                        return false;
-                    }
-                    l[i][i] = s.sqrt();
+                    ok = ok & (!free[i] | (s.gt(zero) & s.is_finite()));
+                    l[i][i] = L::select(free[i], s.sqrt(), one);
                 } else {
                     l[i][j] = s / l[j][j];
                 }
             }
         }
-        for i in 0..m {
+        for i in 0..n {
             let mut s = x[i];
             for k in 0..i {
-                s = s - l[i][k] * x[k]; // L y = r
+                s = L::select(free[k], s - l[i][k] * x[k], s); // L y = r
             }
             x[i] = s / l[i][i];
         }
-        let mut finite = true;
-        for i in (0..m).rev() {
+        for i in (0..n).rev() {
             let mut s = x[i];
-            for k in i + 1..m {
-                s = s - l[k][i] * x[k]; // L^T x = y
+            for k in i + 1..n {
+                s = L::select(free[k], s - l[k][i] * x[k], s); // L^T x = y
             }
             x[i] = s / l[i][i];
-            finite &= x[i].is_finite();
+            ok = ok & (!free[i] | x[i].is_finite());
         }
-        finite
+        (x, ok)
     }
+}
+
+/// The wheels held at their lower and upper limits (the working set of the
+/// active-set method), per lane.
+#[derive(Debug, Clone, Copy)]
+struct WorkingSet<M> {
+    lower: [M; MAX_WHEELS],
+    upper: [M; MAX_WHEELS],
 }
 
 /// P and whether B has rank 3: `B^-1` for three wheels, `B^T (B B^T)^-1`

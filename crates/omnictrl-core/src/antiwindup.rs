@@ -22,6 +22,7 @@
 //! (`|beta_i| < eta_i`) made true by construction instead of assumed.
 
 use crate::error::{each3, positive, Error};
+use crate::lanes::{gather_n, Lane};
 use crate::linalg::cast3;
 use crate::linalg::{rotate, Vec3};
 use crate::real::{cast, Real};
@@ -61,13 +62,14 @@ impl<T: Real> Compensation<T> {
 /// The saturation error per wheel for a convention (the first `n` wheels;
 /// zero past them).
 #[inline(always)]
-pub fn delta_tau<T: Real>(conv: Compensation<T>, tau: &Wheels<T>, sat: &Wheels<T>, n: usize) -> Wheels<T> {
-    let mut d = [T::zero(); MAX_WHEELS];
+pub fn delta_tau<L: Lane>(conv: Compensation<L>, tau: &Wheels<L>, sat: &Wheels<L>, n: usize) -> Wheels<L> {
+    let zero = tau[0].lit(0.0);
+    let mut d = [zero; MAX_WHEELS];
     for i in 0..n.min(MAX_WHEELS) {
         d[i] = match conv {
             Compensation::Eq7 => tau[i] - sat[i],  // (7)
             Compensation::Eq21 => sat[i] - tau[i], // (21)
-            Compensation::Off => T::zero(),
+            Compensation::Off => zero,
             Compensation::Limited { dtau_max, .. } => (tau[i] - sat[i]).max(-dtau_max[i]).min(dtau_max[i]), // (7), clipped
         };
     }
@@ -185,21 +187,46 @@ impl<T: Real> Auxiliary<T> {
         }
         Ok(())
     }
+}
+
+impl<L: Lane> Auxiliary<L> {
+    /// The auxiliary systems of the runs `blocks`, one lane each (the lanes
+    /// past them repeat the last); the convention is the first run's (the
+    /// batch checks that it is shared).
+    pub fn gather(like: L, blocks: &[&Auxiliary<L::Scalar>]) -> Self {
+        let n = blocks.len();
+        let compensation = match blocks[0].compensation {
+            Compensation::Eq7 => Compensation::Eq7,
+            Compensation::Eq21 => Compensation::Eq21,
+            Compensation::Off => Compensation::Off,
+            Compensation::Limited { .. } => {
+                let limits = |r: usize| match blocks[r].compensation {
+                    Compensation::Limited { dtau_max, beta2_max } => (dtau_max, beta2_max),
+                    _ => ([<L::Scalar as Real>::lit(0.0); MAX_WHEELS], [<L::Scalar as Real>::lit(0.0); 3]),
+                };
+                Compensation::Limited {
+                    dtau_max: gather_n(like, n, |r| limits(r).0),
+                    beta2_max: gather_n(like, n, |r| limits(r).1),
+                }
+            }
+        };
+        Auxiliary { l1: gather_n(like, n, |r| blocks[r].l1), l2: gather_n(like, n, |r| blocks[r].l2), compensation }
+    }
 
     /// The saturation error fed to (10) for the commanded `tau` and applied
     /// `sat` of `n` wheels.
     #[inline(always)]
-    pub fn delta_tau(&self, tau: &Wheels<T>, sat: &Wheels<T>, n: usize) -> Wheels<T> {
+    pub fn delta_tau(&self, tau: &Wheels<L>, sat: &Wheels<L>, n: usize) -> Wheels<L> {
         delta_tau(self.compensation, tau, sat, n)
     }
 
     /// Right-hand side of (10) at heading `(sin, cos)` of theta: `(beta1', beta2')`,
     /// for the body-frame input `bd = B dtau` the saturation error produces.
     #[inline(always)]
-    pub fn derivatives(&self, s: &AuxState<T>, sin: T, cos: T, bd: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+    pub fn derivatives(&self, s: &AuxState<L>, sin: L, cos: L, bd: &Vec3<L>) -> (Vec3<L>, Vec3<L>) {
         let sb2 = rotate(sin, cos, &s.beta2);
-        let mut d1 = [T::zero(); 3];
-        let mut d2 = [T::zero(); 3];
+        let mut d1 = [sin; 3];
+        let mut d2 = [sin; 3];
         for i in 0..3 {
             d1[i] = -self.l1[i] * s.beta1[i] + sb2[i]; // (10) beta1'
             d2[i] = -self.l2[i] * s.beta2[i] + bd[i]; // (10) beta2'
@@ -210,7 +237,7 @@ impl<T: Real> Auxiliary<T> {
     /// Forward-Euler update with derivatives evaluated at the step start,
     /// then the projection of [`Compensation::Limited`] (if selected).
     #[inline(always)]
-    pub fn advance(&self, s: &mut AuxState<T>, d1: &Vec3<T>, d2: &Vec3<T>, dt: T) {
+    pub fn advance(&self, s: &mut AuxState<L>, d1: &Vec3<L>, d2: &Vec3<L>, dt: L) {
         for i in 0..3 {
             s.beta1[i] = s.beta1[i] + dt * d1[i];
             s.beta2[i] = s.beta2[i] + dt * d2[i];

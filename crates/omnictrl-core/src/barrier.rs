@@ -6,6 +6,7 @@
 //! stabilising term of (18) and (25) is `h(e, b) = b² sin(π e²/b²) / (2 π e)`.
 
 use crate::error::{each3, positive, Error};
+use crate::lanes::{gather, gather3, Lane, LaneMask};
 use crate::linalg::cast3;
 use crate::linalg::Vec3;
 use crate::real::cast;
@@ -84,39 +85,59 @@ impl<T: Real> Barrier<T> {
         let k_of = |b: &Vec3<T>| [T::PI() / (b[0] * b[0]), T::PI() / (b[1] * b[1]), T::PI() / (b[2] * b[2])];
         Ok(Barrier { k_b1: k_of(&params.b1), k_b2: k_of(&params.b2), params })
     }
+}
+
+impl<L: Lane> Barrier<L> {
+    /// The blocks of the runs `blocks`, one lane each (the lanes past them
+    /// repeat the last); the Lyapunov terms are the first run's (the batch
+    /// checks that they are shared).
+    pub fn gather(like: L, blocks: &[&Barrier<L::Scalar>]) -> Self {
+        let n = blocks.len();
+        let p = |r: usize| &blocks[r].params;
+        Barrier {
+            params: BarrierParams {
+                b1: gather3(like, n, |r| p(r).b1),
+                b2: gather3(like, n, |r| p(r).b2),
+                lyapunov: p(0).lyapunov,
+                clip: gather(like, n, |r| p(r).clip),
+            },
+            k_b1: gather3(like, n, |r| blocks[r].k_b1),
+            k_b2: gather3(like, n, |r| blocks[r].k_b2),
+        }
+    }
 
     /// The parameters the block was built from.
-    pub fn params(&self) -> &BarrierParams<T> {
+    pub fn params(&self) -> &BarrierParams<L> {
         &self.params
     }
 
     /// The scales `pi / b1²` and `pi / b2²` per axis, as the terms use them.
-    pub fn scales(&self) -> (Vec3<T>, Vec3<T>) {
+    pub fn scales(&self) -> (Vec3<L>, Vec3<L>) {
         (self.k_b1, self.k_b2)
     }
 
     /// Terms of `h(e1, b1)` on axis `i` (16), at the clipped error; whether
     /// clipping was active.
     #[inline(always)]
-    pub fn terms1(&self, i: usize, e: T) -> (BarrierTerms<T>, bool) {
+    pub fn terms1(&self, i: usize, e: L) -> (BarrierTerms<L>, L::Mask) {
         self.axis_terms(e, self.params.b1[i], self.k_b1[i])
     }
 
     /// Terms of `h(e2, b2)` on axis `i` (16), at the clipped error.
     #[inline(always)]
-    pub fn terms2(&self, i: usize, e: T) -> (BarrierTerms<T>, bool) {
+    pub fn terms2(&self, i: usize, e: L) -> (BarrierTerms<L>, L::Mask) {
         self.axis_terms(e, self.params.b2[i], self.k_b2[i])
     }
 
     /// Barrier (or quadratic) terms of one axis, at the clipped error.
     #[inline(always)]
-    fn axis_terms(&self, e: T, b: T, k_b: T) -> (BarrierTerms<T>, bool) {
+    fn axis_terms(&self, e: L, b: L, k_b: L) -> (BarrierTerms<L>, L::Mask) {
         match self.params.lyapunov {
             Lyapunov::Barrier => {
                 let (ec, clipped) = clip(e, b, self.params.clip);
                 (terms_scaled(ec, k_b), clipped)
             }
-            Lyapunov::Quadratic => (quadratic(e), false),
+            Lyapunov::Quadratic => (quadratic(e), e.mask(false)),
         }
     }
 }
@@ -184,18 +205,27 @@ pub fn terms<T: Real>(e: T, b: T) -> BarrierTerms<T> {
 }
 
 /// [`terms`] with the bound given as `k = π / b²` (precomputed once by the
-/// controller, so a step does no division by `b²`).
+/// controller, so a step does no division by `b²`), on any lanes.
 #[inline(always)]
-pub fn terms_scaled<T: Real>(e: T, k: T) -> BarrierTerms<T> {
+pub fn terms_scaled<L: Lane>(e: L, k: L) -> BarrierTerms<L> {
+    let (one, half, two) = (e.lit(1.0), e.lit(0.5), e.lit(2.0));
     let u = k * e * e; // u = π e² / b²
-    let (s, c) = (T::lit(0.5) * u).sin_cos_fast();
+    let (s, c) = (half * u).sin_cos();
     let cos2 = c * c;
-    let sinc = if u.abs() < T::sinc_cutoff() { T::one() - u * u / T::lit(6.0) } else { T::lit(2.0) * s * c / u };
+    let small = u.abs().lt(e.splat(L::Scalar::sinc_cutoff()));
+    // sin(u)/u: its series below the cut-off, 2 sin(u/2) cos(u/2) / u above.
+    let sinc = if small.all() {
+        one - u * u / e.lit(6.0)
+    } else if !small.any() {
+        two * s * c / u
+    } else {
+        L::select(small, one - u * u / e.lit(6.0), two * s * c / u)
+    };
     BarrierTerms {
-        h: T::lit(0.5) * e * sinc, // (18)/(25) b² sin(π e²/b²) / (2 π e)
-        lambda: e / cos2,          // (16)
+        h: half * e * sinc, // (18)/(25) b² sin(π e²/b²) / (2 π e)
+        lambda: e / cos2,   // (16)
         cos2,
-        dh: T::lit(2.0) * cos2 - T::one() - T::lit(0.5) * sinc, // cos(u) - sin(u)/(2u)
+        dh: two * cos2 - one - half * sinc, // cos(u) - sin(u)/(2u)
     }
 }
 
@@ -203,13 +233,13 @@ pub fn terms_scaled<T: Real>(e: T, k: T) -> BarrierTerms<T> {
 /// form: `h = e/2`, `lambda = e`, `cos2 = 1` — the tan-type barrier's
 /// small-error limit, i.e. plain adaptive backstepping with the same gains.
 #[inline(always)]
-pub fn quadratic<T: Real>(e: T) -> BarrierTerms<T> {
-    BarrierTerms { h: T::lit(0.5) * e, lambda: e, cos2: T::one(), dh: T::lit(0.5) }
+pub fn quadratic<L: Lane>(e: L) -> BarrierTerms<L> {
+    BarrierTerms { h: e.lit(0.5) * e, lambda: e, cos2: e.lit(1.0), dh: e.lit(0.5) }
 }
 
 /// Barrier margin `b - |e|`: positive inside the constraint set.
 #[inline(always)]
-pub fn margin<T: Real>(e: T, b: T) -> T {
+pub fn margin<L: Lane>(e: L, b: L) -> L {
     b - e.abs()
 }
 
@@ -221,15 +251,11 @@ pub fn margin<T: Real>(e: T, b: T) -> T {
 /// that `lambda` and `h` stay finite: `|lambda| <= lambda((1 - clip) b, b)`.
 /// Returns the clipped value and whether clipping was active.
 #[inline(always)]
-pub fn clip<T: Real>(e: T, b: T, clip: T) -> (T, bool) {
-    let lim = (T::one() - clip) * b;
-    if e > lim {
-        (lim, true)
-    } else if e < -lim {
-        (-lim, true)
-    } else {
-        (e, false)
-    }
+pub fn clip<L: Lane>(e: L, b: L, clip: L) -> (L, L::Mask) {
+    let lim = (e.lit(1.0) - clip) * b;
+    let above = e.gt(lim);
+    let below = e.lt(-lim);
+    (L::select(above, lim, L::select(below, -lim, e)), above | below)
 }
 
 impl<T: Real> BarrierParams<T> {

@@ -10,20 +10,23 @@
 //! [`Controller::step`] never allocates, never panics and never returns a
 //! non-finite torque.
 
+pub(crate) mod law;
+
 use crate::allocation::{AllocationMode, Allocator};
 use crate::antiwindup::{AuxState, Auxiliary};
-use crate::barrier::{self, Barrier, BarrierParams, BarrierTerms};
+use crate::barrier::{Barrier, BarrierParams, BarrierTerms};
 use crate::error::{each3, positive, Error};
 use crate::linalg::cast3;
-use crate::linalg::{all_finite, rotate, rotate_t, Vec3};
+use crate::linalg::{all_finite, Vec3};
 use crate::plant::{Layout, ParamGroup, Plant, PlantParams, WheelFault};
-use crate::rbf::{Basis, Rbf, RbfParams, RbfWeights};
+use crate::rbf::{Rbf, RbfParams, RbfWeights};
 use crate::real::cast;
 use crate::real::Real;
 use crate::saturation::Saturation;
 use crate::surface::{Surface, SurfaceState};
 pub use crate::tracking::{LawTerms, PaperTerms, RefPoint, Report, StepOutput, TrackingController};
-use crate::wheels::{apply, InputMatrix, MAX_WHEELS};
+use crate::wheels::MAX_WHEELS;
+use law::{FaultAllocation, Law};
 
 /// How the cross term `X` that cancels `sum_i lambda1_i (S e2)_i` is formed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -192,9 +195,10 @@ impl<T: Real, const N: usize> State<T, N> {
     }
 }
 
-/// `alpha` (18) with what went into it.
+/// `alpha` (18) with what went into it (`M`: one truth value per lane,
+/// `bool` for one robot).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct VirtualControl<T> {
+pub struct VirtualControl<T, M = bool> {
     /// Virtual control `alpha = S^T world` (18), body frame.
     pub alpha: Vec3<T>,
     /// Pose error `e1 = q - q_r - beta1` (11).
@@ -202,25 +206,14 @@ pub struct VirtualControl<T> {
     /// Barrier terms of `e1` per axis (at the clipped error).
     pub terms: [BarrierTerms<T>; 3],
     /// Whether the barrier terms of an axis used a clipped error.
-    pub clipped: [bool; 3],
+    pub clipped: [M; 3],
     /// The bracket of (18) in the world frame, `-k1 h(e1, b1) + q_r' - L1 beta1`.
     pub world: Vec3<T>,
 }
 
-/// Intermediate values of one evaluation, before any state update.
-struct Terms<T, const N: usize> {
-    sin: T,
-    cos: T,
-    phi: Basis<T, N>,
-    xi1_dot: Vec3<T>,
-    xi2_dot: Vec3<T>,
-    /// `B dtau`, the input of (10).
-    b_dtau: Vec3<T>,
-    paper: PaperTerms<T>,
-    out: StepOutput<T>,
-}
-
-/// The paper's controller, fixed after construction.
+/// The paper's controller, fixed after construction: its blocks, validated
+/// once, composed into the one law (`controller::law`), which the batch simulator
+/// runs on lanes too.
 ///
 /// ```
 /// use omnictrl_core::{Controller, ControllerParams, RefPoint};
@@ -236,23 +229,9 @@ struct Terms<T, const N: usize> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Controller<T, const N: usize = 64> {
     model: Plant<T>,
-    backstepping: Backstepping<T>,
-    barrier: Barrier<T>,
-    surface: Surface<T>,
-    rbf: Rbf<T, N>,
-    aux: Auxiliary<T>,
-    sat: Saturation<T>,
-    allocator: Allocator<T>,
-    known_fault: Option<KnownFault<T>>,
-}
-
-/// The allocation of a wheel known to fail, used from the fault's start.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct KnownFault<T> {
-    fault: WheelFault<T>,
-    /// The allocation over `B diag(lambda)`, what the robot receives per unit
-    /// of wheel torque.
-    allocator: Allocator<T>,
+    law: Law<T, N>,
+    /// The wheel known to fail, whose allocation `law` holds.
+    known_fault: Option<WheelFault<T>>,
 }
 
 impl<T: Real, const N: usize> Controller<T, N> {
@@ -268,17 +247,16 @@ impl<T: Real, const N: usize> Controller<T, N> {
         let rbf = Rbf::new(p.rbf)?;
         p.saturation.validate(n)?;
         let allocator = Allocator::new(&model.B, n, p.allocation)?;
-        let known_fault = match p.known_fault {
+        let fault = match p.known_fault {
             None => None,
             Some(fault) => {
                 fault.validate(n)?;
                 let lambda = fault.effectiveness_at(fault.start);
-                Some(KnownFault { fault, allocator: allocator.with_effectiveness(&lambda)? })
+                Some(FaultAllocation { start: fault.start, allocator: allocator.with_effectiveness(&lambda)? })
                 // B diag(lambda)
             }
         };
-        Ok(Controller {
-            model,
+        let law = Law {
             backstepping: p.backstepping,
             barrier,
             surface: p.surface,
@@ -286,40 +264,29 @@ impl<T: Real, const N: usize> Controller<T, N> {
             aux: p.aux,
             sat: p.saturation,
             allocator,
-            known_fault,
-        })
-    }
-
-    /// The allocation and input matrix in force at time `t`.
-    #[inline(always)]
-    fn allocation_at(&self, t: T) -> (&Allocator<T>, &InputMatrix<T>) {
-        match &self.known_fault {
-            Some(k) if t >= k.fault.start => (&k.allocator, k.allocator.input_matrix()),
-            _ => (&self.allocator, &self.model.B),
-        }
+            fault,
+        };
+        Ok(Controller { model, law, known_fault: p.known_fault })
     }
 
     /// The parameters the controller was built from (composed from its blocks).
     pub fn params(&self) -> ControllerParams<T, N> {
+        let l = &self.law;
         ControllerParams {
             model: *self.model.params(),
-            backstepping: self.backstepping,
-            barrier: *self.barrier.params(),
-            surface: self.surface,
-            rbf: *self.rbf.params(),
-            aux: self.aux,
-            saturation: self.sat,
+            backstepping: l.backstepping,
+            barrier: *l.barrier.params(),
+            surface: l.surface,
+            rbf: *l.rbf.params(),
+            aux: l.aux,
+            saturation: l.sat,
             robot: match self.model.geometry().preset_kind() {
                 Some(preset) => Layout::Preset(preset),
                 None => Layout::Custom(*self.model.geometry()),
             },
-            allocation: self.allocation_mode(),
-            known_fault: self.known_fault.map(|k| k.fault),
+            allocation: l.allocator.mode(),
+            known_fault: self.known_fault,
         }
-    }
-
-    fn allocation_mode(&self) -> AllocationMode<T> {
-        self.allocator.mode()
     }
 
     /// The nominal model (coefficients, B, B^-1).
@@ -329,12 +296,17 @@ impl<T: Real, const N: usize> Controller<T, N> {
 
     /// The barrier block (bounds, clip, Lyapunov terms).
     pub fn barrier(&self) -> &Barrier<T> {
-        &self.barrier
+        &self.law.barrier
     }
 
     /// The RBF network (centres, width, gains, the grid it detected).
     pub fn rbf(&self) -> &Rbf<T, N> {
-        &self.rbf
+        &self.law.rbf
+    }
+
+    /// The law the controller steps (on lanes, the batch's).
+    pub(crate) fn law(&self) -> &Law<T, N> {
+        &self.law
     }
 
     /// The initial state: the given `beta`, `W = 0`, `xi1 = alpha(0)`, `xi2 = 0`.
@@ -359,10 +331,9 @@ impl<T: Real, const N: usize> Controller<T, N> {
         v: &Vec3<T>,
         reference: &RefPoint<T>,
     ) -> Result<(), Error> {
-        let t = self.terms(state, T::zero(), q, v, reference);
-        let r = &t.out.report;
-        let b = self.barrier.params();
-        for (field, e, b) in [("initial.q", &r.e1, &b.b1), ("initial.V", &r.e2, &b.b2)] {
+        let t = self.law.terms(state, T::zero(), q, v, reference);
+        let b = self.law.barrier.params();
+        for (field, e, b) in [("initial.q", &t.e1, &b.b1), ("initial.V", &t.e2, &b.b2)] {
             for i in 0..3 {
                 if !(e[i].abs() < b[i]) {
                     return Err(Error::InitialOutsideConstraint {
@@ -381,164 +352,13 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// reference and the auxiliary state `beta1`, and what went into it.
     pub fn virtual_control(&self, q: &Vec3<T>, reference: &RefPoint<T>, beta1: &Vec3<T>) -> VirtualControl<T> {
         let (sin, cos) = q[2].sin_cos_fast();
-        self.virtual_control_at(sin, cos, q, reference, beta1)
-    }
-
-    /// [`Controller::virtual_control`] with `(sin, cos)` of the heading given.
-    #[inline(always)]
-    fn virtual_control_at(
-        &self,
-        sin: T,
-        cos: T,
-        q: &Vec3<T>,
-        reference: &RefPoint<T>,
-        beta1: &Vec3<T>,
-    ) -> VirtualControl<T> {
-        let g = &self.backstepping;
-        let l1 = &self.aux.l1;
-        let mut e1 = [T::zero(); 3];
-        let mut terms = [barrier::quadratic(T::zero()); 3];
-        let mut world = [T::zero(); 3];
-        let mut clipped = [false; 3];
-        for i in 0..3 {
-            e1[i] = q[i] - reference.q[i] - beta1[i]; // (11)
-            (terms[i], clipped[i]) = self.barrier.terms1(i, e1[i]); // (16), h(e1, b1)
-            world[i] = -g.k1[i] * terms[i].h + reference.dq[i] - l1[i] * beta1[i];
-            // (18) bracket
-        }
-        let alpha = rotate_t(sin, cos, &world); // (18) alpha = S^T [...]
-        VirtualControl { alpha, e1, terms, clipped, world }
-    }
-
-    /// `alpha'` from (18) by the chain rule:
-    /// `alpha' = (S^T)' w + S^T [-k1 h'(e1) e1' + q_r'' - L1 beta1']`, with
-    /// `e1' = S V - q_r' - beta1'` and `beta1' = -L1 beta1 + S beta2` (10).
-    #[inline(always)]
-    fn exact_alpha_dot(
-        &self,
-        sin: T,
-        cos: T,
-        v: &Vec3<T>,
-        reference: &RefPoint<T>,
-        aux: &AuxState<T>,
-        vc: &VirtualControl<T>,
-    ) -> Vec3<T> {
-        let (k1, l1) = (&self.backstepping.k1, &self.aux.l1);
-        let sv = rotate(sin, cos, v);
-        let sb2 = rotate(sin, cos, &aux.beta2);
-        let mut dw = [T::zero(); 3];
-        for i in 0..3 {
-            let db1 = -l1[i] * aux.beta1[i] + sb2[i]; // (10) beta1'
-            let de1 = sv[i] - reference.dq[i] - db1; // e1' from (1), (11)
-            let dh = if vc.clipped[i] { T::zero() } else { vc.terms[i].dh };
-            dw[i] = -k1[i] * dh * de1 + reference.ddq[i] - l1[i] * db1; // (18) bracket, differentiated
-        }
-        let w = &vc.world;
-        let om = v[2];
-        let ds = [om * (-sin * w[0] + cos * w[1]), om * (-cos * w[0] - sin * w[1]), T::zero()]; // (S^T)' w
-        let st_dw = rotate_t(sin, cos, &dw);
-        [ds[0] + st_dw[0], ds[1] + st_dw[1], ds[2] + st_dw[2]]
-    }
-
-    /// Evaluates every term at the current state; changes nothing.
-    #[inline(always)]
-    fn terms(&self, state: &State<T, N>, t: T, q: &Vec3<T>, v: &Vec3<T>, reference: &RefPoint<T>) -> Terms<T, N> {
-        let g = &self.backstepping;
-        let aux = &state.aux;
-        let (sin, cos) = q[2].sin_cos_fast();
-        let vc = self.virtual_control_at(sin, cos, q, reference, &aux.beta1);
-        let (alpha, e1, bt1) = (vc.alpha, vc.e1, vc.terms);
-        let mut e2 = [T::zero(); 3];
-        let mut bt2 = bt1;
-        let mut clipped = vc.clipped[0] || vc.clipped[1] || vc.clipped[2];
-        for i in 0..3 {
-            e2[i] = v[i] - alpha[i] - aux.beta2[i]; // (12)
-            let (terms, c) = self.barrier.terms2(i, e2[i]); // (16), h(e2, b2)
-            bt2[i] = terms;
-            clipped |= c;
-        }
-        let lambda1 = [bt1[0].lambda, bt1[1].lambda, bt1[2].lambda];
-        let lambda2 = [bt2[0].lambda, bt2[1].lambda, bt2[2].lambda];
-        let (xi1_dot, xi2_dot) = self.surface.derivatives(&state.surface, &alpha, || {
-            self.exact_alpha_dot(sin, cos, v, reference, aux, &vc) // (24) or its alternatives
-        });
-        let mut phi = [T::zero(); N];
-        let nn = if self.rbf.enabled() {
-            self.rbf.basis(v, &mut phi); // phi(V)
-            self.rbf.output(&state.weights, &phi) // (9)
-        } else {
-            [T::zero(); 3]
-        };
-        let mut cross = [T::zero(); 3];
-        match g.cross_term {
-            CrossTerm::NonSingular => {
-                let st_l1 = rotate_t(sin, cos, &lambda1); // S^T lambda1
-                for i in 0..3 {
-                    cross[i] = bt2[i].cos2 * st_l1[i]; // X = cos²(π e2²/(2 b2²)) S^T lambda1, non-singular (25)
-                }
-            }
-            CrossTerm::Paper { eps } => {
-                let s_e2 = rotate(sin, cos, &e2); // S e2
-                for i in 0..3 {
-                    let l2 = lambda2[i];
-                    let num = lambda1[i] * s_e2[i] * l2;
-                    cross[i] = num / (l2 * l2 + eps * eps); // (25) X = lambda1 / lambda2 S e2, regularised
-                }
-            }
-        }
-        let mut u = [T::zero(); 3];
-        let three_halves = T::lit(1.5);
-        for i in 0..3 {
-            let damping = g.k2[i] * bt2[i].h + self.aux.l2[i] * aux.beta2[i];
-            let tau2 = three_halves * lambda2[i]; // (34) 3/2 lambda2
-            u[i] = -damping - cross[i] - nn[i] + xi1_dot[i] - tau2; // (25)(34) bracket
-        }
-        let (allocator, b) = self.allocation_at(t);
-        let a = allocator.allocate(&u, &self.sat.min, &self.sat.max); // (25)(34) tau = B^-1 [...], then (6)
-        let (tau_cmd, tau, saturated) = (a.tau_cmd, a.tau, a.saturated);
-        let n = self.model.n_wheels();
-        let dtau = self.aux.delta_tau(&tau_cmd, &tau, n); // (7) or (21)
-        let b_dtau = apply(b, &dtau, n); // B dtau, the input of (10)
-        let b = self.barrier.params();
-        let mut margin1 = [T::zero(); 3];
-        let mut margin2 = [T::zero(); 3];
-        let mut inside = true;
-        for i in 0..3 {
-            margin1[i] = barrier::margin(e1[i], b.b1[i]);
-            margin2[i] = barrier::margin(e2[i], b.b2[i]);
-            inside &= margin1[i] > T::zero() && margin2[i] > T::zero();
-        }
-        let paper = PaperTerms {
-            alpha,
-            alpha_dot: xi1_dot,
-            lambda1,
-            lambda2,
-            nn,
-            beta1: aux.beta1,
-            beta2: aux.beta2,
-            dtau,
-            clipped,
-        };
-        let report = Report {
-            e1,
-            e2,
-            margin1,
-            margin2,
-            constraint_ok: inside,
-            input_ok: true,
-            // The unmet demand too: with limits near the float range, `B tau` overflows.
-            finite_ok: tau_cmd.iter().chain(&a.unmet).all(|x| x.is_finite()),
-            saturated,
-            unmet: a.unmet,
-            law: LawTerms::Paper(paper),
-        };
-        Terms { sin, cos, phi, xi1_dot, xi2_dot, b_dtau, paper, out: StepOutput { tau_cmd, tau, report } }
+        self.law.virtual_control_at(sin, cos, q, reference, beta1)
     }
 
     /// The output for an input the controller cannot use: zero torque
     /// (clamped into the limits), the state left as it was.
     fn safe_output(&self, report: Report<T>) -> StepOutput<T> {
-        let (tau, saturated) = self.sat.apply(&[T::zero(); MAX_WHEELS]);
+        let (tau, saturated) = self.law.safe_torque(T::zero());
         let unmet = [T::zero(); 3];
         StepOutput {
             tau_cmd: [T::zero(); MAX_WHEELS],
@@ -580,18 +400,36 @@ impl<T: Real, const N: usize> Controller<T, N> {
             let law = LawTerms::Paper(PaperTerms::default());
             return self.safe_output(Report { input_ok: false, finite_ok: true, law, ..Report::default() });
         }
-        let terms = self.terms(state, t, q, v, reference);
-        if !terms.out.report.finite_ok {
-            return self.safe_output(Report { finite_ok: false, ..terms.out.report });
+        let terms = self.law.terms(state, t, q, v, reference);
+        let a = &terms.allocated;
+        let paper = PaperTerms {
+            alpha: terms.alpha,
+            alpha_dot: terms.xi1_dot,
+            lambda1: terms.lambda1,
+            lambda2: terms.lambda2,
+            nn: terms.nn,
+            beta1: state.aux.beta1,
+            beta2: state.aux.beta2,
+            dtau: terms.dtau,
+            clipped: terms.clipped,
+        };
+        let report = Report {
+            e1: terms.e1,
+            e2: terms.e2,
+            margin1: terms.margin1,
+            margin2: terms.margin2,
+            constraint_ok: terms.inside,
+            input_ok: true,
+            finite_ok: terms.finite,
+            saturated: a.saturated,
+            unmet: a.unmet,
+            law: LawTerms::Paper(paper),
+        };
+        if !terms.finite {
+            return self.safe_output(Report { finite_ok: false, ..report });
         }
-        let p = &terms.paper;
-        let (db1, db2) = self.aux.derivatives(&state.aux, terms.sin, terms.cos, &terms.b_dtau); // (10)
-        self.aux.advance(&mut state.aux, &db1, &db2, dt);
-        Surface::advance(&mut state.surface, &terms.xi1_dot, &terms.xi2_dot, dt); // (24)
-        if self.rbf.enabled() {
-            self.rbf.adapt(&mut state.weights, &terms.phi, &p.lambda2, dt); // (35)
-        }
-        terms.out
+        self.law.advance(state, &terms, dt);
+        StepOutput { tau_cmd: a.tau_cmd, tau: a.tau, report }
     }
 }
 

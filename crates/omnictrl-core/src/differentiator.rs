@@ -8,8 +8,9 @@
 //! `xi1'` itself (the right-hand side, not a finite difference) is the
 //! estimate of `alpha'` used in the torque law (25).
 
+use crate::lanes::{sign0, Lane};
 use crate::linalg::Vec3;
-use crate::real::{sign0, Real};
+use crate::real::Real;
 
 /// Gains of the differentiator (fixed after construction). Its state is the
 /// dynamic surface's [`SurfaceState`]: `xi1` tracks `alpha`, `xi2` the
@@ -23,12 +24,12 @@ pub struct Levant<T> {
     pub r2: T,
 }
 
-impl<T: Real> Levant<T> {
+impl<L: Lane> Levant<L> {
     /// Right-hand side of (24): returns `(xi1', xi2')`.
     #[inline(always)]
-    pub fn derivatives(&self, s: &SurfaceState<T>, alpha: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
-        let mut d1 = [T::zero(); 3];
-        let mut d2 = [T::zero(); 3];
+    pub fn derivatives(&self, s: &SurfaceState<L>, alpha: &Vec3<L>) -> (Vec3<L>, Vec3<L>) {
+        let mut d1 = [alpha[0]; 3];
+        let mut d2 = [alpha[0]; 3];
         for i in 0..3 {
             let z = s.xi1[i] - alpha[i];
             let sg = sign0(z);
@@ -41,7 +42,7 @@ impl<T: Real> Levant<T> {
     /// Forward-Euler update of the state over `dt` with the derivatives
     /// already evaluated at the start of the step.
     #[inline(always)]
-    pub fn advance(s: &mut SurfaceState<T>, d1: &Vec3<T>, d2: &Vec3<T>, dt: T) {
+    pub fn advance(s: &mut SurfaceState<L>, d1: &Vec3<L>, d2: &Vec3<L>, dt: L) {
         for i in 0..3 {
             s.xi1[i] = s.xi1[i] + dt * d1[i];
             s.xi2[i] = s.xi2[i] + dt * d2[i];

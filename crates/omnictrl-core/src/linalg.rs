@@ -1,5 +1,6 @@
 //! Fixed-size 3-vector and 3x3-matrix helpers (stack only, no allocation).
 
+use crate::lanes::Lane;
 use crate::real::{cast, Real};
 
 /// A 3-vector over the axes (x, y, theta), or over the wheels (1, 2, 3).
@@ -9,7 +10,7 @@ pub type Mat3<T> = [[T; 3]; 3];
 
 /// Matrix-vector product `m v`.
 #[inline(always)]
-pub fn mat_vec<T: Real>(m: &Mat3<T>, v: &Vec3<T>) -> Vec3<T> {
+pub fn mat_vec<L: Lane>(m: &Mat3<L>, v: &Vec3<L>) -> Vec3<L> {
     [
         m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
         m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
@@ -64,13 +65,13 @@ pub fn all_finite<T: Real>(v: &Vec3<T>) -> bool {
 
 /// Rotation `S(theta)` of eq. (1), applied to `v`: body frame to world frame.
 #[inline(always)]
-pub fn rotate<T: Real>(sin: T, cos: T, v: &Vec3<T>) -> Vec3<T> {
+pub fn rotate<L: Lane>(sin: L, cos: L, v: &Vec3<L>) -> Vec3<L> {
     [cos * v[0] - sin * v[1], sin * v[0] + cos * v[1], v[2]]
 }
 
 /// `S(theta)^T v`: world frame to body frame.
 #[inline(always)]
-pub fn rotate_t<T: Real>(sin: T, cos: T, v: &Vec3<T>) -> Vec3<T> {
+pub fn rotate_t<L: Lane>(sin: L, cos: L, v: &Vec3<L>) -> Vec3<L> {
     [cos * v[0] + sin * v[1], -sin * v[0] + cos * v[1], v[2]]
 }
 

@@ -7,6 +7,7 @@
 //! velocity `V`, the signal the drift depends on.
 
 use crate::error::{positive, Error};
+use crate::lanes::{gather, gather_n, gather_rows, Lane, LaneMask};
 use crate::linalg::cast3;
 use crate::linalg::Vec3;
 use crate::real::cast;
@@ -210,28 +211,6 @@ impl<T: Real, const N: usize> Rbf<T, N> {
         Ok(Rbf { params, grid, inv_width2 })
     }
 
-    /// The parameters the network was built from.
-    pub fn params(&self) -> &RbfParams<T, N> {
-        &self.params
-    }
-
-    /// The diagonal grid the centres lie on, if they do (the basis then
-    /// follows the recurrence).
-    pub fn grid(&self) -> Option<DiagonalGrid<T>> {
-        self.grid
-    }
-
-    /// `1 / sigma²`, 1/(m/s)².
-    pub fn inv_width2(&self) -> T {
-        self.inv_width2
-    }
-
-    /// Whether the network is used (see [`RbfParams::enabled`]).
-    #[inline(always)]
-    pub fn enabled(&self) -> bool {
-        self.params.enabled
-    }
-
     /// Recognises centres on the diagonal with uniform spacing.
     fn detect_grid(nodes: usize, centres: &[Vec3<T>; N], inv_width2: T) -> Option<DiagonalGrid<T>> {
         if nodes < 2 {
@@ -249,6 +228,54 @@ impl<T: Real, const N: usize> Rbf<T, N> {
         }
         Some(DiagonalGrid { c0, d, g: (T::lit(-6.0) * inv_width2 * d * d).exp() })
     }
+}
+
+impl<L: Lane, const N: usize> Rbf<L, N> {
+    /// The networks of the runs `blocks`, one lane each (the lanes past them
+    /// repeat the last); whether the network is used, its node count and
+    /// whether its centres are a grid are the first run's (the batch checks
+    /// that they are shared).
+    pub fn gather(like: L, blocks: &[&Rbf<L::Scalar, N>]) -> Self {
+        let n = blocks.len();
+        let p = |r: usize| &blocks[r].params;
+        let zero = <L::Scalar as Real>::lit(0.0);
+        let grid = |r: usize| blocks[r].grid.map_or([zero; 3], |g| [g.c0, g.d, g.g]);
+        let [c0, d, g] = gather_n(like, n, grid);
+        Rbf {
+            params: RbfParams {
+                enabled: p(0).enabled,
+                nodes: p(0).nodes,
+                centres: gather_rows(like, n, |r| p(r).centres),
+                width: gather(like, n, |r| p(r).width),
+                rho: gather(like, n, |r| p(r).rho),
+                rho_w: gather(like, n, |r| p(r).rho_w),
+            },
+            grid: blocks[0].grid.map(|_| DiagonalGrid { c0, d, g }),
+            inv_width2: gather(like, n, |r| blocks[r].inv_width2),
+        }
+    }
+
+    /// The parameters the network was built from.
+    pub fn params(&self) -> &RbfParams<L, N> {
+        &self.params
+    }
+
+    /// The diagonal grid the centres lie on, if they do (the basis then
+    /// follows the recurrence).
+    pub fn grid(&self) -> Option<DiagonalGrid<L>> {
+        self.grid
+    }
+
+    /// `1 / sigma²`, 1/(m/s)².
+    pub fn inv_width2(&self) -> L {
+        self.inv_width2
+    }
+
+    /// Whether the network is used (see [`RbfParams::enabled`]).
+    #[inline(always)]
+    pub fn enabled(&self) -> bool {
+        self.params.enabled
+    }
 
     /// Number of active nodes.
     pub fn nodes(&self) -> usize {
@@ -256,20 +283,22 @@ impl<T: Real, const N: usize> Rbf<T, N> {
     }
 
     /// Centre of node `j`.
-    pub fn centre(&self, j: usize) -> Vec3<T> {
+    pub fn centre(&self, j: usize) -> Vec3<L> {
         self.params.centres[j]
     }
 
     /// Evaluates the basis `phi_j(x) = exp(-|x - c_j|² / sigma²)` into `phi`.
     #[inline(always)]
-    pub fn basis(&self, x: &Vec3<T>, phi: &mut Basis<T, N>) {
+    pub fn basis(&self, x: &Vec3<L>, phi: &mut Basis<L, N>) {
         if let Some(grid) = self.grid {
             let k = self.inv_width2;
+            let (two, six, three) = (k.lit(2.0), k.lit(6.0), k.lit(3.0));
             let (d0, d1, d2) = (x[0] - grid.c0, x[1] - grid.c0, x[2] - grid.c0);
             let e0 = -(d0 * d0 + d1 * d1 + d2 * d2) * k; // E_0
-            let a0 = k * grid.d * (T::lit(2.0) * (x[0] + x[1] + x[2]) - T::lit(6.0) * grid.c0 - T::lit(3.0) * grid.d);
-            let lim = T::lit(RECURRENCE_EXPONENT_LIMIT);
-            if e0 > -lim && a0.abs() < lim {
+            let a0 = k * grid.d * (two * (x[0] + x[1] + x[2]) - six * grid.c0 - three * grid.d);
+            let lim = k.lit(RECURRENCE_EXPONENT_LIMIT);
+            let ok = e0.gt(-lim) & a0.abs().lt(lim);
+            if ok.any() {
                 let mut p = e0.exp(); // phi_0
                 let mut r = a0.exp(); // r_0
                 for v in phi.iter_mut().take(self.params.nodes) {
@@ -277,15 +306,24 @@ impl<T: Real, const N: usize> Rbf<T, N> {
                     p = p * r; // phi_{j+1} = phi_j r_j
                     r = r * grid.g; // r_{j+1} = r_j g
                 }
-                return;
+                if ok.all() {
+                    return;
+                }
             }
+            // The lanes whose exponents are out of the recurrence's range, node by node.
+            let mut direct = [k; N];
+            self.basis_direct(x, &mut direct);
+            for (v, &dv) in phi.iter_mut().zip(direct.iter()).take(self.params.nodes) {
+                *v = L::select(ok, *v, dv);
+            }
+            return;
         }
         self.basis_direct(x, phi);
     }
 
     /// The basis node by node (any centres).
     #[inline(always)]
-    pub fn basis_direct(&self, x: &Vec3<T>, phi: &mut Basis<T, N>) {
+    pub fn basis_direct(&self, x: &Vec3<L>, phi: &mut Basis<L, N>) {
         for (p, c) in phi.iter_mut().zip(self.params.centres.iter()).take(self.params.nodes) {
             let d0 = x[0] - c[0];
             let d1 = x[1] - c[1];
@@ -296,10 +334,11 @@ impl<T: Real, const N: usize> Rbf<T, N> {
 
     /// Network output `Ĝ_i = W_i^T phi` (9).
     #[inline(always)]
-    pub fn output(&self, w: &RbfWeights<T, N>, phi: &Basis<T, N>) -> Vec3<T> {
-        let mut g = [T::zero(); 3];
+    pub fn output(&self, w: &RbfWeights<L, N>, phi: &Basis<L, N>) -> Vec3<L> {
+        let zero = self.inv_width2.lit(0.0);
+        let mut g = [zero; 3];
         for (gi, wi) in g.iter_mut().zip(w.w.iter()) {
-            let mut acc = T::zero();
+            let mut acc = zero;
             for (a, p) in wi.iter().zip(phi.iter()).take(self.params.nodes) {
                 acc = acc + *a * *p;
             }
@@ -311,7 +350,7 @@ impl<T: Real, const N: usize> Rbf<T, N> {
     /// Forward-Euler step of the adaptive law (35):
     /// `W_i += dt rho (lambda2_i phi - rho_w W_i)`.
     #[inline(always)]
-    pub fn adapt(&self, w: &mut RbfWeights<T, N>, phi: &Basis<T, N>, lambda2: &Vec3<T>, dt: T) {
+    pub fn adapt(&self, w: &mut RbfWeights<L, N>, phi: &Basis<L, N>, lambda2: &Vec3<L>, dt: L) {
         let g = dt * self.params.rho;
         for (wi, &l) in w.w.iter_mut().zip(lambda2.iter()) {
             for (a, p) in wi.iter_mut().zip(phi.iter()).take(self.params.nodes) {

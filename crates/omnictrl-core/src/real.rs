@@ -58,20 +58,7 @@ impl Real for f32 {
     }
 }
 
-/// `sign(x)` with `sign(0) = 0` (and `sign(NaN) = 0`), as MATLAB defines it.
-///
-/// Rust's `signum(0.0)` is `1.0`; using it in the Levant differentiator (24)
-/// would kick `xi2` at `t = 0` although the error is exactly zero.
-#[inline(always)]
-pub fn sign0<T: Real>(x: T) -> T {
-    if x > T::zero() {
-        T::one()
-    } else if x < T::zero() {
-        -T::one()
-    } else {
-        T::zero()
-    }
-}
+pub use crate::lanes::sign0;
 
 /// Largest `|delta|` (rad) for which [`sin_cos_shifted`] uses its series:
 /// the first neglected terms, `delta^9 / 9!` and `delta^10 / 10!`, are below

@@ -1,8 +1,9 @@
 //! Actuator saturation, eq. (6) (lower branch corrected to `tau_min`).
 
 use crate::error::{finite, Error};
+use crate::lanes::{gather_n, Lane};
 use crate::real::{cast, Real};
-use crate::wheels::{WheelFlags, Wheels, MAX_WHEELS};
+use crate::wheels::{Wheels, MAX_WHEELS};
 
 /// Per-wheel torque limits, N m (keys `tau_min`, `tau_max`: one value per
 /// wheel).
@@ -69,32 +70,49 @@ impl<T: Real> Saturation<T> {
         Ok(())
     }
 
-    /// `sat(tau_i) = clamp(tau_i, tau_min_i, tau_max_i)` (6); returns the
-    /// saturated torque and which wheels were clamped. A non-finite command
-    /// (which the controller never produces) maps to 0 clamped into the limits.
-    #[inline(always)]
-    pub fn apply(&self, tau: &Wheels<T>) -> (Wheels<T>, WheelFlags) {
-        let mut out = [T::zero(); MAX_WHEELS];
-        let mut hit = [false; MAX_WHEELS];
-        for i in 0..self.wheels.min(MAX_WHEELS) {
-            let t = if tau[i].is_finite() { tau[i] } else { T::zero() };
-            out[i] = if t > self.max[i] {
-                hit[i] = true;
-                self.max[i] // (6) tau > tau_max
-            } else if t < self.min[i] {
-                hit[i] = true;
-                self.min[i] // (6) tau < tau_min (the paper prints -tau_min)
-            } else {
-                t // (6)
-            };
-        }
-        (out, hit)
-    }
-
     /// The same limits in another float type.
     pub fn cast<U: Real>(&self) -> Saturation<U> {
         Saturation { min: self.min.map(cast), max: self.max.map(cast), wheels: self.wheels }
     }
+}
+
+impl<L: Lane> Saturation<L> {
+    /// The limits of the runs `blocks`, one lane each (the lanes past them
+    /// repeat the last); the wheel count is the first run's (the batch
+    /// checks that it is shared).
+    pub fn gather(like: L, blocks: &[&Saturation<L::Scalar>]) -> Self {
+        let n = blocks.len();
+        Saturation {
+            min: gather_n(like, n, |r| blocks[r].min),
+            max: gather_n(like, n, |r| blocks[r].max),
+            wheels: blocks[0].wheels,
+        }
+    }
+
+    /// `sat(tau_i) = clamp(tau_i, tau_min_i, tau_max_i)` (6); returns the
+    /// saturated torque and which wheels were clamped. A non-finite command
+    /// (which the controller never produces) maps to 0 clamped into the limits.
+    #[inline(always)]
+    pub fn apply(&self, tau: &Wheels<L>) -> (Wheels<L>, [L::Mask; MAX_WHEELS]) {
+        let zero = tau[0].lit(0.0);
+        let mut out = [zero; MAX_WHEELS];
+        let mut hit = [zero.mask(false); MAX_WHEELS];
+        for i in 0..self.wheels.min(MAX_WHEELS) {
+            (out[i], hit[i]) = clamp(tau[i], self.min[i], self.max[i]); // (6)
+        }
+        (out, hit)
+    }
+}
+
+/// `sat(t) = clamp(t, lo, hi)` of one wheel (6) and whether it was clamped;
+/// a non-finite `t` maps to 0 clamped into the limits.
+#[inline(always)]
+pub fn clamp<L: Lane>(t: L, lo: L, hi: L) -> (L, L::Mask) {
+    let t = L::select(t.is_finite(), t, t.lit(0.0));
+    let above = t.gt(hi);
+    let below = t.lt(lo);
+    // (6): tau_max above it, tau_min below it (the paper prints -tau_min), tau between.
+    (L::select(above, hi, L::select(below, lo, t)), above | below)
 }
 
 #[cfg(feature = "serde")]

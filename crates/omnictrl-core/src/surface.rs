@@ -15,6 +15,7 @@
 use crate::differentiator::Levant;
 pub use crate::differentiator::SurfaceState;
 use crate::error::{positive, Error};
+use crate::lanes::{gather, gather_n, Lane};
 use crate::linalg::Vec3;
 use crate::real::cast;
 use crate::real::Real;
@@ -61,33 +62,54 @@ impl<T: Real> Surface<T> {
             Surface::Exact => Ok(()),
         }
     }
+}
+
+impl<L: Lane> Surface<L> {
+    /// The surfaces of the runs `blocks`, one lane each (the lanes past them
+    /// repeat the last); the kind is the first run's (the batch checks that
+    /// it is shared).
+    pub fn gather(like: L, blocks: &[&Surface<L::Scalar>]) -> Self {
+        let n = blocks.len();
+        let levant = |r: usize| match *blocks[r] {
+            Surface::Levant(l) => [l.r1, l.r2],
+            _ => [<L::Scalar as Real>::lit(0.0); 2],
+        };
+        let tau_f = |r: usize| match *blocks[r] {
+            Surface::FirstOrder { tau_f } => tau_f,
+            _ => <L::Scalar as Real>::lit(1.0),
+        };
+        match blocks[0] {
+            Surface::Levant(_) => {
+                let [r1, r2] = gather_n(like, n, levant);
+                Surface::Levant(Levant { r1, r2 })
+            }
+            Surface::FirstOrder { .. } => Surface::FirstOrder { tau_f: gather(like, n, tau_f) },
+            Surface::Exact => Surface::Exact,
+        }
+    }
 
     /// `(xi1', xi2')` at the state `s` for the current `alpha`; `xi1'` is the
-    /// estimate of `alpha'`. `exact` computes the chain-rule `alpha'` and is
-    /// called only by [`Surface::Exact`].
+    /// estimate of `alpha'`. `None` for [`Surface::Exact`], whose `alpha'`
+    /// the controller computes by the chain rule of (18) (its `xi2'` is 0).
     #[inline(always)]
-    pub fn derivatives(
-        &self,
-        s: &SurfaceState<T>,
-        alpha: &Vec3<T>,
-        exact: impl FnOnce() -> Vec3<T>,
-    ) -> (Vec3<T>, Vec3<T>) {
+    pub fn derivatives(&self, s: &SurfaceState<L>, alpha: &Vec3<L>) -> Option<(Vec3<L>, Vec3<L>)> {
+        let zero = alpha[0].lit(0.0);
         match self {
-            Surface::Levant(levant) => levant.derivatives(s, alpha), // (24)
+            Surface::Levant(levant) => Some(levant.derivatives(s, alpha)), // (24)
             Surface::FirstOrder { tau_f } => {
                 let tau_f = *tau_f;
                 let xi1 = &s.xi1;
                 let d = [(alpha[0] - xi1[0]) / tau_f, (alpha[1] - xi1[1]) / tau_f, (alpha[2] - xi1[2]) / tau_f];
-                (d, [T::zero(); 3]) // tau_f alpha_f' + alpha_f = alpha
+                Some((d, [zero; 3])) // tau_f alpha_f' + alpha_f = alpha
             }
-            Surface::Exact => (exact(), [T::zero(); 3]),
+            Surface::Exact => None,
         }
     }
 
     /// Forward-Euler update of the state over `dt` with the derivatives
     /// evaluated at the start of the step.
     #[inline(always)]
-    pub fn advance(s: &mut SurfaceState<T>, d1: &Vec3<T>, d2: &Vec3<T>, dt: T) {
+    pub fn advance(s: &mut SurfaceState<L>, d1: &Vec3<L>, d2: &Vec3<L>, dt: L) {
         Levant::advance(s, d1, d2, dt);
     }
 }
@@ -159,15 +181,15 @@ mod tests {
     fn first_order_filter_estimates_the_lag() {
         let s = Surface::FirstOrder { tau_f: 0.5 };
         let st = SurfaceState::new(&[0.0, 1.0, -1.0]);
-        let (d1, d2) = s.derivatives(&st, &[1.0, 1.0, 0.0], || [9.0; 3]);
+        let (d1, d2) = s.derivatives(&st, &[1.0, 1.0, 0.0]).unwrap();
         assert_eq!(d1, [2.0, 0.0, 2.0]);
         assert_eq!(d2, [0.0; 3]);
     }
 
     #[test]
-    fn exact_uses_the_chain_rule_it_is_given() {
+    fn exact_leaves_the_chain_rule_to_the_controller() {
         let st = SurfaceState::<f64>::default();
-        assert_eq!(Surface::Exact.derivatives(&st, &[1.0; 3], || [0.5, 0.25, 0.0]).0, [0.5, 0.25, 0.0]);
+        assert_eq!(Surface::Exact.derivatives(&st, &[1.0; 3]), None);
     }
 
     #[test]

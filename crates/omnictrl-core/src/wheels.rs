@@ -4,6 +4,7 @@
 //! [`MAX_WHEELS`] entries of which the first `n` are used and the rest are
 //! zero. Nothing is allocated, whatever the robot.
 
+use crate::lanes::Lane;
 use crate::real::Real;
 
 /// Fewest wheels a planar robot needs to be fully actuated (x, y, yaw).
@@ -28,8 +29,8 @@ pub type Allocation<T> = [[T; 3]; MAX_WHEELS];
 /// `B tau` over the first `n` wheels (the body-frame generalised force per
 /// unit inertia that the wheel torques `tau` produce).
 #[inline(always)]
-pub fn apply<T: Real>(b: &InputMatrix<T>, tau: &Wheels<T>, n: usize) -> [T; 3] {
-    let mut out = [T::zero(); 3];
+pub fn apply<L: Lane>(b: &InputMatrix<L>, tau: &Wheels<L>, n: usize) -> [L; 3] {
+    let mut out = [tau[0]; 3];
     for (o, row) in out.iter_mut().zip(b) {
         let mut s = row[0] * tau[0];
         for k in 1..n.min(MAX_WHEELS) {
@@ -43,8 +44,8 @@ pub fn apply<T: Real>(b: &InputMatrix<T>, tau: &Wheels<T>, n: usize) -> [T; 3] {
 /// `P u` for a right inverse `P` of B: the wheel torques of a body-frame
 /// demand `u` over the first `n` wheels.
 #[inline(always)]
-pub fn distribute<T: Real>(p: &Allocation<T>, u: &[T; 3], n: usize) -> Wheels<T> {
-    let mut out = [T::zero(); MAX_WHEELS];
+pub fn distribute<L: Lane>(p: &Allocation<L>, u: &[L; 3], n: usize) -> Wheels<L> {
+    let mut out = [u[0].lit(0.0); MAX_WHEELS];
     for (o, row) in out.iter_mut().zip(p).take(n) {
         *o = row[0] * u[0] + row[1] * u[1] + row[2] * u[2];
     }

@@ -35,6 +35,7 @@ use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
 use crate::sim::SimSpec;
 use crate::sim::Summary;
+use crate::wheels::first3;
 
 use run::{run_chunk, LaneRecord};
 
@@ -409,7 +410,7 @@ impl<L: Lane> ChunkSink<L> for TraceSink<'_> {
         for i in 0..count {
             let at = (first + i) * self.rows + rec.k;
             let f = |x: L| x.lane(i).to_f64_lossless();
-            let (q, tau) = (&rec.q, &rec.out.tau);
+            let (q, tau) = (&rec.q, &first3(&rec.out.tau));
             if let Some(dst) = self.out.get_mut(at) {
                 *dst = [f(q[0]), f(q[1]), f(q[2]), f(tau[0]), f(tau[1]), f(tau[2])];
             }
@@ -528,12 +529,10 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
             self.summary = [Summary::default(); MAX_WIDTH];
             for g in 0..self.groups {
                 let lane_run = |i: usize| first + (g * aw + i).min(count.saturating_sub(1));
-                let b1 = crate::batch::law::gather3(self.like, aw, |i| {
-                    self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.0)
-                });
-                let b2 = crate::batch::law::gather3(self.like, aw, |i| {
-                    self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.1)
-                });
+                let b1 =
+                    crate::lanes::gather3(self.like, aw, |i| self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.0));
+                let b2 =
+                    crate::lanes::gather3(self.like, aw, |i| self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.1));
                 self.acc[g] = LaneAccumulator::with_bounds(self.spec, b1, b2).ok();
                 // This group's runs' envelope rows, split off the rest.
                 let lanes = count.saturating_sub(g * aw).min(aw);
@@ -565,7 +564,9 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
         for &x in &rec.d {
             probe = probe + zero.splat(x) * zero;
         }
-        for v in [&rec.q, &rec.v, &rec.reference.q, &rec.reference.dq, &rec.vr, &out.tau_cmd, &out.tau] {
+        for v in
+            [&rec.q, &rec.v, &rec.reference.q, &rec.reference.dq, &rec.vr, &first3(&out.tau_cmd), &first3(&out.tau)]
+        {
             for &x in v.iter() {
                 probe = probe + x * zero;
             }
@@ -584,7 +585,7 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                 e2: wide3(w, &out.e2, g),
                 margin1: wide3(w, &out.margin1, g),
                 margin2: wide3(w, &out.margin2, g),
-                tau: wide3(w, &out.tau, g),
+                tau: wide3(w, &first3(&out.tau), g),
                 sat: [
                     w.wide_mask(out.saturated[0], g),
                     w.wide_mask(out.saturated[1], g),

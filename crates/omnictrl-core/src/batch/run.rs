@@ -3,14 +3,15 @@
 //! disturbance (evaluated once per step, in the scalar type), each lane its
 //! own plant, controller, initial state and measurement noise.
 
-use super::law::{gather, gather3, gather33, mat_vec, rotate, rotate_t, LaneLaw, LaneOutput, M3};
+use super::law::{LaneLaw, LaneOutput};
 use super::{ChunkSink, Run, Shared, MAX_WIDTH};
 use crate::controller::RefPoint;
-use crate::lanes::{Lane, LaneMask, V3};
-use crate::linalg::Vec3;
+use crate::lanes::{gather, gather3, gather_rows, Lane, LaneMask, V3};
+use crate::linalg::{mat_vec, rotate, rotate_t, Mat3, Vec3};
 use crate::noise::WithNoise;
 use crate::real::{Real, SMALL_ANGLE};
 use crate::reference::{Disturbance, Trajectory};
+use crate::wheels::first3;
 use num_traits::{Float, Zero};
 
 /// The plant of each lane (plant::Plant: (1), (5)).
@@ -20,7 +21,7 @@ struct LanePlant<L> {
     a1: L,
     a2: L,
     a3: L,
-    B: M3<L>,
+    B: Mat3<L>,
 }
 
 impl<L: Lane> LanePlant<L> {
@@ -152,7 +153,7 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
         a1: gather(like, n, |r| runs[r].plant.a1),
         a2: gather(like, n, |r| runs[r].plant.a2),
         a3: gather(like, n, |r| runs[r].plant.a3),
-        B: gather33(like, n, |r| runs[r].plant.b3()),
+        B: gather_rows(like, n, |r| runs[r].plant.b3()),
     };
     let mut q = gather3(like, n, |r| runs[r].q0);
     let mut v = gather3(like, n, |r| runs[r].v0);
@@ -176,7 +177,7 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
     };
     let subs = spec.substeps.max(1);
     let dt_s = spec.dt;
-    let h_s = dt_s / S::<L>::lit(f64::from(subs));
+    let h_s = dt_s / <S<L> as Real>::lit(f64::from(subs));
     let (dt, h) = (like.splat(dt_s), like.splat(h_s));
     // The shared disturbance noise, one period at a time (as the scalar loop has it).
     let mut band = shared.noise.map(|b| (b, b.start()));
@@ -184,28 +185,28 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
     let mut disturbance = WithNoise { base: disturbance, noise: noise_over(S::<L>::zero()) };
     let mut d_now = disturbance.eval(S::<L>::zero());
     for k in 0..=spec.n_steps {
-        let t = S::<L>::lit(k as f64) * dt_s;
+        let t = <S<L> as Real>::lit(k as f64) * dt_s;
         let r = reference.eval(t);
-        let r_ok = r.q.iter().chain(&r.dq).chain(&r.ddq).all(|x| x.is_finite());
+        let r_ok = r.q.iter().chain(&r.dq).chain(&r.ddq).all(|x| Float::is_finite(*x));
         let rl = RefPoint { q: splat3(like, &r.q), dq: splat3(like, &r.dq), ddq: splat3(like, &r.ddq) };
         let (nq, nv) = noise_at(k);
         let qm = [q[0] + nq[0], q[1] + nq[1], q[2] + nq[2]];
         let vm = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
-        let out = law.step(&mut state, &qm, &vm, &rl, dt, r_ok);
+        let out = law.step(&mut state, like.splat(t), &qm, &vm, &rl, dt, r_ok);
         let (s, c) = if noisy { q[2].sin_cos() } else { (out.sin, out.cos) };
         sink.row(first, n, &LaneRecord { k, t, q, v, vr: rotate_t(s, c, &rl.dq), reference: rl, d: d_now, out });
         if k == spec.n_steps {
             break;
         }
         for j in 0..subs {
-            let tj = t + S::<L>::lit(f64::from(j)) * h_s;
-            let d_mid = disturbance.eval(tj + S::<L>::lit(0.5) * h_s);
+            let tj = t + <S<L> as Real>::lit(f64::from(j)) * h_s;
+            let d_mid = disturbance.eval(tj + <S<L> as Real>::lit(0.5) * h_s);
             let d_end = disturbance.eval(tj + h_s);
             let (s0, c0) = if j == 0 { (s, c) } else { q[2].sin_cos() };
             let ds = [splat3(like, &d_now), splat3(like, &d_mid), splat3(like, &d_end)];
-            rk4_step_at(&plant, h, &mut q, &mut v, &out.tau, [&ds[0], &ds[1], &ds[2]], s0, c0);
+            rk4_step_at(&plant, h, &mut q, &mut v, &first3(&out.tau), [&ds[0], &ds[1], &ds[2]], s0, c0);
             d_now = d_end;
         }
-        disturbance.noise = noise_over(S::<L>::lit((k + 1) as f64) * dt_s);
+        disturbance.noise = noise_over(<S<L> as Real>::lit((k + 1) as f64) * dt_s);
     }
 }

@@ -201,15 +201,15 @@ fn cross_terms_cancel_the_same_lyapunov_term() {
     let q = [0.4, -0.4, 0.3];
     let v = [0.3, -0.2, 0.25];
     let s = c_ns.init_state(&q, &v, &reference(0.0), &AuxState::default());
-    let t_ns = c_ns.terms(&s, 0.0, &q, &v, &reference(0.0));
-    let t_p = c_p.terms(&s, 0.0, &q, &v, &reference(0.0));
-    let r = &t_ns.paper;
+    let t_ns = c_ns.law.terms(&s, 0.0, &q, &v, &reference(0.0));
+    let t_p = c_p.law.terms(&s, 0.0, &q, &v, &reference(0.0));
+    let r = &t_ns;
     let (sin, cos) = q[2].sin_cos();
-    let s_e2 = rotate(sin, cos, &t_ns.out.report.e2);
+    let s_e2 = crate::linalg::rotate(sin, cos, &t_ns.e2);
     let target: f64 = (0..3).map(|i| r.lambda1[i] * s_e2[i]).sum();
     // Recover X from the torque: B u = tau, X = (everything else) - u.
-    let u_ns = apply(&c_ns.model.B, &t_ns.out.tau_cmd, 3);
-    let u_p = apply(&c_p.model.B, &t_p.out.tau_cmd, 3);
+    let u_ns = crate::wheels::apply(&c_ns.model.B, &t_ns.allocated.tau_cmd, 3);
+    let u_p = crate::wheels::apply(&c_p.model.B, &t_p.allocated.tau_cmd, 3);
     // u_ns - u_p = X_p - X_ns; combined with sum lambda2 X_ns = target:
     let x_p: Vec3<f64> = core::array::from_fn(|i| r.lambda1[i] * s_e2[i] / r.lambda2[i]);
     let x_ns: Vec3<f64> = core::array::from_fn(|i| x_p[i] - (u_ns[i] - u_p[i]));

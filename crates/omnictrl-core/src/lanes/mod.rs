@@ -73,7 +73,7 @@ pub trait Lane:
     /// Every lane the literal `x` (rounded once for `f32`).
     #[inline(always)]
     fn lit(self, x: f64) -> Self {
-        self.splat(Self::Scalar::lit(x))
+        self.splat(<Self::Scalar as Real>::lit(x))
     }
     /// Lane `i` is `f(i)`, for `i` below the width.
     #[allow(clippy::wrong_self_convention)] // `self` is only the instruction set's token
@@ -128,86 +128,94 @@ pub trait Lane:
     }
 }
 
-macro_rules! scalar_lane {
-    ($t:ty) => {
-        impl Lane for $t {
-            type Scalar = $t;
-            type Mask = bool;
-            const WIDTH: usize = 1;
+/// Every scalar is one lane: `f32` and `f64` (any [`Real`]) are [`Lane`]s
+/// of width 1 whose masks are `bool`, so a block written once against
+/// [`Lane`] is the scalar block when it runs on `T: Real`. The methods are
+/// the scalar operations themselves (`libm`'s `sin_cos`, the platform's
+/// `exp`), so the scalar controller computes what it computed before.
+///
+/// A generic function with the bound `T: Real` reaches these methods only
+/// through the trait (`Lane::select(m, a, b)`); its own `x.abs()` stay
+/// [`num_traits::Float`]'s, so no call is ambiguous.
+impl<T: Real> Lane for T {
+    type Scalar = T;
+    type Mask = bool;
+    const WIDTH: usize = 1;
 
-            #[inline(always)]
-            fn splat(self, x: $t) -> Self {
-                x
-            }
-            #[inline(always)]
-            fn from_fn(self, mut f: impl FnMut(usize) -> $t) -> Self {
-                f(0)
-            }
-            #[inline(always)]
-            fn lane(self, i: usize) -> $t {
-                if i == 0 {
-                    self
-                } else {
-                    <$t>::NAN
-                }
-            }
-            #[inline(always)]
-            fn mask(self, b: bool) -> bool {
-                b
-            }
-            #[inline(always)]
-            fn abs(self) -> Self {
-                num_traits::Float::abs(self)
-            }
-            #[inline(always)]
-            fn sqrt(self) -> Self {
-                num_traits::Float::sqrt(self)
-            }
-            #[inline(always)]
-            fn sin_cos(self) -> (Self, Self) {
-                Real::sin_cos_fast(self)
-            }
-            #[inline(always)]
-            fn exp(self) -> Self {
-                num_traits::Float::exp(self)
-            }
-            #[inline(always)]
-            fn lt(self, o: Self) -> bool {
-                self < o
-            }
-            #[inline(always)]
-            fn le(self, o: Self) -> bool {
-                self <= o
-            }
-            #[inline(always)]
-            fn select(m: bool, a: Self, b: Self) -> Self {
-                if m {
-                    a
-                } else {
-                    b
-                }
-            }
-            #[inline(always)]
-            fn is_finite(self) -> bool {
-                num_traits::Float::is_finite(self)
-            }
-            #[inline(always)]
-            fn max(self, o: Self) -> Self {
-                num_traits::Float::max(self, o)
-            }
-            #[inline(always)]
-            fn min(self, o: Self) -> Self {
-                num_traits::Float::min(self, o)
-            }
+    #[inline(always)]
+    fn splat(self, x: T) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn lit(self, x: f64) -> Self {
+        T::lit(x)
+    }
+    #[inline(always)]
+    fn from_fn(self, mut f: impl FnMut(usize) -> T) -> Self {
+        f(0)
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> T {
+        if i == 0 {
+            self
+        } else {
+            T::nan()
         }
-    };
+    }
+    #[inline(always)]
+    fn mask(self, b: bool) -> bool {
+        b
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        num_traits::Float::abs(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        num_traits::Float::sqrt(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        Real::sin_cos_fast(self)
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        num_traits::Float::exp(self)
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> bool {
+        self <= o
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        num_traits::Float::is_finite(self)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        num_traits::Float::max(self, o)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        num_traits::Float::min(self, o)
+    }
 }
 
-scalar_lane!(f64);
-scalar_lane!(f32);
-
-/// `sign(x)` per lane with `sign(0) = sign(NaN) = 0`, as MATLAB defines it
-/// (see [`crate::real::sign0`]).
+/// `sign(x)` per lane with `sign(0) = sign(NaN) = 0`, as MATLAB defines it.
+///
+/// Rust's `signum(0.0)` is `1.0`; using it in the Levant differentiator (24)
+/// would kick `xi2` at `t = 0` although the error is exactly zero.
 #[inline(always)]
 pub fn sign0<L: Lane>(x: L) -> L {
     let zero = x.lit(0.0);
@@ -216,6 +224,56 @@ pub fn sign0<L: Lane>(x: L) -> L {
 
 /// A vector of 3 lanes' worth (x, y, theta or one per wheel).
 pub type V3<L> = [L; 3];
+
+/// Lane `i` of every block of a chunk of runs: `f(run)` for the chunk's
+/// runs, the last run repeated in the lanes past them (`n >= 1`).
+#[inline(always)]
+pub fn gather<L: Lane>(like: L, n: usize, f: impl Fn(usize) -> L::Scalar) -> L {
+    like.from_fn(|i| f(i.min(n.saturating_sub(1))))
+}
+
+/// [`gather`] of an array (a 3-vector, one value per wheel, per node).
+#[inline(always)]
+pub fn gather_n<L: Lane, const K: usize>(like: L, n: usize, f: impl Fn(usize) -> [L::Scalar; K]) -> [L; K] {
+    core::array::from_fn(|k| gather(like, n, |r| f(r)[k]))
+}
+
+/// [`gather`] of a 3-vector.
+#[inline(always)]
+pub fn gather3<L: Lane>(like: L, n: usize, f: impl Fn(usize) -> [L::Scalar; 3]) -> V3<L> {
+    gather_n(like, n, f)
+}
+
+/// [`gather`] of a matrix, row by row.
+#[inline(always)]
+pub fn gather_rows<L: Lane, const R: usize, const K: usize>(
+    like: L,
+    n: usize,
+    f: impl Fn(usize) -> [[L::Scalar; K]; R],
+) -> [[L; K]; R] {
+    core::array::from_fn(|i| gather_n(like, n, |r| f(r)[i]))
+}
+
+/// [`gather`] of a truth value per run.
+#[inline(always)]
+pub fn gather_mask<L: Lane>(like: L, n: usize, f: impl Fn(usize) -> bool) -> L::Mask {
+    let one = like.lit(1.0);
+    let zero = like.lit(0.0);
+    let ones = like.from_fn(|i| if f(i.min(n.saturating_sub(1))) { one.lane(0) } else { zero.lane(0) });
+    ones.gt(zero)
+}
+
+/// Per lane `if m { a } else { b }` of arrays.
+#[inline(always)]
+pub fn select_n<L: Lane, const K: usize>(m: L::Mask, a: &[L; K], b: &[L; K]) -> [L; K] {
+    core::array::from_fn(|k| L::select(m, a[k], b[k]))
+}
+
+/// Per lane `if m { a } else { b }` of masks.
+#[inline(always)]
+pub fn select_mask<M: LaneMask>(m: M, a: M, b: M) -> M {
+    (m & a) | (!m & b)
+}
 
 #[cfg(test)]
 mod tests {
