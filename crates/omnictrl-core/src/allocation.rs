@@ -53,7 +53,7 @@
 //! the mean squared column norm of B, so it means the same for every robot.
 
 use crate::error::Error;
-use crate::lanes::{gather, gather_mask, gather_rows, select_mask, select_n, Lane, LaneMask};
+use crate::lanes::{gather, gather_mask, gather_rows, select_mask, select_rows, Lane, LaneMask};
 use crate::linalg::{inverse, Mat3};
 use crate::real::Real;
 use crate::saturation::clamp;
@@ -298,11 +298,11 @@ impl<L: Lane> Allocator<L, L::Mask> {
             (mode, _) => mode,
         };
         Allocator {
-            b: core::array::from_fn(|i| select_n(m, &a.b[i], &b.b[i])),
+            b: select_rows(m, &a.b, &b.b),
             n: a.n,
-            p: core::array::from_fn(|k| select_n(m, &a.p[k], &b.p[k])),
+            p: select_rows(m, &a.p, &b.p),
             mode,
-            h: core::array::from_fn(|i| select_n(m, &a.h[i], &b.h[i])),
+            h: select_rows(m, &a.h, &b.h),
             rho: L::select(m, a.rho, b.rho),
             full_rank: select_mask(m, a.full_rank, b.full_rank),
         }

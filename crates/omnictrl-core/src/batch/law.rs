@@ -18,8 +18,7 @@ use crate::controller::law::Law;
 use crate::controller::{Controller, CrossTerm, RefPoint, State};
 use crate::differentiator::SurfaceState;
 use crate::error::Error;
-use crate::lanes::{gather3, gather_rows, select_mask, select_n, Lane, LaneMask, V3};
-use crate::plant::Layout;
+use crate::lanes::{gather3, gather_rows, select_masks, select_n, select_rows, Lane, LaneMask, V3};
 use crate::rbf::RbfWeights;
 use crate::real::Real;
 use crate::surface::Surface;
@@ -63,6 +62,8 @@ pub(crate) struct LaneLaw<L: Lane, const N: usize> {
 #[derive(Debug, Clone, Copy)]
 #[allow(dead_code)] // read by the streamed metrics
 pub(crate) struct LaneOutput<L: Lane> {
+    /// The robots' wheel count (the entries of the torques past it are 0).
+    pub wheels: usize,
     pub tau_cmd: Wheels<L>,
     pub tau: Wheels<L>,
     pub saturated: [L::Mask; MAX_WHEELS],
@@ -112,21 +113,21 @@ fn comp_kind<T>(c: &Compensation<T>) -> CompKind {
     }
 }
 
-/// Checks that the runs of `controllers` can share lanes.
+/// Which allocation a controller uses, with the iteration bound the lanes share.
+fn allocation_kind<T>(a: &AllocationMode<T>) -> Option<u32> {
+    match a {
+        AllocationMode::Clip => None,
+        AllocationMode::Optimal { max_iterations, .. } => Some(*max_iterations),
+    }
+}
+
+/// Checks that the runs of `controllers` can share lanes: what the lanes
+/// share is the same for every run. Every robot (3 to 8 wheels), both
+/// allocations and a known wheel fault (per lane) are on lanes.
 pub(crate) fn check<T: Real, const N: usize>(controllers: &[&Controller<T, N>]) -> Result<(), Error> {
     let p = |c: &&Controller<T, N>| c.params();
-    for (run, c) in controllers.iter().enumerate() {
-        let q = p(c);
-        if q.robot != Layout::default() {
-            return Err(Error::NotOnLanes { field: "robot", run });
-        }
-        if q.allocation != AllocationMode::Clip {
-            return Err(Error::NotOnLanes { field: "controller.allocation", run });
-        }
-        if q.known_fault.is_some() {
-            return Err(Error::NotOnLanes { field: "faults.wheel", run });
-        }
-    }
+    same("robot.wheels", controllers.iter().map(|c| c.model().n_wheels()))?;
+    same("controller.allocation", controllers.iter().map(|c| allocation_kind(&p(c).allocation)))?;
     same("controller.surface", controllers.iter().map(|c| surface_kind(&p(c).surface)))?;
     same("controller.compensation", controllers.iter().map(|c| comp_kind(&p(c).aux.compensation)))?;
     same(
@@ -224,9 +225,10 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
         let zw = [zero; MAX_WHEELS];
         let (tau0, sat0) = (&self.safe_tau, &self.safe_saturated);
         LaneOutput {
+            wheels: self.law.wheels(),
             tau_cmd: select_n(ok, &a.tau_cmd, &zw),
             tau: select_n(ok, &a.tau, tau0),
-            saturated: core::array::from_fn(|k| select_mask(ok, a.saturated[k], sat0[k])),
+            saturated: select_masks(ok, &a.saturated, sat0),
             e1: select_n(valid, &terms.e1, &z3),
             e2: select_n(valid, &terms.e2, &z3),
             margin1: select_n(valid, &terms.margin1, &z3),
@@ -253,6 +255,6 @@ fn select_state<L: Lane, const N: usize>(m: L::Mask, a: &State<L, N>, b: &State<
             xi1: select_n(m, &a.surface.xi1, &b.surface.xi1),
             xi2: select_n(m, &a.surface.xi2, &b.surface.xi2),
         },
-        weights: RbfWeights { w: core::array::from_fn(|i| select_n(m, &a.weights.w[i], &b.weights.w[i])) },
+        weights: RbfWeights { w: select_rows(m, &a.weights.w, &b.weights.w) },
     }
 }

@@ -8,11 +8,18 @@
 //! the timing, the reference and the disturbance.
 //!
 //! Every lane computes what [`crate::sim::simulate`] computes for its run:
-//! the same operations in the same order, no fused multiply-add. The lanes
+//! the same operations in the same order, no fused multiply-add (it is the
+//! same law, [`crate::controller::Controller`]'s, on lanes). The lanes
 //! differ from the scalar path only where a vector type evaluates `sin`,
 //! `cos` or `exp` with its own kernels ([`crate::lanes::kernels`]); the
-//! scalar fallback and the 1-wide lanes use the scalar functions and agree
-//! bit for bit.
+//! scalar fallback ([`Isa::Scalar`]) and the 1-wide lanes use the scalar
+//! functions and agree bit for bit.
+//!
+//! Every robot (3 to 8 wheels, the runs of a batch of one wheel count), both
+//! allocations (the optimal one's active set per lane) and a wheel that
+//! fails (the plant's, and the controller's known fault, from each lane's
+//! start time) are on lanes. The trace ([`simulate_trace`]) holds the first
+//! three wheels' torques; the metrics, every wheel's.
 //!
 //! The instruction set is chosen at run time ([`Isa::Auto`]: AVX-512,
 //! AVX2 + FMA, NEON, or scalar) with the `simd` feature; without it the
@@ -35,7 +42,7 @@ use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
 use crate::sim::SimSpec;
 use crate::sim::Summary;
-use crate::wheels::first3;
+use crate::wheels::{first3, MAX_WHEELS};
 
 use run::{run_chunk, LaneRecord};
 
@@ -260,22 +267,16 @@ trait Use<T: BatchReal> {
     fn sink<L: Lane<Scalar = T>, W: Widen<L>>(self, widen: W) -> impl ChunkSink<L>;
 }
 
-/// Checks the runs can share lanes and their timing.
+/// Checks the runs can share lanes and their timing: every run's law
+/// against the first's (`law::check`), and their plants of one wheel count.
 fn check<T: Real, const N: usize>(runs: &[Run<'_, T, N>], spec: &SimSpec<T>) -> Result<(), Error> {
     spec.validate()?;
-    for (run, r) in runs.iter().enumerate() {
-        let kiwi = r.plant.geometry().preset_kind() == Some(crate::robot::Preset::Kiwi);
-        if !kiwi || r.plant.fault().is_some() {
-            return Err(Error::NotOnLanes { field: if kiwi { "faults.wheel" } else { "robot" }, run });
-        }
-        law::check(&[r.controller]).map_err(|e| match e {
-            Error::NotOnLanes { field, .. } => Error::NotOnLanes { field, run },
-            other => other,
-        })?;
-    }
     let Some(r0) = runs.first() else { return Ok(()) };
     // Every run against the first.
-    for (i, r) in runs.iter().enumerate().skip(1) {
+    for (i, r) in runs.iter().enumerate() {
+        if r.plant.n_wheels() != r0.plant.n_wheels() {
+            return Err(Error::MixedBatch { field: "robot.wheels", run: i });
+        }
         let pair = [r0.controller, r.controller];
         law::check(&pair).map_err(|e| match e {
             Error::MixedBatch { field, .. } => Error::MixedBatch { field, run: i },
@@ -526,6 +527,7 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
     fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
         let aw = W::A::WIDTH;
         if rec.k == 0 {
+            let wheels = rec.out.wheels;
             self.summary = [Summary::default(); MAX_WIDTH];
             for g in 0..self.groups {
                 let lane_run = |i: usize| first + (g * aw + i).min(count.saturating_sub(1));
@@ -533,7 +535,7 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                     crate::lanes::gather3(self.like, aw, |i| self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.0));
                 let b2 =
                     crate::lanes::gather3(self.like, aw, |i| self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.1));
-                self.acc[g] = LaneAccumulator::with_bounds(self.spec, b1, b2).ok();
+                self.acc[g] = LaneAccumulator::with_bounds(self.spec, b1, b2).and_then(|a| a.with_wheels(wheels)).ok();
                 // This group's runs' envelope rows, split off the rest.
                 let lanes = count.saturating_sub(g * aw).min(aw);
                 self.samplers[g] = None;
@@ -564,17 +566,24 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
         for &x in &rec.d {
             probe = probe + zero.splat(x) * zero;
         }
-        for v in
-            [&rec.q, &rec.v, &rec.reference.q, &rec.reference.dq, &rec.vr, &first3(&out.tau_cmd), &first3(&out.tau)]
-        {
+        for v in [&rec.q, &rec.v, &rec.reference.q, &rec.reference.dq, &rec.vr] {
             for &x in v.iter() {
                 probe = probe + x * zero;
             }
+        }
+        for &x in out.tau_cmd[..out.wheels].iter().chain(&out.tau[..out.wheels]) {
+            probe = probe + x * zero;
         }
         let finite = probe.le(zero) & probe.ge(zero);
         let input_ok = out.input_ok & out.finite_ok;
         let w = self.widen;
         for g in 0..self.groups {
+            let mut tau = [self.like.lit(0.0); MAX_WHEELS];
+            let mut sat = [self.like.mask(false); MAX_WHEELS];
+            for k in 0..out.wheels {
+                tau[k] = w.wide(out.tau[k], g);
+                sat[k] = w.wide_mask(out.saturated[k], g);
+            }
             let row = LaneRow {
                 t: rec.t.to_f64_lossless(),
                 q: wide3(w, &rec.q, g),
@@ -585,12 +594,8 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                 e2: wide3(w, &out.e2, g),
                 margin1: wide3(w, &out.margin1, g),
                 margin2: wide3(w, &out.margin2, g),
-                tau: wide3(w, &first3(&out.tau), g),
-                sat: [
-                    w.wide_mask(out.saturated[0], g),
-                    w.wide_mask(out.saturated[1], g),
-                    w.wide_mask(out.saturated[2], g),
-                ],
+                tau,
+                sat,
                 constraint_ok: w.wide_mask(out.constraint_ok, g),
                 input_ok: w.wide_mask(input_ok, g),
                 finite: w.wide_mask(finite, g),

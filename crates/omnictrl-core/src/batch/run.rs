@@ -6,34 +6,79 @@
 use super::law::{LaneLaw, LaneOutput};
 use super::{ChunkSink, Run, Shared, MAX_WIDTH};
 use crate::controller::RefPoint;
-use crate::lanes::{gather, gather3, gather_rows, Lane, LaneMask, V3};
-use crate::linalg::{mat_vec, rotate, rotate_t, Mat3, Vec3};
+use crate::lanes::{gather, gather3, gather_n, gather_rows, Lane, LaneMask, V3};
+use crate::linalg::{rotate, rotate_t, Mat3, Vec3};
 use crate::noise::WithNoise;
 use crate::real::{Real, SMALL_ANGLE};
 use crate::reference::{Disturbance, Trajectory};
-use crate::wheels::first3;
+use crate::wheels::{apply, InputMatrix, Wheels, MAX_WHEELS};
 use num_traits::{Float, Zero};
 
-/// The plant of each lane (plant::Plant: (1), (5)).
+/// The plant of each lane (plant::Plant: (1), (5)), of `n` wheels.
 #[derive(Debug, Clone, Copy)]
 #[allow(non_snake_case)]
 struct LanePlant<L> {
-    a1: L,
-    a2: L,
-    a3: L,
-    B: Mat3<L>,
+    /// Damping `A` and Coriolis coupling `K` of the drift (5).
+    A: Mat3<L>,
+    K: Mat3<L>,
+    /// Input matrix B, 3 x n.
+    B: InputMatrix<L>,
+    n: usize,
+    /// A wheel that fails (plant::WheelFault), if any lane's does: the
+    /// start (`+inf` in a lane whose robot has none) and the effectiveness
+    /// per wheel (1 but on the failing wheel).
+    fault: Option<(L, Wheels<L>)>,
 }
 
 impl<L: Lane> LanePlant<L> {
+    /// The plants of the runs, one lane each.
+    #[inline(always)]
+    fn gather<T: Real, const N: usize>(like: L, runs: &[Run<'_, T, N>]) -> Self
+    where
+        L: Lane<Scalar = T>,
+    {
+        let n = runs.len();
+        let never = <T as Float>::infinity();
+        let fault = runs.iter().any(|r| r.plant.fault().is_some()).then(|| {
+            let f = |r: usize| runs[r].plant.fault();
+            (
+                gather(like, n, |r| f(r).map_or(never, |f| f.start)),
+                gather_n(like, n, |r| f(r).map_or([T::one(); MAX_WHEELS], |f| f.effectiveness_at(f.start))),
+            )
+        });
+        LanePlant {
+            A: gather_rows(like, n, |r| runs[r].plant.A),
+            K: gather_rows(like, n, |r| runs[r].plant.K),
+            B: gather_rows(like, n, |r| runs[r].plant.B),
+            n: runs[0].plant.n_wheels(),
+            fault,
+        }
+    }
+
+    /// What the wheels deliver at `t` of the applied `tau` (Plant::delivered).
+    #[inline(always)]
+    fn delivered(&self, t: L, tau: &Wheels<L>) -> Wheels<L> {
+        match &self.fault {
+            None => *tau,
+            Some((start, lambda)) => {
+                let failing = t.ge(*start);
+                let one = t.lit(1.0);
+                core::array::from_fn(|i| L::select(failing, lambda[i], one) * tau[i])
+            }
+        }
+    }
+
     /// `(q', V')` at heading `(sin, cos)` (Plant::derivative_at).
     #[inline(always)]
-    fn derivative_at(&self, sin: L, cos: L, v: &V3<L>, tau: &V3<L>, d: &V3<L>) -> (V3<L>, V3<L>) {
-        let g = [
-            self.a1 * v[0] + self.a2 * v[2] * v[1], // (5) a1 vx + a2 w vy
-            self.a1 * v[1] - self.a2 * v[2] * v[0], // (5) a1 vy - a2 w vx
-            self.a3 * v[2],                         // (5) a3 w
-        ];
-        let bt = mat_vec(&self.B, tau);
+    fn derivative_at(&self, sin: L, cos: L, v: &V3<L>, tau: &Wheels<L>, d: &V3<L>) -> (V3<L>, V3<L>) {
+        let (a, k) = (&self.A, &self.K);
+        let mut g = [sin; 3];
+        for i in 0..3 {
+            let damping = a[i][0] * v[0] + a[i][1] * v[1] + a[i][2] * v[2]; // (5) A V
+            let coriolis = k[i][0] * v[2] * v[1] - k[i][1] * v[2] * v[0]; // (5) K (w vy, -w vx)
+            g[i] = damping + coriolis;
+        }
+        let bt = apply(&self.B, tau, self.n);
         (rotate(sin, cos, v), [g[0] + bt[0] + d[0], g[1] + bt[1] + d[1], g[2] + bt[2] + d[2]])
         // (1), (5)/(8)
     }
@@ -81,7 +126,7 @@ fn rk4_step_at<L: Lane>(
     h: L,
     q: &mut V3<L>,
     v: &mut V3<L>,
-    tau: &V3<L>,
+    tau: &Wheels<L>,
     d: [&V3<L>; 3],
     s0: L,
     c0: L,
@@ -149,12 +194,7 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
     let controllers: [&crate::Controller<S<L>, N>; MAX_WIDTH] = core::array::from_fn(|i| runs[i.min(n - 1)].controller);
     let law = LaneLaw::<L, N>::new(like, &controllers[..n.min(MAX_WIDTH)]);
     let mut state = LaneLaw::<L, N>::state(like, n, |r| &runs[r].state);
-    let plant = LanePlant {
-        a1: gather(like, n, |r| runs[r].plant.a1),
-        a2: gather(like, n, |r| runs[r].plant.a2),
-        a3: gather(like, n, |r| runs[r].plant.a3),
-        B: gather_rows(like, n, |r| runs[r].plant.b3()),
-    };
+    let plant = LanePlant::gather(like, runs);
     let mut q = gather3(like, n, |r| runs[r].q0);
     let mut v = gather3(like, n, |r| runs[r].v0);
     let noisy = runs.iter().any(|r| r.noise.is_some());
@@ -198,13 +238,14 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
         if k == spec.n_steps {
             break;
         }
+        let tau = plant.delivered(like.splat(t), &out.tau); // a failing wheel
         for j in 0..subs {
             let tj = t + <S<L> as Real>::lit(f64::from(j)) * h_s;
             let d_mid = disturbance.eval(tj + <S<L> as Real>::lit(0.5) * h_s);
             let d_end = disturbance.eval(tj + h_s);
             let (s0, c0) = if j == 0 { (s, c) } else { q[2].sin_cos() };
             let ds = [splat3(like, &d_now), splat3(like, &d_mid), splat3(like, &d_end)];
-            rk4_step_at(&plant, h, &mut q, &mut v, &first3(&out.tau), [&ds[0], &ds[1], &ds[2]], s0, c0);
+            rk4_step_at(&plant, h, &mut q, &mut v, &tau, [&ds[0], &ds[1], &ds[2]], s0, c0);
             d_now = d_end;
         }
         disturbance.noise = noise_over(<S<L> as Real>::lit((k + 1) as f64) * dt_s);

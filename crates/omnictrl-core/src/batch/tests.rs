@@ -248,3 +248,160 @@ fn sixty_seconds_of_every_lane_agree() {
     std::println!("width {w}, 60 s: pose {dq:e} m, torque {dtau:e} N m");
     assert!(dq <= 1e-9 && dtau <= 1e-9, "pose {dq:e}, torque {dtau:e}");
 }
+
+/// A robot, allocation and fault of the agreement tests beyond the paper's.
+#[derive(Debug, Clone, Copy)]
+struct Variant {
+    preset: crate::robot::Preset,
+    optimal: bool,
+    /// Runs with an even index lose 70 % of wheel 2's torque from
+    /// `1 + 0.1 i` s on, known to the controller (the others have no fault).
+    fault: bool,
+    /// Torque limit per wheel, N m: low enough that wheels saturate.
+    limit: f64,
+}
+
+const VARIANTS: [Variant; 6] = {
+    use crate::robot::Preset::{Kiwi, Mecanum4, Omni4};
+    [
+        Variant { preset: Omni4, optimal: false, fault: false, limit: 1.5 },
+        Variant { preset: Omni4, optimal: true, fault: false, limit: 1.5 },
+        Variant { preset: Mecanum4, optimal: true, fault: false, limit: 1.0 },
+        Variant { preset: Kiwi, optimal: true, fault: false, limit: 1.5 },
+        Variant { preset: Kiwi, optimal: false, fault: true, limit: 2.5 },
+        Variant { preset: Mecanum4, optimal: true, fault: true, limit: 1.0 },
+    ]
+};
+
+/// Run `i` of a variant: [`setup`]'s spread on the variant's robot.
+fn setup_of<T: Real>(variant: Variant, i: usize) -> Setup<T> {
+    let (plant, ctrl, q0, v0) = setup::<T>(i);
+    let layout = crate::plant::Layout::Preset(variant.preset);
+    let n = layout.n_wheels();
+    let mut plant = Plant::with_layout(*plant.params(), &layout, ParamGroup::Plant).unwrap();
+    let mut cp = ctrl.params();
+    cp.model = *plant.params();
+    cp.robot = layout;
+    cp.saturation = crate::saturation::Saturation::uniform(n, T::lit(-variant.limit), T::lit(variant.limit));
+    if variant.optimal {
+        cp.allocation = crate::allocation::AllocationMode::optimal();
+    }
+    if variant.fault && i.is_multiple_of(2) {
+        let fault =
+            crate::plant::WheelFault { wheel: 1, effectiveness: T::lit(0.3), start: T::lit(1.0 + 0.1 * i as f64) };
+        cp.known_fault = Some(fault);
+        plant = plant.with_fault(fault).unwrap();
+    }
+    (plant, Controller::new(cp).unwrap(), q0, v0)
+}
+
+/// Every wheel's torque and the pose of every row of the runs `setups`, on the lanes of `isa`.
+fn wheel_trace<T: BatchReal>(isa: Isa, setups: &[Setup<T>], spec: &SimSpec<T>) -> std::vec::Vec<[f64; 11]> {
+    struct Wheels<'a>(usize, &'a mut std::vec::Vec<[f64; 11]>);
+    impl<L: Lane> ChunkSink<L> for Wheels<'_> {
+        fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+            for i in 0..count {
+                let f = |x: L| x.lane(i).to_f64_lossless();
+                let mut r = [0.0; 11];
+                r[..3].copy_from_slice(&rec.q.map(f));
+                r[3..].copy_from_slice(&rec.out.tau.map(f));
+                self.1[(first + i) * self.0 + rec.k] = r;
+            }
+        }
+    }
+    struct Trace<'a>(usize, &'a mut std::vec::Vec<[f64; 11]>);
+    impl<T: BatchReal> Use<T> for Trace<'_> {
+        fn sink<L: Lane<Scalar = T>, W: Widen<L>>(self, _widen: W) -> impl ChunkSink<L> {
+            Wheels(self.0, self.1)
+        }
+    }
+    let reference = Sinusoid::paper();
+    let runs = runs_of(setups, &reference);
+    let rows = spec.n_steps + 1;
+    let mut out = std::vec![[0.0; 11]; setups.len() * rows];
+    let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), noise: None, spec };
+    dispatch(isa, Job { runs: &runs, shared, uses: Trace(rows, &mut out) }).unwrap();
+    out
+}
+
+/// The scalar simulator's rows of one run, as [`wheel_trace`] writes them.
+fn scalar_wheel_trace<T: Real>(setup: &Setup<T>, spec: &SimSpec<T>) -> std::vec::Vec<[f64; 11]> {
+    let (plant, ctrl, q0, v0) = setup;
+    let reference = Sinusoid::paper();
+    let mut state = ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default());
+    let mut out = std::vec::Vec::new();
+    let f = |x: T| x.to_f64_lossless();
+    simulate(plant, ctrl, &reference, &SinusoidDisturbance::paper(), &NoNoise, spec, q0, v0, &mut state, |r| {
+        let mut row = [0.0; 11];
+        row[..3].copy_from_slice(&r.q.map(f));
+        row[3..].copy_from_slice(&r.out.tau.map(f));
+        out.push(row);
+    });
+    out
+}
+
+/// Four wheels (omni and mecanum), the optimal allocation and a known
+/// wheel fault (on some lanes of a chunk, from different times) on lanes:
+/// the scalar fallback bit for bit the scalar simulator, every wheel; the
+/// vector lanes within 1e-9 in f64 (the kernels' rounding, through the
+/// allocation's active set too). The metrics of the scalar lanes are the
+/// runs' own, bit for bit.
+#[test]
+fn every_robot_allocation_and_known_fault_agree_on_lanes() {
+    let seconds = if cfg!(feature = "simd") { 4.0 } else { 1.0 };
+    let spec = SimSpec { dt: 1e-3, substeps: 1, n_steps: (seconds * 1e3) as usize };
+    for variant in VARIANTS {
+        let setups: std::vec::Vec<_> = (0..5).map(|i| setup_of::<f64>(variant, i)).collect();
+        let rows = spec.n_steps + 1;
+        let scalar: std::vec::Vec<_> = setups.iter().map(|s| scalar_wheel_trace(s, &spec)).collect();
+        let saturated = scalar.iter().flatten().any(|r| r[3..].iter().any(|t| t.abs() >= variant.limit));
+        assert!(saturated, "{variant:?}: no wheel saturates");
+        for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+            let lanes = wheel_trace(isa, &setups, &spec);
+            let mut worst = 0.0f64;
+            for (i, s) in scalar.iter().enumerate() {
+                for (a, b) in s.iter().zip(&lanes[i * rows..(i + 1) * rows]) {
+                    for j in 0..11 {
+                        if isa == Isa::Scalar {
+                            assert_eq!(a[j].to_bits(), b[j].to_bits(), "{variant:?} run {i} column {j}: {a:?} {b:?}");
+                        }
+                        worst = worst.max((a[j] - b[j]).abs());
+                    }
+                }
+            }
+            std::println!("{variant:?} {isa:?}: within {worst:e}");
+            assert!(worst <= 1e-9, "{variant:?} {isa:?}: {worst:e}");
+        }
+        // The metrics of every wheel, on the scalar lanes bit for bit.
+        let bounds = [([0.5; 3], [0.5; 3]); 5];
+        let reference = Sinusoid::paper();
+        let runs = runs_of(&setups, &reference);
+        let empty = scalar_metrics::<f64>(0, &SimSpec { n_steps: 1, ..spec }, bounds[0]).1;
+        let mut out = std::vec![BatchRun { summary: Default::default(), metrics: empty }; 5];
+        let shared =
+            Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), noise: None, spec: &spec };
+        let metrics = BatchMetrics { bounds: &bounds, rms_window: 2.0, envelope_times: &[] };
+        simulate_metrics(Isa::Scalar, &runs, shared, metrics, &mut out, &mut []).unwrap();
+        for (i, (plant, ctrl, q0, v0)) in setups.iter().enumerate() {
+            let mut state = ctrl.init_state(q0, v0, &reference.eval(0.0), &AuxState::default());
+            let m = crate::metrics::MetricsSpec::for_run(&spec, bounds[i].0, bounds[i].1, 2.0);
+            let (summary, alone) = crate::metrics::simulate_metrics(
+                plant,
+                ctrl,
+                &reference,
+                &SinusoidDisturbance::paper(),
+                &NoNoise,
+                &crate::faults::Faults::none(),
+                &spec,
+                q0,
+                v0,
+                &mut state,
+                &m,
+                None,
+            )
+            .unwrap();
+            assert_eq!(out[i].summary, summary, "{variant:?} run {i}");
+            assert_eq!(std::format!("{:?}", out[i].metrics), std::format!("{alone:?}"), "{variant:?} run {i}");
+        }
+    }
+}

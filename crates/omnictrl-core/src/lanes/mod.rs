@@ -266,7 +266,35 @@ pub fn gather_mask<L: Lane>(like: L, n: usize, f: impl Fn(usize) -> bool) -> L::
 /// Per lane `if m { a } else { b }` of arrays.
 #[inline(always)]
 pub fn select_n<L: Lane, const K: usize>(m: L::Mask, a: &[L; K], b: &[L; K]) -> [L; K] {
-    core::array::from_fn(|k| L::select(m, a[k], b[k]))
+    let mut out = *b;
+    for k in 0..K {
+        out[k] = L::select(m, a[k], b[k]);
+    }
+    out
+}
+
+/// [`select_n`] of masks.
+#[inline(always)]
+pub fn select_masks<M: LaneMask, const K: usize>(m: M, a: &[M; K], b: &[M; K]) -> [M; K] {
+    let mut out = *b;
+    for k in 0..K {
+        out[k] = select_mask(m, a[k], b[k]);
+    }
+    out
+}
+
+/// [`select_n`] of a matrix, row by row.
+#[inline(always)]
+pub fn select_rows<L: Lane, const R: usize, const K: usize>(
+    m: L::Mask,
+    a: &[[L; K]; R],
+    b: &[[L; K]; R],
+) -> [[L; K]; R] {
+    let mut out = *b;
+    for i in 0..R {
+        out[i] = select_n(m, &a[i], &b[i]);
+    }
+    out
 }
 
 /// Per lane `if m { a } else { b }` of masks.

@@ -2,7 +2,9 @@
 //! instruction set chosen at run time ([`pulp::Arch`]: AVX-512, AVX2+FMA,
 //! NEON, or the scalar fallback) and implement [`Lane`] with IEEE-exact
 //! element-wise arithmetic: no operation is fused, so a lane computes what
-//! the scalar type computes.
+//! the scalar type computes. `sin_cos` and `exp` are the polynomial
+//! kernels of [`kernels`] on vectors, and the scalar type's own functions
+//! on the one-lane fallback, which so is the scalar type bit for bit.
 //!
 //! Each value carries its instruction-set token `S` (a zero-sized proof that
 //! the instructions exist), which is what lets the operators be safe.
@@ -196,11 +198,20 @@ macro_rules! simd_lane {
             }
             #[inline(always)]
             fn sin_cos(self) -> (Self, Self) {
+                if S::$lanes == 1 {
+                    // One lane (the scalar fallback): the scalar type's own
+                    // functions, so that it computes what the scalar type does.
+                    let (s, c) = <$t as Lane>::sin_cos(self.lane(0));
+                    return (self.splat(s), self.splat(c));
+                }
                 let (s, c) = $sincos(self.simd, self.v);
                 ($name { simd: self.simd, v: s }, $name { simd: self.simd, v: c })
             }
             #[inline(always)]
             fn exp(self) -> Self {
+                if S::$lanes == 1 {
+                    return self.splat(<$t as Lane>::exp(self.lane(0)));
+                }
                 $name { simd: self.simd, v: $exp(self.simd, self.v) }
             }
             #[inline(always)]

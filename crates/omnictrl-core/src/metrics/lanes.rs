@@ -26,7 +26,7 @@ use super::envelope::interpolate;
 use super::{Accumulator, Extremum, MetricsSpec, Previous, RunMetrics, Sum};
 use crate::error::Error;
 use crate::lanes::{Lane, LaneMask, V3};
-use crate::wheels::{from3, MAX_WHEELS};
+use crate::wheels::{MAX_WHEELS, MIN_WHEELS};
 
 /// What one row contributes to the metrics of a group of lanes, as the log
 /// would record it (f64): lane `i` of each field is the value of run `i`.
@@ -50,10 +50,12 @@ pub struct LaneRow<A: Lane<Scalar = f64>> {
     pub margin1: V3<A>,
     /// Margins `b2 - |e2|` the controller reported.
     pub margin2: V3<A>,
-    /// Applied (saturated) wheel torques, N m.
-    pub tau: V3<A>,
-    /// Whether each wheel saturated (the log's `sat_i >= 0.5`).
-    pub sat: [A::Mask; 3],
+    /// Applied (saturated) wheel torques, N m (the accumulator's wheel
+    /// count of them; zero past it).
+    pub tau: [A; MAX_WHEELS],
+    /// Whether each wheel saturated (the log's `sat_i >= 0.5`; false past
+    /// the wheel count).
+    pub sat: [A::Mask; MAX_WHEELS],
     /// The controller's own constraint held (the log's `constraint_ok >= 0.5`).
     pub constraint_ok: A::Mask,
     /// The controller's input was valid (the log's `input_ok >= 0.5`).
@@ -157,19 +159,30 @@ fn extrema<A: Lane<Scalar = f64>>(v: &V3<A>, i: usize) -> [Extremum; 3] {
     })
 }
 
-/// [`extrema`] of the three wheels, the others without a sample.
-fn wheel_extrema<A: Lane<Scalar = f64>>(v: &V3<A>, i: usize) -> [Extremum; MAX_WHEELS] {
-    let e = extrema(v, i);
-    core::array::from_fn(|k| if k < 3 { e[k] } else { Extremum::NONE })
+/// The extrema of the first `w` wheels of lane `i`, the others without a sample.
+fn wheel_extrema<A: Lane<Scalar = f64>>(v: &[A; MAX_WHEELS], w: usize, i: usize) -> [Extremum; MAX_WHEELS] {
+    core::array::from_fn(|k| {
+        let value = v[k].lane(i);
+        if k < w {
+            Extremum { value, found: !value.is_nan() }
+        } else {
+            Extremum::NONE
+        }
+    })
+}
+
+/// Lane `i` of every wheel.
+fn wheel_lanes<A: Lane<Scalar = f64>>(v: &[A; MAX_WHEELS], i: usize) -> [f64; MAX_WHEELS] {
+    core::array::from_fn(|k| v[k].lane(i))
 }
 
 fn lane3<A: Lane<Scalar = f64>>(v: &V3<A>, i: usize) -> [f64; 3] {
     [v[0].lane(i), v[1].lane(i), v[2].lane(i)]
 }
 
-/// The three wheels' flags of lane `i`, `false` past them.
-fn mask3<M: LaneMask>(m: &[M; 3], i: usize) -> [bool; MAX_WHEELS] {
-    core::array::from_fn(|k| k < 3 && m[k].lane(i))
+/// The wheels' flags of lane `i`.
+fn wheel_mask<M: LaneMask>(m: &[M; MAX_WHEELS], i: usize) -> [bool; MAX_WHEELS] {
+    core::array::from_fn(|k| m[k].lane(i))
 }
 
 /// What is kept of the previous row (the lanes' `Previous`).
@@ -179,9 +192,9 @@ struct LanePrevious<A: Lane<Scalar = f64>> {
     abs_err: V3<A>,
     sq_err: V3<A>,
     t_abs_err: V3<A>,
-    tau: V3<A>,
+    tau: [A; MAX_WHEELS],
     tau_sq: A,
-    sat: [A::Mask; 3],
+    sat: [A::Mask; MAX_WHEELS],
     true_bad: A::Mask,
     in_window: bool,
 }
@@ -198,6 +211,7 @@ struct LanePrevious<A: Lane<Scalar = f64>> {
 #[derive(Debug, Clone, Copy)]
 pub struct LaneAccumulator<A: Lane<Scalar = f64>> {
     spec: MetricsSpec,
+    wheels: usize,
     window_start: f64,
     b1: V3<A>,
     b2: V3<A>,
@@ -207,16 +221,16 @@ pub struct LaneAccumulator<A: Lane<Scalar = f64>> {
     rows: usize,
     t0: f64,
     prev: Option<LanePrevious<A>>,
-    tau_before_prev: V3<A>,
+    tau_before_prev: [A; MAX_WHEELS],
     e1: V3<A>,
     e2: V3<A>,
     margin1: V3<A>,
     margin2: V3<A>,
     err: V3<A>,
     verr: V3<A>,
-    tau_abs: V3<A>,
-    tau_min: V3<A>,
-    tau_max: V3<A>,
+    tau_abs: [A; MAX_WHEELS],
+    tau_min: [A; MAX_WHEELS],
+    tau_max: [A; MAX_WHEELS],
     tau_peak: A,
     tau_nan: A::Mask,
     own_bad_rows: A,
@@ -233,7 +247,7 @@ pub struct LaneAccumulator<A: Lane<Scalar = f64>> {
     window_rows: usize,
     window_t0: f64,
     sat_any: Sums<A>,
-    sat_wheel: [Sums<A>; 3],
+    sat_wheel: [Sums<A>; MAX_WHEELS],
     energy: Sums<A>,
     variation: Sums<A>,
 }
@@ -259,6 +273,7 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
         Ok(LaneAccumulator {
             window_start: spec.window_start(),
             spec,
+            wheels: 3,
             b1,
             b2,
             one: like.lit(1.0),
@@ -267,16 +282,16 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
             rows: 0,
             t0: f64::NAN,
             prev: None,
-            tau_before_prev: [zero; 3],
+            tau_before_prev: [zero; MAX_WHEELS],
             e1: none,
             e2: none,
             margin1: none,
             margin2: none,
             err: none,
             verr: none,
-            tau_abs: none,
-            tau_min: none,
-            tau_max: none,
+            tau_abs: [nan; MAX_WHEELS],
+            tau_min: [nan; MAX_WHEELS],
+            tau_max: [nan; MAX_WHEELS],
             tau_peak: like.lit(f64::NEG_INFINITY),
             tau_nan: like.mask(false),
             own_bad_rows: zero,
@@ -293,10 +308,20 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
             window_rows: 0,
             window_t0: f64::NAN,
             sat_any: Sums::zero(like),
-            sat_wheel: [Sums::zero(like); 3],
+            sat_wheel: [Sums::zero(like); MAX_WHEELS],
             energy: Sums::zero(like),
             variation: Sums::zero(like),
         })
+    }
+
+    /// This accumulator for a robot of `wheels` wheels (3 to
+    /// [`MAX_WHEELS`]; [`new`](Self::new) and [`with_bounds`](Self::with_bounds)
+    /// are for three), whose rows carry that many torques and flags.
+    pub fn with_wheels(self, wheels: usize) -> Result<Self, Error> {
+        if !(MIN_WHEELS..=MAX_WHEELS).contains(&wheels) {
+            return Err(Error::OutOfRange { field: "wheels", index: None, value: wheels as f64, allowed: "3 to 8" });
+        }
+        Ok(LaneAccumulator { wheels, ..self })
     }
 
     /// Rows pushed so far (the same for every lane).
@@ -319,7 +344,12 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
         let abs_verr = [verr[0].abs(), verr[1].abs(), verr[2].abs()];
         let sq_err = [err[0] * err[0], err[1] * err[1], err[2] * err[2]];
         let t_abs_err = [ts * abs_err[0], ts * abs_err[1], ts * abs_err[2]];
-        let tau_sq = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2];
+        let w = self.wheels;
+        // ((tau_1² + tau_2²) + tau_3²) + tau_4² …, as the scalar accumulator sums.
+        let mut tau_sq = tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2];
+        for x in &tau[3..w] {
+            tau_sq = tau_sq + *x * *x;
+        }
         let (b1, b2) = (&self.b1, &self.b2);
         let inside = abs_err[0].lt(b1[0])
             & abs_err[1].lt(b1[1])
@@ -344,6 +374,8 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
             take_min(&mut self.margin2[i], m, m.abs().lt(inf));
             take_max(&mut self.err[i], abs_err[i], abs_err[i].lt(inf));
             take_max(&mut self.verr[i], abs_verr[i], abs_verr[i].lt(inf));
+        }
+        for i in 0..w {
             let a = tau[i].abs();
             let finite = a.lt(inf);
             take_max(&mut self.tau_abs[i], a, finite);
@@ -382,13 +414,17 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
                 if p.in_window {
                     self.window[i].add(sq);
                 }
-                self.sat_wheel[i].add_where(p.sat[i], dt);
             }
-            self.sat_any.add_where(p.sat[0] | p.sat[1] | p.sat[2], dt);
+            let mut any = p.sat[0];
+            for i in 0..w {
+                self.sat_wheel[i].add_where(p.sat[i], dt);
+                any = any | p.sat[i];
+            }
+            self.sat_any.add_where(any, dt);
             self.true_bad_time.add_where(p.true_bad, dt);
             self.energy.add(p.tau_sq * dt);
             if self.rows >= 2 {
-                for i in 0..3 {
+                for i in 0..w {
                     self.variation.add((p.tau[i] - self.tau_before_prev[i]).abs());
                 }
             }
@@ -419,31 +455,33 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
             abs_err: b(&p.abs_err),
             sq_err: b(&p.sq_err),
             t_abs_err: b(&p.t_abs_err),
-            tau: from3(&b(&p.tau)),
+            tau: wheel_lanes(&p.tau, i),
             tau_sq: p.tau_sq.lane(i),
-            sat: mask3(&p.sat, i),
+            sat: wheel_mask(&p.sat, i),
             true_bad: p.true_bad.lane(i),
             in_window: p.in_window,
         });
         let sums = |s: &[Sums<A>; 3]| [s[0].lane(i), s[1].lane(i), s[2].lane(i)];
-        let wheel_sums = |s: &[Sums<A>; 3]| core::array::from_fn(|k| if k < 3 { s[k].lane(i) } else { Sum::default() });
+        let w = self.wheels;
+        let wheel_sums =
+            |s: &[Sums<A>; MAX_WHEELS]| core::array::from_fn(|k| if k < w { s[k].lane(i) } else { Sum::default() });
         Accumulator {
             spec,
-            wheels: 3,
+            wheels: w,
             window_start: self.window_start,
             rows: self.rows,
             t0: self.t0,
             prev,
-            tau_before_prev: from3(&b(&self.tau_before_prev)),
+            tau_before_prev: wheel_lanes(&self.tau_before_prev, i),
             e1: extrema(&self.e1, i),
             e2: extrema(&self.e2, i),
             margin1: extrema(&self.margin1, i),
             margin2: extrema(&self.margin2, i),
             err: extrema(&self.err, i),
             verr: extrema(&self.verr, i),
-            tau_abs: wheel_extrema(&self.tau_abs, i),
-            tau_min: wheel_extrema(&self.tau_min, i),
-            tau_max: wheel_extrema(&self.tau_max, i),
+            tau_abs: wheel_extrema(&self.tau_abs, w, i),
+            tau_min: wheel_extrema(&self.tau_min, w, i),
+            tau_max: wheel_extrema(&self.tau_max, w, i),
             tau_peak: self.tau_peak.lane(i),
             tau_nan: self.tau_nan.lane(i),
             // Counts of rows, exact in f64 below 2^53.
@@ -466,7 +504,7 @@ impl<A: Lane<Scalar = f64>> LaneAccumulator<A> {
             variation: self.variation.lane(i),
             last_abs_err: self.prev.as_ref().map_or([f64::NAN; 3], |p| b(&p.abs_err)),
             last_t: self.prev.as_ref().map_or(f64::NAN, |p| p.t),
-            last_sat: self.prev.as_ref().map_or([false; MAX_WHEELS], |p| mask3(&p.sat, i)),
+            last_sat: self.prev.as_ref().map_or([false; MAX_WHEELS], |p| wheel_mask(&p.sat, i)),
         }
     }
 
