@@ -340,7 +340,7 @@ impl<L: Lane> Allocator<L, L::Mask> {
     /// with `tau_min > tau_max` (a caller error) gets one of its limits.
     #[inline(always)]
     pub fn allocate(&self, u: &[L; 3], tau_min: &Wheels<L>, tau_max: &Wheels<L>) -> Allocated<L, L::Mask> {
-        let n = self.n;
+        let n = self.n.min(MAX_WHEELS);
         let zero = u[0].lit(0.0);
         let tau_cmd = distribute(&self.p, u, n);
         let mut tau = [zero; MAX_WHEELS];
@@ -400,7 +400,7 @@ impl<L: Lane> Allocator<L, L::Mask> {
         tau: &mut Wheels<L>,
         set: &mut WorkingSet<L::Mask>,
     ) -> (u32, L::Mask) {
-        let n = self.n;
+        let n = self.n.min(MAX_WHEELS);
         let b = &self.b;
         let h = &self.h;
         let zero = u[0].lit(0.0);
@@ -499,7 +499,7 @@ impl<L: Lane> Allocator<L, L::Mask> {
     /// a pivot is not positive or `x` not finite.
     #[inline(always)]
     fn solve_free(&self, c: &Wheels<L>, tau: &Wheels<L>, free: &[L::Mask; MAX_WHEELS]) -> (Wheels<L>, L::Mask) {
-        let n = self.n;
+        let n = self.n.min(MAX_WHEELS);
         let h = &self.h;
         let zero = c[0].lit(0.0);
         let one = zero.lit(1.0);

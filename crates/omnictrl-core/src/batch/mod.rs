@@ -193,7 +193,7 @@ impl BatchReal for f32 {
 /// What the batch does with every row of a chunk.
 pub(crate) trait ChunkSink<L: Lane> {
     /// Row `rec` of the runs `first .. first + count`, lanes `0 .. count`.
-    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>);
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>);
 }
 
 /// How lanes `L` of the runs give the `f64` lanes the metrics are kept on:
@@ -407,7 +407,7 @@ impl<T: BatchReal> Use<T> for TraceSink<'_> {
 
 impl<L: Lane> ChunkSink<L> for TraceSink<'_> {
     #[inline(always)]
-    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>) {
         for i in 0..count {
             let at = (first + i) * self.rows + rec.k;
             let f = |x: L| x.lane(i).to_f64_lossless();
@@ -524,7 +524,7 @@ struct MetricsSink<'a, L: Lane, W: Widen<L>> {
 
 impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
     #[inline(always)]
-    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>) {
         let aw = W::A::WIDTH;
         if rec.k == 0 {
             let wheels = rec.out.wheels;

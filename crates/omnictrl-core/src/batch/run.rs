@@ -50,7 +50,7 @@ impl<L: Lane> LanePlant<L> {
             A: gather_rows(like, n, |r| runs[r].plant.A),
             K: gather_rows(like, n, |r| runs[r].plant.K),
             B: gather_rows(like, n, |r| runs[r].plant.B),
-            n: runs[0].plant.n_wheels(),
+            n: runs[0].plant.n_wheels().min(MAX_WHEELS),
             fault,
         }
     }
@@ -150,7 +150,7 @@ fn rk4_step_at<L: Lane>(
 /// What one row records of every lane of a chunk.
 #[derive(Debug, Clone, Copy)]
 #[allow(dead_code)] // read by the streamed metrics
-pub(crate) struct LaneRecord<L: Lane> {
+pub(crate) struct LaneRecord<'o, L: Lane> {
     /// Row index k.
     pub k: usize,
     /// `t_k`, s.
@@ -164,8 +164,9 @@ pub(crate) struct LaneRecord<L: Lane> {
     pub vr: V3<L>,
     /// The shared disturbance at `t_k`.
     pub d: V3<L::Scalar>,
-    /// The controller's output at `t_k`.
-    pub out: LaneOutput<L>,
+    /// The controller's output at `t_k` (by reference: it holds every
+    /// wheel, and a row is handed on every period).
+    pub out: &'o LaneOutput<L>,
 }
 
 #[inline(always)]
@@ -234,7 +235,7 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
         let vm = [v[0] + nv[0], v[1] + nv[1], v[2] + nv[2]];
         let out = law.step(&mut state, like.splat(t), &qm, &vm, &rl, dt, r_ok);
         let (s, c) = if noisy { q[2].sin_cos() } else { (out.sin, out.cos) };
-        sink.row(first, n, &LaneRecord { k, t, q, v, vr: rotate_t(s, c, &rl.dq), reference: rl, d: d_now, out });
+        sink.row(first, n, &LaneRecord { k, t, q, v, vr: rotate_t(s, c, &rl.dq), reference: rl, d: d_now, out: &out });
         if k == spec.n_steps {
             break;
         }

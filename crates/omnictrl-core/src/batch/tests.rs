@@ -299,7 +299,7 @@ fn setup_of<T: Real>(variant: Variant, i: usize) -> Setup<T> {
 fn wheel_trace<T: BatchReal>(isa: Isa, setups: &[Setup<T>], spec: &SimSpec<T>) -> std::vec::Vec<[f64; 11]> {
     struct Wheels<'a>(usize, &'a mut std::vec::Vec<[f64; 11]>);
     impl<L: Lane> ChunkSink<L> for Wheels<'_> {
-        fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+        fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>) {
             for i in 0..count {
                 let f = |x: L| x.lane(i).to_f64_lossless();
                 let mut r = [0.0; 11];

@@ -145,7 +145,7 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
     /// The number of wheels.
     #[inline(always)]
     pub fn wheels(&self) -> usize {
-        self.allocator.n()
+        self.allocator.n().min(MAX_WHEELS)
     }
 
     /// [`crate::Controller::virtual_control`] with `(sin, cos)` of the heading given.
@@ -204,17 +204,6 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         let ds = [om * (-sin * w[0] + cos * w[1]), om * (-cos * w[0] - sin * w[1]), zero]; // (S^T)' w
         let st_dw = rotate_t(sin, cos, &dw);
         [ds[0] + st_dw[0], ds[1] + st_dw[1], ds[2] + st_dw[2]]
-    }
-
-    /// The torques of the demand `u` with the allocation `a`, the
-    /// saturation error and `B dtau` (with `a`'s B).
-    #[inline(always)]
-    fn allocate_with(&self, a: &Allocator<L, L::Mask>, u: &Vec3<L>) -> (Allocated<L, L::Mask>, Wheels<L>, Vec3<L>) {
-        let n = self.wheels();
-        let allocated = a.allocate(u, &self.sat.min, &self.sat.max); // (25)(34) tau = B^-1 [...], then (6)
-        let dtau = self.aux.delta_tau(&allocated.tau_cmd, &allocated.tau, n); // (7) or (21)
-        let b_dtau = apply(a.input_matrix(), &dtau, n); // B dtau, the input of (10)
-        (allocated, dtau, b_dtau)
     }
 
     /// Evaluates every term at the current state and time `t`; changes nothing.
@@ -280,19 +269,25 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
             u[i] = -damping - cross[i] - nn[i] + xi1_dot[i] - tau2; // (25)(34) bracket
         }
         // The allocation in force at t: the known fault's from its start on.
-        let (allocated, dtau, b_dtau) = match &self.fault {
+        let mixed;
+        let allocator = match &self.fault {
             Some(f) => {
                 let faulty = t.ge(f.start);
                 if faulty.all() {
-                    self.allocate_with(&f.allocator, &u)
+                    &f.allocator
                 } else if !faulty.any() {
-                    self.allocate_with(&self.allocator, &u)
+                    &self.allocator
                 } else {
-                    self.allocate_with(&Allocator::select(faulty, &f.allocator, &self.allocator), &u)
+                    mixed = Allocator::select(faulty, &f.allocator, &self.allocator);
+                    &mixed
                 }
             }
-            None => self.allocate_with(&self.allocator, &u),
+            None => &self.allocator,
         };
+        let n = self.wheels();
+        let allocated = allocator.allocate(&u, &self.sat.min, &self.sat.max); // (25)(34) tau = B^-1 [...], then (6)
+        let dtau = self.aux.delta_tau(&allocated.tau_cmd, &allocated.tau, n); // (7) or (21)
+        let b_dtau = apply(allocator.input_matrix(), &dtau, n); // B dtau, the input of (10)
         let b = self.barrier.params();
         let mut margin1 = [zero; 3];
         let mut margin2 = [zero; 3];
@@ -303,7 +298,7 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
             inside = inside & margin1[i].gt(zero) & margin2[i].gt(zero);
         }
         let mut finite = zero.mask(true);
-        for x in allocated.tau_cmd.iter().take(self.wheels()).chain(&allocated.unmet) {
+        for x in allocated.tau_cmd.iter().take(n).chain(&allocated.unmet) {
             finite = finite & x.is_finite();
         }
         Terms {
