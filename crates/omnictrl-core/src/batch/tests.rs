@@ -153,20 +153,29 @@ fn scalar_metrics<T: Real>(
     spec: &SimSpec<T>,
     bounds: ([f64; 3], [f64; 3]),
 ) -> (crate::sim::Summary, crate::metrics::RunMetrics) {
-    let (plant, ctrl, q0, v0) = setup::<T>(i);
+    metrics_alone(&setup::<T>(i), spec, bounds)
+}
+
+/// The streamed metrics of the run `setup` alone.
+fn metrics_alone<T: Real>(
+    setup: &Setup<T>,
+    spec: &SimSpec<T>,
+    bounds: ([f64; 3], [f64; 3]),
+) -> (crate::sim::Summary, crate::metrics::RunMetrics) {
+    let (plant, ctrl, q0, v0) = setup;
     let reference = Sinusoid::paper();
-    let mut state = ctrl.init_state(&q0, &v0, &reference.eval(T::zero()), &AuxState::default());
+    let mut state = ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default());
     let m = crate::metrics::MetricsSpec::for_run(spec, bounds.0, bounds.1, 2.0);
     crate::metrics::simulate_metrics(
-        &plant,
-        &ctrl,
+        plant,
+        ctrl,
         &reference,
         &SinusoidDisturbance::paper(),
         &NoNoise,
         &crate::faults::Faults::none(),
         spec,
-        &q0,
-        &v0,
+        q0,
+        v0,
         &mut state,
         &m,
         None,
@@ -382,24 +391,8 @@ fn every_robot_allocation_and_known_fault_agree_on_lanes() {
             Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), noise: None, spec: &spec };
         let metrics = BatchMetrics { bounds: &bounds, rms_window: 2.0, envelope_times: &[] };
         simulate_metrics(Isa::Scalar, &runs, shared, metrics, &mut out, &mut []).unwrap();
-        for (i, (plant, ctrl, q0, v0)) in setups.iter().enumerate() {
-            let mut state = ctrl.init_state(q0, v0, &reference.eval(0.0), &AuxState::default());
-            let m = crate::metrics::MetricsSpec::for_run(&spec, bounds[i].0, bounds[i].1, 2.0);
-            let (summary, alone) = crate::metrics::simulate_metrics(
-                plant,
-                ctrl,
-                &reference,
-                &SinusoidDisturbance::paper(),
-                &NoNoise,
-                &crate::faults::Faults::none(),
-                &spec,
-                q0,
-                v0,
-                &mut state,
-                &m,
-                None,
-            )
-            .unwrap();
+        for (i, setup) in setups.iter().enumerate() {
+            let (summary, alone) = metrics_alone(setup, &spec, bounds[i]);
             assert_eq!(out[i].summary, summary, "{variant:?} run {i}");
             assert_eq!(std::format!("{:?}", out[i].metrics), std::format!("{alone:?}"), "{variant:?} run {i}");
         }
