@@ -340,7 +340,21 @@ impl<L: Lane> Allocator<L, L::Mask> {
     /// with `tau_min > tau_max` (a caller error) gets one of its limits.
     #[inline(always)]
     pub fn allocate(&self, u: &[L; 3], tau_min: &Wheels<L>, tau_max: &Wheels<L>) -> Allocated<L, L::Mask> {
-        let n = self.n.min(MAX_WHEELS);
+        self.allocate_wheels(u, tau_min, tau_max, self.n)
+    }
+
+    /// [`allocate`](Self::allocate) with the wheel count given (it is the
+    /// allocator's own: a caller that knows it as a constant lets the loops
+    /// over the wheels be unrolled).
+    #[inline(always)]
+    pub(crate) fn allocate_wheels(
+        &self,
+        u: &[L; 3],
+        tau_min: &Wheels<L>,
+        tau_max: &Wheels<L>,
+        n: usize,
+    ) -> Allocated<L, L::Mask> {
+        let n = n.min(MAX_WHEELS);
         let zero = u[0].lit(0.0);
         let tau_cmd = distribute(&self.p, u, n);
         let mut tau = [zero; MAX_WHEELS];

@@ -187,7 +187,11 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
     ) -> LaneOutput<L> {
         let zero = dt.lit(0.0);
         let valid = finite3(q) & finite3(v) & dt.is_finite() & dt.gt(zero) & dt.mask(r_ok);
-        let terms = self.law.terms(s, t, q, v, r);
+        // The paper's three wheels as a constant: its loops over the wheels unrolled.
+        let terms = match self.law.wheels() {
+            3 => self.law.terms_wheels(s, t, q, v, r, 3),
+            n => self.law.terms_wheels(s, t, q, v, r, n),
+        };
         let a = &terms.allocated;
         let ok = valid & terms.finite;
         // What the log writes of the law's terms: finite exactly when this sum is 0.

@@ -78,7 +78,8 @@ impl<L: Lane> LanePlant<L> {
             let coriolis = k[i][0] * v[2] * v[1] - k[i][1] * v[2] * v[0]; // (5) K (w vy, -w vx)
             g[i] = damping + coriolis;
         }
-        let bt = apply(&self.B, tau, self.n);
+        // The paper's three wheels as a constant: the sum unrolled.
+        let bt = if self.n == 3 { apply(&self.B, tau, 3) } else { apply(&self.B, tau, self.n) };
         (rotate(sin, cos, v), [g[0] + bt[0] + d[0], g[1] + bt[1] + d[1], g[2] + bt[2] + d[2]])
         // (1), (5)/(8)
     }

@@ -216,6 +216,23 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         v: &Vec3<L>,
         reference: &RefPoint<L>,
     ) -> Terms<L, N, L::Mask> {
+        self.terms_wheels(state, t, q, v, reference, self.wheels())
+    }
+
+    /// [`Law::terms`] with the wheel count `n` given (the law's own: a caller
+    /// that passes it as a constant, the paper's three, has the loops over
+    /// the wheels unrolled).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn terms_wheels(
+        &self,
+        state: &State<L, N>,
+        t: L,
+        q: &Vec3<L>,
+        v: &Vec3<L>,
+        reference: &RefPoint<L>,
+        n: usize,
+    ) -> Terms<L, N, L::Mask> {
         let g = &self.backstepping;
         let aux = &state.aux;
         let zero = t.lit(0.0);
@@ -284,8 +301,7 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
             }
             None => &self.allocator,
         };
-        let n = self.wheels();
-        let allocated = allocator.allocate(&u, &self.sat.min, &self.sat.max); // (25)(34) tau = B^-1 [...], then (6)
+        let allocated = allocator.allocate_wheels(&u, &self.sat.min, &self.sat.max, n); // (25)(34) tau = B^-1 [...], then (6)
         let dtau = self.aux.delta_tau(&allocated.tau_cmd, &allocated.tau, n); // (7) or (21)
         let b_dtau = apply(allocator.input_matrix(), &dtau, n); // B dtau, the input of (10)
         let b = self.barrier.params();
