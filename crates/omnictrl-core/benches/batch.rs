@@ -5,6 +5,9 @@
 //! f64 and f32. Every variant is timed in turn, round after round, and the
 //! medians and their ratios are printed.
 //!
+//! The four-wheeled robots (`omni4`, `mecanum4`) with the optimal allocation
+//! are timed too, in f64, alone and on the best instruction set's lanes.
+//!
 //! `cargo bench -p omnictrl-core --features simd --bench batch [-- RUNS SECONDS ROUNDS [ONLY]]`
 //! (`ONLY`: time only the variants whose name contains it, e.g. to profile one).
 
@@ -15,7 +18,8 @@ use omnictrl_core::batch::{self, BatchMetrics, BatchReal, BatchRun, Isa, Run, Sh
 use omnictrl_core::metrics::{self, MetricsSpec};
 use omnictrl_core::reference::{Sinusoid, SinusoidDisturbance, Trajectory};
 use omnictrl_core::sim::{NoNoise, SimSpec};
-use omnictrl_core::{Controller, ControllerParams, ParamGroup, Plant, PlantParams, Real};
+use omnictrl_core::allocation::AllocationMode;
+use omnictrl_core::{Controller, ControllerParams, Layout, ParamGroup, Plant, PlantParams, Preset, Real, Saturation};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -29,6 +33,19 @@ fn setup<T: Real>(i: usize) -> Setup<T> {
     let q0 = [T::lit(0.4 - 0.1 * (f - 1.0)), T::lit(-0.4), T::lit(0.3)];
     let c = Controller::new(ControllerParams::paper()).unwrap();
     (Plant::new(p, ParamGroup::Plant).unwrap(), c, q0, [T::lit(0.1); 3])
+}
+
+/// [`setup`] on the four-wheeled robot `preset` with the optimal allocation
+/// (the studies of `omni4` and `mecanum4`).
+fn setup_four<T: Real>(preset: Preset, i: usize) -> Setup<T> {
+    let (plant, _, q0, v0) = setup::<T>(i);
+    let layout = Layout::Preset(preset);
+    let plant = Plant::with_layout(*plant.params(), &layout, ParamGroup::Plant).unwrap();
+    let mut p = ControllerParams::paper();
+    p.robot = layout;
+    p.saturation = Saturation::uniform(layout.n_wheels(), T::lit(-300.0), T::lit(300.0));
+    p.allocation = AllocationMode::optimal();
+    (plant, Controller::new(p).unwrap(), q0, v0)
 }
 
 /// What a run is made of: plant, controller, `q(0)`, `V(0)`.
@@ -97,6 +114,8 @@ fn main() {
     let steps = seconds * 1000;
     let s64: Vec<_> = (0..n).map(setup::<f64>).collect();
     let s32: Vec<_> = (0..n).map(setup::<f32>).collect();
+    let omni4: Vec<_> = (0..n).map(|i| setup_four::<f64>(Preset::Omni4, i)).collect();
+    let mecanum4: Vec<_> = (0..n).map(|i| setup_four::<f64>(Preset::Mecanum4, i)).collect();
     let spec64 = SimSpec { dt: 1e-3, substeps: 1, n_steps: steps };
     let spec32 = SimSpec { dt: 1e-3f32, substeps: 1, n_steps: steps };
     let mut out = vec![batch_blank(); n];
@@ -117,6 +136,20 @@ fn main() {
             Box::new(move |o| lanes(isa, a, b, o)),
         ));
     }
+    cases.push(("omni4 f64 alone", Box::new(|_| alone(&omni4, &spec64))));
+    cases.push(("mecanum4 f64 alone", Box::new(|_| alone(&mecanum4, &spec64))));
+    if let Some(best) = Isa::ALL.into_iter().find(|i| i.available() && *i != Isa::Auto) {
+        let (a, b) = (&omni4, &spec64);
+        cases.push((
+            Box::leak(format!("omni4 f64 lanes on {}", best.name()).into_boxed_str()),
+            Box::new(move |o| lanes(best, a, b, o)),
+        ));
+        let (a, b) = (&mecanum4, &spec64);
+        cases.push((
+            Box::leak(format!("mecanum4 f64 lanes on {}", best.name()).into_boxed_str()),
+            Box::new(move |o| lanes(best, a, b, o)),
+        ));
+    }
     if let Some(only) = words.get(3) {
         cases.retain(|(name, _)| name.contains(only.as_str()));
     }
@@ -135,7 +168,7 @@ fn main() {
     let alone_of =
         |p: &str| cases.iter().position(|(n, _)| n.starts_with(p) && n.contains("alone")).map_or(f64::NAN, |k| med[k]);
     for (k, (name, _)) in cases.iter().enumerate() {
-        let base = alone_of(&name[..3]);
+        let base = alone_of(name.split(" lanes").next().unwrap_or(name).split(" alone").next().unwrap_or(name));
         println!("{:<26} {:>10.3} {:>14.2} {:>10.2}", name, med[k], total / med[k] / 1e6, base / med[k]);
     }
 }
