@@ -13,12 +13,12 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)] // benchmark set-up, not library code
 
+use omnictrl_core::allocation::AllocationMode;
 use omnictrl_core::antiwindup::AuxState;
 use omnictrl_core::batch::{self, BatchMetrics, BatchReal, BatchRun, Isa, Run, Shared};
 use omnictrl_core::metrics::{self, MetricsSpec};
 use omnictrl_core::reference::{Sinusoid, SinusoidDisturbance, Trajectory};
 use omnictrl_core::sim::{NoNoise, SimSpec};
-use omnictrl_core::allocation::AllocationMode;
 use omnictrl_core::{Controller, ControllerParams, Layout, ParamGroup, Plant, PlantParams, Preset, Real, Saturation};
 use std::hint::black_box;
 use std::time::Instant;
