@@ -136,18 +136,13 @@ fn main() {
             Box::new(move |o| lanes(isa, a, b, o)),
         ));
     }
-    cases.push(("omni4 f64 alone", Box::new(|_| alone(&omni4, &spec64))));
-    cases.push(("mecanum4 f64 alone", Box::new(|_| alone(&mecanum4, &spec64))));
-    if let Some(best) = Isa::ALL.into_iter().find(|i| i.available() && *i != Isa::Auto) {
-        let (a, b) = (&omni4, &spec64);
+    let best = Isa::ALL.into_iter().find(|i| i.available() && *i != Isa::Auto).unwrap_or(Isa::Scalar);
+    for (robot, setups) in [("omni4", &omni4), ("mecanum4", &mecanum4)] {
+        let spec = &spec64;
+        cases.push((Box::leak(format!("{robot} f64 alone").into_boxed_str()), Box::new(move |_| alone(setups, spec))));
         cases.push((
-            Box::leak(format!("omni4 f64 lanes on {}", best.name()).into_boxed_str()),
-            Box::new(move |o| lanes(best, a, b, o)),
-        ));
-        let (a, b) = (&mecanum4, &spec64);
-        cases.push((
-            Box::leak(format!("mecanum4 f64 lanes on {}", best.name()).into_boxed_str()),
-            Box::new(move |o| lanes(best, a, b, o)),
+            Box::leak(format!("{robot} f64 lanes on {}", best.name()).into_boxed_str()),
+            Box::new(move |o| lanes(best, setups, spec, o)),
         ));
     }
     if let Some(only) = words.get(3) {
