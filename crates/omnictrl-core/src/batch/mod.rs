@@ -8,11 +8,18 @@
 //! the timing, the reference and the disturbance.
 //!
 //! Every lane computes what [`crate::sim::simulate`] computes for its run:
-//! the same operations in the same order, no fused multiply-add. The lanes
+//! the same operations in the same order, no fused multiply-add (it is the
+//! same law, [`crate::controller::Controller`]'s, on lanes). The lanes
 //! differ from the scalar path only where a vector type evaluates `sin`,
 //! `cos` or `exp` with its own kernels ([`crate::lanes::kernels`]); the
-//! scalar fallback and the 1-wide lanes use the scalar functions and agree
-//! bit for bit.
+//! scalar fallback ([`Isa::Scalar`]) and the 1-wide lanes use the scalar
+//! functions and agree bit for bit.
+//!
+//! Every robot (3 to 8 wheels, the runs of a batch of one wheel count), both
+//! allocations (the optimal one's active set per lane) and a wheel that
+//! fails (the plant's, and the controller's known fault, from each lane's
+//! start time) are on lanes. The trace ([`simulate_trace`]) holds the first
+//! three wheels' torques; the metrics, every wheel's.
 //!
 //! The instruction set is chosen at run time ([`Isa::Auto`]: AVX-512,
 //! AVX2 + FMA, NEON, or scalar) with the `simd` feature; without it the
@@ -35,7 +42,7 @@ use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
 use crate::sim::SimSpec;
 use crate::sim::Summary;
-use crate::wheels::{MAX_WHEELS, MIN_WHEELS};
+use crate::wheels::{first3, MAX_WHEELS, MIN_WHEELS};
 
 use run::{run_chunk, LaneRecord};
 
@@ -186,7 +193,7 @@ impl BatchReal for f32 {
 /// What the batch does with every row of a chunk.
 pub(crate) trait ChunkSink<L: Lane> {
     /// Row `rec` of the runs `first .. first + count`, lanes `0 .. count`.
-    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>);
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>);
 }
 
 /// How lanes `L` of the runs give the `f64` lanes the metrics are kept on:
@@ -260,22 +267,16 @@ trait Use<T: BatchReal> {
     fn sink<L: Lane<Scalar = T>, W: Widen<L>>(self, widen: W) -> impl ChunkSink<L>;
 }
 
-/// Checks the runs can share lanes and their timing.
+/// Checks the runs can share lanes and their timing: every run's law
+/// against the first's (`law::check`), and their plants of one wheel count.
 fn check<T: Real, const N: usize>(runs: &[Run<'_, T, N>], spec: &SimSpec<T>) -> Result<(), Error> {
     spec.validate()?;
-    for (run, r) in runs.iter().enumerate() {
-        let kiwi = r.plant.geometry().preset_kind() == Some(crate::robot::Preset::Kiwi);
-        if !kiwi || r.plant.fault().is_some() {
-            return Err(Error::NotOnLanes { field: if kiwi { "faults.wheel" } else { "robot" }, run });
-        }
-        law::check(&[r.controller]).map_err(|e| match e {
-            Error::NotOnLanes { field, .. } => Error::NotOnLanes { field, run },
-            other => other,
-        })?;
-    }
     let Some(r0) = runs.first() else { return Ok(()) };
     // Every run against the first.
-    for (i, r) in runs.iter().enumerate().skip(1) {
+    for (i, r) in runs.iter().enumerate() {
+        if r.plant.n_wheels() != r0.plant.n_wheels() {
+            return Err(Error::MixedBatch { field: "robot.wheels", run: i });
+        }
         let pair = [r0.controller, r.controller];
         law::check(&pair).map_err(|e| match e {
             Error::MixedBatch { field, .. } => Error::MixedBatch { field, run: i },
@@ -406,11 +407,11 @@ impl<T: BatchReal> Use<T> for TraceSink<'_> {
 
 impl<L: Lane> ChunkSink<L> for TraceSink<'_> {
     #[inline(always)]
-    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>) {
         for i in 0..count {
             let at = (first + i) * self.rows + rec.k;
             let f = |x: L| x.lane(i).to_f64_lossless();
-            let (q, tau) = (&rec.q, &rec.out.tau);
+            let (q, tau) = (&rec.q, &first3(&rec.out.tau));
             if let Some(dst) = self.out.get_mut(at) {
                 *dst = [f(q[0]), f(q[1]), f(q[2]), f(tau[0]), f(tau[1]), f(tau[2])];
             }
@@ -527,18 +528,16 @@ struct MetricsSink<'a, L: Lane, W: Widen<L>> {
 
 impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
     #[inline(always)]
-    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>) {
         let aw = W::A::WIDTH;
         if rec.k == 0 {
             self.summary = [Summary::default(); MAX_WIDTH];
             for g in 0..self.groups {
                 let lane_run = |i: usize| first + (g * aw + i).min(count.saturating_sub(1));
-                let b1 = crate::batch::law::gather3(self.like, aw, |i| {
-                    self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.0)
-                });
-                let b2 = crate::batch::law::gather3(self.like, aw, |i| {
-                    self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.1)
-                });
+                let b1 =
+                    crate::lanes::gather3(self.like, aw, |i| self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.0));
+                let b2 =
+                    crate::lanes::gather3(self.like, aw, |i| self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.1));
                 self.acc[g] = Accumulator::with_bounds(self.spec, self.wheels, b1, b2).ok();
                 // This group's runs' envelope rows, split off the rest.
                 let lanes = count.saturating_sub(g * aw).min(aw);
@@ -571,14 +570,12 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
         for &x in &rec.d {
             probe = probe + zero.splat(x) * zero;
         }
-        for v in [&rec.reference.dq, &out.tau_cmd] {
-            for &x in v.iter() {
-                probe = probe + x * zero;
-            }
+        let (w, wheels) = (self.widen, self.wheels.min(out.tau.len()));
+        for &x in rec.reference.dq.iter().chain(&out.tau_cmd[..wheels]) {
+            probe = probe + x * zero;
         }
         let finite = probe.le(zero) & probe.ge(zero);
         let input_ok = out.input_ok & out.finite_ok;
-        let (w, wheels) = (self.widen, self.wheels.min(out.tau.len()));
         for g in 0..self.groups {
             let zero = self.like.lit(0.0);
             let (mut tau, mut sat) = ([zero; MAX_WHEELS], [zero.mask(false); MAX_WHEELS]);
