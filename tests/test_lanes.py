@@ -40,7 +40,14 @@ def _variants(name: str, n: int) -> list:
     return [apply_changes(base, c) for c in changes]
 
 
-@pytest.mark.parametrize("name", ["paper", "mismatch", "noisy", "paper-tight"])
+ROBOTS = ["omni4", "mecanum4", "omni4-wheel-fault"]
+#: How far a lane may drift from its run alone: the vector kernels' ulp of
+#: difference reaches the metrics through the optimal allocation's active
+#: set (a wheel held one period apart) more than through the paper's clip.
+ROBOT_RTOL = 1e-9
+
+
+@pytest.mark.parametrize("name", ["paper", "mismatch", "noisy", "paper-tight", *ROBOTS])
 @pytest.mark.parametrize("isa", ["auto", "avx2", "scalar"])
 def test_every_lane_has_the_figures_of_its_run_alone(name: str, isa: str) -> None:
     scenarios = _variants(name, 5)
@@ -50,11 +57,29 @@ def test_every_lane_has_the_figures_of_its_run_alone(name: str, isa: str) -> Non
     except ValueError as exc:  # a CPU without AVX2
         pytest.skip(str(exc))
     assert width >= 1 and envelope is not None and envelope.shape == (5, 31, 3)
+    rtol = ROBOT_RTOL if name in ROBOTS and isa != "scalar" else 1e-12
     for i, scenario in enumerate(scenarios):
         alone, env_alone, _ = metrics_in_core(scenario, t_grid=grid)
-        _assert_same(alone, metrics[i])
-        np.testing.assert_allclose(envelope[i], env_alone, rtol=1e-12, atol=1e-15)
-        _assert_same(compute(run_in_core(scenario)[0]), metrics[i])
+        _assert_same(alone, metrics[i], rtol)
+        np.testing.assert_allclose(envelope[i], env_alone, rtol=rtol, atol=1e-15)
+        _assert_same(compute(run_in_core(scenario)[0]), metrics[i], rtol)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_four_wheels_the_optimal_allocation_and_a_failing_wheel_share_lanes(name: str) -> None:
+    scenarios = _variants(name, 4)
+    try:
+        _, _, _, width = metrics_in_lanes(scenarios, isa="avx2")
+    except ValueError as exc:  # a CPU without AVX2
+        pytest.skip(str(exc))
+    assert width == 4
+
+
+def test_robots_of_other_wheel_counts_run_in_batches_of_their_own() -> None:
+    mixed = [*_variants("paper", 2), *_variants("omni4", 2)]
+    metrics, _, _, _ = metrics_in_lanes(mixed)
+    for scenario, m in zip(mixed, metrics, strict=True):
+        _assert_same(metrics_in_core(scenario)[0], m, ROBOT_RTOL)
 
 
 def test_runs_that_cannot_share_lanes_run_alone() -> None:

@@ -34,8 +34,11 @@ RTOL = 1e-12
 ATOL = 1e-15
 
 
-def _assert_same(reference: Mapping[str, Any], streamed: Mapping[str, Any]) -> float:
-    """Assert that two metrics dicts agree key by key; return the worst relative difference."""
+def _assert_same(
+    reference: Mapping[str, Any], streamed: Mapping[str, Any], rtol: float = RTOL
+) -> float:
+    """Assert that two metrics dicts agree key by key (to ``rtol`` relative); return the worst
+    relative difference."""
     assert list(streamed) == list(reference)
     worst = 0.0
     for key, expected in reference.items():
@@ -50,7 +53,7 @@ def _assert_same(reference: Mapping[str, Any], streamed: Mapping[str, Any]) -> f
             assert type(a) is type(b), (key, a, b)
             if isinstance(a, float):
                 diff = abs(a - b)
-                assert diff <= max(RTOL * abs(a), ATOL), (key, a, b)
+                assert diff <= max(rtol * abs(a), ATOL), (key, a, b)
                 if diff:
                     worst = max(worst, diff / abs(a))
             else:

@@ -13,7 +13,6 @@ use omnictrl_core::metrics::simulate_metrics as run_streamed;
 use omnictrl_core::metrics::{Accumulator, ErrorSampler, MetricsSpec, RunMetrics, DEFAULT_RMS_WINDOW};
 use omnictrl_core::noise::Signals;
 use omnictrl_core::reference::{Disturbance, Reference, SinusoidSum, Trajectory};
-use omnictrl_core::robot::Preset;
 use omnictrl_core::sim::Summary;
 use omnictrl_core::wheels::MAX_WHEELS;
 use omnictrl_core::{Controller, TrackingController};
@@ -177,13 +176,13 @@ pub(crate) fn simulate_metrics_envelope<'py>(
 }
 
 /// The paper's controller of `s` if the run can go on the lanes: the
-/// paper's law in f64 on the paper's three-wheeled robot (the kiwi preset),
-/// with the clip allocation, every wheel sound and no other fault (what the
-/// core's batch takes; any other run goes alone, through the scalar simulator).
+/// paper's law in f64, on any robot and allocation, a failing wheel
+/// included, without the faults of `[faults]` (what the core's batch takes;
+/// any other run goes alone, through the scalar simulator). The runs of one
+/// batch share their wheel count ([`batches`]).
 fn on_lanes(s: &Setup) -> Option<&Controller<f64>> {
     let Law::Paper(c) = &s.law else { return None };
-    let kiwi = s.plant.geometry().preset_kind() == Some(Preset::Kiwi);
-    (kiwi && s.plant.fault().is_none() && s.faults.is_none() && shareable(c, c)).then_some(c)
+    (s.faults.is_none() && shareable(c, c)).then_some(c)
 }
 
 /// Indices of `setups` in batches whose runs can share lanes ([`on_lanes`])
@@ -199,6 +198,7 @@ fn batches(setups: &[Setup]) -> Vec<Vec<usize>> {
         let joins = |g: &Vec<usize>| {
             let r = &setups[g[0]];
             on_lanes(r).is_some_and(|rc| shareable(rc, c))
+                && r.plant.n_wheels() == s.plant.n_wheels()
                 && r.reference == s.reference
                 && r.disturbance == s.disturbance
                 && r.noise.disturbance == s.noise.disturbance
@@ -281,10 +281,7 @@ pub(crate) fn simulate_batch_trace<'py>(
             )));
         }
         if on_lanes(s).is_none() {
-            return Err(PyValueError::new_err(format!(
-                "configs[{i}]: the lanes run the paper's three-wheeled robot (robot = kiwi) with the clip \
-                 allocation and every wheel sound"
-            )));
+            return Err(PyValueError::new_err(format!("configs[{i}]: the lanes run configs without [faults]")));
         }
         if s.spec != first.spec {
             return Err(PyValueError::new_err(format!(
