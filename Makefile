@@ -194,13 +194,14 @@ py-test: develop
 	$(PY) -m pytest -q -n auto
 	$(PY) -m pytest -q --doctest-modules python/omnictrl
 
-## bench: criterion benches (native CPU), the end-to-end Python benchmarks and the peers (Numba, C) of a single run; today against the baseline's build (benchmarks/baseline), flagged SLOWER above 5 %; their figures into benchmarks/results.md and README.md
+## bench: criterion benches (native CPU), the end-to-end Python benchmarks and the peers (Numba, C) of a single run, the lanes against their targets (JAX); today against the baseline's build (benchmarks/baseline), flagged SLOWER above 5 %; their figures into benchmarks/results.md and README.md
 bench: develop
 	RUSTFLAGS="$(NATIVE)" CARGO_TARGET_DIR=$(NATIVE_DIR) cargo bench -p omnictrl-core
 	$(PY) benchmarks/paper.py
 	$(PY) benchmarks/single_run.py
 	$(PY) benchmarks/montecarlo.py
 	$(PY) benchmarks/mujoco_speed.py
+	$(PY) benchmarks/targets.py --cli --record
 	RUSTFLAGS="$(NATIVE)" $(PY) benchmarks/regression.py
 	$(PY) benchmarks/report.py --criterion-dir $(NATIVE_DIR)/criterion
 

@@ -49,24 +49,7 @@ from pathlib import Path
 from typing import Any
 
 import provenance  # benchmarks/, the script's own directory
-
-PIN_ENV = {
-    "XLA_FLAGS": "--xla_force_host_platform_device_count=1 --xla_cpu_multi_thread_eigen=false",
-    "OMP_NUM_THREADS": "1",
-    "NUMBA_NUM_THREADS": "1",
-    "OPENBLAS_NUM_THREADS": "1",
-    "MKL_NUM_THREADS": "1",
-}
-
-
-def _pin(cpu: int, xla_max_isa: str | None) -> None:
-    """Run on one CPU; one thread for XLA, Numba and BLAS (before they are imported)."""
-    for key, value in PIN_ENV.items():
-        os.environ.setdefault(key, value)
-    if xla_max_isa:
-        os.environ["XLA_FLAGS"] += f" --xla_cpu_max_isa={xla_max_isa}"
-    if hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, {cpu})
+from peers import pin
 
 
 def _machine() -> str:
@@ -235,7 +218,7 @@ def main() -> None:
 
 def _run(args: argparse.Namespace) -> None:
     """Pin to one CPU, check the peers, then time the single run and the study."""
-    _pin(args.cpu, args.xla_max_isa)
+    pin(args.cpu, args.xla_max_isa)
 
     import jax
     import numba
