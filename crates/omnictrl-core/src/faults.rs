@@ -23,11 +23,16 @@
 //! here allocates. [`Faults`] never changes after [`Faults::new`]; what
 //! evolves (the delay line, held values, wheel counts) is a [`FaultState`].
 
+#[cfg(test)]
+#[cfg(feature = "simd")]
+mod lane_tests;
+pub mod lanes;
 pub mod sensor;
 #[cfg(test)]
 mod tests;
 
 use crate::error::{finite, non_negative, Error};
+use crate::lanes::{Lane, LaneMask};
 use crate::linalg::Vec3;
 use crate::plant::{Layout, ParamGroup, Plant, PlantParams};
 use crate::random::{streams as stream, unit};
@@ -37,7 +42,9 @@ use crate::saturation::Saturation;
 use crate::tracking::RefPoint;
 use crate::wheels::{Wheels, MAX_WHEELS};
 
-pub use sensor::{FaultState, StuckSensor, MAX_DELAY_PERIODS};
+pub use lanes::PerLane;
+use lanes::{mask_of, of_lane};
+pub use sensor::{FaultState, Sensed, SensorState, StuckSensor, MAX_DELAY_PERIODS};
 
 /// When a fault acts: on `[start, start + duration)`, s. A duration of
 /// `+inf` lasts to the end of the run.
@@ -397,36 +404,108 @@ impl<T: Real> Faults<T> {
         self.spec == Self::none().spec
     }
 
-    /// Whether the random fault of `stream` with probability `rate` fires at period `k`.
+    /// The first fault (the scenario key of its size) whose kind, size or window
+    /// differs between `self` and `other`; `None` when they differ at most
+    /// by their seed: the runs can then share one schedule on lanes.
+    pub fn schedule_differs(&self, other: &Self) -> Option<&'static str> {
+        let (a, b) = (&self.spec, &other.spec);
+        [
+            ("faults.delay_periods", a.delay == b.delay),
+            ("faults.missed_rate", a.missed == b.missed),
+            ("faults.jitter", a.jitter == b.jitter),
+            ("faults.encoder_cpr", a.encoders == b.encoders),
+            ("faults.dropout_rate", a.dropout == b.dropout),
+            ("faults.outlier_size", a.outliers == b.outliers),
+            ("faults.stuck", a.stuck == b.stuck),
+            ("faults.bias_q", a.bias == b.bias),
+            ("faults.torque_limit_scale", a.torque_limit == b.torque_limit),
+            ("faults.payload_mass", a.payload == b.payload),
+            ("faults.pulse", a.pulse == b.pulse),
+            ("faults.reference_jump", a.reference_jump == b.reference_jump),
+        ]
+        .into_iter()
+        .find_map(|(field, same)| (!same).then_some(field))
+    }
+
+    /// The seed of the random faults, as the seeds of one lane.
     #[inline(always)]
-    fn fires(&self, events: Option<&Random<T>>, stream: u64, k: usize, t: T) -> bool {
+    fn seeds(&self) -> &[u64] {
+        core::slice::from_ref(&self.spec.seed)
+    }
+
+    /// Whether the random fault of `stream` with probability `rate` fires at
+    /// period `k`, on each lane (lane `i` drawing with `seeds[i]`).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn fires<L: Lane<Scalar = T>>(
+        &self,
+        like: L,
+        seeds: &[u64],
+        events: Option<&Random<T>>,
+        stream: u64,
+        k: usize,
+        t: T,
+    ) -> L::Mask {
         match events {
-            Some(e) if e.window.contains(t) => unit(self.spec.seed, stream, k as u64) < e.rate.to_f64_lossless(),
-            _ => false,
+            Some(e) if e.window.contains(t) => {
+                let rate = e.rate.to_f64_lossless();
+                mask_of(like, seeds, |seed| unit(seed, stream, k as u64) < rate)
+            }
+            _ => like.mask(false),
         }
     }
 
     /// Whether the controller misses period `k` (never the first).
     #[inline(always)]
     pub fn missed(&self, k: usize, t: T) -> bool {
-        k > 0 && self.fires(self.spec.missed.as_ref(), stream::MISSED, k, t)
+        self.missed_lanes(t.lane1(), self.seeds(), k, t)
+    }
+
+    /// [`Faults::missed`] of each lane, lane `i` drawing with `seeds[i]`
+    /// (the last seed past them): a lane that misses holds its last torque.
+    #[inline(always)]
+    pub fn missed_lanes<L: Lane<Scalar = T>>(&self, like: L, seeds: &[u64], k: usize, t: T) -> L::Mask {
+        if k == 0 {
+            return like.mask(false);
+        }
+        self.fires(like, seeds, self.spec.missed.as_ref(), stream::MISSED, k, t)
     }
 
     /// How late the torque of period `k` reaches the wheels, s (0 without jitter).
     #[inline(always)]
     pub fn lateness(&self, k: usize, t: T) -> T {
+        self.lateness_lanes(t.lane1(), self.seeds(), k, t).map_or(T::zero(), |late| late.lane(0))
+    }
+
+    /// [`Faults::lateness`] of each lane, lane `i` drawing with `seeds[i]`;
+    /// `None` outside the jitter's window (every lane on time).
+    #[inline(always)]
+    pub fn lateness_lanes<L: Lane<Scalar = T>>(&self, like: L, seeds: &[u64], k: usize, t: T) -> Option<L> {
         match &self.spec.jitter {
-            Some(j) if j.window.contains(t) => j.max * T::lit(unit(self.spec.seed, stream::JITTER, k as u64)),
-            _ => T::zero(),
+            Some(j) if j.window.contains(t) => {
+                Some(like.from_fn(|i| j.max * T::lit(unit(of_lane(seeds, i), stream::JITTER, k as u64))))
+            }
+            _ => None,
         }
+    }
+
+    /// Whether a payload is on over the period starting at `t`.
+    #[inline(always)]
+    pub fn payload_on(&self, t: T) -> bool {
+        self.spec.payload.as_ref().is_some_and(|p| p.window.contains(t))
+    }
+
+    /// The plant with the payload on (`None` without a payload).
+    pub fn loaded(&self) -> Option<&Plant<T>> {
+        self.loaded.as_ref()
     }
 
     /// The plant that moves over the period starting at `t`: `nominal`, or
     /// the loaded one while a payload is on.
     #[inline(always)]
     pub fn plant_at<'a>(&'a self, t: T, nominal: &'a Plant<T>) -> &'a Plant<T> {
-        match (&self.spec.payload, &self.loaded) {
-            (Some(p), Some(loaded)) if p.window.contains(t) => loaded,
+        match &self.loaded {
+            Some(loaded) if self.payload_on(t) => loaded,
             _ => nominal,
         }
     }
@@ -464,22 +543,38 @@ impl<T: Real> Faults<T> {
         Pulsed { inner: disturbance, pulse: self.spec.pulse }
     }
 
-    /// Whether the random pose dropout fires at period `k`.
+    /// Whether the random pose dropout fires at period `k`, on each lane.
     #[inline(always)]
-    pub(crate) fn dropout(&self, k: usize, t: T) -> bool {
-        self.fires(self.spec.dropout.as_ref(), stream::DROPOUT, k, t)
+    pub(crate) fn dropout_lanes<L: Lane<Scalar = T>>(&self, like: L, seeds: &[u64], k: usize, t: T) -> L::Mask {
+        self.fires(like, seeds, self.spec.dropout.as_ref(), stream::DROPOUT, k, t)
     }
 
-    /// The spike on the position at period `k` (zero when none fires).
+    /// The lanes whose position carries a spike at period `k`, and the
+    /// spike of each lane; `None` when no lane's fires. The directions are
+    /// the scalar functions' lane by lane (exact on every lane).
     #[inline(always)]
-    pub(crate) fn outlier(&self, k: usize, t: T) -> Option<[T; 2]> {
+    pub(crate) fn outlier_lanes<L: Lane<Scalar = T>>(
+        &self,
+        like: L,
+        seeds: &[u64],
+        k: usize,
+        t: T,
+    ) -> Option<(L::Mask, [L; 2])> {
         let o = self.spec.outliers.as_ref()?;
-        if !self.fires(Some(&o.events), stream::OUTLIER, k, t) {
+        let fired = self.fires(like, seeds, Some(&o.events), stream::OUTLIER, k, t);
+        if !fired.any() {
             return None;
         }
-        let phi = T::lit(core::f64::consts::TAU * unit(self.spec.seed, stream::OUTLIER_DIRECTION, k as u64));
-        let (s, c) = phi.sin_cos_fast();
-        Some([o.size * c, o.size * s])
+        let direction = |i: usize| {
+            let u = unit(of_lane(seeds, i), stream::OUTLIER_DIRECTION, k as u64);
+            T::lit(core::f64::consts::TAU * u).sin_cos_fast() // (sin, cos) of a uniform angle
+        };
+        let mut each = [(T::zero(), T::zero()); crate::batch::MAX_WIDTH];
+        for (i, sc) in each.iter_mut().enumerate().take(L::WIDTH) {
+            *sc = direction(i);
+        }
+        let at = |i: usize| of_lane(&each[..L::WIDTH.min(each.len())], i);
+        Some((fired, [like.from_fn(|i| o.size * at(i).1), like.from_fn(|i| o.size * at(i).0)]))
     }
 }
 

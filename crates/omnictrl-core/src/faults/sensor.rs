@@ -4,8 +4,15 @@
 //! encoders (the velocity replaced by its estimate from quantised counts),
 //! a bias, an outlier, a stuck sensor, a pose dropout and the transport
 //! delay. Each stage acts only inside its window.
+//!
+//! The stages are written once over lanes ([`Faults::measure_lanes`]): the
+//! scalar loop runs them one lane wide ([`Faults::measure`]), the batch
+//! simulator on a chunk of runs that share the schedule, each lane with its
+//! own plant, draws and held values.
 
+use super::lanes::PerLane;
 use super::{FaultFlags, Faults};
+use crate::lanes::{Lane, LaneMask, V3};
 use crate::linalg::Vec3;
 use crate::plant::Plant;
 use crate::real::Real;
@@ -26,22 +33,47 @@ pub enum StuckSensor {
     Both,
 }
 
-/// What the sensor faults carry from one period to the next. Start it with
-/// [`FaultState::new`] for each run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FaultState<T> {
+/// What the sensor faults carry from one period to the next, one run per
+/// lane of `L`: the scalar loop's is a [`FaultState`]. The runs of a chunk
+/// share the faults' schedule, so what is kept, and when, is the same for
+/// every lane; only the values differ.
+#[derive(Debug, Clone, Copy)]
+pub struct SensorState<L: Lane> {
     /// The last `MAX_DELAY_PERIODS + 1` measurements, a ring.
-    line: [(Vec3<T>, Vec3<T>); MAX_DELAY_PERIODS + 1],
+    line: [(V3<L>, V3<L>); MAX_DELAY_PERIODS + 1],
     /// Measurements written to the ring.
     written: usize,
     /// The pose delivered last period (what a dropout holds).
-    held_pose: Option<Vec3<T>>,
+    held_pose: Option<V3<L>>,
     /// The stuck sensor's frozen values.
-    frozen: Option<(Vec3<T>, Vec3<T>)>,
+    frozen: Option<(V3<L>, V3<L>)>,
     /// Wheel angles, rad, integrated from the true wheel speeds (trapezoid rule).
-    angle: Wheels<T>,
+    angle: Wheels<L>,
     /// The wheel speeds of the last period, rad/s.
-    speed: Wheels<T>,
+    speed: Wheels<L>,
+}
+
+impl<L: Lane> SensorState<L> {
+    /// The state at the start of a run, on the lanes of `like`.
+    pub fn new(like: L) -> Self {
+        let z = [like.lit(0.0); 3];
+        SensorState {
+            line: [(z, z); MAX_DELAY_PERIODS + 1],
+            written: 0,
+            held_pose: None,
+            frozen: None,
+            angle: [like.lit(0.0); MAX_WHEELS],
+            speed: [like.lit(0.0); MAX_WHEELS],
+        }
+    }
+}
+
+/// What the sensor faults carry from one period to the next in the scalar
+/// loop ([`crate::sim::simulate_faulty`]): a [`SensorState`] one lane wide.
+/// Start it with [`FaultState::new`] for each run.
+#[derive(Debug, Clone, Copy)]
+pub struct FaultState<T: Real> {
+    lanes: SensorState<T::Lane1>,
 }
 
 impl<T: Real> Default for FaultState<T> {
@@ -53,15 +85,27 @@ impl<T: Real> Default for FaultState<T> {
 impl<T: Real> FaultState<T> {
     /// The state at the start of a run.
     pub fn new() -> Self {
-        let z = [T::zero(); 3];
-        FaultState {
-            line: [(z, z); MAX_DELAY_PERIODS + 1],
-            written: 0,
-            held_pose: None,
-            frozen: None,
-            angle: [T::zero(); MAX_WHEELS],
-            speed: [T::zero(); MAX_WHEELS],
-        }
+        FaultState { lanes: SensorState::new(T::zero().lane1()) }
+    }
+}
+
+/// The sensor faults that acted on a period: the bits every lane shares
+/// (their windows) and, per lane, the random ones.
+#[derive(Debug, Clone, Copy)]
+pub struct Sensed<M> {
+    /// [`FaultFlags::ENCODERS`], [`FaultFlags::BIAS`], [`FaultFlags::STUCK`], [`FaultFlags::DELAY`].
+    pub shared: FaultFlags,
+    /// Lanes whose pose was held ([`FaultFlags::DROPOUT`]).
+    pub dropout: M,
+    /// Lanes whose position carried a spike ([`FaultFlags::OUTLIER`]).
+    pub outlier: M,
+}
+
+impl Sensed<bool> {
+    /// The flags of one lane.
+    #[inline(always)]
+    pub fn flags(self) -> FaultFlags {
+        self.shared.with(FaultFlags::DROPOUT, self.dropout).with(FaultFlags::OUTLIER, self.outlier)
     }
 }
 
@@ -71,12 +115,19 @@ fn count<T: Real>(angle: T, cpr: T) -> T {
     (angle * cpr / T::TAU()).floor()
 }
 
+/// Per lane `if m { a } else { b }` of 3-vectors.
+#[inline(always)]
+fn select3<L: Lane>(m: L::Mask, a: &V3<L>, b: &V3<L>) -> V3<L> {
+    [L::select(m, a[0], b[0]), L::select(m, a[1], b[1]), L::select(m, a[2], b[2])]
+}
+
 impl<T: Real> Faults<T> {
     /// What the controller reads at period `k` (time `t`, period `dt`):
     /// `q_read`, `v_read` (the state plus noise) through the sensor faults.
     /// `v_true` drives the wheel encoders. Returns the measurement and the
-    /// sensor faults that acted.
+    /// sensor faults that acted. [`Faults::measure_lanes`] one lane wide.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub fn measure(
         &self,
         st: &mut FaultState<T>,
@@ -88,63 +139,101 @@ impl<T: Real> Faults<T> {
         q_read: &Vec3<T>,
         v_read: &Vec3<T>,
     ) -> (Vec3<T>, Vec3<T>, FaultFlags) {
+        let one = |x: &Vec3<T>| x.map(T::lane1);
+        let plants = PerLane(core::slice::from_ref(&plant));
+        let (q, v, sensed) = self.measure_lanes(
+            &mut st.lanes,
+            &plants,
+            self.seeds(),
+            k,
+            t,
+            dt,
+            &one(v_true),
+            &one(q_read),
+            &one(v_read),
+        );
+        (q.map(|x| x.lane(0)), v.map(|x| x.lane(0)), sensed.flags())
+    }
+
+    /// [`Faults::measure`] of a chunk of runs, one per lane of `L`, that
+    /// share these faults' schedule: lane `i` is run `i` of `plants`, its
+    /// random faults drawn with `seeds[i]` (the lanes past either repeat the
+    /// last).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn measure_lanes<L: Lane<Scalar = T>>(
+        &self,
+        st: &mut SensorState<L>,
+        plants: &PerLane<'_, T>,
+        seeds: &[u64],
+        k: usize,
+        t: T,
+        dt: T,
+        v_true: &V3<L>,
+        q_read: &V3<L>,
+        v_read: &V3<L>,
+    ) -> (V3<L>, V3<L>, Sensed<L::Mask>) {
         let s = self.spec();
+        let like = q_read[0];
         let (mut q, mut v) = (*q_read, *v_read);
-        let mut flags = FaultFlags::default();
+        let mut sensed = Sensed { shared: FaultFlags::default(), dropout: like.mask(false), outlier: like.mask(false) };
         if let Some(e) = &s.encoders {
-            let n = plant.n_wheels();
-            let w = plant.wheel_speeds(v_true);
+            let n = plants.n_wheels();
+            let w = plants.wheel_speeds(v_true);
             let before = st.angle;
             if k > 0 {
+                let half_dt = like.splat(T::lit(0.5) * dt);
                 for i in 0..n {
-                    st.angle[i] = st.angle[i] + T::lit(0.5) * dt * (st.speed[i] + w[i]);
-                    // trapezoid
+                    st.angle[i] = st.angle[i] + half_dt * (st.speed[i] + w[i]); // trapezoid
                 }
             }
             st.speed = w;
             if k > 0 && e.window.contains(t) {
                 let c = e.counts_per_rev;
-                let mut w_hat = [T::zero(); MAX_WHEELS];
+                let (tau, per_period) = (like.splat(T::TAU()), like.splat(c * dt));
+                let mut w_hat = [like.lit(0.0); MAX_WHEELS];
                 for i in 0..n {
-                    let ticks = count(st.angle[i], c) - count(before[i], c);
-                    w_hat[i] = ticks * T::TAU() / (c * dt); // counts over one period
+                    // The counts, lane by lane (floor is a scalar operation).
+                    let ticks = like.from_fn(|l| count(st.angle[i].lane(l), c) - count(before[i].lane(l), c));
+                    w_hat[i] = ticks * tau / per_period; // counts over one period
                 }
-                v = plant.body_velocity(&w_hat);
-                flags = flags.with(FaultFlags::ENCODERS, true);
+                v = plants.body_velocity(&w_hat);
+                sensed.shared = sensed.shared.with(FaultFlags::ENCODERS, true);
             }
         }
         if let Some(b) = &s.bias {
             if b.window.contains(t) {
                 for i in 0..3 {
-                    q[i] = q[i] + b.q[i];
-                    v[i] = v[i] + b.v[i];
+                    q[i] = q[i] + like.splat(b.q[i]);
+                    v[i] = v[i] + like.splat(b.v[i]);
                 }
-                flags = flags.with(FaultFlags::BIAS, true);
+                sensed.shared = sensed.shared.with(FaultFlags::BIAS, true);
             }
         }
-        if let Some(spike) = self.outlier(k, t) {
-            q[0] = q[0] + spike[0];
-            q[1] = q[1] + spike[1];
-            flags = flags.with(FaultFlags::OUTLIER, true);
+        if let Some((fired, spike)) = self.outlier_lanes(like, seeds, k, t) {
+            q[0] = L::select(fired, q[0] + spike[0], q[0]);
+            q[1] = L::select(fired, q[1] + spike[1], q[1]);
+            sensed.outlier = fired;
         }
         if let Some(f) = &s.stuck {
             if f.window.contains(t) {
                 let (fq, fv) = *st.frozen.get_or_insert((q, v));
-                if matches!(f.sensor, super::StuckSensor::Pose | super::StuckSensor::Both) {
+                if matches!(f.sensor, StuckSensor::Pose | StuckSensor::Both) {
                     q = fq;
                 }
-                if matches!(f.sensor, super::StuckSensor::Velocity | super::StuckSensor::Both) {
+                if matches!(f.sensor, StuckSensor::Velocity | StuckSensor::Both) {
                     v = fv;
                 }
-                flags = flags.with(FaultFlags::STUCK, true);
+                sensed.shared = sensed.shared.with(FaultFlags::STUCK, true);
             } else {
                 st.frozen = None;
             }
         }
-        if self.dropout(k, t) {
-            if let Some(held) = st.held_pose {
-                q = held;
-                flags = flags.with(FaultFlags::DROPOUT, true);
+        if let Some(held) = &st.held_pose {
+            let dropped = self.dropout_lanes(like, seeds, k, t);
+            if dropped.any() {
+                q = select3(dropped, held, &q);
+                sensed.dropout = dropped;
             }
         }
         st.held_pose = Some(q);
@@ -154,11 +243,10 @@ impl<T: Real> Faults<T> {
             st.written += 1;
             if d.window.contains(t) {
                 let newest = st.written - 1;
-                let (dq, dv) = st.line[newest.saturating_sub(d.periods) % len];
-                (q, v) = (dq, dv);
-                flags = flags.with(FaultFlags::DELAY, true);
+                (q, v) = st.line[newest.saturating_sub(d.periods) % len];
+                sensed.shared = sensed.shared.with(FaultFlags::DELAY, true);
             }
         }
-        (q, v, flags)
+        (q, v, sensed)
     }
 }
