@@ -519,6 +519,15 @@ impl<T: Real> Faults<T> {
         }
     }
 
+    /// [`Faults::limit`] of each lane's torques (the limits are shared).
+    #[inline(always)]
+    pub fn limit_lanes<L: Lane<Scalar = T>>(&self, t: T, plants: &PerLane<'_, T>, tau: &Wheels<L>) -> Wheels<L> {
+        match &self.spec.torque_limit {
+            Some(_) => plants.map_wheels(tau, |_, tau| self.limit(t, tau)),
+            None => *tau,
+        }
+    }
+
     /// The faults acting on the robot and the task at `t` (the sensors' and
     /// the timing's are added by the loop).
     pub fn world_flags(&self, t: T, plant: &Plant<T>) -> FaultFlags {

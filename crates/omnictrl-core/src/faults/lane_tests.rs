@@ -119,6 +119,36 @@ fn check<L: Lane<Scalar = f64>>(like: L) -> usize {
     width
 }
 
+/// The drives' lowered limits and each lane's failing wheel on lanes
+/// against each run's own, lane by lane.
+fn check_drives<L: Lane<Scalar = f64>>(like: L) {
+    let width = L::WIDTH;
+    let fault = |i: usize| crate::plant::WheelFault { wheel: i % 3, effectiveness: 0.1 * i as f64, start: 0.01 };
+    let plants: std::vec::Vec<_> = (0..width).map(|i| plant(i).with_fault(fault(i)).unwrap()).collect();
+    let refs: std::vec::Vec<&Plant<f64>> = plants.iter().collect();
+    let limits = Saturation::uniform(3, -2.0, 1.0);
+    let spec = FaultSpec {
+        torque_limit: Some(TorqueLimit { limits, window: Window { start: 0.02, duration: 0.05 } }),
+        ..Default::default()
+    };
+    let f = Faults::new(spec, &plants[0], DT).unwrap();
+    for k in 0..100 {
+        let t = k as f64 * DT;
+        let tau_of = |i: usize| -> crate::wheels::Wheels<f64> {
+            core::array::from_fn(|j| if j < 3 { 4.0 * ((k * 7 + i * 3 + j) as f64).sin() } else { 0.0 })
+        };
+        let tau: crate::wheels::Wheels<L> = core::array::from_fn(|j| like.from_fn(|i| tau_of(i)[j]));
+        let lanes = PerLane(&refs);
+        let got = f.limit_lanes(t, &lanes, &lanes.delivered(t, &tau));
+        for (i, p) in plants.iter().enumerate() {
+            let want = f.limit(t, &p.delivered(t, &tau_of(i)));
+            for j in 0..3 {
+                assert_eq!(got[j].lane(i).to_bits(), want[j].to_bits(), "lane {i} period {k} wheel {j}");
+            }
+        }
+    }
+}
+
 /// The random draws differ from lane to lane: a missed period on one lane
 /// is not one on every lane.
 #[test]
@@ -147,12 +177,14 @@ struct Check;
 impl pulp::WithSimd for Check {
     type Output = usize;
     fn with_simd<S: Simd>(self, simd: S) -> usize {
+        check_drives(F64s::splat_in(simd, 0.0));
         check(F64s::splat_in(simd, 0.0))
     }
 }
 
 #[test]
 fn the_sensor_faults_on_lanes_are_each_runs_own() {
+    check_drives(0.0f64);
     assert_eq!(check(0.0f64), 1);
     let width = pulp::Arch::new().dispatch(Check);
     std::println!("width {width}");

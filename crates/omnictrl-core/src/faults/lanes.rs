@@ -43,6 +43,36 @@ impl<T: Real> PerLane<'_, T> {
         self.plant(0).n_wheels()
     }
 
+    /// `f(plant, tau)` of each lane's plant and wheel torques: a scalar map
+    /// of the wheels, evaluated lane by lane.
+    #[inline(always)]
+    pub fn map_wheels<L: Lane<Scalar = T>>(
+        &self,
+        tau: &Wheels<L>,
+        f: impl Fn(&Plant<T>, &Wheels<T>) -> Wheels<T>,
+    ) -> Wheels<L> {
+        let like = tau[0];
+        let lane = |i: usize| -> Wheels<T> { core::array::from_fn(|j| tau[j].lane(i)) };
+        if L::WIDTH == 1 {
+            return f(self.plant(0), &lane(0)).map(|x| like.splat(x));
+        }
+        let mut each = [[T::zero(); MAX_WHEELS]; MAX_LANES];
+        for (i, w) in each.iter_mut().enumerate().take(L::WIDTH.min(MAX_LANES)) {
+            *w = f(self.plant(i), &lane(i));
+        }
+        core::array::from_fn(|j| like.from_fn(|i| each[i.min(MAX_LANES - 1)][j]))
+    }
+
+    /// [`Plant::delivered`] of each lane's plant: what its wheels deliver
+    /// of `tau` at `t` (a failing wheel only part of its torque).
+    #[inline(always)]
+    pub fn delivered<L: Lane<Scalar = T>>(&self, t: T, tau: &Wheels<L>) -> Wheels<L> {
+        if self.0.iter().all(|p| p.fault().is_none()) {
+            return *tau;
+        }
+        self.map_wheels(tau, |plant, tau| plant.delivered(t, tau))
+    }
+
     /// [`Plant::wheel_speeds`] of each lane's plant at its body velocity.
     #[inline(always)]
     pub fn wheel_speeds<L: Lane<Scalar = T>>(&self, v: &V3<L>) -> Wheels<L> {
