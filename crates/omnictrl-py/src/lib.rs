@@ -364,10 +364,12 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
     let wheels = s.plant.n_wheels();
     let width = n_columns(wheels);
     let (data, summary) = py.detach(|| {
+        // Not zeroed first (a pass over the whole log): each row is built
+        // on the stack and appended.
         let mut data: Vec<f64> = Vec::with_capacity(rows * width);
         let mut row = [0.0; MAX_COLUMNS];
         let sink = |rec: &omnictrl_core::sim::Record<f64>| {
-            write_row(rec, wheels, &mut row[..width]);
+            write_row(rec, wheels, &mut row);
             data.extend_from_slice(&row[..width]);
         };
         let summary = match &s.law {
