@@ -32,7 +32,7 @@ pub mod sensor;
 mod tests;
 
 use crate::error::{finite, non_negative, Error};
-use crate::lanes::{Lane, LaneMask};
+use crate::lanes::{gather, gather_mask, Lane, LaneMask};
 use crate::linalg::Vec3;
 use crate::plant::{Layout, ParamGroup, Plant, PlantParams};
 use crate::random::{streams as stream, unit};
@@ -43,8 +43,7 @@ use crate::tracking::RefPoint;
 use crate::wheels::{Wheels, MAX_WHEELS};
 
 pub use lanes::PerLane;
-use lanes::{mask_of, of_lane};
-pub use sensor::{FaultState, Sensed, SensorState, StuckSensor, MAX_DELAY_PERIODS};
+pub use sensor::{FaultState, Sensed, StuckSensor, MAX_DELAY_PERIODS};
 
 /// When a fault acts: on `[start, start + duration)`, s. A duration of
 /// `+inf` lasts to the end of the run.
@@ -456,7 +455,7 @@ impl<T: Real> Faults<T> {
         match events {
             Some(e) if e.window.contains(t) => {
                 let rate = e.rate.to_f64_lossless();
-                mask_of(like, seeds, |seed| unit(seed, stream, k as u64) < rate)
+                gather_mask(like, seeds.len(), |r| unit(seeds[r], stream, k as u64) < rate)
             }
             _ => like.mask(false),
         }
@@ -465,7 +464,7 @@ impl<T: Real> Faults<T> {
     /// Whether the controller misses period `k` (never the first).
     #[inline(always)]
     pub fn missed(&self, k: usize, t: T) -> bool {
-        self.missed_lanes(t.lane1(), self.seeds(), k, t)
+        self.missed_lanes(t, self.seeds(), k, t)
     }
 
     /// [`Faults::missed`] of each lane, lane `i` drawing with `seeds[i]`
@@ -481,7 +480,7 @@ impl<T: Real> Faults<T> {
     /// How late the torque of period `k` reaches the wheels, s (0 without jitter).
     #[inline(always)]
     pub fn lateness(&self, k: usize, t: T) -> T {
-        self.lateness_lanes(t.lane1(), self.seeds(), k, t).map_or(T::zero(), |late| late.lane(0))
+        self.lateness_lanes(t, self.seeds(), k, t).unwrap_or(T::zero())
     }
 
     /// [`Faults::lateness`] of each lane, lane `i` drawing with `seeds[i]`;
@@ -490,7 +489,7 @@ impl<T: Real> Faults<T> {
     pub fn lateness_lanes<L: Lane<Scalar = T>>(&self, like: L, seeds: &[u64], k: usize, t: T) -> Option<L> {
         match &self.spec.jitter {
             Some(j) if j.window.contains(t) => {
-                Some(like.from_fn(|i| j.max * T::lit(unit(of_lane(seeds, i), stream::JITTER, k as u64))))
+                Some(gather(like, seeds.len(), |r| j.max * T::lit(unit(seeds[r], stream::JITTER, k as u64))))
             }
             _ => None,
         }
@@ -580,16 +579,13 @@ impl<T: Real> Faults<T> {
         if !fired.any() {
             return None;
         }
-        let direction = |i: usize| {
-            let u = unit(of_lane(seeds, i), stream::OUTLIER_DIRECTION, k as u64);
-            T::lit(core::f64::consts::TAU * u).sin_cos_fast() // (sin, cos) of a uniform angle
-        };
+        // (sin, cos) of each lane's uniform angle.
         let mut each = [(T::zero(), T::zero()); crate::batch::MAX_WIDTH];
-        for (i, sc) in each.iter_mut().enumerate().take(L::WIDTH) {
-            *sc = direction(i);
+        let n = seeds.len().min(each.len());
+        for (sc, &seed) in each.iter_mut().zip(seeds) {
+            *sc = T::lit(core::f64::consts::TAU * unit(seed, stream::OUTLIER_DIRECTION, k as u64)).sin_cos_fast();
         }
-        let at = |i: usize| of_lane(&each[..L::WIDTH.min(each.len())], i);
-        Some((fired, [like.from_fn(|i| o.size * at(i).1), like.from_fn(|i| o.size * at(i).0)]))
+        Some((fired, [gather(like, n, |r| o.size * each[r].1), gather(like, n, |r| o.size * each[r].0)]))
     }
 }
 

@@ -18,19 +18,9 @@ pub trait Real: Float + FloatConst + Default + core::fmt::Debug + Send + Sync + 
     /// portable `libm`: measured faster than two calls to the platform's
     /// `sin` and `cos`, and identical on every target.
     fn sin_cos_fast(self) -> (Self, Self);
-    /// This type as a [`crate::lanes::Lane`] one lane wide (itself), so
-    /// that a block written once over lanes runs on one robot.
-    type Lane1: crate::lanes::Lane<Scalar = Self, Mask = bool>;
-    /// This value as [`Real::Lane1`].
-    fn lane1(self) -> Self::Lane1;
 }
 
 impl Real for f64 {
-    type Lane1 = f64;
-    #[inline(always)]
-    fn lane1(self) -> f64 {
-        self
-    }
     #[inline(always)]
     fn lit(x: f64) -> Self {
         x
@@ -50,11 +40,6 @@ impl Real for f64 {
 }
 
 impl Real for f32 {
-    type Lane1 = f32;
-    #[inline(always)]
-    fn lane1(self) -> f32 {
-        self
-    }
     #[inline(always)]
     fn lit(x: f64) -> Self {
         x as f32

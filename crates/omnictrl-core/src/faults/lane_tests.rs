@@ -76,7 +76,7 @@ fn check<L: Lane<Scalar = f64>>(like: L) -> usize {
             (0..width).map(|i| Faults::new(FaultSpec { seed: seeds[i], ..spec }, &plants[i], DT).unwrap()).collect();
         let shared = &alone[0];
         let mut scalar_states = std::vec![FaultState::new(); width];
-        let mut lane_state = SensorState::new(like);
+        let mut lane_state = FaultState::on(like);
         let (mut dropped, mut spiked, mut missed) = (0, 0, 0);
         for k in 0..600 {
             let t = k as f64 * DT;

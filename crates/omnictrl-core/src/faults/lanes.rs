@@ -23,13 +23,6 @@ pub(crate) fn of_lane<X: Copy>(items: &[X], i: usize) -> X {
     items[i.min(items.len().saturating_sub(1))]
 }
 
-/// The mask whose lane `i` is `f(seeds[i])` (the last seed past them).
-#[inline(always)]
-pub(crate) fn mask_of<L: Lane>(like: L, seeds: &[u64], f: impl Fn(u64) -> bool) -> L::Mask {
-    let (one, zero) = (like.lit(1.0).lane(0), like.lit(0.0).lane(0));
-    like.from_fn(|i| if f(of_lane(seeds, i)) { one } else { zero }).gt(like.lit(0.0))
-}
-
 impl<T: Real> PerLane<'_, T> {
     /// The plant of lane `i`.
     #[inline(always)]

@@ -12,7 +12,7 @@
 
 use super::lanes::PerLane;
 use super::{FaultFlags, Faults};
-use crate::lanes::{Lane, LaneMask, V3};
+use crate::lanes::{select_n, Lane, LaneMask, V3};
 use crate::linalg::Vec3;
 use crate::plant::Plant;
 use crate::real::Real;
@@ -34,11 +34,12 @@ pub enum StuckSensor {
 }
 
 /// What the sensor faults carry from one period to the next, one run per
-/// lane of `L`: the scalar loop's is a [`FaultState`]. The runs of a chunk
-/// share the faults' schedule, so what is kept, and when, is the same for
-/// every lane; only the values differ.
+/// lane of `L` (the scalar loop's one lane wide, `L = T`). The runs of a
+/// chunk share the faults' schedule, so what is kept, and when, is the same
+/// for every lane; only the values differ. Start it with [`FaultState::new`]
+/// for a run, [`FaultState::on`] for a chunk of runs.
 #[derive(Debug, Clone, Copy)]
-pub struct SensorState<L: Lane> {
+pub struct FaultState<L: Lane> {
     /// The last `MAX_DELAY_PERIODS + 1` measurements, a ring.
     line: [(V3<L>, V3<L>); MAX_DELAY_PERIODS + 1],
     /// Measurements written to the ring.
@@ -53,11 +54,11 @@ pub struct SensorState<L: Lane> {
     speed: Wheels<L>,
 }
 
-impl<L: Lane> SensorState<L> {
-    /// The state at the start of a run, on the lanes of `like`.
-    pub fn new(like: L) -> Self {
+impl<L: Lane> FaultState<L> {
+    /// The state at the start of a chunk of runs, on the lanes of `like`.
+    pub fn on(like: L) -> Self {
         let z = [like.lit(0.0); 3];
-        SensorState {
+        FaultState {
             line: [(z, z); MAX_DELAY_PERIODS + 1],
             written: 0,
             held_pose: None,
@@ -66,14 +67,6 @@ impl<L: Lane> SensorState<L> {
             speed: [like.lit(0.0); MAX_WHEELS],
         }
     }
-}
-
-/// What the sensor faults carry from one period to the next in the scalar
-/// loop ([`crate::sim::simulate_faulty`]): a [`SensorState`] one lane wide.
-/// Start it with [`FaultState::new`] for each run.
-#[derive(Debug, Clone, Copy)]
-pub struct FaultState<T: Real> {
-    lanes: SensorState<T::Lane1>,
 }
 
 impl<T: Real> Default for FaultState<T> {
@@ -85,7 +78,7 @@ impl<T: Real> Default for FaultState<T> {
 impl<T: Real> FaultState<T> {
     /// The state at the start of a run.
     pub fn new() -> Self {
-        FaultState { lanes: SensorState::new(T::zero().lane1()) }
+        Self::on(T::zero())
     }
 }
 
@@ -115,12 +108,6 @@ fn count<T: Real>(angle: T, cpr: T) -> T {
     (angle * cpr / T::TAU()).floor()
 }
 
-/// Per lane `if m { a } else { b }` of 3-vectors.
-#[inline(always)]
-fn select3<L: Lane>(m: L::Mask, a: &V3<L>, b: &V3<L>) -> V3<L> {
-    [L::select(m, a[0], b[0]), L::select(m, a[1], b[1]), L::select(m, a[2], b[2])]
-}
-
 impl<T: Real> Faults<T> {
     /// What the controller reads at period `k` (time `t`, period `dt`):
     /// `q_read`, `v_read` (the state plus noise) through the sensor faults.
@@ -139,20 +126,9 @@ impl<T: Real> Faults<T> {
         q_read: &Vec3<T>,
         v_read: &Vec3<T>,
     ) -> (Vec3<T>, Vec3<T>, FaultFlags) {
-        let one = |x: &Vec3<T>| x.map(T::lane1);
         let plants = PerLane(core::slice::from_ref(&plant));
-        let (q, v, sensed) = self.measure_lanes(
-            &mut st.lanes,
-            &plants,
-            self.seeds(),
-            k,
-            t,
-            dt,
-            &one(v_true),
-            &one(q_read),
-            &one(v_read),
-        );
-        (q.map(|x| x.lane(0)), v.map(|x| x.lane(0)), sensed.flags())
+        let (q, v, sensed) = self.measure_lanes(st, &plants, self.seeds(), k, t, dt, v_true, q_read, v_read);
+        (q, v, sensed.flags())
     }
 
     /// [`Faults::measure`] of a chunk of runs, one per lane of `L`, that
@@ -163,7 +139,7 @@ impl<T: Real> Faults<T> {
     #[inline(always)]
     pub fn measure_lanes<L: Lane<Scalar = T>>(
         &self,
-        st: &mut SensorState<L>,
+        st: &mut FaultState<L>,
         plants: &PerLane<'_, T>,
         seeds: &[u64],
         k: usize,
@@ -232,7 +208,7 @@ impl<T: Real> Faults<T> {
         if let Some(held) = &st.held_pose {
             let dropped = self.dropout_lanes(like, seeds, k, t);
             if dropped.any() {
-                q = select3(dropped, held, &q);
+                q = select_n(dropped, held, &q);
                 sensed.dropout = dropped;
             }
         }
