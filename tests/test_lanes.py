@@ -11,6 +11,8 @@ batches; their tables agree with the runs made one by one to 1e-9.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -18,11 +20,13 @@ from omnictrl._native import load_core
 from omnictrl.analysis.metrics import compute
 from omnictrl.experiments import engine
 from omnictrl.experiments.engine import ThreadExecutor, Variant, apply_changes, run_variants
+from omnictrl.experiments.faults import fault_study
 from omnictrl.experiments.montecarlo import monte_carlo
 from omnictrl.experiments.sweep import parse_grid_axis, sweep
 from omnictrl.experiments.variations import parse_variation
 from omnictrl.run.simulate import metrics_in_core, metrics_in_lanes, run_in_core
 from omnictrl.scenario import load_scenario
+from omnictrl.scenario.faults import FAULT_KINDS
 from test_streamed_metrics import _assert_same
 
 
@@ -157,3 +161,48 @@ def test_the_trace_refuses_what_cannot_run_on_lanes() -> None:
     longer = apply_changes(base, {"sim.duration": 0.2})
     with pytest.raises(ValueError, match=r"configs\[1\]\.sim"):
         core.simulate_batch_trace([base.to_config(), longer.to_config()])
+
+
+#: One size of every fault the lanes take, large enough to act in a short run.
+LANE_FAULTS = {
+    "delay": (30,),
+    "missed": (0.9,),
+    "jitter": (9e-4,),
+    "encoders": (1024,),
+    "dropout": (0.99,),
+    "outliers": (0.45,),
+    "bias": (0.2,),
+    "stuck": (1.0,),
+    "torque_limit": (3e-4,),
+    "payload": (27.0,),
+    "pulse": (30.0,),
+    "reference_jump": (0.45,),
+    "wheel": (0.2,),
+}
+
+
+def test_a_fault_study_gives_the_same_cells_on_lanes_and_alone() -> None:
+    """Each cell's runs (the same fault, different seeds) share lanes; the
+    study's table is the one of its runs made one by one."""
+    args = {"controllers": ["blf-dsc"], "samples": 5, "overrides": ["sim.duration=3"], "start": 1.0}
+    batched = fault_study("paper", LANE_FAULTS, executor=ThreadExecutor(workers=2), **args)
+    alone = fault_study("paper", LANE_FAULTS, executor=_OneByOne(), **args)
+    a, b = batched.runs(), alone.runs()
+    assert list(a.columns) == list(b.columns)
+    for col in a.columns:
+        if pd.api.types.is_float_dtype(a[col]):
+            np.testing.assert_allclose(a[col], b[col], rtol=1e-9, atol=1e-12, err_msg=col)
+        else:
+            assert a[col].equals(b[col]), col
+
+
+@pytest.mark.parametrize("kind", list(LANE_FAULTS))
+def test_the_runs_of_a_fault_cell_share_lanes(kind: str) -> None:
+    base = load_scenario("paper", overrides=["sim.duration=2"])
+    changes = FAULT_KINDS[kind].changes(LANE_FAULTS[kind][0], start=0.5, duration=math.inf)
+    scenarios = [apply_changes(base, {**changes, "sim.seed": 11 + i}) for i in range(5)]
+    _, _, _, plain = metrics_in_lanes(_variants("paper", 5))
+    metrics, _, _, width = metrics_in_lanes(scenarios)
+    assert width == plain
+    for scenario, m in zip(scenarios, metrics, strict=True):
+        _assert_same(metrics_in_core(scenario)[0], m)

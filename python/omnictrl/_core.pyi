@@ -83,9 +83,10 @@ def simulate_batch(
     """Many runs without their logs; runs that can share SIMD lanes go in lockstep.
 
     The lanes take runs of the paper's law in f64 on the paper's
-    three-wheeled robot with the clip allocation and no wheel fault; every
-    other run (another law, robot, allocation, or a wheel fault) goes alone
-    through the scalar simulator, with the same figures.
+    three-wheeled robot, with any ``[faults]`` (the runs of one batch share
+    the faults' schedule and differ by ``sim.seed``: a fault study's cell);
+    every other run (another law or robot) goes alone through the scalar
+    simulator, with the same figures.
 
     Returns
     -------
@@ -103,7 +104,7 @@ def simulate_batch_trace(
     """Pose and applied torque of every row of runs of the paper's law on the lanes.
 
     Every config must run the paper's law in f64 on the paper's
-    three-wheeled robot with the clip allocation and no wheel fault.
+    three-wheeled robot (any ``[faults]``).
 
     Returns
     -------

@@ -74,6 +74,7 @@ fn lanes<T: BatchReal>(isa: Isa, setups: &[Setup<T>], spec: &SimSpec<T>, out: &m
             v0: *v0,
             state: c.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default()),
             noise: None,
+            faults: None,
         })
         .collect();
     let bounds = vec![BOUNDS; runs.len()];

@@ -59,8 +59,8 @@ pub enum Error {
         /// The first run that differs from run 0.
         run: usize,
     },
-    /// A run the batch simulator does not take: its lanes hold the paper's
-    /// three-wheeled robot, with the clip allocation and every wheel sound.
+    /// A run the batch simulator does not take (the batch module's docs
+    /// list what; nothing today).
     NotOnLanes {
         /// The option that keeps the run off the lanes, e.g. `"robot"`.
         field: &'static str,

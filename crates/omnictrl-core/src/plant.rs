@@ -3,6 +3,7 @@
 
 use crate::allocation::right_inverse;
 use crate::error::{positive, Error};
+use crate::lanes::{Lane, V3};
 use crate::linalg::{inverse, mat_vec, rotate, Mat3, Vec3};
 use crate::real::cast;
 use crate::real::Real;
@@ -377,7 +378,7 @@ impl<T: Real> Plant<T> {
     /// Whether this is the paper's robot in the closed form of (5) (the kiwi
     /// preset): its kinematics keep the paper's operations, bit for bit.
     #[inline(always)]
-    fn closed_form(&self) -> bool {
+    pub(crate) fn closed_form(&self) -> bool {
         self.closed_form
     }
 
@@ -421,20 +422,9 @@ impl<T: Real> Plant<T> {
     #[inline(always)]
     pub fn drift(&self, v: &Vec3<T>) -> Vec3<T> {
         if self.closed_form() {
-            return [
-                self.a1 * v[0] + self.a2 * v[2] * v[1], // (5) a1 vx + a2 w vy
-                self.a1 * v[1] - self.a2 * v[2] * v[0], // (5) a1 vy - a2 w vx
-                self.a3 * v[2],                         // (5) a3 w
-            ];
+            return drift_closed(self.a1, self.a2, self.a3, v);
         }
-        let (a, k) = (&self.A, &self.K);
-        let mut g = [T::zero(); 3];
-        for i in 0..3 {
-            let damping = a[i][0] * v[0] + a[i][1] * v[1] + a[i][2] * v[2]; // (5) A V
-            let coriolis = k[i][0] * v[2] * v[1] - k[i][1] * v[2] * v[0]; // (5) K (w vy, -w vx)
-            g[i] = damping + coriolis;
-        }
-        g
+        drift_general(&self.A, &self.K, v)
     }
 
     /// `B tau_sat`: the body-frame force per unit inertia of the wheel
@@ -450,16 +440,6 @@ impl<T: Real> Plant<T> {
         self.acceleration_from(v, &self.input(tau_sat), d)
     }
 
-    /// [`Plant::acceleration`] with the input term `B tau_sat` given
-    /// ([`Plant::input`]: an integrator holding the torque over a period
-    /// computes it once for all its stages).
-    #[inline(always)]
-    pub fn acceleration_from(&self, v: &Vec3<T>, b_tau: &Vec3<T>, d: &Vec3<T>) -> Vec3<T> {
-        let g = self.drift(v);
-        [g[0] + b_tau[0] + d[0], g[1] + b_tau[1] + d[1], g[2] + b_tau[2] + d[2]]
-        // (5)(8)
-    }
-
     /// Time derivative of the full state `(q, V)`: `q' = S(theta) V` (1) and (8).
     #[inline(always)]
     pub fn derivative(&self, q: &Vec3<T>, v: &Vec3<T>, tau_sat: &Wheels<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
@@ -472,12 +452,6 @@ impl<T: Real> Plant<T> {
     #[inline(always)]
     pub fn derivative_at(&self, sin: T, cos: T, v: &Vec3<T>, tau_sat: &Wheels<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
         self.derivative_from(sin, cos, v, &self.input(tau_sat), d)
-    }
-
-    /// [`Plant::derivative_at`] with the input term `B tau_sat` given ([`Plant::input`]).
-    #[inline(always)]
-    pub fn derivative_from(&self, sin: T, cos: T, v: &Vec3<T>, b_tau: &Vec3<T>, d: &Vec3<T>) -> (Vec3<T>, Vec3<T>) {
-        (rotate(sin, cos, v), self.acceleration_from(v, b_tau, d)) // (1), (5)/(8)
     }
 
     /// Wheel angular speeds (rad/s) for a body velocity `V`: `w = J V`
@@ -526,6 +500,65 @@ impl<T: Real> Plant<T> {
             None => v,
         }
     }
+}
+
+/// The rigid body's equations (1) and (5)/(8), written once over lanes: a
+/// robot ([`Plant`], one lane wide, `L = T`) or a chunk of robots, one per
+/// lane (the batch simulator's). The integrator ([`crate::sim::rk4_lanes`])
+/// steps any of them.
+pub trait Dynamics<L: Lane> {
+    /// Known part of the dynamics `G(V)` (5).
+    fn drift(&self, v: &V3<L>) -> V3<L>;
+    /// `B tau_sat`, the input term of (5).
+    fn input(&self, tau_sat: &Wheels<L>) -> V3<L>;
+
+    /// Body acceleration `V' = G(V) + B tau_sat + d` (5)(8), with the input
+    /// term `B tau_sat` given ([`Dynamics::input`]: an integrator holding
+    /// the torque over a period computes it once for all its stages).
+    #[inline(always)]
+    fn acceleration_from(&self, v: &V3<L>, b_tau: &V3<L>, d: &V3<L>) -> V3<L> {
+        let g = self.drift(v);
+        [g[0] + b_tau[0] + d[0], g[1] + b_tau[1] + d[1], g[2] + b_tau[2] + d[2]]
+        // (5)(8)
+    }
+
+    /// `(q', V')` at the heading `(sin θ, cos θ)` with the input term given:
+    /// `q' = S(theta) V` (1) and (5)/(8).
+    #[inline(always)]
+    fn derivative_from(&self, sin: L, cos: L, v: &V3<L>, b_tau: &V3<L>, d: &V3<L>) -> (V3<L>, V3<L>) {
+        (rotate(sin, cos, v), self.acceleration_from(v, b_tau, d)) // (1), (5)/(8)
+    }
+}
+
+impl<T: Real> Dynamics<T> for Plant<T> {
+    #[inline(always)]
+    fn drift(&self, v: &Vec3<T>) -> Vec3<T> {
+        Plant::drift(self, v)
+    }
+    #[inline(always)]
+    fn input(&self, tau_sat: &Wheels<T>) -> Vec3<T> {
+        Plant::input(self, tau_sat)
+    }
+}
+
+/// `G(V)` of the paper's robot in the closed form of (5), with `a1`, `a2`, `a3` of (5).
+#[inline(always)]
+pub fn drift_closed<L: Lane>(a1: L, a2: L, a3: L, v: &V3<L>) -> V3<L> {
+    [
+        a1 * v[0] + a2 * v[2] * v[1], // (5) a1 vx + a2 w vy
+        a1 * v[1] - a2 * v[2] * v[0], // (5) a1 vy - a2 w vx
+        a3 * v[2],                    // (5) a3 w
+    ]
+}
+
+/// `G(V) = A V + K (w vy, -w vx, 0)` (5) of any layout's damping `A` and coupling `K`.
+#[inline(always)]
+pub fn drift_general<L: Lane>(a: &Mat3<L>, k: &Mat3<L>, v: &V3<L>) -> V3<L> {
+    core::array::from_fn(|i| {
+        let damping = a[i][0] * v[0] + a[i][1] * v[1] + a[i][2] * v[2]; // (5) A V
+        let coriolis = k[i][0] * v[2] * v[1] - k[i][1] * v[2] * v[0]; // (5) K (w vy, -w vx)
+        damping + coriolis
+    })
 }
 
 /// The dynamics of a robot's wheels ([`crate::robot`]) on a body of the

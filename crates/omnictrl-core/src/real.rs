@@ -59,6 +59,7 @@ impl Real for f32 {
 }
 
 pub use crate::lanes::sign0;
+use crate::lanes::{Lane, LaneMask};
 
 /// Largest `|delta|` (rad) for which [`sin_cos_shifted`] uses its series:
 /// the first neglected terms, `delta^9 / 9!` and `delta^10 / 10!`, are below
@@ -75,20 +76,33 @@ pub const SMALL_ANGLE: f64 = 1e-2;
 /// let (s, c) = sin_cos_shifted(0.3_f64.sin(), 0.3_f64.cos(), 1e-3);
 /// assert!((s - 0.301_f64.sin()).abs() < 1e-16 && (c - 0.301_f64.cos()).abs() < 1e-16);
 /// ```
+///
+/// Written over lanes: on a vector of them, the lanes whose `delta` is
+/// small take the series and the others the sine and cosine.
 #[inline(always)]
-pub fn sin_cos_shifted<T: Real>(s0: T, c0: T, delta: T) -> (T, T) {
-    let (sd, cd) = if delta.abs() <= T::lit(SMALL_ANGLE) {
-        let d2 = delta * delta;
-        let one = T::one();
-        // sin d = d (1 - d²/6 (1 - d²/20 (1 - d²/42))), cos d = 1 - d²/2 (1 - d²/12 (1 - d²/30 (1 - d²/56)))
-        let sd = delta * (one - d2 / T::lit(6.0) * (one - d2 / T::lit(20.0) * (one - d2 / T::lit(42.0))));
-        let cd =
-            one - d2 / T::lit(2.0) * (one - d2 / T::lit(12.0) * (one - d2 / T::lit(30.0) * (one - d2 / T::lit(56.0))));
-        (sd, cd)
+pub fn sin_cos_shifted<L: Lane>(s0: L, c0: L, delta: L) -> (L, L) {
+    let small = delta.abs().le(delta.lit(SMALL_ANGLE));
+    let (sd, cd) = if small.all() {
+        small_angle(delta)
+    } else if !small.any() {
+        delta.sin_cos()
     } else {
-        delta.sin_cos_fast()
+        let (a, b) = (small_angle(delta), delta.sin_cos());
+        (L::select(small, a.0, b.0), L::select(small, a.1, b.1))
     };
     (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
+}
+
+/// `(sin d, cos d)` from their Taylor series (`|d| <= SMALL_ANGLE`).
+#[inline(always)]
+fn small_angle<L: Lane>(delta: L) -> (L, L) {
+    let d2 = delta * delta;
+    let one = delta.lit(1.0);
+    let l = |x: f64| delta.lit(x);
+    // sin d = d (1 - d²/6 (1 - d²/20 (1 - d²/42))), cos d = 1 - d²/2 (1 - d²/12 (1 - d²/30 (1 - d²/56)))
+    let sd = delta * (one - d2 / l(6.0) * (one - d2 / l(20.0) * (one - d2 / l(42.0))));
+    let cd = one - d2 / l(2.0) * (one - d2 / l(12.0) * (one - d2 / l(30.0) * (one - d2 / l(56.0))));
+    (sd, cd)
 }
 
 /// `x` in another float type (rounded to nearest for `f64` to `f32`).

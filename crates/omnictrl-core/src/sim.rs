@@ -10,10 +10,11 @@ use crate::antiwindup::AuxState;
 use crate::controller::{RefPoint, StepOutput, TrackingController};
 use crate::error::{positive, Error};
 use crate::faults::{FaultFlags, FaultState, Faults};
+use crate::lanes::{Lane, V3};
 use crate::linalg::{rotate_t, Vec3};
 use crate::noise::WithNoise;
 pub use crate::noise::{NoNoise, Noise};
-use crate::plant::Plant;
+use crate::plant::{Dynamics, Plant};
 use crate::real::{sin_cos_shifted, Real};
 use crate::reference::{Disturbance, Trajectory};
 use crate::wheels::Wheels;
@@ -145,24 +146,52 @@ fn rk4_step_at<T: Real, D: Disturbance<T>>(
     s0: T,
     c0: T,
 ) -> Vec3<T> {
-    let half = T::lit(0.5) * h;
-    let add = |x: &Vec3<T>, k: &Vec3<T>, s: T| [x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2]];
-    let (kq1, kv1) = plant.derivative_from(s0, c0, v, b_tau, d_start);
-    let dmid = disturbance.eval(t + half);
-    let (s2, c2) = sin_cos_shifted(s0, c0, half * kq1[2]);
-    let (kq2, kv2) = plant.derivative_from(s2, c2, &add(v, &kv1, half), b_tau, &dmid);
-    let (s3, c3) = sin_cos_shifted(s0, c0, half * kq2[2]);
-    let (kq3, kv3) = plant.derivative_from(s3, c3, &add(v, &kv2, half), b_tau, &dmid);
+    let dmid = disturbance.eval(t + T::lit(0.5) * h);
     let d_end = disturbance.eval(t + h);
-    let (s4, c4) = sin_cos_shifted(s0, c0, h * kq3[2]);
-    let (kq4, kv4) = plant.derivative_from(s4, c4, &add(v, &kv3, h), b_tau, &d_end);
-    let sixth = h / T::lit(6.0);
-    let two = T::lit(2.0);
-    for i in 0..3 {
-        q[i] = q[i] + sixth * (kq1[i] + two * kq2[i] + two * kq3[i] + kq4[i]);
-        v[i] = v[i] + sixth * (kv1[i] + two * kv2[i] + two * kv3[i] + kv4[i]);
-    }
+    rk4_lanes(plant, h, q, v, b_tau, [d_start, &dmid, &d_end], s0, c0);
     d_end
+}
+
+/// `x + s k`.
+#[inline(always)]
+fn add<L: Lane>(x: &V3<L>, k: &V3<L>, s: L) -> V3<L> {
+    [x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2]]
+}
+
+/// One classical RK4 step over `h` of the robots of `plant`, one per lane
+/// ([`Dynamics`]: a [`Plant`] one lane wide, or the batch simulator's
+/// chunk), with the input term `B tau` held and the disturbance at the
+/// start, the midpoint and the end given: `d = [d(t), d(t + h/2), d(t + h)]`.
+/// `(s0, c0)` are `(sin, cos)` of the heading at the start; the stages'
+/// headings differ from it by `h * omega` and their sines and cosines follow
+/// by the addition theorem ([`sin_cos_shifted`]) instead of three more
+/// evaluations. Each lane may take its own `h`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn rk4_lanes<L: Lane, P: Dynamics<L>>(
+    plant: &P,
+    h: L,
+    q: &mut V3<L>,
+    v: &mut V3<L>,
+    b_tau: &V3<L>,
+    d: [&V3<L>; 3],
+    s0: L,
+    c0: L,
+) {
+    let half = h.lit(0.5) * h;
+    let (kq1, kv1) = plant.derivative_from(s0, c0, v, b_tau, d[0]);
+    let (s2, c2) = sin_cos_shifted(s0, c0, half * kq1[2]);
+    let (kq2, kv2) = plant.derivative_from(s2, c2, &add(v, &kv1, half), b_tau, d[1]);
+    let (s3, c3) = sin_cos_shifted(s0, c0, half * kq2[2]);
+    let (kq3, kv3) = plant.derivative_from(s3, c3, &add(v, &kv2, half), b_tau, d[1]);
+    let (s4, c4) = sin_cos_shifted(s0, c0, h * kq3[2]);
+    let (kq4, kv4) = plant.derivative_from(s4, c4, &add(v, &kv3, h), b_tau, d[2]);
+    let sixth = h / h.lit(6.0);
+    let two = h.lit(2.0);
+    for i in 0..3 {
+        q[i] = q[i] + sixth * (kq1[i] + two * kq2[i] + two * kq3[i] + kq4[i]); // RK4
+        v[i] = v[i] + sixth * (kv1[i] + two * kv2[i] + two * kv3[i] + kv4[i]); // RK4
+    }
 }
 
 /// Runs the closed loop from `(q0, v0)` and the controller state `state`,

@@ -176,17 +176,18 @@ pub(crate) fn simulate_metrics_envelope<'py>(
 
 /// The paper's controller of `s` if the run can go on the lanes: the
 /// paper's law in f64 on the paper's three-wheeled robot (the kiwi preset),
-/// with the clip allocation, every wheel sound and no other fault (what the
-/// core's batch takes; any other run goes alone, through the scalar simulator).
+/// with any of the core's faults (a failing wheel too); any other run goes
+/// alone, through the scalar simulator.
 fn on_lanes(s: &Setup) -> Option<&Controller<f64>> {
     let Law::Paper(c) = &s.law else { return None };
     let kiwi = s.plant.geometry().preset_kind() == Some(Preset::Kiwi);
-    (kiwi && s.plant.fault().is_none() && s.faults.is_none() && shareable(c, c)).then_some(c)
+    (kiwi && shareable(c, c)).then_some(c)
 }
 
 /// Indices of `setups` in batches whose runs can share lanes ([`on_lanes`])
-/// with the same law variants, reference, disturbance (and its noise) and timing. Every
-/// other run is a batch of its own.
+/// with the same law variants, reference, disturbance (and its noise),
+/// timing and faults' schedule (the runs of a fault study's cell, which
+/// differ by their seed). Every other run is a batch of its own.
 fn batches(setups: &[Setup]) -> Vec<Vec<usize>> {
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for (i, s) in setups.iter().enumerate() {
@@ -201,6 +202,7 @@ fn batches(setups: &[Setup]) -> Vec<Vec<usize>> {
                 && r.disturbance == s.disturbance
                 && r.noise.disturbance == s.noise.disturbance
                 && r.spec == s.spec
+                && r.faults.schedule_differs(&s.faults).is_none()
         };
         match groups.iter_mut().find(|g| joins(g)) {
             Some(g) => g.push(i),
@@ -229,7 +231,8 @@ fn with_batch<R>(
             let s = &setups[i];
             let c = on_lanes(s)?;
             let noise = s.noise.measurement;
-            Some(BatchInput { plant: &s.plant, controller: c, q0: s.q0, v0: s.v0, state: s.state, noise })
+            let faults = (!s.faults.is_none()).then_some(&s.faults);
+            Some(BatchInput { plant: &s.plant, controller: c, q0: s.q0, v0: s.v0, state: s.state, noise, faults })
         })
         .collect();
     Ok(f(
@@ -280,8 +283,7 @@ pub(crate) fn simulate_batch_trace<'py>(
         }
         if on_lanes(s).is_none() {
             return Err(PyValueError::new_err(format!(
-                "configs[{i}]: the lanes run the paper's three-wheeled robot (robot = kiwi) with the clip \
-                 allocation and every wheel sound"
+                "configs[{i}]: the lanes run the paper's three-wheeled robot (robot = kiwi)"
             )));
         }
         if s.spec != first.spec {
@@ -310,12 +312,12 @@ pub(crate) fn simulate_batch_trace<'py>(
 /// metrics dict of [`simulate_metrics`] for each config, `|q - q_r|` at the
 /// times `t_grid` for each (shape `(len(configs), len(t_grid), 3)`, `None`
 /// without `t_grid`), and the widest lane vector used (1 when every run
-/// went alone). Runs of the paper's law in f64 on the paper's robot (the
-/// clip allocation, no wheel fault) that share their law's variants,
-/// reference, disturbance and timing go in lockstep on SIMD lanes (`isa`:
+/// went alone). Runs of the paper's law in f64 on the paper's robot that
+/// share their law's variants, reference, disturbance, timing and faults'
+/// schedule (their seeds may differ) go in lockstep on SIMD lanes (`isa`:
 /// `"auto"`, `"avx512"`, `"avx2"` or `"scalar"`); the others (any other
-/// law, robot, allocation, or a wheel fault) one by one through the scalar
-/// simulator. Each run's figures are those it has alone.
+/// law or robot) one by one through the scalar simulator. Each run's
+/// figures are those it has alone.
 #[pyfunction]
 #[pyo3(signature = (configs, rms_window=DEFAULT_RMS_WINDOW, t_grid=None, isa="auto"))]
 #[allow(clippy::type_complexity)]

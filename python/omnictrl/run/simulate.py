@@ -461,8 +461,9 @@ def metrics_in_lanes(
     """Run many validated scenarios in the native core at once, without logs.
 
     Runs of the paper's law in f64 that share the law's variants, the
-    reference, the disturbance and the timing advance in lockstep on the
-    core's SIMD lanes; any other run goes alone. Each run's metrics (and
+    reference, the disturbance, the timing and the faults' schedule (a
+    fault study's cell: the same fault, different ``sim.seed``) advance in
+    lockstep on the core's SIMD lanes; any other run goes alone. Each run's metrics (and
     envelope) are those :func:`metrics_in_core` gives it alone.
 
     Parameters

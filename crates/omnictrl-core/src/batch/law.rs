@@ -18,7 +18,7 @@ use crate::controller::law::Law;
 use crate::controller::{Controller, CrossTerm, RefPoint, State};
 use crate::differentiator::SurfaceState;
 use crate::error::Error;
-use crate::lanes::{gather3, gather_rows, select_masks, select_n, select_rows, Lane, LaneMask, V3};
+use crate::lanes::{gather3, gather_rows, select_mask, select_masks, select_n, select_rows, Lane, LaneMask, V3};
 use crate::rbf::RbfWeights;
 use crate::real::Real;
 use crate::surface::Surface;
@@ -243,9 +243,33 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
     }
 }
 
+/// Per lane `if m { a } else { b }` of a step's output (a lane that
+/// misses a period holds its last).
+#[inline(always)]
+pub(crate) fn select_output<L: Lane>(m: L::Mask, a: &LaneOutput<L>, b: &LaneOutput<L>) -> LaneOutput<L> {
+    let pick = |x: L, y: L| L::select(m, x, y);
+    let mask = |x: L::Mask, y: L::Mask| select_mask(m, x, y);
+    LaneOutput {
+        wheels: a.wheels,
+        tau_cmd: select_n(m, &a.tau_cmd, &b.tau_cmd),
+        tau: select_n(m, &a.tau, &b.tau),
+        saturated: select_masks(m, &a.saturated, &b.saturated),
+        e1: select_n(m, &a.e1, &b.e1),
+        e2: select_n(m, &a.e2, &b.e2),
+        margin1: select_n(m, &a.margin1, &b.margin1),
+        margin2: select_n(m, &a.margin2, &b.margin2),
+        constraint_ok: mask(a.constraint_ok, b.constraint_ok),
+        input_ok: mask(a.input_ok, b.input_ok),
+        finite_ok: mask(a.finite_ok, b.finite_ok),
+        nonfinite_probe: pick(a.nonfinite_probe, b.nonfinite_probe),
+        sin: pick(a.sin, b.sin),
+        cos: pick(a.cos, b.cos),
+    }
+}
+
 /// Per lane `if m { a } else { b }` of a controller state.
 #[inline(always)]
-fn select_state<L: Lane, const N: usize>(m: L::Mask, a: &State<L, N>, b: &State<L, N>) -> State<L, N> {
+pub(crate) fn select_state<L: Lane, const N: usize>(m: L::Mask, a: &State<L, N>, b: &State<L, N>) -> State<L, N> {
     State {
         aux: AuxState {
             beta1: select_n(m, &a.aux.beta1, &b.aux.beta1),

@@ -21,6 +21,21 @@
 //! start time) are on lanes. The trace ([`simulate_trace`]) holds the first
 //! three wheels' torques; the metrics, every wheel's.
 //!
+//! Every fault of [`crate::faults`] is on lanes ([`Run::faults`], the same
+//! maths as [`crate::sim::simulate_faulty`]'s, written once over lanes): the
+//! runs of a batch share the schedule (each fault's kind, size and window;
+//! one that differs is a [`crate::Error::MixedBatch`] naming its key) and
+//! differ by their seed, so each lane draws its own missed periods,
+//! dropouts, outliers and jitter, keeps its own sensor state and held
+//! values, and moves its own plant (loaded by a payload, with its failing
+//! wheel). A missed period holds that lane's last output and controller
+//! state; jitter splits that lane's RK4 sub-step at its own time (its
+//! disturbance evaluated at its own stage times).
+//!
+//! What the lanes cannot take is refused run by run as
+//! [`crate::Error::NotOnLanes`], naming the option: nothing today (every
+//! robot, allocation, wheel fault and fault of the scalar loop is on lanes).
+//!
 //! The instruction set is chosen at run time ([`Isa::Auto`]: AVX-512,
 //! AVX2 + FMA, NEON, or scalar) with the `simd` feature; without it the
 //! batch runs one lane at a time on the scalar types. Nothing allocates:
@@ -31,6 +46,7 @@ mod run;
 
 use crate::controller::{Controller, State};
 use crate::error::Error;
+use crate::faults::Faults;
 #[cfg(feature = "simd")]
 use crate::lanes::simd::{F64s, M64s};
 use crate::lanes::{Lane, LaneMask, V3};
@@ -64,6 +80,10 @@ pub struct Run<'a, T, const N: usize = 64> {
     pub state: State<T, N>,
     /// Noise on what the controller reads.
     pub noise: Option<White>,
+    /// The faults injected into its loop (validated for its plant and the
+    /// batch's period), if any: the runs of a batch share their schedule
+    /// and differ at most by their seed.
+    pub faults: Option<&'a Faults<T>>,
 }
 
 /// The instruction set the lanes run on.
@@ -276,6 +296,11 @@ fn check<T: Real, const N: usize>(runs: &[Run<'_, T, N>], spec: &SimSpec<T>) -> 
     for (i, r) in runs.iter().enumerate() {
         if r.plant.n_wheels() != r0.plant.n_wheels() {
             return Err(Error::MixedBatch { field: "robot.wheels", run: i });
+        }
+        let none = Faults::none();
+        let (f0, f) = (r0.faults.unwrap_or(&none), r.faults.unwrap_or(&none));
+        if let Some(field) = f0.schedule_differs(f) {
+            return Err(Error::MixedBatch { field, run: i });
         }
         let pair = [r0.controller, r.controller];
         law::check(&pair).map_err(|e| match e {
@@ -564,7 +589,7 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
         let zero = rec.q[0].lit(0.0);
         let mut probe = out.nonfinite_probe + zero.splat(rec.t) * zero;
         for &x in &rec.d {
-            probe = probe + zero.splat(x) * zero;
+            probe = probe + x * zero;
         }
         for v in [&rec.q, &rec.v, &rec.reference.q, &rec.reference.dq, &rec.vr] {
             for &x in v.iter() {

@@ -34,6 +34,7 @@ fn runs_of<'a, T: Real>(setups: &'a [Setup<T>], reference: &Sinusoid<T>) -> std:
             v0: *v0,
             state: ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default()),
             noise: None,
+            faults: None,
         })
         .collect()
 }
@@ -404,4 +405,195 @@ fn every_robot_allocation_and_known_fault_agree_on_lanes() {
             assert_eq!(std::format!("{:?}", out[i].metrics), std::format!("{alone:?}"), "{variant:?} run {i}");
         }
     }
+}
+
+/// Every fault of [`crate::faults`] alone, then several at once, from 0.5 s
+/// to 2 s of a 3 s run (seed given per run by [`fault_trace`]).
+fn fault_schedules<T: Real>() -> std::vec::Vec<(&'static str, crate::faults::FaultSpec<T>)> {
+    use crate::faults::*;
+    let l = |x: f64| T::lit(x);
+    let w = Window { start: l(0.5), duration: l(1.5) };
+    let r = |rate: f64| Random { rate: l(rate), window: w };
+    let d = FaultSpec::<T>::default();
+    let limits = crate::saturation::Saturation::uniform(3, l(-5.0), l(5.0));
+    std::vec![
+        ("delay", FaultSpec { delay: Some(Delay { periods: 7, window: w }), ..d }),
+        ("missed", FaultSpec { missed: Some(r(0.3)), ..d }),
+        ("jitter", FaultSpec { jitter: Some(Jitter { max: l(9e-4), window: w }), ..d }),
+        ("encoders", FaultSpec { encoders: Some(Encoders { counts_per_rev: l(1024.0), window: w }), ..d }),
+        ("dropout", FaultSpec { dropout: Some(r(0.5)), ..d }),
+        ("outliers", FaultSpec { outliers: Some(Outliers { size: l(0.2), events: r(0.05) }), ..d }),
+        ("stuck", FaultSpec { stuck: Some(Stuck { sensor: StuckSensor::Both, window: w }), ..d }),
+        (
+            "bias",
+            FaultSpec {
+                bias: Some(Bias { q: [l(0.05), l(0.0), l(0.01)], v: [l(0.0), l(0.1), l(0.0)], window: w }),
+                ..d
+            }
+        ),
+        ("torque_limit", FaultSpec { torque_limit: Some(TorqueLimit { limits, window: w }), ..d }),
+        ("payload", FaultSpec { payload: Some(Payload { mass: l(9.0), inertia: l(0.5), window: w }), ..d }),
+        ("pulse", FaultSpec { pulse: Some(Pulse { d: [l(10.0), l(0.0), l(0.0)], window: w }), ..d }),
+        (
+            "reference_jump",
+            FaultSpec { reference_jump: Some(ReferenceJump { q: [l(0.2), l(0.0), l(0.0)], window: w }), ..d }
+        ),
+        ("wheel", d),
+        (
+            "several",
+            FaultSpec {
+                delay: Some(Delay { periods: 3, window: w }),
+                missed: Some(r(0.2)),
+                jitter: Some(Jitter { max: l(5e-4), window: w }),
+                encoders: Some(Encoders { counts_per_rev: l(2048.0), window: w }),
+                dropout: Some(r(0.2)),
+                outliers: Some(Outliers { size: l(0.1), events: r(0.05) }),
+                bias: Some(Bias { q: [l(0.01); 3], v: [l(0.01); 3], window: w }),
+                torque_limit: Some(TorqueLimit { limits, window: w }),
+                payload: Some(Payload { mass: l(3.0), inertia: l(0.1), window: w }),
+                pulse: Some(Pulse { d: [l(5.0); 3], window: w }),
+                reference_jump: Some(ReferenceJump { q: [l(0.05); 3], window: w }),
+                ..d
+            },
+        ),
+    ]
+}
+
+/// Run `i` of a fault study's cell: [`setup`]'s robot (failing from 1 s for
+/// the `"wheel"` schedule), its own seed.
+fn faulty_setup<T: Real>(i: usize, name: &str) -> Setup<T> {
+    let (plant, ctrl, q0, v0) = setup::<T>(i);
+    let fault = crate::plant::WheelFault { wheel: 0, effectiveness: T::lit(0.3), start: T::lit(1.0) };
+    let plant = if name == "wheel" { plant.with_fault(fault).unwrap() } else { plant };
+    (plant, ctrl, q0, v0)
+}
+
+/// The traces of `k` runs of the schedule `name`, alone on the scalar
+/// simulator and on the lanes of `isa`.
+#[allow(clippy::type_complexity)]
+fn fault_trace<T: BatchReal>(
+    isa: Isa,
+    k: usize,
+    name: &'static str,
+    fault: crate::faults::FaultSpec<T>,
+    spec: &SimSpec<T>,
+) -> (std::vec::Vec<std::vec::Vec<[f64; 6]>>, std::vec::Vec<[f64; 6]>) {
+    let setups: std::vec::Vec<_> = (0..k).map(|i| faulty_setup::<T>(i, name)).collect();
+    let faults: std::vec::Vec<_> = setups
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            crate::faults::Faults::new(crate::faults::FaultSpec { seed: 100 + i as u64, ..fault }, &s.0, spec.dt)
+                .unwrap()
+        })
+        .collect();
+    let reference = Sinusoid::paper();
+    let disturbance = SinusoidDisturbance::paper();
+    let f = |x: T| x.to_f64_lossless();
+    let alone = setups
+        .iter()
+        .zip(&faults)
+        .map(|((plant, ctrl, q0, v0), faults)| {
+            let mut state = ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default());
+            let mut out = std::vec::Vec::new();
+            crate::sim::simulate_faulty(
+                plant,
+                ctrl,
+                &reference,
+                &disturbance,
+                &NoNoise,
+                faults,
+                spec,
+                q0,
+                v0,
+                &mut state,
+                |r| {
+                    out.push([f(r.q[0]), f(r.q[1]), f(r.q[2]), f(r.out.tau[0]), f(r.out.tau[1]), f(r.out.tau[2])]);
+                },
+            );
+            out
+        })
+        .collect();
+    let mut runs = runs_of(&setups, &reference);
+    for (run, faults) in runs.iter_mut().zip(&faults) {
+        run.faults = Some(faults);
+    }
+    let mut lanes = std::vec![[0.0; 6]; k * (spec.n_steps + 1)];
+    let shared = Shared { reference: &reference, disturbance: &disturbance, noise: None, spec };
+    simulate_trace(isa, &runs, shared, &mut lanes).unwrap();
+    (alone, lanes)
+}
+
+/// The largest difference, pose and torque, of the lanes against each run
+/// alone, relative to the largest `|q|` and `|tau|` of the runs.
+fn fault_difference(alone: &[std::vec::Vec<[f64; 6]>], lanes: &[[f64; 6]]) -> (f64, f64) {
+    let rows = alone[0].len();
+    let (mut dq, mut dtau, mut q_max, mut tau_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (i, run) in alone.iter().enumerate() {
+        for (a, b) in run.iter().zip(&lanes[i * rows..(i + 1) * rows]) {
+            for j in 0..3 {
+                dq = dq.max((a[j] - b[j]).abs());
+                dtau = dtau.max((a[j + 3] - b[j + 3]).abs());
+                q_max = q_max.max(a[j].abs());
+                tau_max = tau_max.max(a[j + 3].abs());
+            }
+        }
+    }
+    (dq / q_max.max(1.0), dtau / tau_max.max(1.0))
+}
+
+/// Every fault on lanes: the runs of a cell (one schedule, each run its
+/// robot and seed) give each run's own trace, bit for bit on the scalar
+/// lanes (f64 and f32, one and two RK4 sub-steps), on the vector lanes in
+/// f64 within 1e-9 of the runs' largest `|q|` and `|tau|` (a stuck sensor
+/// leaves the loop blind for 1.5 s, which lets the kernels' last-ulp
+/// differences grow to about 2e-11 of the torque); for K not a multiple of
+/// the width.
+#[test]
+fn every_fault_on_lanes_agrees_with_the_scalar_simulator() {
+    let mut worst = std::vec::Vec::new();
+    for (name, fault) in fault_schedules::<f64>() {
+        for substeps in [1, 2] {
+            let spec = SimSpec { dt: 1e-3, substeps, n_steps: 3_000 };
+            let (alone, lanes) = fault_trace(Isa::Scalar, 5, name, fault, &spec);
+            assert_eq!(fault_difference(&alone, &lanes), (0.0, 0.0), "{name}, {substeps} sub-steps, scalar lanes");
+            for isa in [Isa::Auto, Isa::Avx2].into_iter().filter(|i| i.available()) {
+                let (alone, lanes) = fault_trace(isa, 5, name, fault, &spec);
+                let (dq, dtau) = fault_difference(&alone, &lanes);
+                std::println!("{name} {isa:?} {substeps} sub-steps: pose {dq:e}, torque {dtau:e} relative");
+                worst.push((name, dq.max(dtau)));
+            }
+        }
+    }
+    assert!(worst.iter().all(|w| w.1 <= 1e-9), "{worst:?}");
+    for (name, fault) in fault_schedules::<f32>() {
+        let spec = SimSpec { dt: 1e-3f32, substeps: 1, n_steps: 2_000 };
+        let (alone, lanes) = fault_trace(Isa::Scalar, 3, name, fault, &spec);
+        assert_eq!(fault_difference(&alone, &lanes), (0.0, 0.0), "{name} f32, scalar lanes");
+    }
+}
+
+/// Runs whose faults differ other than by their seed cannot share lanes:
+/// the error names the fault.
+#[test]
+fn runs_of_different_faults_are_a_mixed_batch() {
+    let spec = SimSpec { dt: 1e-3, substeps: 1, n_steps: 10 };
+    let schedules = fault_schedules::<f64>();
+    let setups: std::vec::Vec<_> = (0..2).map(setup::<f64>).collect();
+    let reference = Sinusoid::paper();
+    let delay = crate::faults::Faults::new(schedules[0].1, &setups[0].0, spec.dt).unwrap();
+    let longer = crate::faults::FaultSpec {
+        delay: schedules[0].1.delay.map(|d| crate::faults::Delay { periods: 8, ..d }),
+        ..schedules[0].1
+    };
+    let longer = crate::faults::Faults::new(longer, &setups[1].0, spec.dt).unwrap();
+    let mut runs = runs_of(&setups, &reference);
+    runs[0].faults = Some(&delay);
+    runs[1].faults = Some(&longer);
+    let mut out = std::vec![[0.0; 6]; 2 * 11];
+    let shared = Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), noise: None, spec: &spec };
+    let err = simulate_trace(Isa::Auto, &runs, shared, &mut out).unwrap_err();
+    assert!(matches!(err, Error::MixedBatch { field: "faults.delay_periods", run: 1 }), "{err:?}");
+    runs[1].faults = None;
+    assert!(matches!(simulate_trace(Isa::Auto, &runs, shared, &mut out), Err(Error::MixedBatch { run: 1, .. })));
 }

@@ -119,8 +119,8 @@ fn check<L: Lane<Scalar = f64>>(like: L) -> usize {
     width
 }
 
-/// The drives' lowered limits and each lane's failing wheel on lanes
-/// against each run's own, lane by lane.
+/// The drives' lowered limits on lanes (of what each lane's wheels
+/// deliver, one failing) against each run's own, lane by lane.
 fn check_drives<L: Lane<Scalar = f64>>(like: L) {
     let width = L::WIDTH;
     let fault = |i: usize| crate::plant::WheelFault { wheel: i % 3, effectiveness: 0.1 * i as f64, start: 0.01 };
@@ -137,9 +137,9 @@ fn check_drives<L: Lane<Scalar = f64>>(like: L) {
         let tau_of = |i: usize| -> crate::wheels::Wheels<f64> {
             core::array::from_fn(|j| if j < 3 { 4.0 * ((k * 7 + i * 3 + j) as f64).sin() } else { 0.0 })
         };
-        let tau: crate::wheels::Wheels<L> = core::array::from_fn(|j| like.from_fn(|i| tau_of(i)[j]));
-        let lanes = PerLane(&refs);
-        let got = f.limit_lanes(t, &lanes, &lanes.delivered(t, &tau));
+        let delivered = |i: usize| plants[i].delivered(t, &tau_of(i));
+        let tau: crate::wheels::Wheels<L> = core::array::from_fn(|j| like.from_fn(|i| delivered(i)[j]));
+        let got = f.limit_lanes(t, &PerLane(&refs), &tau);
         for (i, p) in plants.iter().enumerate() {
             let want = f.limit(t, &p.delivered(t, &tau_of(i)));
             for j in 0..3 {

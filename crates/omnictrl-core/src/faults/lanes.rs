@@ -56,16 +56,6 @@ impl<T: Real> PerLane<'_, T> {
         core::array::from_fn(|j| like.from_fn(|i| each[i.min(MAX_LANES - 1)][j]))
     }
 
-    /// [`Plant::delivered`] of each lane's plant: what its wheels deliver
-    /// of `tau` at `t` (a failing wheel only part of its torque).
-    #[inline(always)]
-    pub fn delivered<L: Lane<Scalar = T>>(&self, t: T, tau: &Wheels<L>) -> Wheels<L> {
-        if self.0.iter().all(|p| p.fault().is_none()) {
-            return *tau;
-        }
-        self.map_wheels(tau, |plant, tau| plant.delivered(t, tau))
-    }
-
     /// [`Plant::wheel_speeds`] of each lane's plant at its body velocity.
     #[inline(always)]
     pub fn wheel_speeds<L: Lane<Scalar = T>>(&self, v: &V3<L>) -> Wheels<L> {
