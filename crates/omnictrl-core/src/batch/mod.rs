@@ -51,14 +51,14 @@ use crate::faults::Faults;
 use crate::lanes::simd::{F64s, M64s};
 use crate::lanes::{Lane, LaneMask, V3};
 use crate::linalg::Vec3;
-use crate::metrics::{LaneAccumulator, LaneErrorSampler, LaneRow, MetricsSpec, RunMetrics};
+use crate::metrics::{Accumulator, ErrorSampler, LaneRow, MetricsSpec, RunMetrics};
 use crate::noise::{BandLimited, White};
 use crate::plant::Plant;
 use crate::real::Real;
 use crate::reference::{Disturbance, Trajectory};
 use crate::sim::SimSpec;
 use crate::sim::Summary;
-use crate::wheels::{first3, MAX_WHEELS};
+use crate::wheels::{first3, MAX_WHEELS, MIN_WHEELS};
 
 use run::{run_chunk, LaneRecord};
 
@@ -213,7 +213,7 @@ impl BatchReal for f32 {
 /// What the batch does with every row of a chunk.
 pub(crate) trait ChunkSink<L: Lane> {
     /// Row `rec` of the runs `first .. first + count`, lanes `0 .. count`.
-    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>);
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>);
 }
 
 /// How lanes `L` of the runs give the `f64` lanes the metrics are kept on:
@@ -432,7 +432,7 @@ impl<T: BatchReal> Use<T> for TraceSink<'_> {
 
 impl<L: Lane> ChunkSink<L> for TraceSink<'_> {
     #[inline(always)]
-    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>) {
         for i in 0..count {
             let at = (first + i) * self.rows + rec.k;
             let f = |x: L| x.lane(i).to_f64_lossless();
@@ -500,6 +500,8 @@ pub struct BatchMetrics<'a> {
 /// The metrics of each run, and its envelope.
 struct MetricsUse<'a> {
     spec: MetricsSpec,
+    /// Wheels of every run's robot.
+    wheels: usize,
     n_steps: usize,
     metrics: BatchMetrics<'a>,
     out: &'a mut [BatchRun],
@@ -511,6 +513,7 @@ impl<'a, T: BatchReal> Use<T> for MetricsUse<'a> {
     fn sink<L: Lane<Scalar = T>, W: Widen<L>>(self, widen: W) -> impl ChunkSink<L> {
         MetricsSink {
             spec: self.spec,
+            wheels: self.wheels,
             like: widen.like(),
             widen,
             groups: L::WIDTH.div_ceil(W::A::WIDTH).clamp(1, GROUPS),
@@ -533,14 +536,15 @@ const GROUPS: usize = 2;
 
 struct MetricsSink<'a, L: Lane, W: Widen<L>> {
     spec: MetricsSpec,
+    wheels: usize,
     like: W::A,
     widen: W,
     groups: usize,
     bounds: &'a [([f64; 3], [f64; 3])],
     times: &'a [f64],
     n_steps: usize,
-    acc: [Option<LaneAccumulator<W::A>>; GROUPS],
-    samplers: [Option<LaneErrorSampler<'a, W::A>>; GROUPS],
+    acc: [Option<Accumulator<W::A>>; GROUPS],
+    samplers: [Option<ErrorSampler<'a, W::A>>; GROUPS],
     summary: [Summary; MAX_WIDTH],
     out: &'a mut [BatchRun],
     envelope: &'a mut [[f64; 3]],
@@ -549,10 +553,9 @@ struct MetricsSink<'a, L: Lane, W: Widen<L>> {
 
 impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
     #[inline(always)]
-    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+    fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>) {
         let aw = W::A::WIDTH;
         if rec.k == 0 {
-            let wheels = rec.out.wheels;
             self.summary = [Summary::default(); MAX_WIDTH];
             for g in 0..self.groups {
                 let lane_run = |i: usize| first + (g * aw + i).min(count.saturating_sub(1));
@@ -560,7 +563,7 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                     crate::lanes::gather3(self.like, aw, |i| self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.0));
                 let b2 =
                     crate::lanes::gather3(self.like, aw, |i| self.bounds.get(lane_run(i)).map_or([0.0; 3], |b| b.1));
-                self.acc[g] = LaneAccumulator::with_bounds(self.spec, b1, b2).and_then(|a| a.with_wheels(wheels)).ok();
+                self.acc[g] = Accumulator::with_bounds(self.spec, self.wheels, b1, b2).ok();
                 // This group's runs' envelope rows, split off the rest.
                 let lanes = count.saturating_sub(g * aw).min(aw);
                 self.samplers[g] = None;
@@ -568,7 +571,7 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                     let rest = core::mem::take(&mut self.envelope);
                     let (mine, rest) = rest.split_at_mut((lanes * self.times.len()).min(rest.len()));
                     self.envelope = rest;
-                    self.samplers[g] = LaneErrorSampler::new(self.times, mine, lanes).ok();
+                    self.samplers[g] = ErrorSampler::for_lanes(self.times, mine, lanes).ok();
                 }
             }
         }
@@ -585,27 +588,23 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                 }
             }
         }
-        // Every value of the row finite (the log's check): 0 * x summed.
+        // The values of the log row the metrics' row does not hold are
+        // finite: 0 * x summed (the accumulator checks the others).
         let zero = rec.q[0].lit(0.0);
-        let mut probe = out.nonfinite_probe + zero.splat(rec.t) * zero;
+        let mut probe = out.nonfinite_probe;
         for &x in &rec.d {
             probe = probe + x * zero;
         }
-        for v in [&rec.q, &rec.v, &rec.reference.q, &rec.reference.dq, &rec.vr] {
-            for &x in v.iter() {
-                probe = probe + x * zero;
-            }
-        }
-        for &x in out.tau_cmd[..out.wheels].iter().chain(&out.tau[..out.wheels]) {
+        let (w, wheels) = (self.widen, self.wheels.min(out.tau.len()));
+        for &x in rec.reference.dq.iter().chain(&out.tau_cmd[..wheels]) {
             probe = probe + x * zero;
         }
         let finite = probe.le(zero) & probe.ge(zero);
         let input_ok = out.input_ok & out.finite_ok;
-        let w = self.widen;
         for g in 0..self.groups {
-            let mut tau = [self.like.lit(0.0); MAX_WHEELS];
-            let mut sat = [self.like.mask(false); MAX_WHEELS];
-            for k in 0..out.wheels {
+            let zero = self.like.lit(0.0);
+            let (mut tau, mut sat) = ([zero; MAX_WHEELS], [zero.mask(false); MAX_WHEELS]);
+            for k in 0..wheels {
                 tau[k] = w.wide(out.tau[k], g);
                 sat[k] = w.wide_mask(out.saturated[k], g);
             }
@@ -621,15 +620,18 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
                 margin2: wide3(w, &out.margin2, g),
                 tau,
                 sat,
+                // The lanes' law does not report the unmet demand `u - B tau`
+                // (finite where its commanded torques are): none.
+                unmet: [zero; 3],
                 constraint_ok: w.wide_mask(out.constraint_ok, g),
                 input_ok: w.wide_mask(input_ok, g),
                 finite: w.wide_mask(finite, g),
             };
             if let Some(acc) = self.acc[g].as_mut() {
-                acc.push(&row);
+                acc.push_lanes(&row);
             }
             if let Some(sampler) = self.samplers[g].as_mut() {
-                sampler.push(&row);
+                sampler.push_lanes(&row);
             }
         }
         if rec.k == self.n_steps {
@@ -639,7 +641,7 @@ impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
             for i in 0..count {
                 let (g, l) = (i / aw, i % aw);
                 if let (Some(acc), Some(dst)) = (self.acc[g.min(GROUPS - 1)].as_ref(), self.out.get_mut(first + i)) {
-                    *dst = BatchRun { summary: self.summary[i], metrics: acc.finish(l) };
+                    *dst = BatchRun { summary: self.summary[i], metrics: acc.lane(l).finish() };
                 }
             }
         }
@@ -685,8 +687,10 @@ where
         });
     }
     // Checks the times (the sampler of each group would refuse them silently).
-    LaneErrorSampler::<f64>::new(metrics.envelope_times, &mut [], 0)?;
-    let uses = MetricsUse { spec, n_steps: shared.spec.n_steps, metrics, out, envelope };
+    ErrorSampler::<f64>::for_lanes(metrics.envelope_times, &mut [], 0)?;
+    // The runs' robots, the same for every run (`check`).
+    let wheels = runs.first().map_or(MIN_WHEELS, |r| r.plant.n_wheels());
+    let uses = MetricsUse { spec, wheels, n_steps: shared.spec.n_steps, metrics, out, envelope };
     dispatch(isa, Job { runs, shared, uses })
 }
 

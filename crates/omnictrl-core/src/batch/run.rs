@@ -67,7 +67,7 @@ impl<L: Lane> LanePlant<L> {
                 closed.any(),
             ),
             B: gather_rows(like, n, |r| plants[r].B),
-            n: plants[0].n_wheels(),
+            n: plants[0].n_wheels().min(MAX_WHEELS),
             fault,
         }
     }
@@ -103,14 +103,19 @@ impl<L: Lane> Dynamics<L> for LanePlant<L> {
 
     #[inline(always)]
     fn input(&self, tau_sat: &Wheels<L>) -> V3<L> {
-        apply(&self.B, tau_sat, self.n)
+        // The paper's three wheels as a constant: the sum unrolled.
+        if self.n == 3 {
+            apply(&self.B, tau_sat, 3)
+        } else {
+            apply(&self.B, tau_sat, self.n)
+        }
     }
 }
 
 /// What one row records of every lane of a chunk.
 #[derive(Debug, Clone, Copy)]
 #[allow(dead_code)] // read by the streamed metrics
-pub(crate) struct LaneRecord<L: Lane> {
+pub(crate) struct LaneRecord<'o, L: Lane> {
     /// Row index k.
     pub k: usize,
     /// `t_k`, s.
@@ -124,8 +129,9 @@ pub(crate) struct LaneRecord<L: Lane> {
     pub vr: V3<L>,
     /// The disturbance at `t_k` (as each lane's last RK4 step evaluated it).
     pub d: V3<L>,
-    /// The controller's output at `t_k`.
-    pub out: LaneOutput<L>,
+    /// The controller's output at `t_k` (by reference: it holds every
+    /// wheel, and a row is handed on every period).
+    pub out: &'o LaneOutput<L>,
 }
 
 #[inline(always)]
@@ -261,10 +267,12 @@ pub(crate) fn run_chunk<L, R, D, const N: usize>(
         } else {
             law.step(&mut state, like.splat(t), &qn, &vn, &rl, dt, r_ok)
         };
-        held = Some(out);
+        if faulty {
+            held = Some(out);
+        }
         // The true heading's (sin, cos): the law's when it read the true pose.
         let (s, c) = if noisy || faulty { q[2].sin_cos() } else { (out.sin, out.cos) };
-        sink.row(first, n, &LaneRecord { k, t, q, v, vr: rotate_t(s, c, &rl.dq), reference: rl, d: d_now, out });
+        sink.row(first, n, &LaneRecord { k, t, q, v, vr: rotate_t(s, c, &rl.dq), reference: rl, d: d_now, out: &out });
         if k == spec.n_steps {
             break;
         }

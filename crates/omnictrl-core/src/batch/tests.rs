@@ -154,20 +154,29 @@ fn scalar_metrics<T: Real>(
     spec: &SimSpec<T>,
     bounds: ([f64; 3], [f64; 3]),
 ) -> (crate::sim::Summary, crate::metrics::RunMetrics) {
-    let (plant, ctrl, q0, v0) = setup::<T>(i);
+    metrics_alone(&setup::<T>(i), spec, bounds)
+}
+
+/// The streamed metrics of the run `setup` alone.
+fn metrics_alone<T: Real>(
+    setup: &Setup<T>,
+    spec: &SimSpec<T>,
+    bounds: ([f64; 3], [f64; 3]),
+) -> (crate::sim::Summary, crate::metrics::RunMetrics) {
+    let (plant, ctrl, q0, v0) = setup;
     let reference = Sinusoid::paper();
-    let mut state = ctrl.init_state(&q0, &v0, &reference.eval(T::zero()), &AuxState::default());
+    let mut state = ctrl.init_state(q0, v0, &reference.eval(T::zero()), &AuxState::default());
     let m = crate::metrics::MetricsSpec::for_run(spec, bounds.0, bounds.1, 2.0);
     crate::metrics::simulate_metrics(
-        &plant,
-        &ctrl,
+        plant,
+        ctrl,
         &reference,
         &SinusoidDisturbance::paper(),
         &NoNoise,
         &crate::faults::Faults::none(),
         spec,
-        &q0,
-        &v0,
+        q0,
+        v0,
         &mut state,
         &m,
         None,
@@ -300,7 +309,7 @@ fn setup_of<T: Real>(variant: Variant, i: usize) -> Setup<T> {
 fn wheel_trace<T: BatchReal>(isa: Isa, setups: &[Setup<T>], spec: &SimSpec<T>) -> std::vec::Vec<[f64; 11]> {
     struct Wheels<'a>(usize, &'a mut std::vec::Vec<[f64; 11]>);
     impl<L: Lane> ChunkSink<L> for Wheels<'_> {
-        fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<L>) {
+        fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>) {
             for i in 0..count {
                 let f = |x: L| x.lane(i).to_f64_lossless();
                 let mut r = [0.0; 11];
@@ -383,24 +392,8 @@ fn every_robot_allocation_and_known_fault_agree_on_lanes() {
             Shared { reference: &reference, disturbance: &SinusoidDisturbance::paper(), noise: None, spec: &spec };
         let metrics = BatchMetrics { bounds: &bounds, rms_window: 2.0, envelope_times: &[] };
         simulate_metrics(Isa::Scalar, &runs, shared, metrics, &mut out, &mut []).unwrap();
-        for (i, (plant, ctrl, q0, v0)) in setups.iter().enumerate() {
-            let mut state = ctrl.init_state(q0, v0, &reference.eval(0.0), &AuxState::default());
-            let m = crate::metrics::MetricsSpec::for_run(&spec, bounds[i].0, bounds[i].1, 2.0);
-            let (summary, alone) = crate::metrics::simulate_metrics(
-                plant,
-                ctrl,
-                &reference,
-                &SinusoidDisturbance::paper(),
-                &NoNoise,
-                &crate::faults::Faults::none(),
-                &spec,
-                q0,
-                v0,
-                &mut state,
-                &m,
-                None,
-            )
-            .unwrap();
+        for (i, setup) in setups.iter().enumerate() {
+            let (summary, alone) = metrics_alone(setup, &spec, bounds[i]);
             assert_eq!(out[i].summary, summary, "{variant:?} run {i}");
             assert_eq!(std::format!("{:?}", out[i].metrics), std::format!("{alone:?}"), "{variant:?} run {i}");
         }
