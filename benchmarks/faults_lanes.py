@@ -29,9 +29,8 @@ import statistics
 import time
 
 import numpy as np
-import pandas as pd
 import provenance  # benchmarks/, the script's own directory
-from omnictrl.experiments import engine
+from lanes import differences, each_alone  # benchmarks/lanes.py
 from omnictrl.experiments.engine import ThreadExecutor
 from omnictrl.experiments.faults import FaultStudy, fault_study
 
@@ -55,10 +54,7 @@ FAULTS: dict[str, tuple[float, ...]] = {
 
 def _study(samples: int, seconds: float, *, lanes: bool) -> tuple[float, FaultStudy]:
     """Wall time and result of the study, on lanes or each run alone."""
-    keep = engine._lanes_apply
-    if not lanes:
-        engine._lanes_apply = lambda options: False  # type: ignore[assignment]
-    try:
+    with each_alone(not lanes):
         start = time.perf_counter()
         study = fault_study(
             "paper",
@@ -70,8 +66,6 @@ def _study(samples: int, seconds: float, *, lanes: bool) -> tuple[float, FaultSt
             executor=ThreadExecutor(),
         )
         return time.perf_counter() - start, study
-    finally:
-        engine._lanes_apply = keep  # type: ignore[assignment]
 
 
 def main() -> None:
@@ -92,22 +86,6 @@ def _walls(study: FaultStudy) -> dict[str, float]:
     return out
 
 
-def _differences(a: pd.DataFrame, b: pd.DataFrame) -> tuple[np.ndarray, float, str]:
-    """Per run, the largest relative difference of the float columns; the worst and where."""
-    worst, where = 0.0, ""
-    per_run = np.zeros(len(b))
-    for col in a.columns:
-        if col != "wall_s" and pd.api.types.is_float_dtype(a[col]):
-            x, y = a[col].to_numpy(), b[col].to_numpy()
-            ok = np.isfinite(x) & np.isfinite(y)
-            with np.errstate(invalid="ignore"):
-                rel = np.where(ok, np.abs(x - y) / np.maximum(np.abs(y), 1e-300), 0.0)
-            per_run = np.maximum(per_run, rel)
-            if rel.max(initial=0.0) > worst:
-                worst, where = float(rel.max()), col
-    return per_run, worst, where
-
-
 def _run(args: argparse.Namespace) -> None:
     """Time the study on lanes and alone, and print the figures."""
     cpus = os.cpu_count() or 1
@@ -125,7 +103,7 @@ def _run(args: argparse.Namespace) -> None:
             shares.setdefault(fault, []).append(walls_alone[fault] / w)
     a, b = lanes_study.runs(), alone_study.runs()
     assert list(a["status"]) == list(b["status"]), "statuses differ"
-    per_run, worst, where = _differences(a, b)
+    per_run, worst, where = differences(a, b)
     beyond = int(np.sum(per_run > 1e-9))
     t_lanes, t_alone = statistics.median(on_lanes), statistics.median(alone)
     runs = len(a)

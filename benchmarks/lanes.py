@@ -23,9 +23,11 @@ of ``benchmarks/README.md``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import statistics
 import time
+from collections.abc import Iterator
 
 import numpy as np
 import pandas as pd
@@ -38,12 +40,39 @@ from omnictrl.experiments.variations import parse_variation
 VARIATIONS = ("plant.m=30%", "plant.Iv=30%", "initial.q=0.05")
 
 
-def _study(samples: int, *, lanes: bool) -> tuple[float, object]:
-    """Wall time and result of the study, on lanes or each run alone."""
+@contextlib.contextmanager
+def each_alone(alone: bool) -> Iterator[None]:
+    """Within it, with ``alone``, the engine runs every run alone on the scalar path."""
     keep = engine._lanes_apply
-    if not lanes:
+    if alone:
         engine._lanes_apply = lambda options: False  # type: ignore[assignment]
     try:
+        yield
+    finally:
+        engine._lanes_apply = keep  # type: ignore[assignment]
+
+
+def differences(a: pd.DataFrame, b: pd.DataFrame) -> tuple[np.ndarray, float, str]:
+    """Per row of ``b``, the largest relative difference of the float columns
+    of ``a`` and ``b`` (``wall_s`` aside, non-finite values skipped); the
+    largest of all and its column."""
+    worst, where = 0.0, ""
+    per_run = np.zeros(len(b))
+    for col in a.columns:
+        if col != "wall_s" and pd.api.types.is_float_dtype(a[col]):
+            x, y = a[col].to_numpy(), b[col].to_numpy()
+            ok = np.isfinite(x) & np.isfinite(y)
+            with np.errstate(invalid="ignore"):
+                rel = np.where(ok, np.abs(x - y) / np.maximum(np.abs(y), 1e-300), 0.0)
+            per_run = np.maximum(per_run, rel)
+            if rel.max(initial=0.0) > worst:
+                worst, where = float(rel.max()), col
+    return per_run, worst, where
+
+
+def _study(samples: int, *, lanes: bool) -> tuple[float, object]:
+    """Wall time and result of the study, on lanes or each run alone."""
+    with each_alone(not lanes):
         start = time.perf_counter()
         result = monte_carlo(
             "paper",
@@ -53,8 +82,6 @@ def _study(samples: int, *, lanes: bool) -> tuple[float, object]:
             executor=ThreadExecutor(),
         )
         return time.perf_counter() - start, result
-    finally:
-        engine._lanes_apply = keep  # type: ignore[assignment]
 
 
 def main() -> None:
@@ -81,16 +108,7 @@ def _run(args: argparse.Namespace) -> None:
     a = lanes_result.samples().head(args.alone)  # type: ignore[attr-defined]
     b = alone_result.samples()  # type: ignore[attr-defined]
     assert list(a["status"]) == list(b["status"]), "statuses differ"
-    worst, where = 0.0, ""
-    per_run = np.zeros(len(b))
-    for col in a.columns:
-        if col != "wall_s" and pd.api.types.is_float_dtype(a[col]):
-            x, y = a[col].to_numpy(), b[col].to_numpy()
-            ok = np.isfinite(x) & np.isfinite(y)
-            rel = np.where(ok, np.abs(x - y) / np.maximum(np.abs(y), 1e-300), 0.0)
-            per_run = np.maximum(per_run, rel)
-            if rel.max(initial=0.0) > worst:
-                worst, where = float(rel.max()), col
+    per_run, worst, where = differences(a, b)
     beyond = int(np.sum(per_run > 1e-9))
     t_lanes, t_alone = statistics.median(on_lanes), statistics.median(alone)
     per_lanes, per_alone = t_lanes / args.samples, t_alone / args.alone
