@@ -22,6 +22,14 @@
 //! ([`crate::random`]): a run is the same every time, on every target, and nothing
 //! here allocates. [`Faults`] never changes after [`Faults::new`]; what
 //! evolves (the delay line, held values, wheel counts) is a [`FaultState`].
+//!
+//! The maths is written once over lanes ([`crate::lanes::Lane`]): the scalar
+//! loop runs it one lane wide, the batch simulator ([`crate::batch`]) on a
+//! chunk of runs that share one schedule (kinds, sizes, windows;
+//! [`Faults::schedule_differs`]) and differ by their seed: the random events
+//! are masks per lane (`*_lanes`), the sensor state and the held values are
+//! per lane, and what depends on each run's plant is looked up lane by lane
+//! ([`PerLane`]).
 
 #[cfg(test)]
 #[cfg(feature = "simd")]
