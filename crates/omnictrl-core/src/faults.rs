@@ -22,12 +22,25 @@
 //! ([`crate::random`]): a run is the same every time, on every target, and nothing
 //! here allocates. [`Faults`] never changes after [`Faults::new`]; what
 //! evolves (the delay line, held values, wheel counts) is a [`FaultState`].
+//!
+//! The maths is written once over lanes ([`crate::lanes::Lane`]): the scalar
+//! loop runs it one lane wide, the batch simulator ([`crate::batch`]) on a
+//! chunk of runs that share one schedule (kinds, sizes, windows;
+//! [`Faults::schedule_differs`]) and differ by their seed: the random events
+//! are masks per lane (`*_lanes`), the sensor state and the held values are
+//! per lane, and what depends on each run's plant is looked up lane by lane
+//! ([`PerLane`]).
 
+#[cfg(test)]
+#[cfg(feature = "simd")]
+mod lane_tests;
+pub mod lanes;
 pub mod sensor;
 #[cfg(test)]
 mod tests;
 
 use crate::error::{finite, non_negative, Error};
+use crate::lanes::{gather, gather_mask, Lane, LaneMask};
 use crate::linalg::Vec3;
 use crate::plant::{Layout, ParamGroup, Plant, PlantParams};
 use crate::random::{streams as stream, unit};
@@ -37,7 +50,8 @@ use crate::saturation::Saturation;
 use crate::tracking::RefPoint;
 use crate::wheels::{Wheels, MAX_WHEELS};
 
-pub use sensor::{FaultState, StuckSensor, MAX_DELAY_PERIODS};
+pub use lanes::PerLane;
+pub use sensor::{FaultState, Sensed, StuckSensor, MAX_DELAY_PERIODS};
 
 /// When a fault acts: on `[start, start + duration)`, s. A duration of
 /// `+inf` lasts to the end of the run.
@@ -404,36 +418,108 @@ impl<T: Real> Faults<T> {
         self.spec == Self::none().spec
     }
 
-    /// Whether the random fault of `stream` with probability `rate` fires at period `k`.
+    /// The first fault (the scenario key of its size) whose kind, size or window
+    /// differs between `self` and `other`; `None` when they differ at most
+    /// by their seed: the runs can then share one schedule on lanes.
+    pub fn schedule_differs(&self, other: &Self) -> Option<&'static str> {
+        let (a, b) = (&self.spec, &other.spec);
+        [
+            ("faults.delay_periods", a.delay == b.delay),
+            ("faults.missed_rate", a.missed == b.missed),
+            ("faults.jitter", a.jitter == b.jitter),
+            ("faults.encoder_cpr", a.encoders == b.encoders),
+            ("faults.dropout_rate", a.dropout == b.dropout),
+            ("faults.outlier_size", a.outliers == b.outliers),
+            ("faults.stuck", a.stuck == b.stuck),
+            ("faults.bias_q", a.bias == b.bias),
+            ("faults.torque_limit_scale", a.torque_limit == b.torque_limit),
+            ("faults.payload_mass", a.payload == b.payload),
+            ("faults.pulse", a.pulse == b.pulse),
+            ("faults.reference_jump", a.reference_jump == b.reference_jump),
+        ]
+        .into_iter()
+        .find_map(|(field, same)| (!same).then_some(field))
+    }
+
+    /// The seed of the random faults, as the seeds of one lane.
     #[inline(always)]
-    fn fires(&self, events: Option<&Random<T>>, stream: u64, k: usize, t: T) -> bool {
+    fn seeds(&self) -> &[u64] {
+        core::slice::from_ref(&self.spec.seed)
+    }
+
+    /// Whether the random fault of `stream` with probability `rate` fires at
+    /// period `k`, on each lane (lane `i` drawing with `seeds[i]`).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn fires<L: Lane<Scalar = T>>(
+        &self,
+        like: L,
+        seeds: &[u64],
+        events: Option<&Random<T>>,
+        stream: u64,
+        k: usize,
+        t: T,
+    ) -> L::Mask {
         match events {
-            Some(e) if e.window.contains(t) => unit(self.spec.seed, stream, k as u64) < e.rate.to_f64_lossless(),
-            _ => false,
+            Some(e) if e.window.contains(t) => {
+                let rate = e.rate.to_f64_lossless();
+                gather_mask(like, seeds.len(), |r| unit(seeds[r], stream, k as u64) < rate)
+            }
+            _ => like.mask(false),
         }
     }
 
     /// Whether the controller misses period `k` (never the first).
     #[inline(always)]
     pub fn missed(&self, k: usize, t: T) -> bool {
-        k > 0 && self.fires(self.spec.missed.as_ref(), stream::MISSED, k, t)
+        self.missed_lanes(t, self.seeds(), k, t)
+    }
+
+    /// [`Faults::missed`] of each lane, lane `i` drawing with `seeds[i]`
+    /// (the last seed past them): a lane that misses holds its last torque.
+    #[inline(always)]
+    pub fn missed_lanes<L: Lane<Scalar = T>>(&self, like: L, seeds: &[u64], k: usize, t: T) -> L::Mask {
+        if k == 0 {
+            return like.mask(false);
+        }
+        self.fires(like, seeds, self.spec.missed.as_ref(), stream::MISSED, k, t)
     }
 
     /// How late the torque of period `k` reaches the wheels, s (0 without jitter).
     #[inline(always)]
     pub fn lateness(&self, k: usize, t: T) -> T {
+        self.lateness_lanes(t, self.seeds(), k, t).unwrap_or(T::zero())
+    }
+
+    /// [`Faults::lateness`] of each lane, lane `i` drawing with `seeds[i]`;
+    /// `None` outside the jitter's window (every lane on time).
+    #[inline(always)]
+    pub fn lateness_lanes<L: Lane<Scalar = T>>(&self, like: L, seeds: &[u64], k: usize, t: T) -> Option<L> {
         match &self.spec.jitter {
-            Some(j) if j.window.contains(t) => j.max * T::lit(unit(self.spec.seed, stream::JITTER, k as u64)),
-            _ => T::zero(),
+            Some(j) if j.window.contains(t) => {
+                Some(gather(like, seeds.len(), |r| j.max * T::lit(unit(seeds[r], stream::JITTER, k as u64))))
+            }
+            _ => None,
         }
+    }
+
+    /// Whether a payload is on over the period starting at `t`.
+    #[inline(always)]
+    pub fn payload_on(&self, t: T) -> bool {
+        self.spec.payload.as_ref().is_some_and(|p| p.window.contains(t))
+    }
+
+    /// The plant with the payload on (`None` without a payload).
+    pub fn loaded(&self) -> Option<&Plant<T>> {
+        self.loaded.as_ref()
     }
 
     /// The plant that moves over the period starting at `t`: `nominal`, or
     /// the loaded one while a payload is on.
     #[inline(always)]
     pub fn plant_at<'a>(&'a self, t: T, nominal: &'a Plant<T>) -> &'a Plant<T> {
-        match (&self.spec.payload, &self.loaded) {
-            (Some(p), Some(loaded)) if p.window.contains(t) => loaded,
+        match &self.loaded {
+            Some(loaded) if self.payload_on(t) => loaded,
             _ => nominal,
         }
     }
@@ -444,6 +530,15 @@ impl<T: Real> Faults<T> {
         match &self.spec.torque_limit {
             Some(f) if f.window.contains(t) => f.limits.apply(tau).0,
             _ => *tau,
+        }
+    }
+
+    /// [`Faults::limit`] of each lane's torques (the limits are shared).
+    #[inline(always)]
+    pub fn limit_lanes<L: Lane<Scalar = T>>(&self, t: T, plants: &PerLane<'_, T>, tau: &Wheels<L>) -> Wheels<L> {
+        match &self.spec.torque_limit {
+            Some(_) => plants.map_wheels(tau, |_, tau| self.limit(t, tau)),
+            None => *tau,
         }
     }
 
@@ -470,22 +565,35 @@ impl<T: Real> Faults<T> {
         Pulsed { inner: disturbance, pulse: self.spec.pulse }
     }
 
-    /// Whether the random pose dropout fires at period `k`.
+    /// Whether the random pose dropout fires at period `k`, on each lane.
     #[inline(always)]
-    pub(crate) fn dropout(&self, k: usize, t: T) -> bool {
-        self.fires(self.spec.dropout.as_ref(), stream::DROPOUT, k, t)
+    pub(crate) fn dropout_lanes<L: Lane<Scalar = T>>(&self, like: L, seeds: &[u64], k: usize, t: T) -> L::Mask {
+        self.fires(like, seeds, self.spec.dropout.as_ref(), stream::DROPOUT, k, t)
     }
 
-    /// The spike on the position at period `k` (zero when none fires).
+    /// The lanes whose position carries a spike at period `k`, and the
+    /// spike of each lane; `None` when no lane's fires. The directions are
+    /// the scalar functions' lane by lane (exact on every lane).
     #[inline(always)]
-    pub(crate) fn outlier(&self, k: usize, t: T) -> Option<[T; 2]> {
+    pub(crate) fn outlier_lanes<L: Lane<Scalar = T>>(
+        &self,
+        like: L,
+        seeds: &[u64],
+        k: usize,
+        t: T,
+    ) -> Option<(L::Mask, [L; 2])> {
         let o = self.spec.outliers.as_ref()?;
-        if !self.fires(Some(&o.events), stream::OUTLIER, k, t) {
+        let fired = self.fires(like, seeds, Some(&o.events), stream::OUTLIER, k, t);
+        if !fired.any() {
             return None;
         }
-        let phi = T::lit(core::f64::consts::TAU * unit(self.spec.seed, stream::OUTLIER_DIRECTION, k as u64));
-        let (s, c) = phi.sin_cos_fast();
-        Some([o.size * c, o.size * s])
+        // (sin, cos) of each lane's uniform angle.
+        let mut each = [(T::zero(), T::zero()); crate::batch::MAX_WIDTH];
+        let n = seeds.len().min(each.len());
+        for (sc, &seed) in each.iter_mut().zip(seeds) {
+            *sc = T::lit(core::f64::consts::TAU * unit(seed, stream::OUTLIER_DIRECTION, k as u64)).sin_cos_fast();
+        }
+        Some((fired, [gather(like, n, |r| o.size * each[r].1), gather(like, n, |r| o.size * each[r].0)]))
     }
 }
 
