@@ -59,14 +59,6 @@ pub enum Error {
         /// The first run that differs from run 0.
         run: usize,
     },
-    /// A run the batch simulator does not take (the batch module's docs
-    /// list what; nothing today).
-    NotOnLanes {
-        /// The option that keeps the run off the lanes, e.g. `"robot"`.
-        field: &'static str,
-        /// The run.
-        run: usize,
-    },
     /// A choice this build or this CPU cannot run.
     Unavailable {
         /// The option, e.g. `"isa"`.
@@ -85,7 +77,6 @@ impl Error {
             | Error::SingularInputMatrix { field, .. }
             | Error::InitialOutsideConstraint { field, .. }
             | Error::MixedBatch { field, .. }
-            | Error::NotOnLanes { field, .. }
             | Error::Unavailable { field, .. } => field,
         }
     }
@@ -119,11 +110,6 @@ impl fmt::Display for Error {
             Error::Unavailable { field, choice } => {
                 write!(f, "{field} = \"{choice}\": this build or this CPU does not have it")
             }
-            Error::NotOnLanes { field, run } => write!(
-                f,
-                "{field}: run {run} is not one the batch simulator takes (the paper's three-wheeled robot, \
-                 the clip allocation, every wheel sound); run it alone"
-            ),
             Error::MixedBatch { field, run } => {
                 write!(f, "{field}: run {run} of the batch differs from run 0; the runs of one batch share it")
             }

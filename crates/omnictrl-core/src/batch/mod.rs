@@ -32,9 +32,9 @@
 //! state; jitter splits that lane's RK4 sub-step at its own time (its
 //! disturbance evaluated at its own stage times).
 //!
-//! What the lanes cannot take is refused run by run as
-//! [`crate::Error::NotOnLanes`], naming the option: nothing today (every
-//! robot, allocation, wheel fault and fault of the scalar loop is on lanes).
+//! Every robot, allocation, wheel fault and fault of the scalar loop is on
+//! lanes; what the runs of one batch must share is checked, and a run that
+//! differs is refused as [`crate::Error::MixedBatch`], naming the option.
 //!
 //! The instruction set is chosen at run time ([`Isa::Auto`]: AVX-512,
 //! AVX2 + FMA, NEON, or scalar) with the `simd` feature; without it the
