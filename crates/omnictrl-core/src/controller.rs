@@ -16,6 +16,7 @@ use crate::allocation::{AllocationMode, Allocator};
 use crate::antiwindup::{AuxState, Auxiliary};
 use crate::barrier::{Barrier, BarrierParams, BarrierTerms};
 use crate::error::{each3, positive, Error};
+use crate::frontend::{FrontEnd, FrontEndParams};
 use crate::linalg::cast3;
 use crate::linalg::{all_finite, Vec3};
 use crate::plant::{Layout, ParamGroup, Plant, PlantParams, WheelFault};
@@ -151,6 +152,9 @@ pub struct ControllerParams<T, const N: usize = 64> {
     /// A wheel known to have lost torque: from its start time the
     /// allocation uses the weakened wheel's column of B.
     pub known_fault: Option<WheelFault<T>>,
+    /// The measurement front end (off: the paper's controller reads its
+    /// sensors as they are).
+    pub frontend: FrontEndParams<T>,
 }
 
 impl<T: Real, const N: usize> ControllerParams<T, N> {
@@ -160,6 +164,7 @@ impl<T: Real, const N: usize> ControllerParams<T, N> {
             robot: Layout::default(),
             allocation: AllocationMode::Clip,
             known_fault: None,
+            frontend: FrontEndParams::off(),
             model: PlantParams::paper(),
             backstepping: Backstepping::paper(),
             barrier: BarrierParams::paper(),
@@ -232,6 +237,8 @@ pub struct Controller<T, const N: usize = 64> {
     law: Law<T, N>,
     /// The wheel known to fail, whose allocation `law` holds.
     known_fault: Option<WheelFault<T>>,
+    /// The measurement front end the simulator runs before each step.
+    frontend: FrontEnd<T>,
 }
 
 impl<T: Real, const N: usize> Controller<T, N> {
@@ -266,7 +273,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
             allocator,
             fault,
         };
-        Ok(Controller { model, law, known_fault: p.known_fault })
+        let frontend = FrontEnd::new(p.frontend)?;
+        Ok(Controller { model, law, known_fault: p.known_fault, frontend })
     }
 
     /// The parameters the controller was built from (composed from its blocks).
@@ -286,6 +294,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
             },
             allocation: l.allocator.mode(),
             known_fault: self.known_fault,
+            frontend: *self.frontend.params(),
         }
     }
 
@@ -450,6 +459,10 @@ impl<T: Real, const N: usize> TrackingController<T> for Controller<T, N> {
         dt: T,
     ) -> StepOutput<T> {
         Controller::step(self, state, t, q, v, reference, dt)
+    }
+    #[inline(always)]
+    fn front_end(&self) -> Option<(&FrontEnd<T>, &Plant<T>)> {
+        self.frontend.is_on().then_some((&self.frontend, &self.model))
     }
 }
 

@@ -59,6 +59,14 @@ pub enum Error {
         /// The first run that differs from run 0.
         run: usize,
     },
+    /// An option the batch simulator's lanes do not run (the measurement
+    /// front end): such a run goes alone, through [`crate::sim`].
+    NotOnLanes {
+        /// The option, e.g. `"controller.frontend_gate"`.
+        field: &'static str,
+        /// The first run that has it.
+        run: usize,
+    },
     /// A choice this build or this CPU cannot run.
     Unavailable {
         /// The option, e.g. `"isa"`.
@@ -77,6 +85,7 @@ impl Error {
             | Error::SingularInputMatrix { field, .. }
             | Error::InitialOutsideConstraint { field, .. }
             | Error::MixedBatch { field, .. }
+            | Error::NotOnLanes { field, .. }
             | Error::Unavailable { field, .. } => field,
         }
     }
@@ -109,6 +118,9 @@ impl fmt::Display for Error {
             }
             Error::Unavailable { field, choice } => {
                 write!(f, "{field} = \"{choice}\": this build or this CPU does not have it")
+            }
+            Error::NotOnLanes { field, run } => {
+                write!(f, "{field}: run {run} of the batch has it on; the batch's lanes do not run it, run it alone")
             }
             Error::MixedBatch { field, run } => {
                 write!(f, "{field}: run {run} of the batch differs from run 0; the runs of one batch share it")

@@ -34,6 +34,7 @@ impl<T: Real, const N: usize> ControllerParams<T, N> {
             robot: self.robot.cast(),
             allocation: cast_allocation(&self.allocation),
             known_fault: self.known_fault.map(|f| f.cast()),
+            frontend: self.frontend.cast(),
         }
     }
 }

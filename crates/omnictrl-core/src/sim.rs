@@ -10,6 +10,7 @@ use crate::antiwindup::AuxState;
 use crate::controller::{RefPoint, StepOutput, TrackingController};
 use crate::error::{positive, Error};
 use crate::faults::{FaultFlags, FaultState, Faults};
+use crate::frontend::{FrontEndCounts, FrontEndReport, FrontEndState};
 use crate::lanes::{Lane, V3};
 use crate::linalg::{rotate_t, Vec3};
 use crate::noise::WithNoise;
@@ -94,6 +95,9 @@ pub struct Record<T> {
     pub measured_v: Vec3<T>,
     /// The faults that acted on this row.
     pub faults: FaultFlags,
+    /// What the measurement front end did to this row's measurement
+    /// (nothing when it is off).
+    pub frontend: FrontEndReport<T>,
 }
 
 /// What a run found, besides the rows.
@@ -103,6 +107,8 @@ pub struct Summary {
     pub first_violation: Option<usize>,
     /// First row whose measurement was not finite.
     pub first_invalid: Option<usize>,
+    /// The measurement front end's reports, summed (zero when it is off).
+    pub frontend: FrontEndCounts,
 }
 
 /// One RK4 step of `(q, V)` over `h` from `t` with the wheel torques `tau`
@@ -227,7 +233,8 @@ where
 /// delivers the new torque late, and the drives and the payload change what
 /// moves the robot.
 ///
-/// Without faults ([`Faults::is_none`]) the loop is compiled without their
+/// Without faults ([`Faults::is_none`]) and without a measurement front end
+/// ([`TrackingController::front_end`]) the loop is compiled without their
 /// plumbing: every fault's test would be false, so it computes the same
 /// rows, bit for bit, in less time.
 #[allow(clippy::too_many_arguments)]
@@ -252,7 +259,7 @@ where
     M: Noise<T>,
     F: FnMut(&Record<T>),
 {
-    if faults.is_none() {
+    if faults.is_none() && controller.front_end().is_none() {
         closed_loop::<false, _, _, _, _, _, _>(
             plant,
             controller,
@@ -284,7 +291,7 @@ where
 }
 
 /// The loop of [`simulate_faulty`]; `FAULTY = false` when `faults` is none
-/// (each fault's step then drops out at compile time).
+/// and the front end off (each fault's step then drops out at compile time).
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn closed_loop<const FAULTY: bool, T, C, R, D, M, F>(
@@ -313,6 +320,8 @@ where
     let mut noise_state = noise.start();
     let mut disturbance = WithNoise { base: &faulted, noise: noise.segment(&mut noise_state, T::zero(), spec.dt) };
     let mut sensors = FaultState::new();
+    let front = controller.front_end();
+    let mut cleaner = FrontEndState::new();
     let mut summary = Summary::default();
     let subs = spec.substeps.max(1);
     let h = spec.dt / T::lit(f64::from(subs));
@@ -334,16 +343,28 @@ where
         // written into it directly (not copied) when no period is missed.
         let rec = if FAULTY {
             let (qm, vm, sensed) = faults.measure(&mut sensors, plant, k, t, spec.dt, &v, &qn, &vn);
+            // The front end, on the torque the controller applied last period.
+            let (qm, vm, cleaned) = match front {
+                Some((fe, model)) => {
+                    let read = sensors.encoder_reading();
+                    let o = fe.step(&mut cleaner, model, &qm, &vm, read, &held.tau, spec.dt);
+                    summary.frontend.record(&o.report);
+                    (o.q, o.v, o.report)
+                }
+                None => (qm, vm, FrontEndReport::default()),
+            };
             let missed = faults.missed(k, t);
             if !missed {
                 held = controller.step(state, t, &qm, &vm, &r, spec.dt);
             }
             let flags = FaultFlags(sensed.0 | faults.world_flags(t, plant).0).with(FaultFlags::MISSED, missed);
-            Record { k, t, q, v, reference: r, vr, d, out: held, measured_q: qm, measured_v: vm, faults: flags }
+            let (measured_q, measured_v, frontend) = (qm, vm, cleaned);
+            Record { k, t, q, v, reference: r, vr, d, out: held, measured_q, measured_v, faults: flags, frontend }
         } else {
             let faults = FaultFlags::wheel(plant, t);
             let out = controller.step(state, t, &qn, &vn, &r, spec.dt);
-            Record { out, k, t, q, v, reference: r, vr, d, measured_q: qn, measured_v: vn, faults }
+            let frontend = FrontEndReport::default();
+            Record { out, k, t, q, v, reference: r, vr, d, measured_q: qn, measured_v: vn, faults, frontend }
         };
         let report = &rec.out.report;
         if !report.constraint_ok && summary.first_violation.is_none() {

@@ -7,7 +7,9 @@
 //! it as it is, whatever the law.
 
 use crate::antiwindup::AuxState;
+use crate::frontend::FrontEnd;
 use crate::linalg::Vec3;
+use crate::plant::Plant;
 use crate::real::Real;
 use crate::wheels::{WheelFlags, Wheels};
 
@@ -48,6 +50,13 @@ pub trait TrackingController<T: Real> {
         reference: &RefPoint<T>,
         dt: T,
     ) -> StepOutput<T>;
+
+    /// The measurement front end that cleans what this controller reads,
+    /// with the nominal model it predicts with, when one is on
+    /// ([`crate::frontend`]); the simulator runs it before each step.
+    fn front_end(&self) -> Option<(&FrontEnd<T>, &Plant<T>)> {
+        None
+    }
 }
 
 /// The result of one step.

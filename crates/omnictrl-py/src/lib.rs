@@ -82,8 +82,19 @@ fn paper_controller(cfg: &Bound<'_, PyDict>) -> PyResult<Controller<f64>> {
         robot: robot::layout(cfg)?,
         allocation: robot::allocation(cfg)?,
         known_fault: robot::wheel_fault(cfg)?.and_then(|(f, known)| known.then_some(f)),
+        frontend: section(cfg, c)?,
     };
     Controller::new(params).map_err(core_error)
+}
+
+/// The key of the first block of the measurement front end that is on, if any.
+fn frontend_field(c: &Controller<f64>) -> Option<&'static str> {
+    let f = c.params().frontend;
+    if f.gate.is_some() {
+        Some("controller.frontend_gate")
+    } else {
+        f.observer.is_some().then_some("controller.frontend_observer")
+    }
 }
 
 fn law(cfg: &Bound<'_, PyDict>) -> PyResult<Law> {
@@ -92,6 +103,12 @@ fn law(cfg: &Bound<'_, PyDict>) -> PyResult<Law> {
     if kind == "blf-dsc" {
         let design = paper_controller(cfg)?;
         if precision == "f32" {
+            if let Some(field) = frontend_field(&design) {
+                return Err(config_error(
+                    "controller.precision",
+                    format!("controller.precision = \"f32\": not with {field} = true (the front end runs in f64)"),
+                ));
+            }
             let ctrl = Cast::new(Controller::new(design.params().cast()).map_err(core_error)?);
             return Ok(Law::PaperF32 { ctrl, design });
         }
@@ -404,6 +421,11 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
     info.set_item("wheels", wheels)?;
     info.set_item("first_violation_t", t_of(summary.first_violation))?;
     info.set_item("first_invalid_t", t_of(summary.first_invalid))?;
+    let f = &summary.frontend;
+    info.set_item("frontend_gated", f.gated)?;
+    info.set_item("frontend_longest_run", f.longest_run)?;
+    info.set_item("frontend_accepted_after_k", f.accepted_after_k)?;
+    info.set_item("frontend_invalid", f.invalid)?;
     Ok((array, column_names(wheels), info))
 }
 

@@ -357,6 +357,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         to_py(py, &p.rbf)?,
         to_py(py, &p.aux)?,
         to_py(py, &p.saturation)?,
+        to_py(py, &p.frontend)?,
         to_py(py, &LAW_DEFAULTS)?,
         to_py(py, &ComputedTorqueGains::<f64>::default())?,
         to_py(py, &SlidingModeGains::<f64>::default())?,

@@ -378,6 +378,36 @@ class ControllerParams(Section):
         CORE, "Lyapunov terms: tan-type barrier or plain quadratic", **_PAPER
     )
     rbf: Flag = spec(CORE, "use the RBF network (false: its output is zero)", **_PAPER)
+    frontend_gate: Flag = spec(
+        CORE,
+        "measurement front end: replace a pose far from the model's one-step prediction"
+        " (or repeated while the model moved) by the prediction (docs/frontend.md)",
+        **_PAPER,
+    )
+    frontend_gate_bound: PositiveVec3 = spec(
+        CORE,
+        "front end: largest |measured - predicted| pose per axis (with frontend_gate)",
+        "m, m, rad",
+        **_PAPER,
+    )
+    frontend_gate_periods: PositiveInt = spec(
+        CORE,
+        "front end: most periods in a row a pose is replaced; past that it is accepted",
+        "periods",
+        **_PAPER,
+    )
+    frontend_observer: Flag = spec(
+        CORE,
+        "measurement front end: the velocity from wheel encoder angles by a model-based"
+        " observer instead of the counts over one period (docs/frontend.md)",
+        **_PAPER,
+    )
+    frontend_observer_bandwidth: PositiveReal = spec(
+        CORE,
+        "front end: bandwidth of the wheel-speed observer (with frontend_observer)",
+        "rad/s",
+        **_PAPER,
+    )
     dtau_max: PositiveWheelValues = spec(
         CORE,
         '"limited" compensation: limit of dtau per wheel',

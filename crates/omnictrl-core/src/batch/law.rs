@@ -126,6 +126,13 @@ fn allocation_kind<T>(a: &AllocationMode<T>) -> Option<u32> {
 /// allocations and a known wheel fault (per lane) are on lanes.
 pub(crate) fn check<T: Real, const N: usize>(controllers: &[&Controller<T, N>]) -> Result<(), Error> {
     let p = |c: &&Controller<T, N>| c.params();
+    for (run, c) in controllers.iter().enumerate() {
+        let f = p(c).frontend;
+        if f.gate.is_some() || f.observer.is_some() {
+            let field = if f.gate.is_some() { "controller.frontend_gate" } else { "controller.frontend_observer" };
+            return Err(Error::NotOnLanes { field, run }); // the front end runs in the scalar loop only
+        }
+    }
     same("robot.wheels", controllers.iter().map(|c| c.model().n_wheels()))?;
     same("controller.allocation", controllers.iter().map(|c| allocation_kind(&p(c).allocation)))?;
     same("controller.surface", controllers.iter().map(|c| surface_kind(&p(c).surface)))?;

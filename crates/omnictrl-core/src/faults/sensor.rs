@@ -52,6 +52,9 @@ pub struct FaultState<L: Lane> {
     angle: Wheels<L>,
     /// The wheel speeds of the last period, rad/s.
     speed: Wheels<L>,
+    /// The wheel angles the encoders read this period (the centre of each
+    /// count cell, rad), when their fault acted.
+    reading: Option<Wheels<L>>,
 }
 
 impl<L: Lane> FaultState<L> {
@@ -65,7 +68,15 @@ impl<L: Lane> FaultState<L> {
             frozen: None,
             angle: [like.lit(0.0); MAX_WHEELS],
             speed: [like.lit(0.0); MAX_WHEELS],
+            reading: None,
         }
+    }
+
+    /// The wheel angles the encoders read this period, rad (the centre of
+    /// each count cell: `(count + 1/2) 2 pi / cpr`), when their fault acted;
+    /// what a measurement front end estimates the velocity from.
+    pub fn encoder_reading(&self) -> Option<&Wheels<L>> {
+        self.reading.as_ref()
     }
 }
 
@@ -153,6 +164,7 @@ impl<T: Real> Faults<T> {
         let like = q_read[0];
         let (mut q, mut v) = (*q_read, *v_read);
         let mut sensed = Sensed { shared: FaultFlags::default(), dropout: like.mask(false), outlier: like.mask(false) };
+        st.reading = None;
         if let Some(e) = &s.encoders {
             let n = plants.n_wheels();
             let w = plants.wheel_speeds(v_true);
@@ -168,11 +180,16 @@ impl<T: Real> Faults<T> {
                 let c = e.counts_per_rev;
                 let (tau, per_period) = (like.splat(T::TAU()), like.splat(c * dt));
                 let mut w_hat = [like.lit(0.0); MAX_WHEELS];
+                let mut reading = [like.lit(0.0); MAX_WHEELS];
+                let cell = like.splat(T::TAU() / c);
                 for i in 0..n {
                     // The counts, lane by lane (floor is a scalar operation).
-                    let ticks = like.from_fn(|l| count(st.angle[i].lane(l), c) - count(before[i].lane(l), c));
+                    let now = like.from_fn(|l| count(st.angle[i].lane(l), c));
+                    let ticks = now - like.from_fn(|l| count(before[i].lane(l), c));
                     w_hat[i] = ticks * tau / per_period; // counts over one period
+                    reading[i] = (now + like.lit(0.5)) * cell; // the count cell's centre
                 }
+                st.reading = Some(reading);
                 v = plants.body_velocity(&w_hat);
                 sensed.shared = sensed.shared.with(FaultFlags::ENCODERS, true);
             }
