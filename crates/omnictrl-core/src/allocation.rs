@@ -346,7 +346,8 @@ impl<L: Lane> Allocator<L, L::Mask> {
     /// [`allocate`](Self::allocate) with the wheel count given (it is the
     /// allocator's own: a caller that knows it as a constant lets the loops
     /// over the wheels be unrolled).
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     pub(crate) fn allocate_wheels(
         &self,
         u: &[L; 3],
@@ -403,7 +404,8 @@ impl<L: Lane> Allocator<L, L::Mask> {
     /// lane's do, a lane's updates masked once it has stopped, so that every
     /// lane computes what it would compute alone.
     #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     fn active_set(
         &self,
         u: &[L; 3],
@@ -511,7 +513,8 @@ impl<L: Lane> Allocator<L, L::Mask> {
     /// on the stack (the held wheels' rows and columns skipped, so each lane
     /// factorises over its own free wheels); `x` by wheel, and `false` where
     /// a pivot is not positive or `x` not finite.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     fn solve_free(&self, c: &Wheels<L>, tau: &Wheels<L>, free: &[L::Mask; MAX_WHEELS]) -> (Wheels<L>, L::Mask) {
         let n = self.n.min(MAX_WHEELS);
         let h = &self.h;

@@ -206,7 +206,8 @@ pub fn terms<T: Real>(e: T, b: T) -> BarrierTerms<T> {
 
 /// [`terms`] with the bound given as `k = π / b²` (precomputed once by the
 /// controller, so a step does no division by `b²`), on any lanes.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
+#[cfg_attr(debug_assertions, inline)]
 pub fn terms_scaled<L: Lane>(e: L, k: L) -> BarrierTerms<L> {
     let (one, half, two) = (e.lit(1.0), e.lit(0.5), e.lit(2.0));
     let u = k * e * e; // u = π e² / b²

@@ -378,7 +378,8 @@ impl<T: Real, const N: usize> Controller<T, N> {
     /// zero torque with `report.input_ok = false`;
     /// a state outside the constraint set gives a bounded torque (barrier
     /// terms at the clipped error) with `report.constraint_ok = false`.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     pub fn step(
         &self,
         state: &mut State<T, N>,

@@ -35,6 +35,18 @@
 //! ```
 //!
 //! Everything is generic over [`Real`] (`f32` or `f64`).
+//!
+//! ## Inlining
+//! The small leaf functions (the lane kernels, the barrier terms, the
+//! getters) are `#[inline(always)]`. The large bodies on the hot path (the
+//! controller's step, the law's terms, the allocator's active set, the
+//! batch's chunk loop, the accumulator's row) are forced inline only in
+//! optimised builds without debug assertions (`release`, `bench`, the
+//! firmware), where it is measured to pay; with debug assertions (the
+//! `test` profile) they are plain `#[inline]`. Forcing them into every
+//! instantiation of the test build (each float type, instruction set,
+//! reference, disturbance, sink and fault variant) made the unit-test
+//! binary take minutes to compile instead of seconds.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 

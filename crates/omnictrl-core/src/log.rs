@@ -191,7 +191,8 @@ fn flag<T: Real>(b: bool) -> T {
 
 /// The [`COLUMNS`] of a record: a fixed-size row, every cell at an index
 /// known when compiled.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
+#[cfg_attr(debug_assertions, inline)]
 fn write_head<T: Real>(rec: &Record<T>, row: &mut [f64; N_COLUMNS]) {
     let r = &rec.out.report;
     let layout;

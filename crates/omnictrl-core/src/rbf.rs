@@ -288,7 +288,8 @@ impl<L: Lane, const N: usize> Rbf<L, N> {
     }
 
     /// Evaluates the basis `phi_j(x) = exp(-|x - c_j|² / sigma²)` into `phi`.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     pub fn basis(&self, x: &Vec3<L>, phi: &mut Basis<L, N>) {
         if let Some(grid) = self.grid {
             let k = self.inv_width2;

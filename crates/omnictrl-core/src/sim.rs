@@ -167,7 +167,8 @@ fn add<L: Lane>(x: &V3<L>, k: &V3<L>, s: L) -> V3<L> {
 /// by the addition theorem ([`sin_cos_shifted`]) instead of three more
 /// evaluations. Each lane may take its own `h`.
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
+#[cfg_attr(debug_assertions, inline)]
 pub fn rk4_lanes<L: Lane, P: Dynamics<L>>(
     plant: &P,
     h: L,

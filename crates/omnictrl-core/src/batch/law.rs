@@ -174,7 +174,8 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
     /// output, and the state advanced where the step was usable, left as it
     /// was elsewhere. `r_ok`: the shared reference is finite.
     #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     pub fn step(
         &self,
         s: &mut State<L, N>,

@@ -552,7 +552,8 @@ struct MetricsSink<'a, L: Lane, W: Widen<L>> {
 }
 
 impl<L: Lane, W: Widen<L>> ChunkSink<L> for MetricsSink<'_, L, W> {
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     fn row(&mut self, first: usize, count: usize, rec: &LaneRecord<'_, L>) {
         let aw = W::A::WIDTH;
         if rec.k == 0 {

@@ -40,7 +40,8 @@ struct LanePlant<L: Lane> {
 
 impl<L: Lane> LanePlant<L> {
     /// The plants of a chunk of runs, one lane each.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     fn gather<T: Real>(like: L, plants: &[&Plant<T>]) -> Self
     where
         L: Lane<Scalar = T>,
@@ -178,7 +179,8 @@ fn at_lanes<L: Lane, D: Disturbance<L::Scalar>>(d: &D, t: L, n: usize) -> V3<L> 
 /// lanes of `like`, handing `sink` every row. The runs share their faults'
 /// schedule (the batch checks it); without faults every fault's step is
 /// skipped.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
+#[cfg_attr(debug_assertions, inline)]
 pub(crate) fn run_chunk<L, R, D, const N: usize>(
     like: L,
     runs: &[Run<'_, L::Scalar, N>],

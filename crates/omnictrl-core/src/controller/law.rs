@@ -149,7 +149,8 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
     }
 
     /// [`crate::Controller::virtual_control`] with `(sin, cos)` of the heading given.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     pub fn virtual_control_at(
         &self,
         sin: L,
@@ -178,7 +179,8 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
     /// `alpha'` from (18) by the chain rule:
     /// `alpha' = (S^T)' w + S^T [-k1 h'(e1) e1' + q_r'' - L1 beta1']`, with
     /// `e1' = S V - q_r' - beta1'` and `beta1' = -L1 beta1 + S beta2` (10).
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     fn exact_alpha_dot(
         &self,
         sin: L,
@@ -223,7 +225,8 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
     /// that passes it as a constant, the paper's three, has the loops over
     /// the wheels unrolled).
     #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     pub fn terms_wheels(
         &self,
         state: &State<L, N>,

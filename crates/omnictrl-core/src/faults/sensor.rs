@@ -136,7 +136,8 @@ impl<T: Real> Faults<T> {
     /// random faults drawn with `seeds[i]` (the lanes past either repeat the
     /// last).
     #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     pub fn measure_lanes<L: Lane<Scalar = T>>(
         &self,
         st: &mut FaultState<L>,

@@ -315,7 +315,8 @@ fn bits_set_u32s<S: Simd>(simd: S, bits: S::u32s, bit: u32) -> M32s<S> {
 
 /// `(sin x, cos x)` per lane; see the [module documentation](self) for the
 /// method and its accuracy.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
+#[cfg_attr(debug_assertions, inline)]
 pub fn sin_cos_f64s<S: Simd>(simd: S, x: S::f64s) -> (S::f64s, S::f64s) {
     let x = F64s { simd, v: x };
     let shift = x.lit(ROUND_SHIFT_F64);
@@ -370,7 +371,8 @@ fn pow2_f64s<S: Simd>(k: F64s<S>) -> F64s<S> {
 
 /// `exp(x)` per lane; see the [module documentation](self) for the method
 /// and its accuracy.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
+#[cfg_attr(debug_assertions, inline)]
 pub fn exp_f64s<S: Simd>(simd: S, x: S::f64s) -> S::f64s {
     let x = F64s { simd, v: x };
     let shift = x.lit(ROUND_SHIFT_F64);
@@ -424,7 +426,8 @@ fn cos_poly_f32<S: Simd>(hi: F32s<S>, lo: F32s<S>) -> F32s<S> {
 
 /// `(sin x, cos x)` per lane; see the [module documentation](self) for the
 /// method and its accuracy.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
+#[cfg_attr(debug_assertions, inline)]
 pub fn sin_cos_f32s<S: Simd>(simd: S, x: S::f32s) -> (S::f32s, S::f32s) {
     let x = F32s { simd, v: x };
     let shift = x.splat(ROUND_SHIFT_F32);
@@ -474,7 +477,8 @@ fn pow2_f32s<S: Simd>(k: F32s<S>) -> F32s<S> {
 
 /// `exp(x)` per lane; see the [module documentation](self) for the method
 /// and its accuracy.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
+#[cfg_attr(debug_assertions, inline)]
 pub fn exp_f32s<S: Simd>(simd: S, x: S::f32s) -> S::f32s {
     let x = F32s { simd, v: x };
     let shift = x.splat(ROUND_SHIFT_F32);

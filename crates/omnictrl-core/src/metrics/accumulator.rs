@@ -313,7 +313,8 @@ impl<A: Lane<Scalar = f64>> Accumulator<A> {
     /// [`push_lanes`](Self::push_lanes); `check_fields`: whether the
     /// finiteness of the row's fields is to be checked (`false` only where
     /// `row.finite` is that of the whole row).
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     fn push_row(&mut self, row: &LaneRow<A>, check_fields: bool) {
         let w = self.wheels;
         let t = row.t;
@@ -438,7 +439,8 @@ impl<A: Lane<Scalar = f64>> Accumulator<A> {
     /// interval the row closes, if it `closes` one, and `stepped` whether the
     /// previous row's step from the one before counts. Returns whether `x`
     /// is finite and whether the wheel saturated in the previous row.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    #[cfg_attr(debug_assertions, inline)]
     fn wheel(&mut self, i: usize, x: A, sat: A::Mask, dt: A, closes: bool, stepped: bool) -> (A::Mask, A::Mask) {
         let a = x.abs();
         let ok = a.lt(self.inf);
