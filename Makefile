@@ -77,18 +77,22 @@ demo: develop
 
 ## test: every Rust and Python check CI runs; prints the wall and CPU time of each stage at the end (target/stage-times.txt)
 # The stages, in steps (tools/stage-times): the stages of a step beside a
-# "|" run at the same time, to keep both cores busy through the builds'
-# one-core stretches (installs, links, the extension's last crate).
-TEST_STEPS := venv \
-	"develop py-lint | rust-lint rust-test" \
-	"py-test | embedded header-check c-test fuzz-test cpp-test firmware-test"
+# "|" run at the same time. First the Python side's set-up (the
+# environment, then the extension: mostly one core, its last crate and
+# link) beside every Rust, C and firmware check, which need no
+# environment; then the Python suite alone, on every core.
+TEST_STEPS := "venv develop py-lint | rust-test rust-lint embedded header-check c-test fuzz-test cpp-test firmware-test" \
+	py-test
 test:
 	@MAKE="$(MAKE)" tools/stage-times $(TEST_STEPS)
 
 # Clippy on the core's feature sets: the workspace's (std, serde, simd: what
 # the extension builds), no_std without them (libm, the scalar batch path)
 # and no_std with them.
-rust-lint: $(VENV)/.deps
+# PyO3's build script asks an interpreter for its version: the one the
+# environment is made from, so that clippy needs no environment.
+rust-lint: export PYO3_PYTHON := $(shell $(PYTHON) -c 'import sys; print(sys.executable)')
+rust-lint:
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	cargo clippy -p omnictrl-core --no-default-features -- -D warnings
