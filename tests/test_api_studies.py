@@ -110,6 +110,29 @@ def test_faults_from_python() -> None:
     assert "on the ideal plant" in faults_markdown(study)
 
 
+def test_the_faults_page_has_a_row_per_fault_and_size_and_a_column_per_controller() -> None:
+    study = omnictrl.faults(
+        "paper",
+        {"delay": (5, 10)},
+        controllers=["blf-dsc", "quadratic"],
+        samples=1,
+        start=0.5,
+        overrides=SHORT,
+    )
+    text = faults_markdown(study)
+    table = [line for line in text.splitlines() if line.startswith("| ")]
+    assert table[0].split("|")[1:-1] == [" fault ", " size ", " blf-dsc ", " quadratic "]
+    rows = [line.split("|")[1:3] for line in table[1:]]
+    assert [(f.strip(), s.strip()) for f, s in rows] == [
+        ("none", "—"),
+        ("delay", "5 periods"),
+        ("delay", "10 periods"),
+    ]
+    cells = study.cells()
+    held = cells[(cells["fault"] == "delay") & (cells["controller"] == "quadratic")]["hold_rate"]
+    assert table[-1].split("|")[4].strip().startswith(f"{100 * held.iloc[-1]:.0f} % · ")
+
+
 # --------------------------------------------------------------------------
 # plants
 # --------------------------------------------------------------------------

@@ -20,7 +20,6 @@ Example
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -241,6 +240,11 @@ def write_sweep(result: SweepResult, folder: Path) -> None:
 def faults_page(study: FaultStudy, figures: Mapping[str, Path] | None = None) -> Page:
     """A fault study's report page (also its Markdown summary).
 
+    The heat maps lead; then one table with a row per fault and size and a
+    column per controller (the share of runs that held the bounds and the
+    peak error). Every cell's other figures (interval, recovery, flags,
+    saturation) are in ``faults.csv``.
+
     Parameters
     ----------
     study : FaultStudy
@@ -252,34 +256,18 @@ def faults_page(study: FaultStudy, figures: Mapping[str, Path] | None = None) ->
     Page
     """
     cells = study.cells()
-    headers = [
-        "fault",
-        "size",
-        "controller",
-        "held",
-        "95 % interval",
-        "peak error, m",
-        "recovery, s",
-        "flagged",
-        "at a limit",
-    ]
-    rows = []
+    controllers = list(dict.fromkeys(cells["controller"]))
+    table: dict[tuple[str, float, str], dict[str, str]] = {}
     for r in cells.itertuples():
-        size = f"{format_value(r.size)} {r.unit}".strip() if r.fault != NO_FAULT else "—"
-        rows.append(
-            [
-                r.fault,
-                size,
-                r.controller,
-                f"{r.held}/{r.runs - r.not_run}",
-                f"{100 * r.hold_low:.0f}–{100 * r.hold_high:.0f} %",
-                format_value(r.peak_error_m),
-                "never" if r.recovery_s == math.inf else format_value(r.recovery_s),
-                f"{r.flagged}/{r.runs - r.not_run}",
-                f"{100 * r.sat_fraction:.1f} %",
-            ]
-        )
-    kinds = ["mono", "num", "mono", "num", "num", "num", "num", "num", "num"]
+        peak = format_value(r.peak_error_m)
+        text = "not run" if r.runs == r.not_run else f"{100 * r.hold_rate:.0f} % · {peak} m"
+        table.setdefault((r.fault, r.size, r.unit), {})[r.controller] = text
+    rows = [
+        [fault, f"{format_value(size)} {unit}".strip() if fault != NO_FAULT else "—"]
+        + [by_controller.get(c, "") for c in controllers]
+        for (fault, size, unit), by_controller in table.items()
+    ]
+    kinds = ["mono", "num"] + ["num"] * len(controllers)
     notes = [f"{o.label} ({o.status}): {o.note}" for o in study.results.outcomes if o.note][:40]
     counts = study.counts()
     page = Page(
@@ -292,25 +280,24 @@ def faults_page(study: FaultStudy, figures: Mapping[str, Path] | None = None) ->
         cards=[Card(s, str(n), s == "held" if n else None) for s, n in counts.items() if n],
         footer=study.command(),
     )
+    if figures:
+        page.add("Heat maps", Figures(dict(figures)))
     page.add(
         "How to read it",
         Text(
-            "held: runs whose true errors stayed inside the bounds |q - q_r| < b1 and "
-            "|V - V_r| < b2 all along, with the 95 % Wilson interval of the share. "
-            "peak error: the median over the runs of the largest |q_i - q_r,i| from "
-            "the fault's start on. "
-            f"recovery: the median time from the fault's start until every axis "
-            f"stays within {study.band:g} of the reference for good (never: still "
-            "outside at the end). flagged: runs whose controller raised its own "
-            "constraint flag (on what it measured). at a limit: the share of periods "
-            "with a wheel at its torque limit."
+            "Each cell: held · peak. held: the share of runs whose true errors stayed "
+            "inside the bounds |q - q_r| < b1 and |V - V_r| < b2 all along. peak: the "
+            "median over the runs of the largest |q_i - q_r,i| from the fault's start "
+            "on. faults.csv has every cell's 95 % Wilson interval of the share, its "
+            f"recovery time (until every axis stays within {study.band:g} of the "
+            "reference for good), the runs whose controller raised its own constraint "
+            "flag (on what it measured) and the share of periods with a wheel at its "
+            "torque limit; runs.csv has every run."
         ),
     )
-    page.add("Cells", Table(headers, rows, kinds=kinds))
+    page.add("Hold rate and peak error", Table(["fault", "size", *controllers], rows, kinds=kinds))
     if notes:
         page.add("Notes", Text(bullets=notes))
-    if figures:
-        page.add("Figures", Figures(dict(figures)))
     return page
 
 
