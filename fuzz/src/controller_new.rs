@@ -6,7 +6,10 @@
 //!
 //! Invariants: construction returns `Ok` or `Err` and never panics; the
 //! parameters of a built controller build it again; its steps keep the
-//! step invariants.
+//! step invariants. With a measurement front end on, each step's
+//! measurement goes through it first (with fuzzed wheel angles): its
+//! output is finite or flagged invalid, and the step after it keeps the
+//! invariants.
 
 use crate::checks::{step_checked, InputCheck, Snapshot};
 use crate::driver::Driver;
@@ -18,6 +21,7 @@ use omnictrl_core::baselines::{
     SlidingModeGains,
 };
 use omnictrl_core::differentiator::Levant;
+use omnictrl_core::frontend::{FrontEndParams, FrontEndState, Gate, Observer};
 use omnictrl_core::rbf::Rbf;
 use omnictrl_core::wheels::MAX_WHEELS;
 use omnictrl_core::{
@@ -145,6 +149,12 @@ pub struct Case {
     pub pi_ki: [F; MAX_WHEELS],
     /// The steps run if the parameters are accepted.
     pub frames: Vec<Frame>,
+    /// The front end's outlier gate: bound per axis and periods `K`.
+    pub gate: Option<([F; 3], u32)>,
+    /// The front end's velocity observer: bandwidth.
+    pub observer: Option<F>,
+    /// The wheel angles read at each step (nominal: zero), for the observer.
+    pub encoder: Vec<[F; MAX_WHEELS]>,
 }
 
 fn arr<T: Real, const K: usize>(v: &[F; K], nominal: f64) -> [T; K] {
@@ -267,6 +277,10 @@ fn params<T: Real>(c: &Case) -> Option<ControllerParams<T, NODES>> {
         robot,
         allocation,
         known_fault,
+        frontend: FrontEndParams {
+            gate: c.gate.map(|(bound, periods)| Gate { bound: v3(&bound, Gate::<f64>::DEFAULT_BOUND[0]), periods }),
+            observer: c.observer.map(|w| Observer { bandwidth: w.get(Observer::<f64>::DEFAULT_BANDWIDTH) }),
+        },
     })
 }
 
@@ -290,9 +304,21 @@ where
     let aux = AuxState::default();
     let init = Frame::nominal().inputs::<T>(&driver.nominal());
     let mut state = ctrl.init_state(&init.q, &init.v, &init.r, &aux);
-    for frame in c.frames.iter().take(MAX_STEPS) {
-        let inp = frame.inputs::<T>(&driver.nominal());
+    let mut cleaner = FrontEndState::new();
+    let mut last_tau = [T::zero(); MAX_WHEELS];
+    for (k, frame) in c.frames.iter().take(MAX_STEPS).enumerate() {
+        let mut inp = frame.inputs::<T>(&driver.nominal());
+        if let Some((fe, model)) = ctrl.front_end() {
+            // The cleaned measurement replaces the measured one; the step's
+            // invariants are then checked on what the law was given.
+            let angles: Option<[T; MAX_WHEELS]> = c.encoder.get(k).map(|a| core::array::from_fn(|i| a[i].get(0.0)));
+            let o = fe.step(&mut cleaner, model, &inp.q, &inp.v, angles.as_ref(), &last_tau, inp.dt);
+            let finite = o.q.iter().chain(&o.v).all(|x| x.is_finite());
+            assert!(finite || o.report.invalid, "a non-finite front-end output not flagged\n{inp:?}\n{o:?}");
+            (inp.q, inp.v) = (o.q, o.v);
+        }
         let out = step_checked(ctrl, &mut state, &inp, sat, sat.wheels, InputCheck::Exact);
+        last_tau = out.tau;
         driver.advance(&out.tau);
     }
 }
