@@ -77,12 +77,12 @@ demo: develop
 
 ## test: every Rust and Python check CI runs; prints the wall and CPU time of each stage at the end (target/stage-times.txt)
 # The stages, in steps (tools/stage-times): the stages of a step beside a
-# "|" run at the same time. First the Python side's set-up (the
-# environment, then the extension: mostly one core, its last crate and
-# link) beside every Rust, C and firmware check, which need no
-# environment; then the Python suite alone, on every core.
-TEST_STEPS := "venv develop py-lint | rust-test rust-lint embedded header-check c-test fuzz-test cpp-test firmware-test" \
-	py-test
+# "|" run at the same time. One step of two lanes: the Python side (the
+# environment, the extension: mostly one core, its last crate and link;
+# then the suite, on every core once the other lane is done) beside every
+# Rust, C and firmware check, which need no environment (those that share
+# target/ would wait for its lock anyway).
+TEST_STEPS := "venv develop py-lint py-test | rust-test rust-lint embedded header-check c-test cpp-test fuzz-test firmware-test"
 test:
 	@MAKE="$(MAKE)" tools/stage-times $(TEST_STEPS)
 
