@@ -41,6 +41,17 @@ START = 20.0
 #: A peak error beyond this, m, and not back in the band: the robot is gone.
 LOST_M = 10.0
 
+#: The paper's law with an extension that acts only when something goes
+#: wrong (the measurement front end), each in its own column.
+VARIANTS = ("blf-dsc-gate", "blf-dsc-observer")
+
+#: The controllers of the study: the paper's, its variants, the others.
+STUDY_CONTROLLERS = (PAPER, *VARIANTS, *(k for k in DEFAULT_FAULT_CONTROLLERS if k != PAPER))
+
+#: The largest ratio of a variant's peak error to the paper's (or its own
+#: without a fault) allowed where the paper's controller holds.
+PEAK_SLACK = 1.05
+
 
 class Cells:
     """The study's cells, looked up by (fault, size, controller)."""
@@ -199,6 +210,61 @@ def explanations(c: Cells) -> dict[str, str]:
     }
 
 
+def held_or_back(c: Cells, fault: str, size: float, controller: str) -> bool:
+    """Every run held its bounds or came back into the band."""
+    return c.held(fault, size, controller) or c.back(fault, size, controller)
+
+
+def extensions(c: Cells, study: FaultStudy) -> list[str]:
+    """The section on the variants, every claim checked against the study."""
+    cells = [(f, s) for f, sizes in (("none", (0.0,)), *study.faults) for s in sizes]
+    kept = [(f, s) for f, s in cells if c.held(f, s)]
+    worst: dict[str, tuple[float, str]] = {}
+    for k in VARIANTS:
+        clean = c.get("none", 0.0, k)["peak_error_m"]
+        for f, s in kept:
+            mine, paper = c.get(f, s, k)["peak_error_m"], c.get(f, s)["peak_error_m"]
+            check(c.held(f, s, k), f"{k} holds wherever {PAPER} holds ({f} {s:g})")
+            ratio = mine / max(paper, clean)
+            if ratio > worst.get(k, (0.0, ""))[0]:
+                worst[k] = (ratio, f"{f} {s:g}")
+        check(
+            worst[k][0] <= PEAK_SLACK,
+            f"{k}'s peak is within {PEAK_SLACK - 1:.0%} of {PAPER}'s (or of its own without a "
+            f"fault) wherever {PAPER} holds ({worst[k][0]:.4f} at {worst[k][1]})",
+        )
+    gate = check(
+        held_or_back(c, "outliers", 1.0, "blf-dsc-gate"),
+        "**The outlier gate** (`frontend_gate = true`, docs/frontend.md) checks each pose "
+        "against the nominal model's one-step prediction and replaces a sample beyond "
+        "the gate by the prediction: with it the 1 m spikes that lose the paper's "
+        f"controller ({c.peak('outliers', 1.0)}) never reach the law "
+        f"({c.peak('outliers', 1.0, 'blf-dsc-gate')}).",
+    )
+    observer = check(
+        held_or_back(c, "encoders", 1024, "blf-dsc-observer"),
+        "**The wheel-speed observer** (`frontend_observer = true`) estimates the wheel "
+        "speeds from the encoder angles with the model and the applied torque instead of "
+        "the counts over one period: 1024 counts/rev, which lose the paper's controller "
+        f"({c.peak('encoders', 1024)}), hold ({c.peak('encoders', 1024, 'blf-dsc-observer')}).",
+    )
+    return [
+        gate,
+        "",
+        observer,
+        "",
+        f"Neither loses what {PAPER} holds: wherever it holds its bounds, each variant "
+        f"holds them too ({len(kept)} cells). The peak error there is at most "
+        + ", ".join(f"{100 * (r - 1):+.1f} % ({k}, at {where})" for k, (r, where) in worst.items())
+        + f" against the larger of {PAPER}'s and the variant's own without a fault. (A pose "
+        "held for 90 % of the periods lowers the paper's peak below its fault-free one, as a "
+        "delay does; the gate, which replaces the held poses by the model's prediction, keeps "
+        "the fault-free peak. The observer lags a little behind fine encoders, which the "
+        "counts over one period follow closely.) With nothing gone wrong the gate hands the "
+        "measurements on unchanged.",
+    ]
+
+
 def best(c: Cells, fault: str, size: float, controllers: Sequence[str]) -> str:
     """The controller with the highest hold rate at ``size``, then the most runs back in
     the band, then the lowest peak error."""
@@ -269,9 +335,11 @@ def page(study: FaultStudy, slip: str, figure: str, wall_s: float) -> str:
         "A robot meets late and missing measurements, quantised encoders, a heavier load, a "
         "weak wheel, a push. This page injects each of them into the paper's scenario and "
         "says which the guarantee survives, for the paper's controller (`blf-dsc`), the same "
-        "law with quadratic instead of barrier Lyapunov terms (`quadratic`) and the three "
-        "baselines. Rerun it with `omnictrl faults paper` (the same study) or on your own "
-        "scenario; the faults and their keys are in docs/scenarios.md.",
+        "controller behind the measurement front end's outlier gate (`blf-dsc-gate`) and with "
+        "its wheel-speed observer (`blf-dsc-observer`), the same law with quadratic instead of "
+        "barrier Lyapunov terms (`quadratic`) and the three baselines. Rerun it with "
+        "`omnictrl faults paper --controllers " + ",".join(STUDY_CONTROLLERS) + "` (the same "
+        "study) or on your own scenario; the faults and their keys are in docs/scenarios.md.",
         "",
         "## How it was measured",
         "",
@@ -313,6 +381,10 @@ def page(study: FaultStudy, slip: str, figure: str, wall_s: float) -> str:
         "a push too hard) loses it for good, where the quadratic ablation and the baselines "
         "come back. Choose b1 and b2 with a margin for the sensors' worst error, clean the "
         "measurements before the controller, and plan the reference.",
+        "",
+        "## What the front end saves",
+        "",
+        *extensions(c, study),
         "",
         "## Fault by fault",
         "",
@@ -358,9 +430,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     os.environ.setdefault("MPLBACKEND", "Agg")
     start = time.perf_counter()
-    study = fault_study(
-        "paper", controllers=DEFAULT_FAULT_CONTROLLERS, samples=args.samples, start=START
-    )
+    study = fault_study("paper", controllers=STUDY_CONTROLLERS, samples=args.samples, start=START)
     wall = time.perf_counter() - start
     slip, _ = slip_section(args.samples)
     figure = "img/failure_modes.png"

@@ -18,6 +18,7 @@ from omnictrl.experiments.compare import (
 )
 from omnictrl.experiments.controllers import (
     CONTROLLERS,
+    DEFAULT_CONTROLLERS,
     PAPER_OPTIONS,
     ControllerSpec,
     resolve_controllers,
@@ -37,7 +38,7 @@ HARSH = [
 
 @pytest.fixture(scope="module")
 def paper() -> ComparisonResult:
-    """Every registered controller on the full 60 s of the `paper` scenario."""
+    """The default controllers (all but the variants) on the full 60 s of the `paper` scenario."""
     return compare("paper")
 
 
@@ -49,7 +50,9 @@ def paper() -> ComparisonResult:
 def test_every_controller_tracks_paper_within_its_bounds_but_the_literal_cross_term(
     paper: ComparisonResult,
 ) -> None:
-    assert paper.names == list(CONTROLLERS)
+    assert paper.names == list(DEFAULT_CONTROLLERS)
+    variants = [name for name, spec in CONTROLLERS.items() if spec.kind == "variant"]
+    assert variants and set(CONTROLLERS) - set(DEFAULT_CONTROLLERS) == set(variants)
     for run in paper.runs:
         m = run.metrics
         assert m is not None and m["finite"], run.name

@@ -221,6 +221,11 @@ def test_to_config_has_every_key_of_the_core() -> None:
         "allocation",
         "allocation_regularisation",
         "allocation_max_iterations",
+        "frontend_gate",
+        "frontend_gate_bound",
+        "frontend_gate_periods",
+        "frontend_observer",
+        "frontend_observer_bandwidth",
     }
     assert config["controller"]["rbf_centres"] is None
     assert config["controller"]["k1"] == [0.5, 0.5, 0.5]

@@ -32,6 +32,11 @@ NEW_CONTROLLER_KEYS = {
     "allocation": "clip",
     "allocation_regularisation": 1e-9,
     "allocation_max_iterations": 32,
+    "frontend_gate": False,
+    "frontend_gate_bound": [0.05, 0.05, 0.05],
+    "frontend_gate_periods": 1000,
+    "frontend_observer": False,
+    "frontend_observer_bandwidth": 50.0,
 }
 
 

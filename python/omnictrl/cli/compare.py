@@ -49,7 +49,9 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "-c",
         default=None,
         metavar="A,B,C",
-        help=f"comma-separated controllers (default: all): {', '.join(CONTROLLERS)}",
+        help=(
+            f"comma-separated controllers (default: all but the variants): {', '.join(CONTROLLERS)}"
+        ),
     )
     add_output_arguments(p, default="out/<scenario name>-compare")
     p.add_argument(

@@ -72,7 +72,8 @@ class ControllerSpec:
         The keys this controller sets in the ``controller`` section of the
         configuration (the values are written as given).
     kind : str
-        ``"paper"``, ``"ablation"`` or ``"baseline"``.
+        ``"paper"``, ``"ablation"``, ``"variant"`` (the paper's law with an
+        extension, e.g. the measurement front end) or ``"baseline"``.
     parameters : tuple of str
         Keys of the ``controller`` section this controller reads beyond the
         paper's controller (a baseline's gains, an ablation's own
@@ -122,6 +123,17 @@ def _ablation(name: str, description: str, **change: Any) -> ControllerSpec:
         description=description,
         settings=settings,
         kind="ablation",
+        parameters=ControllerParams.own_keys(settings),
+    )
+
+
+def _variant(name: str, description: str, **change: Any) -> ControllerSpec:
+    settings = {**PAPER_OPTIONS, **change}
+    return ControllerSpec(
+        name=name,
+        description=description,
+        settings=settings,
+        kind="variant",
         parameters=ControllerParams.own_keys(settings),
     )
 
@@ -182,6 +194,17 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             "beta2 projected onto |beta2| <= beta2_max",
             compensation="limited",
         ),
+        _variant(
+            "blf-dsc-gate",
+            "the paper's controller behind the front end's outlier gate (docs/frontend.md)",
+            frontend_gate=True,
+        ),
+        _variant(
+            "blf-dsc-observer",
+            "the paper's controller with the front end's wheel-speed observer on encoder "
+            "angles (docs/frontend.md)",
+            frontend_observer=True,
+        ),
         _baseline(
             "computed-torque",
             "computed torque on the nominal model (PD on the pose error)",
@@ -200,8 +223,13 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     )
 }
 
-#: Every registered controller, in table order.
-DEFAULT_CONTROLLERS: tuple[str, ...] = tuple(CONTROLLERS)
+#: What a comparison runs unless told: the paper's controller, its
+#: ablations and the baselines, in table order (the variants, the same law
+#: with an extension that acts only when something goes wrong, are chosen
+#: by name).
+DEFAULT_CONTROLLERS: tuple[str, ...] = tuple(
+    name for name, spec in CONTROLLERS.items() if spec.kind != "variant"
+)
 
 
 def resolve_controllers(
@@ -213,7 +241,7 @@ def resolve_controllers(
     ----------
     controllers : iterable of str or ControllerSpec, str, or None
         Names of the registry (a single string may hold several, separated
-        by commas), specs, or ``None`` for every registered controller.
+        by commas), specs, or ``None`` for :data:`DEFAULT_CONTROLLERS`.
 
     Returns
     -------
@@ -228,7 +256,7 @@ def resolve_controllers(
         ones; or for an empty selection.
     """
     if controllers is None:
-        return list(CONTROLLERS.values())
+        return [CONTROLLERS[name] for name in DEFAULT_CONTROLLERS]
     items: list[str | ControllerSpec] = []
     for item in [controllers] if isinstance(controllers, str) else controllers:
         if isinstance(item, str):
