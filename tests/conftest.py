@@ -64,6 +64,12 @@ CORE_COLUMNS: tuple[str, ...] = (
     "unmet_x",
     "unmet_y",
     "unmet_theta",
+    *(
+        f"{p}_{a}"
+        for p in ("b1_upper", "b1_lower", "b2_upper", "b2_lower", "reopened1", "reopened2")
+        for a in AXES
+    ),
+    "bounds_nominal",
 )
 
 

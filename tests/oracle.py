@@ -77,6 +77,12 @@ COLUMNS: tuple[str, ...] = (
     *("d_x", "d_y", "d_theta"),
     *("constraint_ok", "input_ok"),
     *_axis_columns("unmet"),
+    *(
+        c
+        for p in ("b1_upper", "b1_lower", "b2_upper", "b2_lower", "reopened1", "reopened2")
+        for c in _axis_columns(p)
+    ),
+    "bounds_nominal",
 )
 
 
@@ -698,6 +704,13 @@ def _row(
         d,
         [float(constraint_ok), float(input_ok)],
         terms["unmet"],
+        # The paper's constant, symmetric bounds, never re-opened (docs/funnels.md).
+        p.b1,
+        p.b1,
+        p.b2,
+        p.b2,
+        np.zeros(6),
+        [1.0],
     ]
     return [float(v) for part in parts for v in part]
 

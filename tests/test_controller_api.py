@@ -48,8 +48,14 @@ ARRAY_KEYS = (
     "margin1",
     "margin2",
     "unmet",
+    "b1_upper",
+    "b1_lower",
+    "b2_upper",
+    "b2_lower",
+    "b1_before",
+    "b2_before",
 )
-FLAG_KEYS = ("constraint_ok", "clipped", "input_ok", "finite_ok")
+FLAG_KEYS = ("constraint_ok", "clipped", "input_ok", "finite_ok", "bounds_nominal")
 INPUTS = ("q", "v", "qr", "qr_dot")
 
 
@@ -193,7 +199,7 @@ def test_wrong_length_raises_value_error(
 
 def test_step_output(controller: Any, inputs: dict[str, np.ndarray]) -> None:
     out = step(controller, fresh_state(controller, inputs), 0.0, inputs)
-    assert set(out) == {*ARRAY_KEYS, *FLAG_KEYS, "saturated"}
+    assert set(out) == {*ARRAY_KEYS, *FLAG_KEYS, "saturated", "reopened1", "reopened2"}
     for key in ARRAY_KEYS:
         assert isinstance(out[key], np.ndarray), key
         assert out[key].shape == (3,), key
@@ -202,6 +208,7 @@ def test_step_output(controller: Any, inputs: dict[str, np.ndarray]) -> None:
     for key in FLAG_KEYS:
         assert out[key] in (True, False), key
     assert out["saturated"] == [False, False, False]
+    assert out["reopened1"] == out["reopened2"] == [False, False, False]
     assert out["constraint_ok"] and out["input_ok"] and out["finite_ok"]
     assert not out["clipped"]
     np.testing.assert_array_equal(out["e1"], inputs["q"] - inputs["qr"])  # beta1 = 0
@@ -361,6 +368,9 @@ def python_loop(config: dict[str, Any]) -> np.ndarray:
                     oracle.disturbance(t, dist),
                     flags,
                     out["unmet"],
+                    *(out[key] for key in ("b1_upper", "b1_lower", "b2_upper", "b2_lower")),
+                    np.asarray(out["reopened1"] + out["reopened2"], dtype=np.float64),
+                    [float(out["bounds_nominal"])],
                 ]
             )
         )

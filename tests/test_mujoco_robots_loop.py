@@ -118,7 +118,7 @@ def test_columns_are_the_cores_for_every_wheel(runs: dict[str, Pair], name: str)
     run = runs[name]
     assert run.columns == list(_core.columns(4)) == list(run.ideal_columns)
     assert run.info["wheels"] == 4
-    assert run.data.shape == run.ideal.shape == (round(DURATION / 0.001) + 1, 69)
+    assert run.data.shape == run.ideal.shape == (round(DURATION / 0.001) + 1, 88)
     assert np.all(np.isfinite(run.data))
     # every wheel's torque is logged by name and is the controller's (close to the ideal run's)
     for i in range(1, 5):

@@ -221,6 +221,13 @@ def test_to_config_has_every_key_of_the_core() -> None:
         "allocation",
         "allocation_regularisation",
         "allocation_max_iterations",
+        *(
+            f"b{g}_{k}"
+            for g in (1, 2)
+            for k in ("shape", "final", "rate", "time", "table", "lower_ratio")
+        ),
+        "recovery",
+        *(f"recovery_{k}" for k in ("trigger", "margin", "rate", "dwell", "settle")),
     }
     assert config["controller"]["rbf_centres"] is None
     assert config["controller"]["k1"] == [0.5, 0.5, 0.5]

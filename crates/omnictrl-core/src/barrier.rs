@@ -6,6 +6,9 @@
 //! stabilising term of (18) and (25) is `h(e, b) = b² sin(π e²/b²) / (2 π e)`.
 
 use crate::error::{each3, positive, Error};
+use crate::funnel::{self, AxisBound, Moving, Recovery, Shape};
+#[cfg(feature = "serde")]
+use crate::funnel::{Table, MAX_SAMPLES};
 use crate::lanes::{gather, gather3, Lane, LaneMask};
 use crate::linalg::cast3;
 use crate::linalg::Vec3;
@@ -26,31 +29,54 @@ pub enum Lyapunov {
 }
 
 /// The constraint set and how its barrier is evaluated: the block's
-/// parameters (keys `b1`, `b2`, `lyapunov`, default `"barrier"`, and `barrier_clip`).
+/// parameters (keys `b1`, `b2`, `lyapunov`, default `"barrier"`,
+/// `barrier_clip`, the shapes of the bounds `b1_shape`, `b2_shape` with
+/// their parameters, the lower sides `b1_lower_ratio`, `b2_lower_ratio`,
+/// and the recovery `recovery*`; docs/funnels.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BarrierParams<T> {
-    /// Pose-error bounds `b1 > 0` (m, m, rad): `|e1| < b1`.
+    /// Pose-error bounds `b1 > 0` (m, m, rad) at `t = 0`: `|e1| < b1`
+    /// (upper side; constant with the paper's shape).
     pub b1: Vec3<T>,
-    /// Velocity-error bounds `b2 > 0` (m/s, m/s, rad/s): `|e2| < b2`.
+    /// Velocity-error bounds `b2 > 0` (m/s, m/s, rad/s) at `t = 0`: `|e2| < b2`.
     pub b2: Vec3<T>,
     /// Barrier or quadratic Lyapunov terms (an ablation switch).
-    #[cfg_attr(feature = "serde", serde(default))]
     pub lyapunov: Lyapunov,
     /// Relative clip `0 < c < 1`: barrier terms are evaluated at
     /// `|e| <= (1 - c) b`, so they stay finite outside the constraint set.
-    #[cfg_attr(feature = "serde", serde(rename = "barrier_clip"))]
     pub clip: T,
+    /// How `b1` moves over time (F5)–(F7).
+    pub shape1: Shape<T>,
+    /// How `b2` moves over time.
+    pub shape2: Shape<T>,
+    /// Lower side of the pose-error set per axis, as a share of the upper
+    /// (`-r b1(t) < e1 < b1(t)`, `r > 0`; 1: symmetric, the paper's) (F1).
+    pub lower1: Vec3<T>,
+    /// Lower side of the velocity-error set per axis, as a share of the upper.
+    pub lower2: Vec3<T>,
+    /// Whether and how a bound re-opens when the error is about to leave it.
+    pub recovery: Recovery<T>,
 }
 
 impl<T: Real> BarrierParams<T> {
-    /// The paper's bounds `b1 = b2 = 0.5` with the tan-type barrier, clip `1e-3`.
+    /// The paper's bounds `b1 = b2 = 0.5` with the tan-type barrier, clip
+    /// `1e-3`, constant and symmetric, no recovery.
     pub fn paper() -> Self {
-        BarrierParams { b1: [T::lit(0.5); 3], b2: [T::lit(0.5); 3], lyapunov: Lyapunov::Barrier, clip: T::lit(1e-3) }
+        BarrierParams {
+            b1: [T::lit(0.5); 3],
+            b2: [T::lit(0.5); 3],
+            lyapunov: Lyapunov::Barrier,
+            clip: T::lit(1e-3),
+            shape1: Shape::Constant,
+            shape2: Shape::Constant,
+            lower1: [T::one(); 3],
+            lower2: [T::one(); 3],
+            recovery: Recovery::paper(),
+        }
     }
 
-    /// Checks the bounds (`controller.b1`, `controller.b2`) and the clip
-    /// (`controller.barrier_clip`).
+    /// Checks the bounds (`controller.b1`, `controller.b2`), the clip
+    /// (`controller.barrier_clip`), the shapes, the lower sides and the recovery.
     pub fn validate(&self) -> Result<(), Error> {
         each3("controller.b1", &self.b1, positive)?;
         each3("controller.b2", &self.b2, positive)?;
@@ -63,7 +89,186 @@ impl<T: Real> BarrierParams<T> {
                 allowed: "0 < barrier_clip < 1",
             });
         }
-        Ok(())
+        self.shape1.validate(funnel::keys::SHAPE1)?;
+        self.shape2.validate(funnel::keys::SHAPE2)?;
+        each3("controller.b1_lower_ratio", &self.lower1, positive)?;
+        each3("controller.b2_lower_ratio", &self.lower2, positive)?;
+        self.recovery.validate()
+    }
+
+    /// The bounds at `t = 0` of the pose error (`upper`, `lower`) and the
+    /// velocity error: the sets the initial errors must lie in.
+    pub fn initial_bounds(&self) -> [(Vec3<T>, Vec3<T>); 2] {
+        let at = |shape: &Shape<T>, b: &Vec3<T>, r: &Vec3<T>| {
+            let up: Vec3<T> = core::array::from_fn(|i| shape.at(i, b[i], T::zero()).b);
+            (up, core::array::from_fn(|i| r[i] * up[i]))
+        };
+        [at(&self.shape1, &self.b1, &self.lower1), at(&self.shape2, &self.b2, &self.lower2)]
+    }
+}
+
+#[cfg(feature = "serde")]
+crate::keys::via_keys!(BarrierParams, BarrierKeys);
+
+/// The keys of [`BarrierParams`] (docs/funnels.md): every alternative's
+/// values are written with their defaults, and read when chosen.
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(bound(serialize = "T: serde::Serialize", deserialize = "T: serde::Deserialize<'de> + Real"))]
+struct BarrierKeys<T> {
+    b1: Vec3<T>,
+    b2: Vec3<T>,
+    #[serde(default)]
+    lyapunov: Lyapunov,
+    barrier_clip: T,
+    #[serde(default)]
+    b1_shape: ShapeName,
+    b1_final: Option<Vec3<T>>,
+    b1_rate: Option<T>,
+    b1_time: Option<T>,
+    b1_table: Option<crate::keys::Rows<[T; 2], MAX_SAMPLES>>,
+    b1_lower_ratio: Option<Vec3<T>>,
+    #[serde(default)]
+    b2_shape: ShapeName,
+    b2_final: Option<Vec3<T>>,
+    b2_rate: Option<T>,
+    b2_time: Option<T>,
+    b2_table: Option<crate::keys::Rows<[T; 2], MAX_SAMPLES>>,
+    b2_lower_ratio: Option<Vec3<T>>,
+    recovery: Option<bool>,
+    recovery_trigger: Option<T>,
+    recovery_margin: Option<T>,
+    recovery_rate: Option<T>,
+    recovery_dwell: Option<T>,
+    recovery_settle: Option<T>,
+}
+
+/// The name of a [`Shape`] in a scenario file.
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize, Default, Clone, Copy)]
+#[serde(rename_all = "kebab-case")]
+enum ShapeName {
+    #[default]
+    Constant,
+    Exponential,
+    PrescribedTime,
+    Table,
+}
+
+/// The values a shape's keys take when the shape has none: the rate and the
+/// time of the alternatives not chosen (1/s, s), and a flat table.
+#[cfg(feature = "serde")]
+const UNCHOSEN: f64 = 1.0;
+
+#[cfg(feature = "serde")]
+type ShapeKeys<T> = (ShapeName, Vec3<T>, T, T, crate::keys::Rows<[T; 2], MAX_SAMPLES>);
+
+#[cfg(feature = "serde")]
+fn shape_keys<T: Real>(shape: &Shape<T>, b: &Vec3<T>) -> ShapeKeys<T> {
+    let one = T::lit(UNCHOSEN);
+    let mut rows = crate::keys::Rows { rows: [[T::zero(); 2]; MAX_SAMPLES], len: 2 };
+    rows.rows[0] = [T::zero(), T::one()];
+    rows.rows[1] = [one, T::one()];
+    match shape {
+        Shape::Constant => (ShapeName::Constant, *b, one, one, rows),
+        Shape::Exponential { final_bound, rate } => (ShapeName::Exponential, *final_bound, *rate, one, rows),
+        Shape::PrescribedTime { final_bound, time } => (ShapeName::PrescribedTime, *final_bound, one, *time, rows),
+        Shape::Table(t) => {
+            let mut out = crate::keys::Rows { rows: [[T::zero(); 2]; MAX_SAMPLES], len: t.len() };
+            for (dst, r) in out.rows.iter_mut().zip(t.rows()) {
+                *dst = r;
+            }
+            (ShapeName::Table, *b, one, one, out)
+        }
+    }
+}
+
+#[cfg(feature = "serde")]
+#[allow(clippy::type_complexity)]
+fn shape_of<T: Real, E: serde::de::Error>(
+    name: ShapeName,
+    keys: [&'static str; 4],
+    (fin, rate, time, table): (Option<Vec3<T>>, Option<T>, Option<T>, Option<crate::keys::Rows<[T; 2], MAX_SAMPLES>>),
+) -> Result<Shape<T>, E> {
+    use crate::keys::need;
+    Ok(match name {
+        ShapeName::Constant => Shape::Constant,
+        ShapeName::Exponential => Shape::Exponential { final_bound: need(fin, keys[0])?, rate: need(rate, keys[1])? },
+        ShapeName::PrescribedTime => {
+            Shape::PrescribedTime { final_bound: need(fin, keys[0])?, time: need(time, keys[2])? }
+        }
+        ShapeName::Table => {
+            let rows = need(table, keys[3])?;
+            if rows.len > MAX_SAMPLES {
+                return Err(E::invalid_length(rows.len, &"at most 16 samples [t, factor]"));
+            }
+            let field = if keys[3] == "b1_table" { "controller.b1_table" } else { "controller.b2_table" };
+            Shape::Table(Table::new(field, &rows.rows[..rows.len]).map_err(E::custom)?)
+        }
+    })
+}
+
+#[cfg(feature = "serde")]
+impl<T: Real> BarrierKeys<T> {
+    fn from_block(p: &BarrierParams<T>) -> Self {
+        let (s1, f1, r1, t1, tab1) = shape_keys(&p.shape1, &p.b1);
+        let (s2, f2, r2, t2, tab2) = shape_keys(&p.shape2, &p.b2);
+        let r = &p.recovery;
+        BarrierKeys {
+            b1: p.b1,
+            b2: p.b2,
+            lyapunov: p.lyapunov,
+            barrier_clip: p.clip,
+            b1_shape: s1,
+            b1_final: Some(f1),
+            b1_rate: Some(r1),
+            b1_time: Some(t1),
+            b1_table: Some(tab1),
+            b1_lower_ratio: Some(p.lower1),
+            b2_shape: s2,
+            b2_final: Some(f2),
+            b2_rate: Some(r2),
+            b2_time: Some(t2),
+            b2_table: Some(tab2),
+            b2_lower_ratio: Some(p.lower2),
+            recovery: Some(r.enabled),
+            recovery_trigger: Some(r.trigger),
+            recovery_margin: Some(r.margin),
+            recovery_rate: Some(r.rate),
+            recovery_dwell: Some(r.dwell),
+            recovery_settle: Some(r.settle),
+        }
+    }
+
+    fn into_block<E: serde::de::Error>(self) -> Result<BarrierParams<T>, E> {
+        let d = BarrierParams::<T>::paper();
+        let r = Recovery::<T>::paper();
+        Ok(BarrierParams {
+            b1: self.b1,
+            b2: self.b2,
+            lyapunov: self.lyapunov,
+            clip: self.barrier_clip,
+            shape1: shape_of(
+                self.b1_shape,
+                ["b1_final", "b1_rate", "b1_time", "b1_table"],
+                (self.b1_final, self.b1_rate, self.b1_time, self.b1_table),
+            )?,
+            shape2: shape_of(
+                self.b2_shape,
+                ["b2_final", "b2_rate", "b2_time", "b2_table"],
+                (self.b2_final, self.b2_rate, self.b2_time, self.b2_table),
+            )?,
+            lower1: self.b1_lower_ratio.unwrap_or(d.lower1),
+            lower2: self.b2_lower_ratio.unwrap_or(d.lower2),
+            recovery: Recovery {
+                enabled: self.recovery.unwrap_or(r.enabled),
+                trigger: self.recovery_trigger.unwrap_or(r.trigger),
+                margin: self.recovery_margin.unwrap_or(r.margin),
+                rate: self.recovery_rate.unwrap_or(r.rate),
+                dwell: self.recovery_dwell.unwrap_or(r.dwell),
+                settle: self.recovery_settle.unwrap_or(r.settle),
+            },
+        })
     }
 }
 
@@ -76,6 +281,11 @@ pub struct Barrier<T> {
     k_b1: Vec3<T>,
     /// `π / b2²` per axis.
     k_b2: Vec3<T>,
+    /// The pose-error bounds are constant and symmetric: their terms take
+    /// the precomputed `π / b1²` (the paper's path).
+    fixed1: bool,
+    /// The same for the velocity-error bounds.
+    fixed2: bool,
 }
 
 impl<T: Real> Barrier<T> {
@@ -83,7 +293,14 @@ impl<T: Real> Barrier<T> {
     pub fn new(params: BarrierParams<T>) -> Result<Self, Error> {
         params.validate()?;
         let k_of = |b: &Vec3<T>| [T::PI() / (b[0] * b[0]), T::PI() / (b[1] * b[1]), T::PI() / (b[2] * b[2])];
-        Ok(Barrier { k_b1: k_of(&params.b1), k_b2: k_of(&params.b2), params })
+        let fixed = |shape: &Shape<T>, r: &Vec3<T>| *shape == Shape::Constant && r.iter().all(|&x| x == T::one());
+        Ok(Barrier {
+            k_b1: k_of(&params.b1),
+            k_b2: k_of(&params.b2),
+            fixed1: fixed(&params.shape1, &params.lower1),
+            fixed2: fixed(&params.shape2, &params.lower2),
+            params,
+        })
     }
 }
 
@@ -100,9 +317,83 @@ impl<L: Lane> Barrier<L> {
                 b2: gather3(like, n, |r| p(r).b2),
                 lyapunov: p(0).lyapunov,
                 clip: gather(like, n, |r| p(r).clip),
+                shape1: {
+                    let shapes: [&Shape<L::Scalar>; crate::batch::MAX_WIDTH] =
+                        core::array::from_fn(|r| &p(r.min(n - 1)).shape1);
+                    Shape::gather(like, &shapes[..n])
+                },
+                shape2: {
+                    let shapes: [&Shape<L::Scalar>; crate::batch::MAX_WIDTH] =
+                        core::array::from_fn(|r| &p(r.min(n - 1)).shape2);
+                    Shape::gather(like, &shapes[..n])
+                },
+                lower1: gather3(like, n, |r| p(r).lower1),
+                lower2: gather3(like, n, |r| p(r).lower2),
+                recovery: {
+                    let blocks: [&Recovery<L::Scalar>; crate::batch::MAX_WIDTH] =
+                        core::array::from_fn(|r| &p(r.min(n - 1)).recovery);
+                    Recovery::gather(like, &blocks[..n])
+                },
             },
             k_b1: gather3(like, n, |r| blocks[r].k_b1),
             k_b2: gather3(like, n, |r| blocks[r].k_b2),
+            fixed1: blocks.iter().all(|b| b.fixed1),
+            fixed2: blocks.iter().all(|b| b.fixed2),
+        }
+    }
+
+    /// Whether the bounds of group 1 (`e1`) or 2 (`e2`) are constant and
+    /// symmetric in every lane.
+    #[inline(always)]
+    pub fn fixed(&self) -> (bool, bool) {
+        (self.fixed1, self.fixed2)
+    }
+
+    /// The bound in force on axis `i` of the pose error `e` at `t`, with the
+    /// opening `o` (funnel::axis_bound).
+    #[inline(always)]
+    pub fn bound1(&self, o: &funnel::Opening<L>, i: usize, t: L, e: L) -> AxisBound<L, L::Mask> {
+        let p = &self.params;
+        funnel::axis_bound(&p.shape1, p.b1[i], p.lower1[i], o, &p.recovery, i, t, e)
+    }
+
+    /// The bound in force on axis `i` of the velocity error `e` at `t`.
+    #[inline(always)]
+    pub fn bound2(&self, o: &funnel::Opening<L>, i: usize, t: L, e: L) -> AxisBound<L, L::Mask> {
+        let p = &self.params;
+        funnel::axis_bound(&p.shape2, p.b2[i], p.lower2[i], o, &p.recovery, i, t, e)
+    }
+
+    /// Whether a fixed group (`b`, its precomputed bounds) needs the moving
+    /// path at this step: recovery is on and some `|e_i| > trigger b_i`
+    /// (F11), in some lane.
+    #[inline(always)]
+    pub fn triggers(&self, e: &Vec3<L>, b: &Vec3<L>) -> bool {
+        let r = &self.params.recovery;
+        if !r.enabled {
+            return false;
+        }
+        let mut any = e[0].mask(false);
+        for i in 0..3 {
+            any = any | e[i].abs().gt(r.trigger * b[i]);
+        }
+        any.any()
+    }
+
+    /// The barrier (or quadratic) terms at the bound in force `side`, at
+    /// the clipped error, and what the moving bound adds (F3): the clipped
+    /// error `ec`, `g = b'/b` and `g' = b''/b - g²` (F9).
+    #[inline(always)]
+    pub fn moving_terms(&self, e: L, side: &Moving<L>) -> MovingTerms<L> {
+        let g = side.db / side.b; // (F2) b'/b
+        let dg = side.ddb / side.b - g * g; // (F9) (b'/b)' = b''/b - (b'/b)²
+        match self.params.lyapunov {
+            Lyapunov::Barrier => {
+                let (ec, clipped) = clip(e, side.b, self.params.clip);
+                let k = e.lit(core::f64::consts::PI) / (side.b * side.b); // π / b²
+                MovingTerms { terms: terms_scaled(ec, k), clipped, ec, g, dg }
+            }
+            Lyapunov::Quadratic => MovingTerms { terms: quadratic(e), clipped: e.mask(false), ec: e, g, dg },
         }
     }
 
@@ -140,6 +431,21 @@ impl<L: Lane> Barrier<L> {
             Lyapunov::Quadratic => (quadratic(e), e.mask(false)),
         }
     }
+}
+
+/// The terms of one axis at a moving bound (Barrier::moving_terms).
+#[derive(Debug, Clone, Copy)]
+pub struct MovingTerms<L: Lane> {
+    /// The barrier terms at the clipped error and the bound in force.
+    pub terms: BarrierTerms<L>,
+    /// Whether the error was clipped.
+    pub clipped: L::Mask,
+    /// The error the terms were evaluated at (clipped).
+    pub ec: L,
+    /// `g = b'/b`, 1/s (F2).
+    pub g: L,
+    /// `g' = b''/b - g²`, 1/s² (F9).
+    pub dg: L,
 }
 
 /// `h(e, b) = b² sin(π e² / b²) / (2 π e)`, the stabilising term of (18) and (25).
@@ -261,7 +567,17 @@ pub fn clip<L: Lane>(e: L, b: L, clip: L) -> (L, L::Mask) {
 impl<T: Real> BarrierParams<T> {
     /// The same bounds in another float type.
     pub fn cast<U: Real>(&self) -> BarrierParams<U> {
-        BarrierParams { b1: cast3(&self.b1), b2: cast3(&self.b2), lyapunov: self.lyapunov, clip: cast(self.clip) }
+        BarrierParams {
+            b1: cast3(&self.b1),
+            b2: cast3(&self.b2),
+            lyapunov: self.lyapunov,
+            clip: cast(self.clip),
+            shape1: self.shape1.cast(),
+            shape2: self.shape2.cast(),
+            lower1: cast3(&self.lower1),
+            lower2: cast3(&self.lower2),
+            recovery: self.recovery.cast(),
+        }
     }
 }
 

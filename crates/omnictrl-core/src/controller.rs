@@ -16,6 +16,7 @@ use crate::allocation::{AllocationMode, Allocator};
 use crate::antiwindup::{AuxState, Auxiliary};
 use crate::barrier::{Barrier, BarrierParams, BarrierTerms};
 use crate::error::{each3, positive, Error};
+use crate::funnel::{BoundState, BoundsReport};
 use crate::linalg::cast3;
 use crate::linalg::{all_finite, Vec3};
 use crate::plant::{Layout, ParamGroup, Plant, PlantParams, WheelFault};
@@ -186,12 +187,15 @@ pub struct State<T, const N: usize = 64> {
     pub surface: SurfaceState<T>,
     /// RBF weights `W` (35).
     pub weights: RbfWeights<T, N>,
+    /// The openings of the bounds in force above their nominal shapes
+    /// (docs/funnels.md, F11-F14); zero unless a bound re-opened.
+    pub bounds: BoundState<T>,
 }
 
 impl<T: Real, const N: usize> State<T, N> {
     /// The given auxiliary states, a zero surface state and zero weights.
     pub fn with_aux(aux: AuxState<T>) -> Self {
-        State { aux, surface: SurfaceState::default(), weights: RbfWeights::default() }
+        State { aux, surface: SurfaceState::default(), weights: RbfWeights::default(), bounds: BoundState::default() }
     }
 }
 
@@ -332,9 +336,10 @@ impl<T: Real, const N: usize> Controller<T, N> {
         reference: &RefPoint<T>,
     ) -> Result<(), Error> {
         let t = self.law.terms(state, T::zero(), q, v, reference);
-        let b = self.law.barrier.params();
-        for (field, e, b) in [("initial.q", &t.e1, &b.b1), ("initial.V", &t.e2, &b.b2)] {
+        let [b1, b2] = self.law.barrier.params().initial_bounds();
+        for (field, e, (up, lo)) in [("initial.q", &t.e1, &b1), ("initial.V", &t.e2, &b2)] {
             for i in 0..3 {
+                let b = if e[i] >= T::zero() { up } else { lo };
                 if !(e[i].abs() < b[i]) {
                     return Err(Error::InitialOutsideConstraint {
                         field,
@@ -353,6 +358,29 @@ impl<T: Real, const N: usize> Controller<T, N> {
     pub fn virtual_control(&self, q: &Vec3<T>, reference: &RefPoint<T>, beta1: &Vec3<T>) -> VirtualControl<T> {
         let (sin, cos) = q[2].sin_cos_fast();
         self.law.virtual_control_at(sin, cos, q, reference, beta1)
+    }
+
+    /// The bounds in force of a step, its re-openings, and whether every
+    /// bound is at nominal.
+    #[inline(always)]
+    fn bounds_report(&self, terms: &law::Terms<T, N, bool>) -> BoundsReport<T> {
+        let b = self.law.barrier.params();
+        let mut r = BoundsReport::fixed(&b.b1, &b.b2);
+        let groups = [
+            (&terms.bounds1, &mut r.upper1, &mut r.lower1, &mut r.reopened1, &mut r.before1),
+            (&terms.bounds2, &mut r.upper2, &mut r.lower2, &mut r.reopened2, &mut r.before2),
+        ];
+        let mut nominal = true;
+        for (bounds, upper, lower, reopened, before) in groups {
+            if let Some(a) = bounds {
+                for i in 0..3 {
+                    (upper[i], lower[i], reopened[i], before[i]) = (a[i].upper, a[i].lower, a[i].reopened, a[i].before);
+                    nominal = nominal && a[i].x_upper == T::zero() && a[i].x_lower == T::zero();
+                }
+            }
+        }
+        r.nominal = nominal;
+        r
     }
 
     /// The output for an input the controller cannot use: zero torque
@@ -412,6 +440,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
             beta2: state.aux.beta2,
             dtau: terms.dtau,
             clipped: terms.clipped,
+            bounds: self.bounds_report(&terms),
         };
         let report = Report {
             e1: terms.e1,

@@ -47,6 +47,7 @@ pub mod controller;
 pub mod differentiator;
 pub mod error;
 pub mod faults;
+pub mod funnel;
 #[cfg(feature = "serde")]
 mod keys;
 pub mod lanes;

@@ -38,7 +38,11 @@ const fn cat<const A: usize, const B: usize, const C: usize>(
 }
 
 /// Number of columns of a row of the paper's three-wheeled robot.
-pub const N_COLUMNS: usize = 66;
+pub const N_COLUMNS: usize = 66 + N_BOUNDS;
+
+/// Number of columns of the bounds in force and their re-openings
+/// (docs/funnels.md), after `unmet_theta`.
+const N_BOUNDS: usize = 19;
 
 /// Number of columns of a row of the robot with the most wheels.
 pub const MAX_COLUMNS: usize = N_COLUMNS + 3 * (MAX_WHEELS - 3);
@@ -86,6 +90,28 @@ const TAIL: [&str; 17] = [
     "unmet_theta",
 ];
 
+/// The bounds in force (`-lower < e < upper`, the units of `e1`, `e2`),
+/// which axes re-opened at this step (0/1), and whether every bound is at
+/// its nominal shape (0/1); zero for a law without them.
+const BOUNDS: [&str; N_BOUNDS] = {
+    let groups = [
+        axes!("b1_upper"),
+        axes!("b1_lower"),
+        axes!("b2_upper"),
+        axes!("b2_lower"),
+        axes!("reopened1"),
+        axes!("reopened2"),
+    ];
+    let mut out = [""; N_BOUNDS];
+    let mut i = 0;
+    while i < 18 {
+        out[i] = groups[i / 3][i % 3];
+        i += 1;
+    }
+    out[18] = "bounds_nominal";
+    out
+};
+
 /// Names of the columns of wheels 4 to 8, by quantity.
 const MORE_WHEELS: [[&str; MAX_WHEELS - 3]; 3] = [
     ["tau_cmd_4", "tau_cmd_5", "tau_cmd_6", "tau_cmd_7", "tau_cmd_8"],
@@ -105,8 +131,10 @@ const fn flatten(v: [[&'static str; 3]; 12]) -> [&'static str; 36] {
 
 /// Column names of the three-wheeled robot's rows, in order. Units: s; m, m,
 /// rad; m/s, m/s, rad/s; N m for torques; m/s², m/s², rad/s² for the unmet
-/// demand; 0/1 for flags (`sat_*`, `constraint_ok`, `input_ok`).
-pub const COLUMNS: [&str; N_COLUMNS] = cat::<49, 17, 66>(cat::<13, 36, 49>(HEAD, flatten(VECS)), TAIL);
+/// demand; 0/1 for flags (`sat_*`, `constraint_ok`, `input_ok`,
+/// `reopened*`, `bounds_nominal`).
+pub const COLUMNS: [&str; N_COLUMNS] =
+    cat::<66, N_BOUNDS, N_COLUMNS>(cat::<49, 17, 66>(cat::<13, 36, 49>(HEAD, flatten(VECS)), TAIL), BOUNDS);
 
 /// The name of column `i` of a row for a robot of `wheels` wheels (`None`
 /// past the last column).
@@ -228,6 +256,14 @@ fn write_head<T: Real>(rec: &Record<T>, row: &mut [f64; N_COLUMNS]) {
     cells.put(flag::<T>(r.constraint_ok));
     cells.put(flag::<T>(r.input_ok && r.finite_ok));
     cells.put3(&r.unmet);
+    let b = &p.bounds;
+    for v in [&b.upper1, &b.lower1, &b.upper2, &b.lower2] {
+        cells.put3(v);
+    }
+    for f in [&b.reopened1, &b.reopened2] {
+        cells.put_flags::<T>(f);
+    }
+    cells.put(flag::<T>(b.nominal));
 }
 
 /// The columns past [`COLUMNS`]: `tau_cmd`, `tau` and `sat` of wheels 4 to `n`.
@@ -259,8 +295,11 @@ mod tests {
         }
         assert_eq!(COLUMNS[0], "t");
         assert_eq!(COLUMNS[13], "vr_x");
-        assert_eq!(COLUMNS[N_COLUMNS - 4], "input_ok");
-        assert_eq!(COLUMNS[N_COLUMNS - 1], "unmet_theta");
+        assert_eq!(COLUMNS[62], "input_ok");
+        assert_eq!(COLUMNS[65], "unmet_theta");
+        assert_eq!(COLUMNS[66], "b1_upper_x");
+        assert_eq!(COLUMNS[N_COLUMNS - 2], "reopened2_theta");
+        assert_eq!(COLUMNS[N_COLUMNS - 1], "bounds_nominal");
     }
 
     #[test]

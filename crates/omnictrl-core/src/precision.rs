@@ -68,6 +68,7 @@ impl<T: Real, const N: usize> State<T, N> {
             aux: self.aux.cast(),
             surface: SurfaceState { xi1: cast3(&self.surface.xi1), xi2: cast3(&self.surface.xi2) },
             weights: RbfWeights { w },
+            bounds: self.bounds.cast(),
         }
     }
 }
@@ -94,6 +95,7 @@ impl<T: Real> LawTerms<T> {
                 beta2: cast3(&p.beta2),
                 dtau: p.dtau.map(cast),
                 clipped: p.clipped,
+                bounds: p.bounds.cast(),
             }),
             LawTerms::ComputedTorque(c) => {
                 LawTerms::ComputedTorque(ComputedTorqueTerms { v_r: cast3(&c.v_r), qdd: cast3(&c.qdd) })

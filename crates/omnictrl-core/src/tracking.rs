@@ -162,6 +162,9 @@ pub struct PaperTerms<T> {
     /// Some barrier term was evaluated at a clipped error (see
     /// [`crate::barrier::BarrierParams::clip`]).
     pub clipped: bool,
+    /// The bounds in force, their re-openings at this step, and whether
+    /// every bound is at its nominal shape (docs/funnels.md).
+    pub bounds: crate::funnel::BoundsReport<T>,
 }
 
 /// The computed-torque law's own terms of one step.

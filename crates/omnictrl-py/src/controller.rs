@@ -77,9 +77,18 @@ fn output_dict<'py>(py: Python<'py>, out: &StepOutput<f64>, wheels: usize) -> Py
         ("beta2", &p.beta2),
         ("margin1", &r.margin1),
         ("margin2", &r.margin2),
+        ("b1_upper", &p.bounds.upper1),
+        ("b1_lower", &p.bounds.lower1),
+        ("b2_upper", &p.bounds.upper2),
+        ("b2_lower", &p.bounds.lower2),
+        ("b1_before", &p.bounds.before1),
+        ("b2_before", &p.bounds.before2),
     ] {
         d.set_item(k, arr(v))?;
     }
+    d.set_item("reopened1", p.bounds.reopened1.to_vec())?;
+    d.set_item("reopened2", p.bounds.reopened2.to_vec())?;
+    d.set_item("bounds_nominal", p.bounds.nominal)?;
     d.set_item("constraint_ok", r.constraint_ok)?;
     d.set_item("clipped", p.clipped)?;
     d.set_item("input_ok", r.input_ok)?;

@@ -56,6 +56,9 @@ _STATE_COLUMNS: frozenset[str] = frozenset(
     | {f"{p}_{a}" for p in ("vr", "d") for a in ("x", "y", "theta")}
 )
 
+#: Flags of ``Controller.step`` logged as one column each, under their own name.
+_FLAG_COLUMNS: tuple[str, ...] = ("bounds_nominal",)
+
 #: Terms of ``Controller.step`` logged under another column prefix.
 _TERM_PREFIX: dict[str, str] = {"saturated": "sat"}
 
@@ -94,7 +97,7 @@ def _report_layout(names: Sequence[str], n_wheels: int) -> tuple[tuple[str, ...]
     col = {name: i for i, name in enumerate(names)}
     prefixes: dict[str, None] = {}
     for name in names:
-        if name not in _STATE_COLUMNS:
+        if name not in _STATE_COLUMNS and name not in _FLAG_COLUMNS:
             prefixes.setdefault(name.rsplit("_", 1)[0], None)
     wheel_suffixes = tuple(str(i + 1) for i in range(n_wheels))
     keys: list[str] = []
@@ -109,7 +112,9 @@ def _report_layout(names: Sequence[str], n_wheels: int) -> tuple[tuple[str, ...]
                 index.extend(col[c] for c in cells)
                 covered.update(cells)
                 break
-    stray = [n for n in names if n not in _STATE_COLUMNS and n not in covered]
+    stray = [
+        n for n in names if n not in _STATE_COLUMNS and n not in _FLAG_COLUMNS and n not in covered
+    ]
     if stray:
         raise RuntimeError(f"the core's columns {', '.join(stray)} belong to no term of the step")
     return tuple(keys), np.asarray(index, dtype=np.intp)
@@ -337,6 +342,7 @@ def closed_loop(
     i_ok = col["constraint_ok"]
     i_in = col["input_ok"]
     i_vr = _block(col, ("vr_x", "vr_y", "vr_theta"))
+    i_flags = [(col[name], name) for name in _FLAG_COLUMNS if name in col]
     qr_list = q_ref.tolist()
     dqr_list = dq_ref.tolist()
     ddqr_list = ddq_ref.tolist()
@@ -366,6 +372,8 @@ def closed_loop(
         row[i_ok] = 1.0 if ok else 0.0
         finite = bool(out["input_ok"])
         row[i_in] = 1.0 if finite else 0.0
+        for i, name in i_flags:
+            row[i] = 1.0 if out[name] else 0.0
         if not ok and math.isnan(first_violation):
             first_violation = t
         if not finite and math.isnan(first_invalid):

@@ -58,6 +58,7 @@ _TYPES: dict[str, str] = {
     "centres": '`"uniform"` or list',
     "poses": "list of `[x, y, theta]`",
     "times": "list of numbers",
+    "samples": "list of `[t, factor]`",
     "weights": '`"zeros"`, file or rows',
     "enum": "string",
     "text": "string",

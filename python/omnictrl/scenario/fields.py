@@ -159,6 +159,7 @@ Kind = Literal[
     "centres",
     "poses",
     "times",
+    "samples",
     "weights",
     "enum",
     "text",
@@ -439,6 +440,14 @@ Centres = Annotated[
 Interval = Annotated[tuple[Real, Real], BeforeValidator(_ordered), _Marker("interval")]
 Poses = Annotated[tuple[RealVec3, ...], count(2, MAX_WAYPOINTS), _Marker("poses")]
 Times = Annotated[tuple[Real, ...], count(2, MAX_WAYPOINTS), _Marker("times")]
+#: Most samples of a ``table`` bound shape (the core's ``funnel::MAX_SAMPLES``).
+MAX_BOUND_SAMPLES = 16
+#: Samples ``[t, factor]`` of a bound shape (docs/funnels.md, F7).
+Samples = Annotated[
+    tuple[Annotated[tuple[Real, Real], _Marker("vec2")], ...],
+    count(2, MAX_BOUND_SAMPLES),
+    _Marker("samples"),
+]
 #: Initial RBF weights: one row of ``rbf_nodes`` numbers per axis.
 Weights = tuple[tuple[float, ...], ...]
 WeightsField = Annotated[

@@ -23,6 +23,7 @@ from pydantic import ValidationError
 from ..errors import ConfigError
 from .faults import Faults
 from .fields import (
+    MAX_BOUND_SAMPLES,
     MAX_RBF_NODES,
     MAX_SINES,
     MAX_WAYPOINTS,
@@ -220,10 +221,15 @@ _LISTS: dict[str, tuple[str, bool, str]] = {
         False,
         "",
     ),
+    "samples": (
+        f"a list of 2..{MAX_BOUND_SAMPLES} samples [t, factor]",
+        False,
+        "2 numbers [t, factor]",
+    ),
     "weights": ("", False, ""),  # its shape is its validator's to check: numbers only here
 }
 #: The kinds whose first problem alone is reported (the whole value, then a row, then a number).
-_FIRST_ONLY = {"rows", "centres", "poses", "times", "interval", "weights"}
+_FIRST_ONLY = {"rows", "centres", "poses", "times", "samples", "interval", "weights"}
 
 
 def _lookup(raw: Any, path: Sequence[Any]) -> tuple[bool, Any]:

@@ -41,6 +41,7 @@ from .fields import (
     PositiveWheelValues,
     RealVec3,
     Rows,
+    Samples,
     Vec3,
     WeightsField,
     WheelValues,
@@ -270,6 +271,9 @@ _SMC = {"law": "sliding-mode"}
 _PI = {"law": "cascade-pi"}
 
 
+BoundShape = Literal["constant", "exponential", "prescribed-time", "table"]
+
+
 class ControllerParams(Section):
     """Gains, bounds and options of the controller (``[controller]``).
 
@@ -356,6 +360,105 @@ class ControllerParams(Section):
     )
     barrier_clip: Annotated[PositiveReal, at.Lt(1.0)] = spec(
         CORE, "relative clip of |e| outside the constraint set", **_PAPER
+    )
+    b1_shape: BoundShape = spec(
+        CORE,
+        "how the pose-error bounds b1 move over time (docs/funnels.md)",
+        **_PAPER,
+    )
+    b1_final: PositiveVec3 = spec(
+        CORE,
+        "final band of the pose-error bounds",
+        "m, m, rad",
+        when=("b1_shape", "exponential"),
+        **_PAPER,
+    )
+    b1_rate: PositiveReal = spec(
+        CORE,
+        "rate of the exponential pose-error bounds",
+        "1/s",
+        when=("b1_shape", "exponential"),
+        **_PAPER,
+    )
+    b1_time: PositiveReal = spec(
+        CORE,
+        "time the prescribed-time pose-error bounds reach b1_final",
+        "s",
+        when=("b1_shape", "prescribed-time"),
+        **_PAPER,
+    )
+    b1_table: Samples = spec(
+        CORE,
+        "samples [t, factor] of the pose-error bounds: factor times b1 at t (s, -)",
+        note="times >= 0, strictly increasing; factors > 0",
+        when=("b1_shape", "table"),
+        **_PAPER,
+    )
+    b1_lower_ratio: PositiveVec3 = spec(
+        CORE,
+        "lower side of the pose-error set as a share of the upper: -r b1 < e1 < b1",
+        **_PAPER,
+    )
+    b2_shape: BoundShape = spec(
+        CORE,
+        "how the velocity-error bounds b2 move over time (docs/funnels.md)",
+        **_PAPER,
+    )
+    b2_final: PositiveVec3 = spec(
+        CORE,
+        "final band of the velocity-error bounds",
+        "m/s, m/s, rad/s",
+        when=("b2_shape", "exponential"),
+        **_PAPER,
+    )
+    b2_rate: PositiveReal = spec(
+        CORE,
+        "rate of the exponential velocity-error bounds",
+        "1/s",
+        when=("b2_shape", "exponential"),
+        **_PAPER,
+    )
+    b2_time: PositiveReal = spec(
+        CORE,
+        "time the prescribed-time velocity-error bounds reach b2_final",
+        "s",
+        when=("b2_shape", "prescribed-time"),
+        **_PAPER,
+    )
+    b2_table: Samples = spec(
+        CORE,
+        "samples [t, factor] of the velocity-error bounds: factor times b2 at t (s, -)",
+        note="times >= 0, strictly increasing; factors > 0",
+        when=("b2_shape", "table"),
+        **_PAPER,
+    )
+    b2_lower_ratio: PositiveVec3 = spec(
+        CORE,
+        "lower side of the velocity-error set as a share of the upper: -r b2 < e2 < b2",
+        **_PAPER,
+    )
+    recovery: Flag = spec(
+        CORE, "re-open a bound the measured error is about to leave, then shrink it back", **_PAPER
+    )
+    recovery_trigger: Annotated[PositiveReal, at.Lt(1.0)] = spec(
+        CORE,
+        "|e| / b that re-opens a bound",
+        note="1 - recovery_margin < recovery_trigger < 1",
+        **_PAPER,
+    )
+    recovery_margin: Annotated[PositiveReal, at.Lt(1.0)] = spec(
+        CORE, "a re-opened bound holds the error at 1 - margin of it", **_PAPER
+    )
+    recovery_rate: PositiveReal = spec(
+        CORE, "rate a re-opened bound shrinks back at", "1/s", **_PAPER
+    )
+    recovery_dwell: NonNegativeReal = spec(
+        CORE, "time a re-opened bound is held before it shrinks", "s", **_PAPER
+    )
+    recovery_settle: Annotated[PositiveReal, at.Lt(1.0)] = spec(
+        CORE,
+        "share of the nominal bound below which a re-opening is closed",
+        **_PAPER,
     )
     law: ControlLaw = spec(CORE, "control law: the paper's controller or a baseline", **_ALL)
     precision: Literal["f64", "f32"] = spec(

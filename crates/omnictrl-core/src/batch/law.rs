@@ -18,6 +18,7 @@ use crate::controller::law::Law;
 use crate::controller::{Controller, CrossTerm, RefPoint, State};
 use crate::differentiator::SurfaceState;
 use crate::error::Error;
+use crate::funnel::{BoundState, Opening};
 use crate::lanes::{gather3, gather_rows, select_mask, select_masks, select_n, select_rows, Lane, LaneMask, V3};
 use crate::rbf::RbfWeights;
 use crate::real::Real;
@@ -135,6 +136,9 @@ pub(crate) fn check<T: Real, const N: usize>(controllers: &[&Controller<T, N>]) 
         controllers.iter().map(|c| matches!(p(c).backstepping.cross_term, CrossTerm::Paper { .. })),
     )?;
     same("controller.lyapunov", controllers.iter().map(|c| p(c).barrier.lyapunov))?;
+    same("controller.b1_shape", controllers.iter().map(|c| p(c).barrier.shape1.kind()))?;
+    same("controller.b2_shape", controllers.iter().map(|c| p(c).barrier.shape2.kind()))?;
+    same("controller.recovery", controllers.iter().map(|c| p(c).barrier.recovery.enabled))?;
     same("controller.rbf", controllers.iter().map(|c| p(c).rbf.enabled))?;
     same("controller.rbf_nodes", controllers.iter().map(|c| p(c).rbf.nodes))?;
     same("controller.rbf_centres", controllers.iter().map(|c| c.rbf().grid().is_some()))
@@ -167,6 +171,10 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
                 xi2: gather3(like, n, |r| state(r).surface.xi2),
             },
             weights: RbfWeights { w: gather_rows(like, n, |r| state(r).weights.w) },
+            bounds: BoundState {
+                e1: Opening::gather(like, n, |r| &state(r).bounds.e1),
+                e2: Opening::gather(like, n, |r| &state(r).bounds.e2),
+            },
         }
     }
 
@@ -284,5 +292,9 @@ pub(crate) fn select_state<L: Lane, const N: usize>(m: L::Mask, a: &State<L, N>,
             xi2: select_n(m, &a.surface.xi2, &b.surface.xi2),
         },
         weights: RbfWeights { w: select_rows(m, &a.weights.w, &b.weights.w) },
+        bounds: BoundState {
+            e1: Opening::select(m, &a.bounds.e1, &b.bounds.e1),
+            e2: Opening::select(m, &a.bounds.e2, &b.bounds.e2),
+        },
     }
 }

@@ -458,7 +458,60 @@ fn faulty_setup<T: Real>(i: usize, name: &str) -> Setup<T> {
     let (plant, ctrl, q0, v0) = setup::<T>(i);
     let fault = crate::plant::WheelFault { wheel: 0, effectiveness: T::lit(0.3), start: T::lit(1.0) };
     let plant = if name == "wheel" { plant.with_fault(fault).unwrap() } else { plant };
-    (plant, ctrl, q0, v0)
+    (plant, funnel_controller(&ctrl, i, name), q0, v0)
+}
+
+/// Run `i`'s controller for the schedules `"funnel-moving"` (moving,
+/// asymmetric bounds, per run) and `"funnel-jump"` (the recovery on); the
+/// others as they are.
+fn funnel_controller<T: Real>(ctrl: &Controller<T, 16>, i: usize, name: &str) -> Controller<T, 16> {
+    use crate::funnel::{Recovery, Shape};
+    let mut p = ctrl.params();
+    let l = |x: f64| T::lit(x);
+    match name {
+        "funnel-moving" => {
+            let f = 0.05 * i as f64;
+            p.barrier.shape1 = Shape::Exponential { final_bound: [l(0.3 + f), l(0.45), l(0.35)], rate: l(0.5 + f) };
+            p.barrier.shape2 = Shape::PrescribedTime { final_bound: [l(0.6), l(0.4 + f), l(0.7)], time: l(2.0) };
+            p.barrier.lower1 = [l(1.2), l(0.9 + f), l(1.0)];
+        }
+        "funnel-jump" => p.barrier.recovery = Recovery { enabled: true, ..Recovery::paper() },
+        _ => return *ctrl,
+    }
+    Controller::new(p).unwrap()
+}
+
+/// Moving bounds, and a jump of the reference beyond b1 that re-opens it, on
+/// lanes: each run's own trace, bit for bit on the scalar lanes, within 1e-9
+/// on the vector lanes.
+#[test]
+fn moving_and_reopening_bounds_agree_on_lanes() {
+    use crate::faults::{FaultSpec, ReferenceJump, Window};
+    let w = Window { start: 0.5, duration: 1.5 };
+    let jump =
+        FaultSpec { reference_jump: Some(ReferenceJump { q: [-0.6, 0.0, 0.0], window: w }), ..FaultSpec::default() };
+    for (name, fault) in [("funnel-moving", FaultSpec::default()), ("funnel-jump", jump)] {
+        let spec = SimSpec { dt: 1e-3, substeps: 1, n_steps: 3_000 };
+        let (alone, lanes) = fault_trace(Isa::Scalar, 5, name, fault, &spec);
+        assert_eq!(fault_difference(&alone, &lanes), (0.0, 0.0), "{name}, scalar lanes");
+        for isa in [Isa::Auto, Isa::Avx2].into_iter().filter(|i| i.available()) {
+            let (alone, lanes) = fault_trace(isa, 5, name, fault, &spec);
+            let (dq, dtau) = fault_difference(&alone, &lanes);
+            assert!(dq.max(dtau) <= 1e-9, "{name} {isa:?}: pose {dq:e}, torque {dtau:e}");
+        }
+    }
+    // The jump does re-open the bound (without it the run is lost).
+    let (plant, ctrl, q0, v0) = faulty_setup::<f64>(0, "funnel-jump");
+    let faults = crate::faults::Faults::new(jump, &plant, 1e-3).unwrap();
+    let reference = Sinusoid::paper();
+    let mut state = ctrl.init_state(&q0, &v0, &reference.eval(0.0), &AuxState::default());
+    let mut reopened = 0;
+    let spec = SimSpec { dt: 1e-3, substeps: 1, n_steps: 3_000 };
+    let d = SinusoidDisturbance::paper();
+    crate::sim::simulate_faulty(&plant, &ctrl, &reference, &d, &NoNoise, &faults, &spec, &q0, &v0, &mut state, |r| {
+        reopened += usize::from(r.out.report.paper().is_some_and(|p| p.bounds.reopened()));
+    });
+    assert!(reopened >= 1);
 }
 
 /// The traces of `k` runs of the schedule `name`, alone on the scalar

@@ -15,8 +15,9 @@
 use super::{Backstepping, CrossTerm, State, VirtualControl};
 use crate::allocation::{Allocated, Allocator};
 use crate::antiwindup::{AuxState, Auxiliary};
-use crate::barrier::{self, Barrier, BarrierTerms};
+use crate::barrier::{self, Barrier, BarrierTerms, MovingTerms};
 use crate::batch::MAX_WIDTH;
+use crate::funnel::{self, AxisBound, Opening};
 use crate::lanes::{gather, Lane, LaneMask};
 use crate::linalg::{rotate, rotate_t, Vec3};
 use crate::rbf::{Basis, Rbf};
@@ -81,9 +82,24 @@ pub(crate) struct Terms<L, const N: usize, M> {
     pub margin2: Vec3<L>,
     /// Every margin positive.
     pub inside: M,
+    /// The bounds in force where a group's moved (a moving shape, an
+    /// asymmetric set, an opening or a re-opening): per axis of `e1`, `e2`.
+    pub bounds1: Option<[AxisBound<L, M>; 3]>,
+    pub bounds2: Option<[AxisBound<L, M>; 3]>,
     /// `tau_cmd` and the unmet demand finite (with limits near the float
     /// range, `B tau` overflows).
     pub finite: M,
+}
+
+/// The virtual control at moving bounds, the bounds in force per axis and
+/// the terms the moving bounds add (Law::virtual_control_moving).
+type MovingControl<L> =
+    (VirtualControl<L, <L as Lane>::Mask>, [AxisBound<L, <L as Lane>::Mask>; 3], [MovingTerms<L>; 3]);
+
+/// `e1 = q - q_r - beta1` (11).
+#[inline(always)]
+fn pose_error<L: Lane>(q: &Vec3<L>, reference: &RefPoint<L>, beta1: &Vec3<L>) -> Vec3<L> {
+    core::array::from_fn(|i| q[i] - reference.q[i] - beta1[i]) // (11)
 }
 
 impl<L: Lane> Backstepping<L> {
@@ -175,10 +191,43 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         VirtualControl { alpha, e1, terms, clipped, world }
     }
 
+    /// [`Law::virtual_control_at`] with the pose-error bounds in force at
+    /// `t` (opening `o`, re-opened where the error triggers it): the
+    /// bracket of (18) gains `g1 e1` (F3). Also the bounds and the terms
+    /// the moving bound adds.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn virtual_control_moving(
+        &self,
+        sin: L,
+        cos: L,
+        q: &Vec3<L>,
+        reference: &RefPoint<L>,
+        beta1: &Vec3<L>,
+        t: L,
+        o: &Opening<L>,
+    ) -> MovingControl<L> {
+        let g = &self.backstepping;
+        let l1 = &self.aux.l1;
+        let e1 = pose_error(q, reference, beta1); // (11)
+        let bounds: [AxisBound<L, L::Mask>; 3] = core::array::from_fn(|i| self.barrier.bound1(o, i, t, e1[i])); // (F1), (F11), (F12)
+        let moving: [MovingTerms<L>; 3] = core::array::from_fn(|i| self.barrier.moving_terms(e1[i], &bounds[i].side)); // (16) at b1(t)
+        let world: Vec3<L> = core::array::from_fn(|i| {
+            let m = &moving[i];
+            -g.k1[i] * m.terms.h + reference.dq[i] - l1[i] * beta1[i] + m.g * m.ec
+            // (F3) bracket of (18)
+        });
+        let alpha = rotate_t(sin, cos, &world); // (18) alpha = S^T [...]
+        let terms = [moving[0].terms, moving[1].terms, moving[2].terms];
+        let clipped = [moving[0].clipped, moving[1].clipped, moving[2].clipped];
+        (VirtualControl { alpha, e1, terms, clipped, world }, bounds, moving)
+    }
+
     /// `alpha'` from (18) by the chain rule:
     /// `alpha' = (S^T)' w + S^T [-k1 h'(e1) e1' + q_r'' - L1 beta1']`, with
     /// `e1' = S V - q_r' - beta1'` and `beta1' = -L1 beta1 + S beta2` (10).
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn exact_alpha_dot(
         &self,
         sin: L,
@@ -187,6 +236,7 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         reference: &RefPoint<L>,
         aux: &AuxState<L>,
         vc: &VirtualControl<L, L::Mask>,
+        moving: Option<&[MovingTerms<L>; 3]>,
     ) -> Vec3<L> {
         let (k1, l1) = (&self.backstepping.k1, &self.aux.l1);
         let zero = sin.lit(0.0);
@@ -196,8 +246,19 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         for i in 0..3 {
             let db1 = -l1[i] * aux.beta1[i] + sb2[i]; // (10) beta1'
             let de1 = sv[i] - reference.dq[i] - db1; // e1' from (1), (11)
-            let dh = L::select(vc.clipped[i], zero, vc.terms[i].dh);
-            dw[i] = -k1[i] * dh * de1 + reference.ddq[i] - l1[i] * db1; // (18) bracket, differentiated
+            match moving {
+                None => {
+                    let dh = L::select(vc.clipped[i], zero, vc.terms[i].dh);
+                    dw[i] = -k1[i] * dh * de1 + reference.ddq[i] - l1[i] * db1; // (18) bracket, differentiated
+                }
+                Some(m) => {
+                    let m = &m[i];
+                    let dec = L::select(m.clipped, m.g * m.ec, de1); // (F10) ec' (clipped: ec = (1 - c) b)
+                    let dh = m.terms.dh * (dec - m.g * m.ec) + m.g * m.terms.h; // (F10) h' at a moving b
+                    dw[i] = -k1[i] * dh + reference.ddq[i] - l1[i] * db1 + m.dg * m.ec + m.g * dec;
+                    // (F10) (F3) differentiated
+                }
+            }
         }
         let w = &vc.world;
         let om = v[2];
@@ -237,22 +298,50 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         let aux = &state.aux;
         let zero = t.lit(0.0);
         let (sin, cos) = q[2].sin_cos();
-        let vc = self.virtual_control_at(sin, cos, q, reference, &aux.beta1);
+        let b = self.barrier.params();
+        let (fixed1, fixed2) = self.barrier.fixed();
+        // The paper's path while the bounds are constant, symmetric and at
+        // nominal, and no error triggers a re-opening (F11); else the bounds in force.
+        let fixed1 =
+            fixed1 && state.bounds.e1.closed() && !self.barrier.triggers(&pose_error(q, reference, &aux.beta1), &b.b1);
+        let (vc, bounds1, moving1) = if fixed1 {
+            (self.virtual_control_at(sin, cos, q, reference, &aux.beta1), None, None)
+        } else {
+            let (vc, bounds, moving) =
+                self.virtual_control_moving(sin, cos, q, reference, &aux.beta1, t, &state.bounds.e1);
+            (vc, Some(bounds), Some(moving))
+        };
         let (alpha, e1, bt1) = (vc.alpha, vc.e1, vc.terms);
         let mut e2 = [zero; 3];
         let mut bt2: [BarrierTerms<L>; 3] = bt1;
         let mut clipped = vc.clipped[0] | vc.clipped[1] | vc.clipped[2];
         for i in 0..3 {
             e2[i] = v[i] - alpha[i] - aux.beta2[i]; // (12)
-            let (terms, c) = self.barrier.terms2(i, e2[i]); // (16), h(e2, b2)
-            bt2[i] = terms;
-            clipped = clipped | c;
+        }
+        let fixed2 = fixed2 && state.bounds.e2.closed() && !self.barrier.triggers(&e2, &b.b2);
+        let (mut bounds2, mut moving2) = (None, None);
+        if fixed2 {
+            for i in 0..3 {
+                let (terms, c) = self.barrier.terms2(i, e2[i]); // (16), h(e2, b2)
+                bt2[i] = terms;
+                clipped = clipped | c;
+            }
+        } else {
+            let bounds: [AxisBound<L, L::Mask>; 3] =
+                core::array::from_fn(|i| self.barrier.bound2(&state.bounds.e2, i, t, e2[i])); // (F1), (F11), (F12)
+            let moving: [MovingTerms<L>; 3] =
+                core::array::from_fn(|i| self.barrier.moving_terms(e2[i], &bounds[i].side)); // (16), h(e2, b2(t))
+            for i in 0..3 {
+                bt2[i] = moving[i].terms;
+                clipped = clipped | moving[i].clipped;
+            }
+            (bounds2, moving2) = (Some(bounds), Some(moving));
         }
         let lambda1 = [bt1[0].lambda, bt1[1].lambda, bt1[2].lambda];
         let lambda2 = [bt2[0].lambda, bt2[1].lambda, bt2[2].lambda];
         let (xi1_dot, xi2_dot) = match self.surface.derivatives(&state.surface, &alpha) {
-            Some(d) => d,                                                                // (24) or the filter
-            None => (self.exact_alpha_dot(sin, cos, v, reference, aux, &vc), [zero; 3]), // the chain rule
+            Some(d) => d, // (24) or the filter
+            None => (self.exact_alpha_dot(sin, cos, v, reference, aux, &vc, moving1.as_ref()), [zero; 3]), // the chain rule
         };
         let mut phi = [zero; N];
         let nn = if self.rbf.enabled() {
@@ -285,6 +374,11 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
             let tau2 = three_halves * lambda2[i]; // (34) 3/2 lambda2
             u[i] = -damping - cross[i] - nn[i] + xi1_dot[i] - tau2; // (25)(34) bracket
         }
+        if let Some(m) = &moving2 {
+            for i in 0..3 {
+                u[i] = u[i] + m[i].g * m[i].ec; // (F4) the bracket of (25) gains g2 e2
+            }
+        }
         // The allocation in force at t: the known fault's from its start on.
         let mixed;
         let allocator = match &self.fault {
@@ -304,13 +398,14 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         let allocated = allocator.allocate_wheels(&u, &self.sat.min, &self.sat.max, n); // (25)(34) tau = B^-1 [...], then (6)
         let dtau = self.aux.delta_tau(&allocated.tau_cmd, &allocated.tau, n); // (7) or (21)
         let b_dtau = apply(allocator.input_matrix(), &dtau, n); // B dtau, the input of (10)
-        let b = self.barrier.params();
         let mut margin1 = [zero; 3];
         let mut margin2 = [zero; 3];
         let mut inside = zero.mask(true);
         for i in 0..3 {
-            margin1[i] = barrier::margin(e1[i], b.b1[i]);
-            margin2[i] = barrier::margin(e2[i], b.b2[i]);
+            let b1 = bounds1.as_ref().map_or(b.b1[i], |m| m[i].side.b);
+            let b2 = bounds2.as_ref().map_or(b.b2[i], |m| m[i].side.b);
+            margin1[i] = barrier::margin(e1[i], b1);
+            margin2[i] = barrier::margin(e2[i], b2);
             inside = inside & margin1[i].gt(zero) & margin2[i].gt(zero);
         }
         let mut finite = zero.mask(true);
@@ -337,6 +432,8 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
             margin2,
             inside,
             finite,
+            bounds1,
+            bounds2,
         }
     }
 
@@ -349,6 +446,13 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         Surface::advance(&mut state.surface, &terms.xi1_dot, &terms.xi2_dot, dt); // (24)
         if self.rbf.enabled() {
             self.rbf.adapt(&mut state.weights, &terms.phi, &terms.lambda2, dt); // (35)
+        }
+        let recovery = &self.barrier.params().recovery;
+        if let Some(b) = &terms.bounds1 {
+            state.bounds.e1 = funnel::advance(b, recovery, dt); // (F13)-(F14)
+        }
+        if let Some(b) = &terms.bounds2 {
+            state.bounds.e2 = funnel::advance(b, recovery, dt); // (F13)-(F14)
         }
     }
 
