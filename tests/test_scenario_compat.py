@@ -37,6 +37,24 @@ NEW_CONTROLLER_KEYS = {
     "frontend_gate_periods": 1000,
     "frontend_observer": False,
     "frontend_observer_bandwidth": 50.0,
+    **{
+        f"b{g}_{key}": value
+        for g in (1, 2)
+        for key, value in (
+            ("shape", "constant"),
+            ("final", [0.5, 0.5, 0.5]),
+            ("rate", 1.0),
+            ("time", 1.0),
+            ("table", [[0.0, 1.0], [1.0, 1.0]]),
+            ("lower_ratio", [1.0, 1.0, 1.0]),
+        )
+    },
+    "recovery": False,
+    "recovery_trigger": 0.95,
+    "recovery_margin": 0.1,
+    "recovery_rate": 1.0,
+    "recovery_dwell": 0.1,
+    "recovery_settle": 0.001,
 }
 
 

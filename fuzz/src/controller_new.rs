@@ -9,7 +9,8 @@
 //! step invariants. With a measurement front end on, each step's
 //! measurement goes through it first (with fuzzed wheel angles): its
 //! output is finite or flagged invalid, and the step after it keeps the
-//! invariants.
+//! invariants. The barrier's bounds may move (any shape, asymmetric sets)
+//! and re-open (the recovery).
 
 use crate::checks::{step_checked, InputCheck, Snapshot};
 use crate::driver::Driver;
@@ -22,6 +23,7 @@ use omnictrl_core::baselines::{
 };
 use omnictrl_core::differentiator::Levant;
 use omnictrl_core::frontend::{FrontEndParams, FrontEndState, Gate, Observer};
+use omnictrl_core::funnel::{Recovery, Shape, Table};
 use omnictrl_core::rbf::Rbf;
 use omnictrl_core::wheels::MAX_WHEELS;
 use omnictrl_core::{
@@ -155,6 +157,39 @@ pub struct Case {
     pub observer: Option<F>,
     /// The wheel angles read at each step (nominal: zero), for the observer.
     pub encoder: Vec<[F; MAX_WHEELS]>,
+    /// How `b1` and `b2` move: one shape each.
+    pub shapes: [ShapeIn; 2],
+    /// The lower sides of the sets as shares of the upper (nominal: 1).
+    pub lower: [[F; 3]; 2],
+    /// The recovery, if on: trigger, margin, rate, dwell, settle.
+    pub recovery: Option<[F; 5]>,
+}
+
+/// A bound's shape: constant, exponential, prescribed-time, table (modulo 4).
+#[derive(Arbitrary, Debug, Clone)]
+pub struct ShapeIn {
+    /// Which shape.
+    pub kind: u8,
+    /// Final bound of the exponential and prescribed-time shapes.
+    pub final_bound: [F; 3],
+    /// The exponential's rate, or the prescribed time.
+    pub rate_or_time: F,
+    /// A table's samples `[t, f]` (any count: the core checks it).
+    pub table: Vec<[F; 2]>,
+}
+
+/// The shape of a case, or `None` if the core refuses its table.
+fn shape<T: Real>(s: &ShapeIn, field: &'static str) -> Option<Shape<T>> {
+    Some(match s.kind % 4 {
+        0 => Shape::Constant,
+        1 => Shape::Exponential { final_bound: v3(&s.final_bound, 0.1), rate: s.rate_or_time.get(1.0) },
+        2 => Shape::PrescribedTime { final_bound: v3(&s.final_bound, 0.1), time: s.rate_or_time.get(5.0) },
+        _ => {
+            let rows: Vec<[T; 2]> =
+                s.table.iter().enumerate().map(|(j, r)| [r[0].get(j as f64), r[1].get(1.0)]).collect();
+            Shape::Table(Table::new(field, &rows).ok()?)
+        }
+    })
 }
 
 fn arr<T: Real, const K: usize>(v: &[F; K], nominal: f64) -> [T; K] {
@@ -262,6 +297,24 @@ fn params<T: Real>(c: &Case) -> Option<ControllerParams<T, NODES>> {
             b2: v3(&c.b2, 0.5),
             lyapunov: if c.quadratic { Lyapunov::Quadratic } else { Lyapunov::Barrier },
             clip: c.clip.get(1e-3),
+            shape1: shape(&c.shapes[0], "controller.b1_table")?,
+            shape2: shape(&c.shapes[1], "controller.b2_table")?,
+            lower1: v3(&c.lower[0], 1.0),
+            lower2: v3(&c.lower[1], 1.0),
+            recovery: match c.recovery {
+                None => Recovery::paper(),
+                Some(r) => {
+                    let d = Recovery::<f64>::paper();
+                    Recovery {
+                        enabled: true,
+                        trigger: r[0].get(d.trigger),
+                        margin: r[1].get(d.margin),
+                        rate: r[2].get(d.rate),
+                        dwell: r[3].get(d.dwell),
+                        settle: r[4].get(d.settle),
+                    }
+                }
+            },
         },
         surface,
         rbf: RbfParams {

@@ -60,6 +60,7 @@ pub mod differentiator;
 pub mod error;
 pub mod faults;
 pub mod frontend;
+pub mod funnel;
 #[cfg(feature = "serde")]
 mod keys;
 pub mod lanes;
