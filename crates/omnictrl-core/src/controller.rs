@@ -400,7 +400,13 @@ impl<T: Real, const N: usize> Controller<T, N> {
             let law = LawTerms::Paper(PaperTerms::default());
             return self.safe_output(Report { input_ok: false, finite_ok: true, law, ..Report::default() });
         }
-        let terms = self.law.terms(state, t, q, v, reference);
+        // The paper's three wheels as a constant: the loops over the wheels
+        // (allocation, saturation error, B dtau, the finiteness test) unroll.
+        let mut phi = [T::zero(); N];
+        let terms = match self.law.wheels() {
+            3 => self.law.terms_wheels(state, t, q, v, reference, 3, &mut phi),
+            n => self.law.terms_wheels(state, t, q, v, reference, n, &mut phi),
+        };
         let a = &terms.allocated;
         let paper = PaperTerms {
             alpha: terms.alpha,
@@ -428,7 +434,7 @@ impl<T: Real, const N: usize> Controller<T, N> {
         if !terms.finite {
             return self.safe_output(Report { finite_ok: false, ..report });
         }
-        self.law.advance(state, &terms, dt);
+        self.law.advance(state, &terms, &phi, dt);
         StepOutput { tau_cmd: a.tau_cmd, tau: a.tau, report }
     }
 }

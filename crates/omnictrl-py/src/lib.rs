@@ -22,7 +22,7 @@ use config::{
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
 use omnictrl_core::baselines::{BaselineCommon, BaselineSpec, CascadePi, CascadeState, ComputedTorque, SlidingMode};
 use omnictrl_core::faults::Faults;
-use omnictrl_core::log::{column, n_columns, write_row, MAX_COLUMNS};
+use omnictrl_core::log::{column, n_columns, write_row, MAX_COLUMNS, N_COLUMNS};
 use omnictrl_core::noise::Signals;
 use omnictrl_core::precision::Cast;
 use omnictrl_core::reference::{PiecewiseCubic, Reference, Sinusoid, SinusoidSum, Trajectory};
@@ -364,13 +364,23 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
     let wheels = s.plant.n_wheels();
     let width = n_columns(wheels);
     let (data, summary) = py.detach(|| {
-        // Not zeroed first (a pass over the whole log): each row is built
-        // on the stack and appended.
-        let mut data: Vec<f64> = Vec::with_capacity(rows * width);
+        // Not zeroed first (a pass over the whole log). Three wheels: each
+        // row, of a size known when compiled, is written where it stays;
+        // more: built on the stack and appended.
+        let three = width == N_COLUMNS;
+        let mut data3: Vec<[f64; N_COLUMNS]> = Vec::with_capacity(if three { rows } else { 0 });
+        let mut data: Vec<f64> = Vec::with_capacity(if three { 0 } else { rows * width });
         let mut row = [0.0; MAX_COLUMNS];
         let sink = |rec: &omnictrl_core::sim::Record<f64>| {
-            write_row(rec, wheels, &mut row);
-            data.extend_from_slice(&row[..width]);
+            if three {
+                data3.push([0.0; N_COLUMNS]);
+                if let Some(row3) = data3.last_mut() {
+                    write_row(rec, wheels, row3);
+                }
+            } else {
+                write_row(rec, wheels, &mut row);
+                data.extend_from_slice(&row[..width]);
+            }
         };
         let summary = match &s.law {
             Law::Paper(c) => run(&s, c, &reference, &disturbance, &noise, &mut s.state.clone(), sink),
@@ -379,7 +389,7 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
             Law::SlidingMode(c) => run(&s, c, &reference, &disturbance, &noise, &mut (), sink),
             Law::CascadePi(c) => run(&s, c, &reference, &disturbance, &noise, &mut CascadeState::default(), sink),
         };
-        (data, summary)
+        (if three { data3.into_flattened() } else { data }, summary)
     });
     let array = data.into_pyarray(py).reshape([rows, width])?;
     let info = PyDict::new(py);

@@ -188,9 +188,10 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
         let zero = dt.lit(0.0);
         let valid = finite3(q) & finite3(v) & dt.is_finite() & dt.gt(zero) & dt.mask(r_ok);
         // The paper's three wheels as a constant: its loops over the wheels unrolled.
+        let mut phi = [zero; N];
         let terms = match self.law.wheels() {
-            3 => self.law.terms_wheels(s, t, q, v, r, 3),
-            n => self.law.terms_wheels(s, t, q, v, r, n),
+            3 => self.law.terms_wheels(s, t, q, v, r, 3, &mut phi),
+            n => self.law.terms_wheels(s, t, q, v, r, n, &mut phi),
         };
         let a = &terms.allocated;
         let ok = valid & terms.finite;
@@ -219,10 +220,10 @@ impl<L: Lane, const N: usize> LaneLaw<L, N> {
         let probe = L::select(valid, probe, zero);
         // The state advances where the step was usable, and stays elsewhere.
         if ok.all() {
-            self.law.advance(s, &terms, dt);
+            self.law.advance(s, &terms, &phi, dt);
         } else if ok.any() {
             let before = *s;
-            self.law.advance(s, &terms, dt);
+            self.law.advance(s, &terms, &phi, dt);
             *s = select_state(ok, s, &before);
         }
         let z3 = [zero; 3];

@@ -56,8 +56,6 @@ pub(crate) struct Terms<L, const N: usize, M> {
     /// `(sin, cos)` of the measured heading.
     pub sin: L,
     pub cos: L,
-    /// `phi(V)` (9).
-    pub phi: Basis<L, N>,
     /// `xi1'` (the estimate of `alpha'`) and `xi2'` (24).
     pub xi1_dot: Vec3<L>,
     pub xi2_dot: Vec3<L>,
@@ -216,12 +214,15 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         v: &Vec3<L>,
         reference: &RefPoint<L>,
     ) -> Terms<L, N, L::Mask> {
-        self.terms_wheels(state, t, q, v, reference, self.wheels())
+        let mut phi = [t.lit(0.0); N];
+        self.terms_wheels(state, t, q, v, reference, self.wheels(), &mut phi)
     }
 
     /// [`Law::terms`] with the wheel count `n` given (the law's own: a caller
     /// that passes it as a constant, the paper's three, has the loops over
-    /// the wheels unrolled).
+    /// the wheels unrolled), and `phi(V)` (9) written into `phi` (what
+    /// [`Law::advance`] reads), where the caller keeps it: not a part of the
+    /// terms, which would copy its `N` values.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn terms_wheels(
@@ -232,6 +233,7 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         v: &Vec3<L>,
         reference: &RefPoint<L>,
         n: usize,
+        phi: &mut Basis<L, N>,
     ) -> Terms<L, N, L::Mask> {
         let g = &self.backstepping;
         let aux = &state.aux;
@@ -254,10 +256,9 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
             Some(d) => d,                                                                // (24) or the filter
             None => (self.exact_alpha_dot(sin, cos, v, reference, aux, &vc), [zero; 3]), // the chain rule
         };
-        let mut phi = [zero; N];
         let nn = if self.rbf.enabled() {
-            self.rbf.basis(v, &mut phi); // phi(V)
-            self.rbf.output(&state.weights, &phi) // (9)
+            self.rbf.basis(v, phi); // phi(V)
+            self.rbf.output(&state.weights, phi) // (9)
         } else {
             [zero; 3]
         };
@@ -314,13 +315,15 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
             inside = inside & margin1[i].gt(zero) & margin2[i].gt(zero);
         }
         let mut finite = zero.mask(true);
-        for x in allocated.tau_cmd.iter().take(n).chain(&allocated.unmet) {
+        for k in 0..n {
+            finite = finite & allocated.tau_cmd[k].is_finite();
+        }
+        for x in allocated.unmet {
             finite = finite & x.is_finite();
         }
         Terms {
             sin,
             cos,
-            phi,
             xi1_dot,
             xi2_dot,
             b_dtau,
@@ -341,14 +344,15 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
     }
 
     /// Advances the states (10), (24), (35) by forward Euler over `dt`, every
-    /// derivative taken at the step's start (`terms`).
+    /// derivative taken at the step's start (`terms`, and `phi(V)` of
+    /// [`Law::terms_wheels`]).
     #[inline(always)]
-    pub fn advance(&self, state: &mut State<L, N>, terms: &Terms<L, N, L::Mask>, dt: L) {
+    pub fn advance(&self, state: &mut State<L, N>, terms: &Terms<L, N, L::Mask>, phi: &Basis<L, N>, dt: L) {
         let (db1, db2) = self.aux.derivatives(&state.aux, terms.sin, terms.cos, &terms.b_dtau); // (10)
         self.aux.advance(&mut state.aux, &db1, &db2, dt);
         Surface::advance(&mut state.surface, &terms.xi1_dot, &terms.xi2_dot, dt); // (24)
         if self.rbf.enabled() {
-            self.rbf.adapt(&mut state.weights, &terms.phi, &terms.lambda2, dt); // (35)
+            self.rbf.adapt(&mut state.weights, phi, &terms.lambda2, dt); // (35)
         }
     }
 
