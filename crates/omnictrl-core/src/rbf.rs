@@ -337,12 +337,12 @@ impl<L: Lane, const N: usize> Rbf<L, N> {
     pub fn output(&self, w: &RbfWeights<L, N>, phi: &Basis<L, N>) -> Vec3<L> {
         let zero = self.inv_width2.lit(0.0);
         let mut g = [zero; 3];
-        for (gi, wi) in g.iter_mut().zip(w.w.iter()) {
-            let mut acc = zero;
-            for (a, p) in wi.iter().zip(phi.iter()).take(self.params.nodes) {
-                acc = acc + *a * *p;
+        // Node by node, the three axes' sums side by side (each summed in
+        // node order, as an axis alone would be).
+        for (j, p) in phi.iter().enumerate().take(self.params.nodes) {
+            for (gi, wi) in g.iter_mut().zip(w.w.iter()) {
+                *gi = *gi + wi[j] * *p; // (9) W_i^T phi
             }
-            *gi = acc; // (9) W_i^T phi
         }
         g
     }
@@ -352,9 +352,21 @@ impl<L: Lane, const N: usize> Rbf<L, N> {
     #[inline(always)]
     pub fn adapt(&self, w: &mut RbfWeights<L, N>, phi: &Basis<L, N>, lambda2: &Vec3<L>, dt: L) {
         let g = dt * self.params.rho;
+        let rho_w = self.params.rho_w;
+        let n = self.params.nodes.min(N);
+        // Four nodes at a time, then the rest: the nodes are independent, and
+        // a loop of a few nodes (the paper's 11) is otherwise too short for
+        // the compiler's vectorised loop.
+        let (phi4, phi_rest) = phi[..n].as_chunks::<4>();
         for (wi, &l) in w.w.iter_mut().zip(lambda2.iter()) {
-            for (a, p) in wi.iter_mut().zip(phi.iter()).take(self.params.nodes) {
-                *a = *a + g * (l * *p - self.params.rho_w * *a); // (35)
+            let (w4, w_rest) = wi[..n].as_chunks_mut::<4>();
+            for (a4, p4) in w4.iter_mut().zip(phi4) {
+                for (a, p) in a4.iter_mut().zip(p4) {
+                    *a = *a + g * (l * *p - rho_w * *a); // (35)
+                }
+            }
+            for (a, p) in w_rest.iter_mut().zip(phi_rest) {
+                *a = *a + g * (l * *p - rho_w * *a); // (35)
             }
         }
     }

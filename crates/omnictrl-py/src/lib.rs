@@ -373,10 +373,9 @@ fn simulate<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<SimOu
         let mut row = [0.0; MAX_COLUMNS];
         let sink = |rec: &omnictrl_core::sim::Record<f64>| {
             if three {
-                data3.push([0.0; N_COLUMNS]);
-                if let Some(row3) = data3.last_mut() {
-                    write_row(rec, wheels, row3);
-                }
+                let mut row3 = [0.0; N_COLUMNS];
+                write_row(rec, 3, &mut row3);
+                data3.push(row3);
             } else {
                 write_row(rec, wheels, &mut row);
                 data.extend_from_slice(&row[..width]);
