@@ -253,4 +253,3 @@ fn runs_in_f32() {
     let out = c.step(&mut s, 0.0, &q, &v, &r, 1e-3);
     assert!(out.report.constraint_ok && out.tau.iter().all(|t| t.is_finite()));
 }
-
