@@ -43,7 +43,25 @@ LOST_M = 10.0
 
 #: The paper's law with an extension that acts only when something goes
 #: wrong (the measurement front end), each in its own column.
-VARIANTS = ("blf-dsc-gate", "blf-dsc-observer")
+VARIANTS = ("blf-dsc-recovery", "blf-dsc-gate", "blf-dsc-observer", "blf-dsc-guarded")
+
+#: The paper's law with the recovery (the bounds re-open).
+RECOVERY = "blf-dsc-recovery"
+
+#: Margin over b1 a run with recovery may peak at, m, besides the fault's
+#: own displacement, where another controller comes back.
+RUNAWAY_MARGIN_M = 0.1
+
+#: ... or this many times the best other controller's peak, if larger.
+RUNAWAY_RATIO = 1.2
+
+#: Where the recovery alone is known to exceed the runaway limit (the
+#: page says so, with the figure, and the script checks that the guarded
+#: variant, with the gate, does not).
+RUNAWAY_MISSES = (("stuck", 10.0),)
+
+#: The faults that move the measured or the reference pose by their size.
+DISPLACING = ("outliers", "reference_jump")
 
 #: The controllers of the study: the paper's, its variants, the others.
 STUDY_CONTROLLERS = (PAPER, *VARIANTS, *(k for k in DEFAULT_FAULT_CONTROLLERS if k != PAPER))
@@ -233,6 +251,98 @@ def extensions(c: Cells, study: FaultStudy) -> list[str]:
             f"{k}'s peak is within {PEAK_SLACK - 1:.0%} of {PAPER}'s (or of its own without a "
             f"fault) wherever {PAPER} holds ({worst[k][0]:.4f} at {worst[k][1]})",
         )
+    others = [k for k in (k.name for k in study.controllers) if k != PAPER and k not in VARIANTS]
+    b1 = 0.5
+    recovers, bounded, exempt = [], [], []
+    misses: list[tuple[str, float, float, float]] = []
+    for f, s in cells:
+        if f == "none":
+            continue
+        back = [k for k in others if c.back(f, s, k)]
+        if not back:
+            exempt.append(f"{f} {s:g}")
+            continue
+        check(
+            held_or_back(c, f, s, RECOVERY),
+            f"{RECOVERY} comes back wherever another controller does ({f} {s:g}: "
+            f"{', '.join(back)} back; {RECOVERY} at {c.peak(f, s, RECOVERY)})",
+        )
+        recovers.append((f, s))
+        displacement = s if f in DISPLACING else 0.0
+        best_peak = min(c.get(f, s, k)["peak_error_m"] for k in back)
+        limit = max(b1 + RUNAWAY_MARGIN_M + displacement, RUNAWAY_RATIO * best_peak)
+        mine = c.get(f, s, RECOVERY)["peak_error_m"]
+        if mine > limit:
+            misses.append((f, s, mine, limit))
+        else:
+            bounded.append((f, s, mine / limit))
+    check(
+        {(f, s) for f, s, _, _ in misses} <= set(RUNAWAY_MISSES),
+        f"{RECOVERY} stays within its runaway limit everywhere but at "
+        + ", ".join(f"{f} {s:g}" for f, s in RUNAWAY_MISSES)
+        + " (missed at: "
+        + ", ".join(f"{f} {s:g} ({m:.3g} m > {x:.3g} m)" for f, s, m, x in misses)
+        + ")",
+    )
+    for f, s in RUNAWAY_MISSES:
+        check(
+            c.get(f, s, "blf-dsc-guarded")["peak_error_m"]
+            <= RUNAWAY_RATIO * min(c.get(f, s, k)["peak_error_m"] for k in others),
+            f"blf-dsc-guarded stays within the runaway limit at {f} {s:g}",
+        )
+    named = [
+        ("outliers", 1.0, "blf-dsc-gate"),
+        ("encoders", 1024, "blf-dsc-observer"),
+        ("reference_jump", 0.6, RECOVERY),
+        ("pulse", 50.0, RECOVERY),
+        ("stuck", 10.0, "blf-dsc-guarded"),
+    ]
+    named_rows = []
+    for f, s, k in named:
+        check(held_or_back(c, f, s, k), f"{k} holds or comes back at {f} {s:g}")
+        rivals = [x for x in others if x != k]
+        best_k = min(rivals, key=lambda x: c.get(f, s, x)["peak_error_m"])
+        ratio = c.get(f, s, k)["peak_error_m"] / c.get(f, s, best_k)["peak_error_m"]
+        held = "held" if c.held(f, s, k) else "back in the band"
+        named_rows.append(
+            f"| {f} {s:g} | {k} | {held}, {c.peak(f, s, k)} | {c.peak(f, s)} | "
+            f"{best_k}, {c.peak(f, s, best_k)} | {ratio:.2f} |"
+        )
+    worst_ratio = max(bounded, key=lambda x: x[2])
+    recovery = [
+        "**The recovery** (`recovery = true`, docs/funnels.md): when the measured error "
+        "would leave its set, the bound of that axis re-opens to hold it with a margin, "
+        "then shrinks back to the nominal bound. Wherever another controller comes back "
+        f"into the band ({len(recovers)} cells), {RECOVERY} comes back too, and its peak "
+        f"true error stays below the larger of b1 + {RUNAWAY_MARGIN_M:g} m plus the fault's "
+        f"own displacement and {RUNAWAY_RATIO:g} times the best peak of those that came back "
+        f"(at worst {100 * worst_ratio[2]:.0f} % of that limit, at {worst_ratio[0]} "
+        f"{worst_ratio[1]:g}). "
+        "Where no controller comes back ("
+        + (", ".join(exempt) or "nowhere")
+        + ") nothing is claimed: there every law is lost or, with a biased pose, held off "
+        "the reference by the bias. "
+        + "".join(
+            f"**Missed at {f} {s:g}**: {RECOVERY} comes back but peaks at {m:.3g} m, above "
+            f"the limit of {x:.3g} m: blind for the whole freeze, the re-opened barrier pushes "
+            "harder against the frozen error than the quadratic law does (its cross term "
+            "grows with lambda1 near the re-opened bound), and the robot drifts further. "
+            f"With the gate as well (blf-dsc-guarded), which replaces the stale poses by the "
+            f"model's prediction, it peaks at {c.peak(f, s, 'blf-dsc-guarded')}. "
+            for f, s, m, x in misses
+        ),
+        "",
+        "The five cases that lose the paper's controller, each with the extension meant for it:",
+        "",
+        "| fault | with | result | blf-dsc | best other | peak / best other |",
+        "|---|---|---|---|---|---:|",
+        *named_rows,
+        "",
+        f"Where the variant holds, its peak is the paper's law's own tracking error without "
+        f"a fault ({c.peak('none', 0.0)}), which the baselines, tuned tighter, beat with or "
+        "without the fault: the ratio in the last column then measures the gains, not the "
+        "fault.",
+    ]
     gate = check(
         held_or_back(c, "outliers", 1.0, "blf-dsc-gate"),
         "**The outlier gate** (`frontend_gate = true`, docs/frontend.md) checks each pose "
@@ -249,11 +359,13 @@ def extensions(c: Cells, study: FaultStudy) -> list[str]:
         f"({c.peak('encoders', 1024)}), hold ({c.peak('encoders', 1024, 'blf-dsc-observer')}).",
     )
     return [
+        *recovery,
+        "",
         gate,
         "",
         observer,
         "",
-        f"Neither loses what {PAPER} holds: wherever it holds its bounds, each variant "
+        f"None loses what {PAPER} holds: wherever it holds its bounds, each variant "
         f"holds them too ({len(kept)} cells). The peak error there is at most "
         + ", ".join(f"{100 * (r - 1):+.1f} % ({k}, at {where})" for k, (r, where) in worst.items())
         + f" against the larger of {PAPER}'s and the variant's own without a fault. (A pose "
@@ -335,8 +447,10 @@ def page(study: FaultStudy, slip: str, figure: str, wall_s: float) -> str:
         "A robot meets late and missing measurements, quantised encoders, a heavier load, a "
         "weak wheel, a push. This page injects each of them into the paper's scenario and "
         "says which the guarantee survives, for the paper's controller (`blf-dsc`), the same "
-        "controller behind the measurement front end's outlier gate (`blf-dsc-gate`) and with "
-        "its wheel-speed observer (`blf-dsc-observer`), the same law with quadratic instead of "
+        "controller with bounds that re-open (`blf-dsc-recovery`), behind the measurement "
+        "front end's outlier gate (`blf-dsc-gate`), with its wheel-speed observer "
+        "(`blf-dsc-observer`) and with all three (`blf-dsc-guarded`), the same law with "
+        "quadratic instead of "
         "barrier Lyapunov terms (`quadratic`) and the three baselines. Rerun it with "
         "`omnictrl faults paper --controllers " + ",".join(STUDY_CONTROLLERS) + "` (the same "
         "study) or on your own scenario; the faults and their keys are in docs/scenarios.md.",
@@ -382,7 +496,7 @@ def page(study: FaultStudy, slip: str, figure: str, wall_s: float) -> str:
         "come back. Choose b1 and b2 with a margin for the sensors' worst error, clean the "
         "measurements before the controller, and plan the reference.",
         "",
-        "## What the front end saves",
+        "## Never lost: the recovery and the front end",
         "",
         *extensions(c, study),
         "",

@@ -50,7 +50,7 @@ NEW_CONTROLLER_KEYS = {
         )
     },
     "recovery": False,
-    "recovery_trigger": 0.95,
+    "recovery_trigger": 0.99,
     "recovery_margin": 0.1,
     "recovery_rate": 1.0,
     "recovery_dwell": 0.1,

@@ -342,11 +342,13 @@ pub struct Recovery<T> {
 
 impl<T: Real> Recovery<T> {
     /// Off, with the values a robot would start from when it turns it on:
-    /// trigger 0.95, margin 0.1, rate 1/s, dwell 0.1 s, settle 1e-3.
+    /// trigger 0.99 (close to the bound, where the barrier holds what it
+    /// still can: see the project's `docs/funnels.md`), margin 0.1, rate 1/s,
+    /// dwell 0.1 s, settle 1e-3.
     pub fn paper() -> Self {
         Recovery {
             enabled: false,
-            trigger: T::lit(0.95),
+            trigger: T::lit(0.99),
             margin: T::lit(0.1),
             rate: T::lit(1.0),
             dwell: T::lit(0.1),

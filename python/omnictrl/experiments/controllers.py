@@ -205,6 +205,20 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             "angles (docs/frontend.md)",
             frontend_observer=True,
         ),
+        _variant(
+            "blf-dsc-recovery",
+            "the paper's controller whose bounds re-open when the measured error would leave "
+            "them, then shrink back (docs/funnels.md)",
+            recovery=True,
+        ),
+        _variant(
+            "blf-dsc-guarded",
+            "the paper's controller with the recovery, the outlier gate and the wheel-speed "
+            "observer at once",
+            recovery=True,
+            frontend_gate=True,
+            frontend_observer=True,
+        ),
         _baseline(
             "computed-torque",
             "computed torque on the nominal model (PD on the pose error)",
