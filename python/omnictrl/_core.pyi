@@ -216,6 +216,15 @@ def barrier_terms(
     are taken at ``e`` clipped to ``(1 - clip) b``, as the controller does.
     """
 
+def nominal_bounds(config: Mapping[str, Any], t: npt.ArrayLike) -> dict[str, npt.NDArray[Any]]:
+    """The nominal bounds the config's controller moves its set along (docs/funnels.md).
+
+    ``t``: 1-D times, s. Returns ``b1``, ``db1``, ``b2``, ``db2`` (upper sides
+    and their rates, shape (n, 3)) and ``lower1``, ``lower2`` (the lower sides'
+    ratios to the upper, shape (3,)).
+    """
+    ...
+
 def virtual_control(
     config: Mapping[str, Any],
     q: npt.ArrayLike,

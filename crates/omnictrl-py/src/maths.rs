@@ -145,6 +145,37 @@ fn barrier_terms<'py>(
     Ok(d)
 }
 
+/// The nominal bounds a config's controller moves its constraint set along
+/// (F5)–(F8) of docs/funnels.md, at the times `t` (1-D, s): the upper sides
+/// `b1`, `b2` and their rates `db1`, `db2` (each `(n, 3)`), and the lower
+/// sides' ratios `lower1`, `lower2` (`(3,)`: the lower side is the ratio
+/// times the upper, so it moves at the same relative rate).
+#[pyfunction]
+fn nominal_bounds<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    t: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let ctrl = paper_controller(config)?;
+    let p = ctrl.barrier().params();
+    let times = array(t, "t")?;
+    let times: Vec<f64> = times.as_array().iter().copied().collect();
+    let d = PyDict::new(py);
+    for (name, b0, shape, lower) in [("1", &p.b1, &p.shape1, &p.lower1), ("2", &p.b2, &p.shape2, &p.lower2)] {
+        let mut b = Vec::with_capacity(times.len());
+        let mut db = Vec::with_capacity(times.len());
+        for &t in &times {
+            let m: [_; 3] = core::array::from_fn(|i| shape.at(i, b0[i], t)); // (F5)–(F8)
+            b.push([m[0].b, m[1].b, m[2].b]);
+            db.push([m[0].db, m[1].db, m[2].db]);
+        }
+        d.set_item(format!("b{name}"), rows_out(py, &b, false)?)?;
+        d.set_item(format!("db{name}"), rows_out(py, &db, false)?)?;
+        d.set_item(format!("lower{name}"), PyArray1::from_slice(py, lower))?;
+    }
+    Ok(d)
+}
+
 /// The virtual control (18) of the paper's controller a config builds
 /// (`controller` and `model` or `plant`), at poses `q` with the reference
 /// `q_r`, `q_r'` and the auxiliary state `beta1` (zero if not given); each
@@ -407,6 +438,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(drift, m)?)?;
     m.add_function(wrap_pyfunction!(barrier_terms, m)?)?;
     m.add_function(wrap_pyfunction!(virtual_control, m)?)?;
+    m.add_function(wrap_pyfunction!(nominal_bounds, m)?)?;
     m.add_function(wrap_pyfunction!(plant_step, m)?)?;
     m.add_function(wrap_pyfunction!(eval_reference, m)?)?;
     m.add_function(wrap_pyfunction!(defaults, m)?)?;

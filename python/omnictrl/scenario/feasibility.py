@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _native
 from .. import references as _references
 from ..errors import ConfigError
 from .checks import vec_text as _vec_text
@@ -137,7 +138,11 @@ def feasibility(scenario: Scenario) -> list[str]:
         * controller period: ``sim.dt`` times the fastest closed-loop rate
           exceeds :data:`MAX_DT_RATE`;
         * noise: 3 standard deviations of the measurement noise exceed
-          :data:`NOISE_BOUND_FRACTION` of a bound b1 or b2.
+          :data:`NOISE_BOUND_FRACTION` of a bound b1 or b2;
+        * bound rate: a bound's shape opens (``b' > 0``) faster than its
+          gain can follow, ``k <= 2 b'/b`` somewhere along the run (the
+          moving bounds of docs/funnels.md). The implied state bounds above
+          take the largest set along the run.
     """
     return list(feasibility_report(scenario).warnings)
 
@@ -173,7 +178,11 @@ def feasibility_report(scenario: Scenario) -> Feasibility:
     V_r, dV_r = _references.body_velocity(q_r, dq_r, ddq_r)
     assert dV_r is not None
 
-    b1, b2 = np.asarray(c.b1), np.asarray(c.b2)
+    # The bounds along the funnel (the core's shapes); the largest set bounds
+    # the states, the fastest opening must be one the gains can follow.
+    funnel = _native.call("nominal_bounds", s.to_config(), t)
+    b1 = np.max(funnel["b1"], axis=0) * np.maximum(1.0, funnel["lower1"])
+    b2 = np.max(funnel["b2"], axis=0) * np.maximum(1.0, funnel["lower2"])
     p1 = np.max(np.abs(q_r), axis=0)
     p2 = np.max(np.abs(V_r), axis=0)
     eta1 = np.abs(np.asarray(s.initial.beta1))
@@ -232,6 +241,21 @@ def feasibility_report(scenario: Scenario) -> Feasibility:
             " without tracking error, so beta1 and beta2 leave zero and the implied"
             f" state bounds grow beyond {bounds_text} (which assume eta = |beta(0)|)"
         )
+    for g, gains in ((1, c.k1), (2, c.k2)):
+        opening = funnel[f"db{g}"] / funnel[f"b{g}"]  # (n, 3), b'/b
+        worst = np.argmax(opening, axis=0)
+        fast = [i for i in range(3) if not gains[i] > 2.0 * opening[worst[i], i]]
+        if fast:
+            axes = ", ".join(
+                f"{_AXIS_NAMES[i]}: b{g}'/b{g} = {opening[worst[i], i]:.3g} 1/s at t ="
+                f" {t[worst[i]]:.4g} s against k{g}[{i}] = {_num(float(gains[i]))}"
+                for i in fast
+            )
+            warnings.append(
+                f"bound rate: controller.b{g}_shape opens faster than the gains can follow"
+                f" ({axes}): dV/dt <= -(k{g} - 2 b{g}'/b{g}) V needs k{g} > 2 b{g}'/b{g}"
+                f" (docs/funnels.md); slow the shape or raise controller.k{g}"
+            )
     if dt_rate > MAX_DT_RATE:
         name = max(rates, key=lambda k: rates[k])
         warnings.append(
