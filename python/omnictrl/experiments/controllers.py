@@ -116,26 +116,23 @@ class ControllerSpec:
         return {key: self.settings.get(key, controller.get(key)) for key in self.parameters}
 
 
-def _ablation(name: str, description: str, **change: Any) -> ControllerSpec:
+def _paper_law(name: str, description: str, kind: str, **change: Any) -> ControllerSpec:
     settings = {**PAPER_OPTIONS, **change}
     return ControllerSpec(
         name=name,
         description=description,
         settings=settings,
-        kind="ablation",
+        kind=kind,
         parameters=ControllerParams.own_keys(settings),
     )
+
+
+def _ablation(name: str, description: str, **change: Any) -> ControllerSpec:
+    return _paper_law(name, description, "ablation", **change)
 
 
 def _variant(name: str, description: str, **change: Any) -> ControllerSpec:
-    settings = {**PAPER_OPTIONS, **change}
-    return ControllerSpec(
-        name=name,
-        description=description,
-        settings=settings,
-        kind="variant",
-        parameters=ControllerParams.own_keys(settings),
-    )
+    return _paper_law(name, description, "variant", **change)
 
 
 def _baseline(name: str, description: str, law: str) -> ControllerSpec:
