@@ -176,12 +176,11 @@ impl<L: Lane, const N: usize> Law<L, N, L::Mask> {
         let g = &self.backstepping;
         let l1 = &self.aux.l1;
         let zero = sin.lit(0.0);
-        let mut e1 = [zero; 3];
+        let e1 = pose_error(q, reference, beta1); // (11)
         let mut terms = [barrier::quadratic(zero); 3];
         let mut world = [zero; 3];
         let mut clipped = [zero.mask(false); 3];
         for i in 0..3 {
-            e1[i] = q[i] - reference.q[i] - beta1[i]; // (11)
             (terms[i], clipped[i]) = self.barrier.terms1(i, e1[i]); // (16), h(e1, b1)
             world[i] = -g.k1[i] * terms[i].h + reference.dq[i] - l1[i] * beta1[i];
             // (18) bracket
